@@ -1,0 +1,189 @@
+//! `within-reach`: argument parsing and dispatch only. Every command's logic lives in a library.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::{ObjectSet, SimConfig, World};
+
+#[derive(Debug, Parser)]
+#[command(name = "within-reach", version, about = "Learning to touch objects without prior models (de La Bourdonnaye et al. 2019), in Rust.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Where the robot comes from: the shipped one by default.
+#[derive(Debug, clap::Args)]
+struct RobotArgs {
+    /// Robot URDF (default: the robot shipped in assets/, compiled in).
+    #[arg(long, requires = "roles")]
+    robot: Option<PathBuf>,
+    /// Roles file (TOML) naming the URDF's head, arm, cameras, palm and touch areas.
+    #[arg(long, requires = "robot")]
+    roles: Option<PathBuf>,
+    /// Simulator settings (TOML; see `SimConfig`).
+    #[arg(long)]
+    sim_config: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Render the scene: left.png and right.png (the robot's cameras) and overview.png.
+    Render {
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed of the object's placement and the head's random angles.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Robot camera size, WxH (default 64x64).
+        #[arg(long)]
+        size: Option<String>,
+        #[command(flatten)]
+        robot: RobotArgs,
+    },
+    /// Speed figures.
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
+    /// Validate a robot (URDF + roles) and simulator settings.
+    Check {
+        #[command(flatten)]
+        robot: RobotArgs,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchWhat {
+    /// Arm steps per second (one thread) and stereo renders per second (1 and 2 threads).
+    Sim {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Seconds per measurement.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        #[command(flatten)]
+        robot: RobotArgs,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render { out, seed, size, robot } => render(&out, seed, size.as_deref(), &robot),
+        Command::Bench { what } => match what {
+            BenchWhat::Sim { json, seconds, robot } => bench_sim(json, seconds, &robot),
+        },
+        Command::Check { robot } => {
+            let world = load_world(&robot, None)?;
+            let [w, h] = [world.config().image_width, world.config().image_height];
+            println!("ok: robot and roles are consistent; cameras {w}x{h}");
+            Ok(())
+        }
+    }
+}
+
+fn load_world(args: &RobotArgs, size: Option<(usize, usize)>) -> Result<World> {
+    let mut config = match &args.sim_config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            SimConfig::from_toml_str(&text, &p.display().to_string())?
+        }
+        None => SimConfig::default(),
+    };
+    if let Some((w, h)) = size {
+        config.image_width = w;
+        config.image_height = h;
+        config.validate("--size")?;
+    }
+    let world = match (&args.robot, &args.roles) {
+        (Some(urdf), Some(roles)) => World::from_files(urdf, roles, config)?,
+        _ => World::default_robot(config)?,
+    };
+    Ok(world)
+}
+
+fn parse_size(s: &str) -> Result<(usize, usize)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size `{s}`: expected WxH, e.g. 64x64"))?;
+    let w: usize = w.trim().parse().with_context(|| format!("--size `{s}`: width `{w}` is not a whole number"))?;
+    let h: usize = h.trim().parse().with_context(|| format!("--size `{s}`: height `{h}` is not a whole number"))?;
+    Ok((w, h))
+}
+
+fn render(out: &Path, seed: u64, size: Option<&str>, args: &RobotArgs) -> Result<()> {
+    let size = size.map(parse_size).transpose()?;
+    let mut world = load_world(args, size)?;
+    if out.exists() && !out.is_dir() {
+        bail!("--out {}: exists and is not a directory", out.display());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    world.place_random_object(ObjectSet::Seen, &mut rng);
+    // look at the object (from the oracle: this is a picture for people, not for the learner)
+    let o = oracle(&world);
+    let target = o.object_centre().expect("an object was just placed");
+    if let Some(angles) = o.fixation_angles(target) {
+        world.set_head(&angles);
+    }
+    let (mut left, mut right) = (Default::default(), Default::default());
+    world.render_stereo(&mut left, &mut right);
+    left.save_png(&out.join("left.png"))?;
+    right.save_png(&out.join("right.png"))?;
+    let mut overview = within_reach_sim::RgbImage::default();
+    oracle(&world).render_overview(&mut overview);
+    overview.save_png(&out.join("overview.png"))?;
+    let obj = oracle(&world).object().cloned().expect("an object was just placed");
+    println!(
+        "wrote left.png, right.png ({}x{}) and overview.png ({}x{}) to {}; object: {:?} {:?} at ({:.2}, {:.2})",
+        left.width,
+        left.height,
+        overview.width,
+        overview.height,
+        out.display(),
+        obj.kind.colour,
+        obj.kind.shape,
+        obj.position[0],
+        obj.position[1]
+    );
+    Ok(())
+}
+
+fn bench_sim(json: bool, seconds: f64, args: &RobotArgs) -> Result<()> {
+    if !(seconds > 0.0 && seconds <= 600.0) {
+        bail!("--seconds {seconds}: expected a duration in (0, 600]");
+    }
+    let world = load_world(args, None)?;
+    let opts = within_reach_sim::bench::SimBenchOptions { seconds, seed: 1 };
+    let r = within_reach_sim::bench::run(&world, &opts);
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!("arm steps per second (1 thread):        {:>10.0}", r.arm_steps_per_s);
+        println!("  blocked share / touch share:           {:.3} / {:.3}", r.arm_blocked_share, r.arm_touch_share);
+        println!("stereo {}x{} pairs per second, 1 thread: {:>8.0}", r.image_size[0], r.image_size[1], r.stereo_pairs_per_s_1thread);
+        println!("stereo {}x{} pairs per second, 2 threads:{:>8.0}", r.image_size[0], r.image_size[1], r.stereo_pairs_per_s_2threads);
+    }
+    Ok(())
+}

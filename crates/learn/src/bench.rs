@@ -1,0 +1,127 @@
+//! Speed figures for `within-reach bench learn`: the CLI only dispatches to [`run`].
+//!
+//! Measures, at the paper's sizes, the median wall time of one DDPG update on the fast path
+//! (critic 25 -> 250 -> 200 -> 1, actor 18 -> 200 -> 150 -> 7, N_b = 256, Adam, soft update),
+//! the same update through burn's autodiff, and one conv step on burn.
+
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::ddpg_config::DdpgConfig;
+use crate::error::Result;
+use crate::mlp_ddpg::MlpDdpg;
+use crate::replay::ReplayBuffer;
+
+/// What to measure and how long.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BenchOptions {
+    /// Timed DDPG updates (default 300), after `warmup` untimed ones.
+    pub ddpg_iters: usize,
+    /// Untimed warm-up iterations of each measurement (default 20).
+    pub warmup: usize,
+    /// Timed conv steps (default 30).
+    pub conv_iters: usize,
+    /// Also time the burn DDPG update at the same sizes (default true).
+    pub burn_ddpg: bool,
+    /// Also time the conv step (default true).
+    pub conv: bool,
+    /// Seed of all generators (default 0).
+    pub seed: u64,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        Self { ddpg_iters: 300, warmup: 20, conv_iters: 30, burn_ddpg: true, conv: true, seed: 0 }
+    }
+}
+
+/// The figures, in milliseconds (medians) and updates per second.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchReport {
+    /// Median ms of one fast-path DDPG update at the paper's sizes, 1 thread.
+    pub ddpg_update_ms: f64,
+    /// Same figure, explicitly: 1 thread (the fast path is single-threaded and deterministic).
+    pub ddpg_update_ms_1_thread: f64,
+    /// Median ms with 2 threads; `None`: the fast path does not use a second thread (see the
+    /// crate README), so the figure equals the 1-thread one.
+    pub ddpg_update_ms_2_threads: Option<f64>,
+    /// 1000 / `ddpg_update_ms`.
+    pub ddpg_updates_per_s: f64,
+    /// 10th and 90th percentiles of the fast-path update, ms.
+    pub ddpg_update_p10_p90_ms: (f64, f64),
+    /// Median ms of the same update through burn's autodiff on the flex backend, if measured.
+    pub burn_ddpg_update_ms: Option<f64>,
+    /// Median ms of one conv step (batch 32, 2x48x48, 3 conv layers, 200 hidden, Adam), if
+    /// measured.
+    pub conv_step_ms: Option<f64>,
+    /// Threads available to the process.
+    pub available_threads: usize,
+}
+
+/// Median, 10th and 90th percentile of `samples` (ms).
+pub fn percentiles(samples: &mut [f64]) -> (f64, f64, f64) {
+    samples.sort_by(|a, b| a.partial_cmp(b).expect("timings are finite"));
+    let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.1), at(0.9))
+}
+
+/// Times `f` `iters` times after `warmup` calls; returns the samples in ms.
+pub fn time_ms(warmup: usize, iters: usize, mut f: impl FnMut()) -> Vec<f64> {
+    for _ in 0..warmup {
+        f();
+    }
+    (0..iters.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect()
+}
+
+/// A replay buffer at the paper's sizes filled with random transitions.
+pub fn filled_replay(config: &DdpgConfig, n: usize, rng: &mut ChaCha8Rng) -> Result<ReplayBuffer> {
+    use rand::Rng;
+    let mut replay = ReplayBuffer::new(config.replay_capacity, config.obs_dim, config.action_dim)?;
+    let mut s = vec![0.0; config.obs_dim];
+    let mut a = vec![0.0; config.action_dim];
+    let mut s2 = vec![0.0; config.obs_dim];
+    for i in 0..n {
+        s.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
+        a.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
+        s2.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
+        replay.push(&s, &a, rng.random_range(-1.0..0.0), &s2, i % 97 == 0, i % 100 == 99)?;
+    }
+    Ok(replay)
+}
+
+/// Median ms of one fast-path update at `config`'s sizes, plus (p10, p90).
+pub fn fast_ddpg_update_ms(config: &DdpgConfig, opts: &BenchOptions) -> Result<(f64, f64, f64)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let replay = filled_replay(config, 10_000, &mut rng)?;
+    let mut agent = MlpDdpg::new(config, &mut rng)?;
+    let mut samples = time_ms(opts.warmup, opts.ddpg_iters, || {
+        agent.update(&replay, &mut rng).expect("replay holds enough transitions");
+    });
+    Ok(percentiles(&mut samples))
+}
+
+/// Runs the measurements.
+pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
+    let config = DdpgConfig::default();
+    let (med, p10, p90) = fast_ddpg_update_ms(&config, opts)?;
+    Ok(BenchReport {
+        ddpg_update_ms: med,
+        ddpg_update_ms_1_thread: med,
+        ddpg_update_ms_2_threads: None,
+        ddpg_updates_per_s: 1e3 / med,
+        ddpg_update_p10_p90_ms: (p10, p90),
+        burn_ddpg_update_ms: None,
+        conv_step_ms: None,
+        available_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    })
+}

@@ -1,0 +1,168 @@
+//! A small convolutional encoder for stereo images (2 channels, one per camera).
+
+use burn::module::{Module, Param};
+use burn::nn::Linear;
+use burn::nn::conv::{Conv2d, Conv2dConfig};
+use burn::tensor::{Device, Tensor, TensorData, activation};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use super::mlp::{linear_from, soft_linear, soft_param};
+use crate::error::{Result, invalid};
+
+/// Conv encoder: `conv_channels.len()` conv layers (ReLU), flattened, then a linear layer to
+/// `features` (ReLU).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConvEncoderConfig {
+    /// Input channels (2: left and right camera, grey).
+    pub channels: usize,
+    /// Image height in pixels (default 64, the simulator's default camera).
+    pub height: usize,
+    /// Image width in pixels (default 64).
+    pub width: usize,
+    /// Output channels per conv layer (default 16, 32, 32; the paper's fixation CNNs are not
+    /// described, ref. [11]).
+    pub conv_channels: Vec<usize>,
+    /// Kernel size per conv layer (default 5, 3, 3).
+    pub kernels: Vec<usize>,
+    /// Stride per conv layer (default 2, 2, 2: each halves the image, no padding).
+    pub strides: Vec<usize>,
+    /// Width of the feature vector (default 200).
+    pub features: usize,
+}
+
+impl Default for ConvEncoderConfig {
+    fn default() -> Self {
+        Self {
+            channels: 2,
+            height: 64,
+            width: 64,
+            conv_channels: vec![16, 32, 32],
+            kernels: vec![5, 3, 3],
+            strides: vec![2, 2, 2],
+            features: 200,
+        }
+    }
+}
+
+impl ConvEncoderConfig {
+    /// Pixels per observation, `channels * height * width`.
+    pub fn pixels(&self) -> usize {
+        self.channels * self.height * self.width
+    }
+
+    /// Spatial size after each conv layer (valid convolution).
+    pub fn spatial_sizes(&self) -> Vec<(usize, usize)> {
+        let (mut h, mut w) = (self.height, self.width);
+        let mut out = Vec::new();
+        for (&k, &s) in self.kernels.iter().zip(&self.strides) {
+            h = if h >= k { (h - k) / s + 1 } else { 0 };
+            w = if w >= k { (w - k) / s + 1 } else { 0 };
+            out.push((h, w));
+        }
+        out
+    }
+
+    /// Width of the flattened conv output.
+    pub fn flat_size(&self) -> usize {
+        let (h, w) = self.spatial_sizes().last().copied().unwrap_or((self.height, self.width));
+        h * w * self.conv_channels.last().copied().unwrap_or(self.channels)
+    }
+
+    /// Range checks; the error names the field.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        for (name, v) in [("channels", self.channels), ("height", self.height), ("width", self.width), ("features", self.features)] {
+            if v == 0 {
+                return Err(invalid(&format!("{field}.{name}"), "must be positive"));
+            }
+        }
+        let n = self.conv_channels.len();
+        if n == 0 {
+            return Err(invalid(&format!("{field}.conv_channels"), "needs at least one conv layer"));
+        }
+        if self.kernels.len() != n || self.strides.len() != n {
+            return Err(invalid(&format!("{field}.kernels"), "conv_channels, kernels and strides need the same length"));
+        }
+        for i in 0..n {
+            if self.conv_channels[i] == 0 || self.kernels[i] == 0 || self.strides[i] == 0 {
+                return Err(invalid(&format!("{field}.conv_channels[{i}]"), "channels, kernel and stride must be positive"));
+            }
+        }
+        if self.flat_size() == 0 {
+            return Err(invalid(&format!("{field}.kernels"), "the image is too small for these kernels and strides"));
+        }
+        Ok(())
+    }
+}
+
+/// The encoder module: conv layers (ReLU), flatten, linear (ReLU).
+#[derive(Module, Debug)]
+pub struct ConvEncoder {
+    /// Conv layers, valid padding.
+    pub convs: Vec<Conv2d>,
+    /// Flattened conv output -> features.
+    pub fc: Linear,
+    /// `[channels, height, width]` of the input.
+    #[module(skip)]
+    pub input_shape: [usize; 3],
+}
+
+fn uniform(n: usize, bound: f32, rng: &mut impl Rng) -> Vec<f32> {
+    (0..n).map(|_| rng.random_range(-bound..=bound)).collect()
+}
+
+impl ConvEncoder {
+    /// Weights and biases `U(-1/sqrt(fan_in), 1/sqrt(fan_in))`, drawn from `rng` layer by layer.
+    pub fn init(config: &ConvEncoderConfig, rng: &mut impl Rng, device: &Device) -> Result<Self> {
+        config.validate("encoder")?;
+        let mut convs = Vec::new();
+        let mut c_in = config.channels;
+        for i in 0..config.conv_channels.len() {
+            let (c_out, k, s) = (config.conv_channels[i], config.kernels[i], config.strides[i]);
+            let mut conv = Conv2dConfig::new([c_in, c_out], [k, k]).with_stride([s, s]).init(device);
+            let bound = 1.0 / ((c_in * k * k) as f32).sqrt();
+            let w = uniform(c_out * c_in * k * k, bound, rng);
+            let b = uniform(c_out, bound, rng);
+            conv.weight = Param::from_tensor(Tensor::<4>::from_data(TensorData::new(w, [c_out, c_in, k, k]), device));
+            conv.bias = Some(Param::from_tensor(Tensor::<1>::from_data(TensorData::new(b, [c_out]), device)));
+            convs.push(conv);
+            c_in = c_out;
+        }
+        let flat = config.flat_size();
+        let bound = 1.0 / (flat as f32).sqrt();
+        let w = uniform(flat * config.features, bound, rng);
+        let b = uniform(config.features, bound, rng);
+        let fc = linear_from(&w, &b, flat, config.features, device);
+        Ok(Self { convs, fc, input_shape: [config.channels, config.height, config.width] })
+    }
+
+    /// `images: [batch, channels, height, width]` -> `[batch, features]`.
+    pub fn forward(&self, images: Tensor<4>) -> Tensor<2> {
+        let batch = images.dims()[0];
+        let mut x = images;
+        for conv in &self.convs {
+            x = activation::relu(conv.forward(x)); // [batch, c_out, h', w']
+        }
+        let x: Tensor<2> = x.reshape([batch as i64, -1]); // [batch, flat]
+        activation::relu(self.fc.forward(x)) // [batch, features]
+    }
+
+    /// Soft update (returns the new target).
+    pub fn soft_update(self, online: &Self, tau: f32) -> Self {
+        let convs = self
+            .convs
+            .into_iter()
+            .zip(&online.convs)
+            .map(|(mut t, o)| {
+                t.weight = soft_param(t.weight, &o.weight, tau);
+                t.bias = match (t.bias, &o.bias) {
+                    (Some(tb), Some(ob)) => Some(soft_param(tb, ob, tau)),
+                    (tb, _) => tb,
+                };
+                t
+            })
+            .collect();
+        Self { convs, fc: soft_linear(self.fc, &online.fc, tau), input_shape: self.input_shape }
+    }
+}

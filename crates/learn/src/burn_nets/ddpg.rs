@@ -1,0 +1,274 @@
+//! DDPG on burn's autodiff: actor `encoder -> MLP head`, critic `encoder features ++ action ->
+//! MLP`, Adam from burn-optim, the same algorithm as [`crate::MlpDdpg`] (see its docs for the
+//! steps). Used by the fixation stages (image observations) and, without an encoder, as the
+//! reference the fast path's gradients are checked against.
+
+use burn::module::Module;
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::Rng;
+
+use super::conv::ConvEncoder;
+use super::mlp::{BurnMlp, soft_update_mlp, values};
+use super::DeviceKind;
+use crate::ddpg_config::DdpgConfig;
+use crate::error::{Result, check_len};
+use crate::inverting::invert_gradients;
+use crate::mlp_ddpg::{DdpgGradients, UpdateStats};
+use crate::replay::{Batch, ReplayBuffer};
+
+/// Splits a flat observation `[batch, obs_dim]` into the encoder's image and the vector part
+/// and returns the MLP input `[batch, features + vector]`.
+fn features(encoder: &Option<ConvEncoder>, obs: Tensor<2>) -> Tensor<2> {
+    match encoder {
+        None => obs,
+        Some(enc) => {
+            let [batch, obs_dim] = obs.dims();
+            let [c, h, w] = enc.input_shape;
+            let pixels = c * h * w;
+            let img: Tensor<4> = obs.clone().narrow(1, 0, pixels).reshape([batch, c, h, w]); // [batch, c, h, w]
+            let f = enc.forward(img); // [batch, features]
+            if obs_dim > pixels {
+                Tensor::cat(vec![f, obs.narrow(1, pixels, obs_dim - pixels)], 1) // [batch, features + vector]
+            } else {
+                f
+            }
+        }
+    }
+}
+
+/// pi_theta: optional image encoder, then an MLP with a linear output.
+#[derive(Module, Debug)]
+pub struct BurnActor {
+    /// Image encoder (fixation stages); `None` for vector observations.
+    pub encoder: Option<ConvEncoder>,
+    /// MLP head.
+    pub head: BurnMlp,
+}
+
+impl BurnActor {
+    /// `obs: [batch, obs_dim]` -> `[batch, action_dim]`.
+    pub fn forward(&self, obs: Tensor<2>) -> Tensor<2> {
+        self.head.forward(features(&self.encoder, obs))
+    }
+}
+
+/// Q_phi: optional image encoder; its features ++ the action go through an MLP to one value.
+#[derive(Module, Debug)]
+pub struct BurnCritic {
+    /// Image encoder; `None` for vector observations.
+    pub encoder: Option<ConvEncoder>,
+    /// MLP head, input `features ++ action`.
+    pub head: BurnMlp,
+}
+
+impl BurnCritic {
+    /// `obs: [batch, obs_dim]`, `a: [batch, action_dim]` -> `[batch, 1]`.
+    pub fn forward(&self, obs: Tensor<2>, a: Tensor<2>) -> Tensor<2> {
+        let x = Tensor::cat(vec![features(&self.encoder, obs), a], 1); // [batch, features + act]
+        self.head.forward(x)
+    }
+}
+
+fn soft_update_encoder(t: Option<ConvEncoder>, o: &Option<ConvEncoder>, tau: f32) -> Option<ConvEncoder> {
+    match (t, o) {
+        (Some(t), Some(o)) => Some(t.soft_update(o, tau)),
+        (t, _) => t,
+    }
+}
+
+/// DDPG on burn (see the module docs).
+pub struct BurnDdpg {
+    config: DdpgConfig,
+    device: Device,
+    /// pi_theta.
+    pub actor: BurnActor,
+    /// Q_phi.
+    pub critic: BurnCritic,
+    /// pi_theta'.
+    pub actor_target: BurnActor,
+    /// Q_phi'.
+    pub critic_target: BurnCritic,
+    actor_optim: ModuleOptimizer,
+    critic_optim: ModuleOptimizer,
+    batch: Batch,
+    updates: u64,
+}
+
+fn adam(c: &crate::fast::AdamConfig) -> ModuleOptimizer {
+    burn::optim::AdamConfig::new()
+        .with_beta_1(c.beta1)
+        .with_beta_2(c.beta2)
+        .with_epsilon(c.eps)
+        .init()
+}
+
+impl BurnDdpg {
+    /// Draws the weights from `rng`: actor (encoder, then head), then critic (encoder, then head).
+    /// Without an encoder the draws equal [`crate::MlpDdpg::new`]'s, so both start identical.
+    pub fn new(config: &DdpgConfig, device: DeviceKind, rng: &mut impl Rng) -> Result<Self> {
+        config.validate()?;
+        let device = device.autodiff_device();
+        let enc = |rng: &mut dyn rand::RngCore| -> Result<Option<ConvEncoder>> {
+            config.encoder.as_ref().map(|e| ConvEncoder::init(e, &mut RngRef(rng), &device)).transpose()
+        };
+        let actor_enc = enc(rng)?;
+        let actor = BurnActor { encoder: actor_enc, head: BurnMlp::init(&config.actor_mlp(), rng, &device)? };
+        let critic_enc = enc(rng)?;
+        let critic = BurnCritic { encoder: critic_enc, head: BurnMlp::init(&config.critic_mlp(), rng, &device)? };
+        Ok(Self::from_modules(config, device, actor, critic))
+    }
+
+    /// Builds the agent around given modules (targets are copies, fresh Adam).
+    pub fn from_modules(config: &DdpgConfig, device: Device, actor: BurnActor, critic: BurnCritic) -> Self {
+        Self {
+            actor_target: actor.clone().no_grad(),
+            critic_target: critic.clone().no_grad(),
+            actor,
+            critic,
+            actor_optim: adam(&config.actor_adam),
+            critic_optim: adam(&config.critic_adam),
+            batch: Batch::new(config.batch_size, config.obs_dim, config.action_dim),
+            config: config.clone(),
+            device,
+            updates: 0,
+        }
+    }
+
+    /// The config.
+    pub fn config(&self) -> &DdpgConfig {
+        &self.config
+    }
+
+    /// The autodiff device.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    fn tensor(&self, v: &[f32], rows: usize, cols: usize) -> Tensor<2> {
+        Tensor::from_data(TensorData::new(v.to_vec(), [rows, cols]), &self.device)
+    }
+
+    /// The deterministic action `pi(s)` for one observation.
+    pub fn act(&self, obs: &[f32], out: &mut [f32]) -> Result<()> {
+        check_len("act: observation", self.config.obs_dim, obs.len())?;
+        check_len("act: action", self.config.action_dim, out.len())?;
+        let a = self.actor.forward(self.tensor(obs, 1, self.config.obs_dim)).detach();
+        out.copy_from_slice(&values(&a));
+        Ok(())
+    }
+
+    /// Critic loss and its autodiff gradients, eq. (2)-(3).
+    fn critic_loss(&self, batch: &Batch) -> (Tensor<1>, burn::tensor::Gradients) {
+        let (b, o, n) = (batch.size, self.config.obs_dim, self.config.action_dim);
+        let s = self.tensor(&batch.s, b, o); // [N_b, obs]
+        let a = self.tensor(&batch.a, b, n); // [N_b, act]
+        let s2 = self.tensor(&batch.s2, b, o); // [N_b, obs]
+        let r = self.tensor(&batch.r, b, 1); // [N_b, 1]
+        let bootstrap = self.tensor(&batch.bootstrap, b, 1); // [N_b, 1]
+        // --- TD(0) targets from the target nets; time-outs bootstrap, success does not ---
+        let a2 = self.actor_target.forward(s2.clone()).detach(); // [N_b, act]
+        let q2 = self.critic_target.forward(s2, a2).detach(); // [N_b, 1]
+        let y = (r + bootstrap * q2.mul_scalar(self.config.gamma)).detach(); // [N_b, 1]
+        let q = self.critic.forward(s, a); // [N_b, 1]
+        let loss = (q - y).powi_scalar(2).mean(); // [1]
+        let grads = loss.backward();
+        (loss.detach(), grads)
+    }
+
+    /// The actor's gradients: dQ/da through the critic (not updated), inverting gradients, then
+    /// backpropagation of `-(a * g_inv).sum()` into the actor, eq. (4). Returns mean Q too.
+    fn actor_loss(&self, batch: &Batch) -> (f32, burn::tensor::Gradients) {
+        let (b, o) = (batch.size, self.config.obs_dim);
+        let s = self.tensor(&batch.s, b, o); // [N_b, obs]
+        let a = self.actor.forward(s.clone()); // [N_b, act], tracked
+        let a_leaf = a.clone().detach().require_grad(); // cut: the critic's graph ends here
+        let q_mean = self.critic.forward(s, a_leaf.clone()).mean(); // [1]
+        let mean_q = values(&q_mean.clone().detach())[0];
+        let critic_grads = q_mean.backward();
+        let dq_da = a_leaf.grad(&critic_grads).expect("the action leaf requires a gradient"); // [N_b, act]
+        let a_vals = values(&a.clone().detach());
+        let mut g = values(&dq_da);
+        // --- inverting gradients bound each action component ---
+        invert_gradients(&mut g, &a_vals, &self.config.action_bounds);
+        let g = self.tensor(&g, b, self.config.action_dim); // constant
+        // d(-(a * g).sum())/da = -g: ascent on Q with the inverted gradient.
+        let loss = (a * g).sum().neg();
+        (mean_q, loss.backward())
+    }
+
+    /// One update on a batch sampled from `replay` with `rng`.
+    pub fn update(&mut self, replay: &ReplayBuffer, rng: &mut impl Rng) -> Result<UpdateStats> {
+        let mut batch = std::mem::replace(&mut self.batch, Batch::new(0, 0, 0));
+        let res = replay.sample_into(rng, &mut batch).map(|_| self.update_with_batch(&batch));
+        self.batch = batch;
+        res
+    }
+
+    /// One update on a given batch.
+    pub fn update_with_batch(&mut self, batch: &Batch) -> UpdateStats {
+        let (loss, grads) = self.critic_loss(batch);
+        let grads = GradientsParams::from_grads(grads, &self.critic);
+        let critic = self.critic.clone();
+        self.critic = self.critic_optim.step(self.config.critic_adam.lr as f64, critic, grads);
+        let (mean_q, grads) = self.actor_loss(batch);
+        let grads = GradientsParams::from_grads(grads, &self.actor);
+        let actor = self.actor.clone();
+        self.actor = self.actor_optim.step(self.config.actor_adam.lr as f64, actor, grads);
+        // --- soft target updates ---
+        let tau = self.config.tau;
+        let BurnCritic { encoder, head } = std::mem::replace(&mut self.critic_target, self.critic.clone());
+        self.critic_target = BurnCritic {
+            encoder: soft_update_encoder(encoder, &self.critic.encoder, tau),
+            head: soft_update_mlp(head, &self.critic.head, tau),
+        };
+        let BurnActor { encoder, head } = std::mem::replace(&mut self.actor_target, self.actor.clone());
+        self.actor_target = BurnActor {
+            encoder: soft_update_encoder(encoder, &self.actor.encoder, tau),
+            head: soft_update_mlp(head, &self.actor.head, tau),
+        };
+        self.updates += 1;
+        UpdateStats { critic_loss: values(&loss)[0], mean_q }
+    }
+
+    /// Gradients of the MLP heads at the current parameters, in the fast path's flat layout
+    /// (for the gradient checks; encoder gradients are not included).
+    pub fn head_gradients(&self, batch: &Batch) -> DdpgGradients {
+        let (loss, grads) = self.critic_loss(batch);
+        let critic = flat_grads(&self.critic.head, &grads);
+        let (_, grads) = self.actor_loss(batch);
+        let actor = flat_grads(&self.actor.head, &grads);
+        DdpgGradients { critic, actor, critic_loss: values(&loss)[0] }
+    }
+}
+
+fn flat_grads(mlp: &BurnMlp, grads: &burn::tensor::Gradients) -> Vec<f32> {
+    let mut out = Vec::new();
+    for layer in &mlp.layers {
+        let w = layer.weight.val().grad(grads).expect("weight has a gradient");
+        out.extend(values(&w));
+        let b = layer.bias.as_ref().expect("layers have biases").val().grad(grads).expect("bias has a gradient");
+        out.extend(values(&b));
+    }
+    out
+}
+
+/// Lets a `&mut dyn RngCore` be passed where `impl Rng` is expected.
+struct RngRef<'a>(&'a mut dyn rand::RngCore);
+
+impl rand::RngCore for RngRef<'_> {
+    fn next_u32(&mut self) -> u32 {
+        self.0.next_u32()
+    }
+    fn next_u64(&mut self) -> u64 {
+        self.0.next_u64()
+    }
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        self.0.fill_bytes(dst)
+    }
+}

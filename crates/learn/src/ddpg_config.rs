@@ -1,0 +1,157 @@
+//! The one DDPG configuration, for both the fast MLP path and the burn conv path.
+
+use serde::{Deserialize, Serialize};
+
+use crate::activation::Activation;
+use crate::burn_nets::ConvEncoderConfig;
+use crate::error::{Result, invalid};
+use crate::fast::{AdamConfig, MlpConfig};
+use crate::inverting::ActionBounds;
+
+/// DDPG (Section II.A), with inverting gradients (Section II.C). Defaults are the stage-3
+/// networks and Table I; where the paper gives no value the field says what was chosen and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DdpgConfig {
+    /// Observation width: stage 3 uses 3 camera + 7 arm angles + 8 touch bits = 18. With an
+    /// `encoder`, the observation is the image's `channels * height * width` pixels (row-major
+    /// `[c, h, w]`) followed by `obs_dim - c*h*w` vector values.
+    pub obs_dim: usize,
+    /// Action width: stage 3's `delta q_robot`, 7.
+    pub action_dim: usize,
+    /// Actor hidden widths (Section II.C: 200, 150).
+    pub actor_hidden: Vec<usize>,
+    /// Critic hidden widths (Section II.C: 250, 200); the action enters at the first layer.
+    pub critic_hidden: Vec<usize>,
+    /// Hidden activation of both networks (default ReLU; not given in the paper).
+    pub hidden_activation: Activation,
+    /// Half-width of the uniform init of both output layers (default 3e-3, Lillicrap et al.
+    /// 2016; not given in the paper).
+    pub final_layer_bound: f32,
+    /// gamma, discount (Table I: 0.99).
+    pub gamma: f32,
+    /// tau, soft target update rate (default 0.001, Lillicrap et al. 2016: with one update per
+    /// environment step and millions of updates, slow targets are the stable choice; not given
+    /// in the paper).
+    pub tau: f32,
+    /// N_b, replay batch size (Table I: 256).
+    pub batch_size: usize,
+    /// N_trans, replay capacity (Table I: 60 000).
+    pub replay_capacity: usize,
+    /// Actor's Adam (default lr 1e-4, Lillicrap et al. 2016; not given in the paper).
+    pub actor_adam: AdamConfig,
+    /// Critic's Adam (default lr 1e-3, Lillicrap et al. 2016; not given in the paper).
+    pub critic_adam: AdamConfig,
+    /// Per-component action bounds for inverting gradients (default [-1, 1] for each of 7
+    /// components; the paper gives none, the stage sets them from its step size).
+    pub action_bounds: ActionBounds,
+    /// Image encoder for the fixation stages; `None` (default) selects the fast MLP path.
+    pub encoder: Option<ConvEncoderConfig>,
+}
+
+impl Default for DdpgConfig {
+    fn default() -> Self {
+        Self {
+            obs_dim: 18,
+            action_dim: 7,
+            actor_hidden: vec![200, 150],
+            critic_hidden: vec![250, 200],
+            hidden_activation: Activation::Relu,
+            final_layer_bound: 3e-3,
+            gamma: 0.99,
+            tau: 0.001,
+            batch_size: 256,
+            replay_capacity: 60_000,
+            actor_adam: AdamConfig::with_lr(1e-4),
+            critic_adam: AdamConfig::with_lr(1e-3),
+            action_bounds: ActionBounds::uniform(7, -1.0, 1.0),
+            encoder: None,
+        }
+    }
+}
+
+impl DdpgConfig {
+    /// Width of the vector part of the observation (all of it without an encoder).
+    pub fn vector_dim(&self) -> usize {
+        self.obs_dim - self.encoder.as_ref().map_or(0, |e| e.pixels())
+    }
+
+    /// Input width of the actor's and critic's MLPs: the observation, or the encoder's features
+    /// plus the vector part.
+    pub fn feature_dim(&self) -> usize {
+        match &self.encoder {
+            None => self.obs_dim,
+            Some(e) => e.features + self.vector_dim(),
+        }
+    }
+
+    /// The actor's MLP: features -> hidden -> action, linear output.
+    pub fn actor_mlp(&self) -> MlpConfig {
+        let mut sizes = vec![self.feature_dim()];
+        sizes.extend(&self.actor_hidden);
+        sizes.push(self.action_dim);
+        MlpConfig {
+            sizes,
+            hidden: self.hidden_activation,
+            output: Activation::Identity,
+            final_layer_bound: Some(self.final_layer_bound),
+        }
+    }
+
+    /// The critic's MLP: features ++ action -> hidden -> 1, linear output.
+    pub fn critic_mlp(&self) -> MlpConfig {
+        let mut sizes = vec![self.feature_dim() + self.action_dim];
+        sizes.extend(&self.critic_hidden);
+        sizes.push(1);
+        MlpConfig {
+            sizes,
+            hidden: self.hidden_activation,
+            output: Activation::Identity,
+            final_layer_bound: Some(self.final_layer_bound),
+        }
+    }
+
+    /// Range checks; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.obs_dim == 0 {
+            return Err(invalid("ddpg.obs_dim", "must be positive"));
+        }
+        if self.action_dim == 0 {
+            return Err(invalid("ddpg.action_dim", "must be positive"));
+        }
+        if let Some(i) = self.actor_hidden.iter().position(|&h| h == 0) {
+            return Err(invalid(&format!("ddpg.actor_hidden[{i}]"), "must be positive"));
+        }
+        if let Some(i) = self.critic_hidden.iter().position(|&h| h == 0) {
+            return Err(invalid(&format!("ddpg.critic_hidden[{i}]"), "must be positive"));
+        }
+        if !(self.final_layer_bound > 0.0 && self.final_layer_bound.is_finite()) {
+            return Err(invalid("ddpg.final_layer_bound", "must be positive and finite"));
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(invalid("ddpg.gamma", format!("must be in [0, 1], got {}", self.gamma)));
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return Err(invalid("ddpg.tau", format!("must be in (0, 1], got {}", self.tau)));
+        }
+        if self.batch_size == 0 {
+            return Err(invalid("ddpg.batch_size", "must be positive"));
+        }
+        if self.replay_capacity == 0 {
+            return Err(invalid("ddpg.replay_capacity", "must be positive"));
+        }
+        self.actor_adam.validate("ddpg.actor_adam")?;
+        self.critic_adam.validate("ddpg.critic_adam")?;
+        self.action_bounds.validate("ddpg.action_bounds", self.action_dim)?;
+        if let Some(e) = &self.encoder {
+            e.validate("ddpg.encoder")?;
+            if e.pixels() > self.obs_dim {
+                return Err(invalid(
+                    "ddpg.obs_dim",
+                    format!("smaller than the encoder's image ({} values)", e.pixels()),
+                ));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,90 @@
+//! Adam (Kingma & Ba 2015) on a flat parameter vector.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, invalid};
+
+/// Adam's hyper-parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdamConfig {
+    /// Learning rate (default 1e-3; the paper gives none).
+    pub lr: f32,
+    /// beta_1, first-moment decay (default 0.9, Kingma & Ba).
+    pub beta1: f32,
+    /// beta_2, second-moment decay (default 0.999, Kingma & Ba).
+    pub beta2: f32,
+    /// epsilon added to sqrt(v_hat) (default 1e-8, Kingma & Ba).
+    pub eps: f32,
+}
+
+impl Default for AdamConfig {
+    fn default() -> Self {
+        Self { lr: 1e-3, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+    }
+}
+
+impl AdamConfig {
+    /// Same defaults with the given learning rate.
+    pub fn with_lr(lr: f32) -> Self {
+        Self { lr, ..Self::default() }
+    }
+
+    /// Range checks; `field` prefixes the names in errors.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        if !(self.lr > 0.0 && self.lr.is_finite()) {
+            return Err(invalid(&format!("{field}.lr"), format!("must be positive, got {}", self.lr)));
+        }
+        for (name, b) in [("beta1", self.beta1), ("beta2", self.beta2)] {
+            if !(0.0..1.0).contains(&b) {
+                return Err(invalid(&format!("{field}.{name}"), format!("must be in [0, 1), got {b}")));
+            }
+        }
+        if !(self.eps > 0.0) {
+            return Err(invalid(&format!("{field}.eps"), format!("must be positive, got {}", self.eps)));
+        }
+        Ok(())
+    }
+}
+
+/// Adam's state: the moments and the step counter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adam {
+    /// Hyper-parameters.
+    pub config: AdamConfig,
+    /// First moment, one per parameter.
+    pub m: Vec<f32>,
+    /// Second moment, one per parameter.
+    pub v: Vec<f32>,
+    /// Steps taken so far.
+    pub t: u64,
+}
+
+impl Adam {
+    /// Zero moments for `n` parameters.
+    pub fn new(config: AdamConfig, n: usize) -> Self {
+        Self { config, m: vec![0.0; n], v: vec![0.0; n], t: 0 }
+    }
+
+    /// One step: `theta <- theta - lr * m_hat / (sqrt(v_hat) + eps)`.
+    pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
+        assert_eq!(params.len(), self.m.len(), "adam: parameter count changed");
+        assert_eq!(grads.len(), self.m.len(), "adam: gradient count differs");
+        self.t += 1;
+        let AdamConfig { lr, beta1, beta2, eps } = self.config;
+        // Bias corrections in f64: beta^t underflows gracefully and keeps its precision.
+        let t = self.t as f64;
+        let c1 = 1.0 - (beta1 as f64).powf(t);
+        let c2 = 1.0 - (beta2 as f64).powf(t);
+        // Fold the corrections into the step size and the epsilon:
+        // lr * m/c1 / (sqrt(v/c2) + eps) = (lr * sqrt(c2)/c1) * m / (sqrt(v) + eps * sqrt(c2)).
+        let step = (lr as f64 * c2.sqrt() / c1) as f32;
+        let eps_hat = (eps as f64 * c2.sqrt()) as f32;
+        let (ob1, ob2) = (1.0 - beta1, 1.0 - beta2);
+        for ((p, &g), (m, v)) in params.iter_mut().zip(grads).zip(self.m.iter_mut().zip(self.v.iter_mut())) {
+            *m = beta1 * *m + ob1 * g;
+            *v = beta2 * *v + ob2 * g * g;
+            *p -= step * *m / (v.sqrt() + eps_hat);
+        }
+    }
+}

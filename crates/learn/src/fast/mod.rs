@@ -1,0 +1,8 @@
+//! The specialised fully-connected path: MLP forward/backward and Adam on a GEMM crate.
+
+pub mod adam;
+pub(crate) mod gemm;
+pub mod mlp;
+
+pub use adam::{Adam, AdamConfig};
+pub use mlp::{FastMlp, LayerShape, MlpConfig, MlpWorkspace, soft_update};

@@ -1,0 +1,33 @@
+//! Learning core of *Within Reach?*: everything the three stages train with. It sees only
+//! vectors and tensors, never the simulator.
+//!
+//! See the crate README for the API, the choices (tau, learning rates, init) and where the time
+//! of an update goes.
+
+#![warn(missing_docs)]
+
+pub mod activation;
+pub mod bench;
+pub mod burn_nets;
+pub mod checkpoint;
+pub mod ddpg;
+pub mod ddpg_config;
+pub mod error;
+pub mod fast;
+pub mod inverting;
+pub mod mlp_ddpg;
+pub mod noise;
+pub mod replay;
+pub mod supervised;
+
+pub use activation::Activation;
+pub use ddpg::Ddpg;
+pub use burn_nets::DeviceKind;
+pub use ddpg_config::DdpgConfig;
+pub use error::{LearnError, Result};
+pub use fast::{Adam, AdamConfig, FastMlp, MlpConfig, soft_update};
+pub use inverting::{ActionBounds, invert_gradient, invert_gradients};
+pub use mlp_ddpg::{DdpgGradients, MlpDdpg, UpdateStats};
+pub use noise::{NoiseConfig, PaperNoise};
+pub use replay::{Batch, ReplayBuffer};
+pub use supervised::{BinaryClassifier, ClassifierConfig, Regressor, RegressorConfig};

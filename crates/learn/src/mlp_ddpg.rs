@@ -1,0 +1,342 @@
+//! DDPG with MLP actor and critic on the fast path (stage 3, and any vector-observation task).
+//!
+//! One update, Section II.A of the paper (Lillicrap et al. 2016):
+//! 1. sample N_b transitions uniformly;
+//! 2. TD(0) targets from the target nets, eq. (2)-(3): `y = r + gamma * bootstrap * Q'(s', pi'(s'))`
+//!    (`bootstrap = 0` only at a terminal state; time-outs bootstrap);
+//! 3. critic step on `mean (Q(s, a) - y)^2`;
+//! 4. actor step along the deterministic policy gradient, eq. (4): `dQ/da` at `a = pi(s)` through
+//!    the (just updated) critic, bounded by inverting gradients, without touching the critic;
+//! 5. soft update of both targets with tau.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::{SafeFile, TensorOut, save_safetensors};
+use crate::ddpg_config::DdpgConfig;
+use crate::error::{LearnError, Result, check_len, invalid};
+use crate::fast::{Adam, FastMlp, MlpWorkspace, soft_update};
+use crate::inverting::invert_gradients;
+use crate::replay::{Batch, ReplayBuffer};
+
+/// Scalars from one update.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct UpdateStats {
+    /// Critic loss `mean (Q(s, a) - y)^2` before the step.
+    pub critic_loss: f32,
+    /// Mean of `Q(s, pi(s))` in the actor step.
+    pub mean_q: f32,
+}
+
+/// Gradients of one batch at the current parameters (for checks against burn's autodiff).
+#[derive(Debug, Clone)]
+pub struct DdpgGradients {
+    /// d(critic loss)/d(critic params), flat layout of [`FastMlp`].
+    pub critic: Vec<f32>,
+    /// d(actor loss)/d(actor params), the actor loss being `-mean Q(s, pi(s))` with dQ/da
+    /// replaced by its inverted-gradient version.
+    pub actor: Vec<f32>,
+    /// Critic loss.
+    pub critic_loss: f32,
+}
+
+struct Workspace {
+    batch: Batch,
+    actor: MlpWorkspace,
+    critic: MlpWorkspace,
+    act1: MlpWorkspace,
+    /// `[s | a]`, `[N_b, obs + act]`.
+    critic_in: Vec<f32>,
+    /// `[N_b]`.
+    y: Vec<f32>,
+    /// `[N_b]`.
+    d_q: Vec<f32>,
+    /// dQ/d(critic input), `[N_b, obs + act]`.
+    d_critic_in: Vec<f32>,
+    /// `[N_b, act]`.
+    a_pi: Vec<f32>,
+    /// `[N_b, act]`.
+    d_a: Vec<f32>,
+    critic_grads: Vec<f32>,
+    actor_grads: Vec<f32>,
+}
+
+/// DDPG with fully-connected actor and critic, target nets and Adam on the fast path.
+pub struct MlpDdpg {
+    config: DdpgConfig,
+    /// pi_theta.
+    pub actor: FastMlp,
+    /// pi_theta', the target actor.
+    pub actor_target: FastMlp,
+    /// Q_phi.
+    pub critic: FastMlp,
+    /// Q_phi', the target critic.
+    pub critic_target: FastMlp,
+    /// Adam state of the actor.
+    pub actor_adam: Adam,
+    /// Adam state of the critic.
+    pub critic_adam: Adam,
+    updates: u64,
+    ws: Workspace,
+}
+
+/// Writes `[x | a]` row by row into `out`.
+fn concat_rows(x: &[f32], xd: usize, a: &[f32], ad: usize, out: &mut [f32]) {
+    for ((o, xr), ar) in out.chunks_exact_mut(xd + ad).zip(x.chunks_exact(xd)).zip(a.chunks_exact(ad)) {
+        o[..xd].copy_from_slice(xr);
+        o[xd..].copy_from_slice(ar);
+    }
+}
+
+impl MlpDdpg {
+    /// Initialises the networks from `rng` (actor, then critic); targets start as copies.
+    pub fn new(config: &DdpgConfig, rng: &mut impl Rng) -> Result<Self> {
+        config.validate()?;
+        if config.encoder.is_some() {
+            return Err(invalid("ddpg.encoder", "the fast MLP path takes vector observations only"));
+        }
+        let actor = FastMlp::new(&config.actor_mlp(), rng)?;
+        let critic = FastMlp::new(&config.critic_mlp(), rng)?;
+        Self::from_networks(config, actor, critic)
+    }
+
+    /// Builds the agent around given networks (targets are copies, Adam starts fresh).
+    pub fn from_networks(config: &DdpgConfig, actor: FastMlp, critic: FastMlp) -> Result<Self> {
+        config.validate()?;
+        if actor.config().sizes != config.actor_mlp().sizes {
+            return Err(invalid("ddpg.actor_hidden", "actor network does not match the config"));
+        }
+        if critic.config().sizes != config.critic_mlp().sizes {
+            return Err(invalid("ddpg.critic_hidden", "critic network does not match the config"));
+        }
+        let (b, o, n) = (config.batch_size, config.obs_dim, config.action_dim);
+        let ws = Workspace {
+            batch: Batch::new(b, o, n),
+            actor: actor.workspace(b),
+            critic: critic.workspace(b),
+            act1: actor.workspace(1),
+            critic_in: vec![0.0; b * (o + n)],
+            y: vec![0.0; b],
+            d_q: vec![0.0; b],
+            d_critic_in: vec![0.0; b * (o + n)],
+            a_pi: vec![0.0; b * n],
+            d_a: vec![0.0; b * n],
+            critic_grads: vec![0.0; critic.params.len()],
+            actor_grads: vec![0.0; actor.params.len()],
+        };
+        Ok(Self {
+            actor_adam: Adam::new(config.actor_adam, actor.params.len()),
+            critic_adam: Adam::new(config.critic_adam, critic.params.len()),
+            actor_target: actor.clone(),
+            critic_target: critic.clone(),
+            actor,
+            critic,
+            config: config.clone(),
+            updates: 0,
+            ws,
+        })
+    }
+
+    /// The config.
+    pub fn config(&self) -> &DdpgConfig {
+        &self.config
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// The deterministic action `pi(s)` for one observation (no noise, not clamped: the caller
+    /// adds the exploration noise and applies its bounds).
+    pub fn act(&mut self, obs: &[f32], out: &mut [f32]) -> Result<()> {
+        check_len("act: observation", self.config.obs_dim, obs.len())?;
+        check_len("act: action", self.config.action_dim, out.len())?;
+        out.copy_from_slice(self.actor.forward(obs, 1, &mut self.ws.act1));
+        Ok(())
+    }
+
+    /// Q(s, a) of the online critic for one pair.
+    pub fn q_value(&self, obs: &[f32], action: &[f32]) -> Result<f32> {
+        check_len("q_value: observation", self.config.obs_dim, obs.len())?;
+        check_len("q_value: action", self.config.action_dim, action.len())?;
+        let mut ws = self.critic.workspace(1);
+        let x: Vec<f32> = obs.iter().chain(action).copied().collect();
+        Ok(self.critic.forward(&x, 1, &mut ws)[0])
+    }
+
+    /// Step 2-3: TD targets and the critic's gradient on the workspace batch. Returns the loss.
+    fn critic_gradients(&mut self) -> f32 {
+        let (b, o, n) = (self.config.batch_size, self.config.obs_dim, self.config.action_dim);
+        let ws = &mut self.ws;
+        // --- TD(0) targets from the target nets, eq. (2)-(3) ---
+        let a2 = self.actor_target.forward(&ws.batch.s2, b, &mut ws.actor); // [N_b, act]
+        concat_rows(&ws.batch.s2, o, a2, n, &mut ws.critic_in); // [N_b, obs + act]
+        let q2 = self.critic_target.forward(&ws.critic_in, b, &mut ws.critic); // [N_b, 1]
+        let gamma = self.config.gamma;
+        for k in 0..b {
+            // Time-outs keep bootstrap = 1: only success is terminal.
+            ws.y[k] = ws.batch.r[k] + gamma * ws.batch.bootstrap[k] * q2[k];
+        }
+        // --- critic loss mean (Q(s, a) - y)^2 and its gradient ---
+        concat_rows(&ws.batch.s, o, &ws.batch.a, n, &mut ws.critic_in);
+        let q = self.critic.forward(&ws.critic_in, b, &mut ws.critic); // [N_b, 1]
+        let mut loss = 0.0f64;
+        for k in 0..b {
+            let e = q[k] - ws.y[k];
+            loss += (e * e) as f64;
+            ws.d_q[k] = 2.0 * e / b as f32;
+        }
+        self.critic.backward(&ws.critic_in, b, &mut ws.critic, &ws.d_q, Some(&mut ws.critic_grads), None);
+        (loss / b as f64) as f32
+    }
+
+    /// Step 4: the actor's gradient through the critic, eq. (4), with inverting gradients.
+    /// Returns mean Q(s, pi(s)). The critic's parameter gradients are not computed.
+    fn actor_gradients(&mut self) -> f32 {
+        let (b, o, n) = (self.config.batch_size, self.config.obs_dim, self.config.action_dim);
+        let ws = &mut self.ws;
+        let a_pi = self.actor.forward(&ws.batch.s, b, &mut ws.actor); // [N_b, act]
+        ws.a_pi.copy_from_slice(a_pi);
+        concat_rows(&ws.batch.s, o, &ws.a_pi, n, &mut ws.critic_in);
+        let q = self.critic.forward(&ws.critic_in, b, &mut ws.critic); // [N_b, 1]
+        let mean_q = q.iter().map(|&v| v as f64).sum::<f64>() / b as f64;
+        // d(mean Q)/dQ = 1/N_b; dQ/d[s | a] through the critic, no critic parameter gradients.
+        ws.d_q.fill(1.0 / b as f32);
+        self.critic.backward(&ws.critic_in, b, &mut ws.critic, &ws.d_q, None, Some(&mut ws.d_critic_in));
+        for (da, row) in ws.d_a.chunks_exact_mut(n).zip(ws.d_critic_in.chunks_exact(o + n)) {
+            da.copy_from_slice(&row[o..]); // dQ/da, the ascent direction
+        }
+        // --- inverting gradients (Hausknecht & Stone 2016) bound each action component ---
+        invert_gradients(&mut ws.d_a, &ws.a_pi, &self.config.action_bounds);
+        // We maximise Q: the actor's loss gradient is the negative of the ascent direction.
+        ws.d_a.iter_mut().for_each(|g| *g = -*g);
+        self.actor.backward(&ws.batch.s, b, &mut ws.actor, &ws.d_a, Some(&mut ws.actor_grads), None);
+        mean_q as f32
+    }
+
+    /// One DDPG update on a batch sampled from `replay` with `rng`.
+    pub fn update(&mut self, replay: &ReplayBuffer, rng: &mut impl Rng) -> Result<UpdateStats> {
+        check_len("update: replay observation width", self.config.obs_dim, replay.obs_dim())?;
+        check_len("update: replay action width", self.config.action_dim, replay.act_dim())?;
+        replay.sample_into(rng, &mut self.ws.batch)?;
+        Ok(self.update_on_batch())
+    }
+
+    /// One update on the batch already in the workspace.
+    fn update_on_batch(&mut self) -> UpdateStats {
+        let critic_loss = self.critic_gradients();
+        self.critic_adam.step(&mut self.critic.params, &self.ws.critic_grads);
+        let mean_q = self.actor_gradients();
+        self.actor_adam.step(&mut self.actor.params, &self.ws.actor_grads);
+        // --- soft target updates ---
+        soft_update(&mut self.critic_target.params, &self.critic.params, self.config.tau);
+        soft_update(&mut self.actor_target.params, &self.actor.params, self.config.tau);
+        self.updates += 1;
+        UpdateStats { critic_loss, mean_q }
+    }
+
+    /// One update on a given batch (size must be N_b).
+    pub fn update_with_batch(&mut self, batch: &Batch) -> Result<UpdateStats> {
+        self.load_batch(batch)?;
+        Ok(self.update_on_batch())
+    }
+
+    fn load_batch(&mut self, batch: &Batch) -> Result<()> {
+        check_len("batch size", self.config.batch_size, batch.size)?;
+        check_len("batch s", self.ws.batch.s.len(), batch.s.len())?;
+        check_len("batch a", self.ws.batch.a.len(), batch.a.len())?;
+        self.ws.batch.s.copy_from_slice(&batch.s);
+        self.ws.batch.a.copy_from_slice(&batch.a);
+        self.ws.batch.r.copy_from_slice(&batch.r);
+        self.ws.batch.s2.copy_from_slice(&batch.s2);
+        self.ws.batch.bootstrap.copy_from_slice(&batch.bootstrap);
+        Ok(())
+    }
+
+    /// Both gradients at the current parameters, without any step (the actor's through the
+    /// current critic).
+    pub fn gradients(&mut self, batch: &Batch) -> Result<DdpgGradients> {
+        self.load_batch(batch)?;
+        let critic_loss = self.critic_gradients();
+        self.actor_gradients();
+        Ok(DdpgGradients { critic: self.ws.critic_grads.clone(), actor: self.ws.actor_grads.clone(), critic_loss })
+    }
+
+    /// Saves networks, targets, Adam moments and counters to one safetensors file (atomic).
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut tensors = Vec::new();
+        for (name, net) in self.nets() {
+            push_mlp_tensors(&mut tensors, name, net);
+        }
+        for (name, adam) in [("actor_adam", &self.actor_adam), ("critic_adam", &self.critic_adam)] {
+            tensors.push(TensorOut::F32(format!("{name}.m"), vec![adam.m.len()], &adam.m));
+            tensors.push(TensorOut::F32(format!("{name}.v"), vec![adam.v.len()], &adam.v));
+        }
+        let meta = HashMap::from([
+            ("updates".to_string(), self.updates.to_string()),
+            ("actor_adam.t".to_string(), self.actor_adam.t.to_string()),
+            ("critic_adam.t".to_string(), self.critic_adam.t.to_string()),
+            ("format".to_string(), "within-reach-learn mlp-ddpg v1".to_string()),
+        ]);
+        save_safetensors(path, tensors, meta)
+    }
+
+    fn nets(&self) -> [(&'static str, &FastMlp); 4] {
+        [
+            ("actor", &self.actor),
+            ("actor_target", &self.actor_target),
+            ("critic", &self.critic),
+            ("critic_target", &self.critic_target),
+        ]
+    }
+
+    /// Loads what [`MlpDdpg::save`] wrote, for networks shaped by `config`. A missing or
+    /// mis-shaped tensor is an error naming the file and the tensor.
+    pub fn load(path: &Path, config: &DdpgConfig) -> Result<Self> {
+        let f = SafeFile::open(path)?;
+        let actor = read_mlp(&f, "actor", &config.actor_mlp())?;
+        let critic = read_mlp(&f, "critic", &config.critic_mlp())?;
+        let mut me = Self::from_networks(config, actor, critic)?;
+        me.actor_target = read_mlp(&f, "actor_target", &config.actor_mlp())?;
+        me.critic_target = read_mlp(&f, "critic_target", &config.critic_mlp())?;
+        for (name, adam) in [("actor_adam", &mut me.actor_adam), ("critic_adam", &mut me.critic_adam)] {
+            let n = adam.m.len();
+            f.read_f32_into(&format!("{name}.m"), &[n], &mut adam.m)?;
+            f.read_f32_into(&format!("{name}.v"), &[n], &mut adam.v)?;
+            adam.t = f.meta_usize(&format!("{name}.t"))? as u64;
+        }
+        me.updates = f.meta_usize("updates")? as u64;
+        Ok(me)
+    }
+}
+
+/// Adds `{name}.{l}.weight` (`[in, out]`) and `{name}.{l}.bias` (`[out]`) per layer.
+pub(crate) fn push_mlp_tensors<'a>(out: &mut Vec<TensorOut<'a>>, name: &str, net: &'a FastMlp) {
+    for (l, s) in net.layers().iter().enumerate() {
+        let (w, b) = net.layer_params(l);
+        out.push(TensorOut::F32(format!("{name}.{l}.weight"), vec![s.inp, s.out], w));
+        out.push(TensorOut::F32(format!("{name}.{l}.bias"), vec![s.out], b));
+    }
+}
+
+/// Reads an MLP written by [`push_mlp_tensors`], checking every shape against `config`.
+pub(crate) fn read_mlp(f: &SafeFile, name: &str, config: &crate::fast::MlpConfig) -> Result<FastMlp> {
+    let mut net = FastMlp::from_params(config, vec![0.0; config.n_params()])?;
+    let layers = net.layers().to_vec();
+    for (l, s) in layers.iter().enumerate() {
+        f.read_f32_into(&format!("{name}.{l}.weight"), &[s.inp, s.out], &mut net.params[s.w_off..s.b_off])?;
+        f.read_f32_into(&format!("{name}.{l}.bias"), &[s.out], &mut net.params[s.b_off..s.b_off + s.out])?;
+    }
+    let extra = format!("{name}.{}.weight", layers.len());
+    if f.read_f32(&extra, &[0]).is_ok() || matches!(f.read_f32(&extra, &[0]), Err(LearnError::TensorMismatch { .. })) {
+        return Err(LearnError::ConfigMismatch {
+            path: f.path().to_path_buf(),
+            reason: format!("`{name}` has more layers than the config's {}", layers.len()),
+        });
+    }
+    Ok(net)
+}

@@ -1,0 +1,175 @@
+//! Save, load, train: bit-identical to training straight through; bad files give clear errors.
+
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use within_reach_learn::checkpoint::{atomic_write, load_json, save_json};
+use within_reach_learn::{DdpgConfig, LearnError, MlpDdpg, NoiseConfig, PaperNoise, ReplayBuffer};
+
+fn small_config() -> DdpgConfig {
+    DdpgConfig {
+        obs_dim: 5,
+        action_dim: 2,
+        actor_hidden: vec![16, 8],
+        critic_hidden: vec![16, 8],
+        batch_size: 8,
+        replay_capacity: 50,
+        action_bounds: within_reach_learn::ActionBounds::uniform(2, -1.0, 1.0),
+        ..DdpgConfig::default()
+    }
+}
+
+struct Run {
+    agent: MlpDdpg,
+    replay: ReplayBuffer,
+    noise: PaperNoise,
+    rng: ChaCha8Rng,
+}
+
+impl Run {
+    fn new(config: &DdpgConfig) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let agent = MlpDdpg::new(config, &mut rng).unwrap();
+        let replay = ReplayBuffer::new(config.replay_capacity, config.obs_dim, config.action_dim).unwrap();
+        let noise = PaperNoise::new(NoiseConfig { sigma: vec![0.2, 0.2], ..NoiseConfig::default() });
+        Self { agent, replay, noise, rng }
+    }
+
+    /// A fake environment step and an update, all from the run's own random stream.
+    fn steps(&mut self, n: usize) {
+        let mut a = [0.0f32; 2];
+        for _ in 0..n {
+            let i = self.replay.pushed();
+            let s: Vec<f32> = (0..5).map(|_| self.rng.random_range(-1.0..1.0)).collect();
+            self.agent.act(&s, &mut a).unwrap();
+            for (ai, j) in a.iter_mut().zip(self.noise.sample(&mut self.rng)) {
+                *ai += j;
+            }
+            let s2: Vec<f32> = s.iter().map(|x| x * 0.9).collect();
+            let r = -s.iter().map(|x| x * x).sum::<f32>();
+            self.replay.push(&s, &a, r, &s2, i % 11 == 0, i % 13 == 0).unwrap();
+            if self.replay.len() >= 8 {
+                self.agent.update(&self.replay, &mut self.rng).unwrap();
+            }
+        }
+    }
+
+    fn save(&self, dir: &Path) {
+        self.agent.save(&dir.join("agent.safetensors")).unwrap();
+        self.replay.save(&dir.join("replay.safetensors")).unwrap();
+        save_json(&dir.join("noise.json"), &self.noise).unwrap();
+        save_json(&dir.join("rng.json"), &self.rng).unwrap();
+    }
+
+    fn load(dir: &Path, config: &DdpgConfig) -> Self {
+        Self {
+            agent: MlpDdpg::load(&dir.join("agent.safetensors"), config).unwrap(),
+            replay: ReplayBuffer::load(&dir.join("replay.safetensors")).unwrap(),
+            noise: load_json(&dir.join("noise.json")).unwrap(),
+            rng: load_json(&dir.join("rng.json")).unwrap(),
+        }
+    }
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wr-learn-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn save_load_train_is_bit_identical_to_straight_training() {
+    let config = small_config();
+    let dir = temp_dir("resume");
+    let mut straight = Run::new(&config);
+    straight.steps(120);
+    {
+        let mut again = Run::new(&config);
+        again.steps(70);
+        again.save(&dir);
+        let loaded = Run::load(&dir, &config);
+        assert_eq!(again.agent.actor.params, loaded.agent.actor.params, "actor");
+        assert_eq!(again.agent.critic_adam.m, loaded.agent.critic_adam.m, "adam m");
+        assert_eq!(again.agent.critic_adam.t, loaded.agent.critic_adam.t, "adam t");
+        assert_eq!(again.agent.actor_target.params, loaded.agent.actor_target.params, "target");
+        assert_eq!(again.replay, loaded.replay, "replay");
+        assert_eq!(again.noise, loaded.noise, "noise");
+        assert_eq!(again.rng, loaded.rng, "rng");
+        again.steps(50);
+        assert_eq!(again.agent.actor.params, straight.agent.actor.params, "determinism");
+    }
+
+    let mut first = Run::new(&config);
+    first.steps(70);
+    first.save(&dir);
+    drop(first);
+    let mut resumed = Run::load(&dir, &config);
+    resumed.steps(50);
+
+    for (a, b) in [
+        (&straight.agent.actor.params, &resumed.agent.actor.params),
+        (&straight.agent.critic.params, &resumed.agent.critic.params),
+        (&straight.agent.actor_target.params, &resumed.agent.actor_target.params),
+        (&straight.agent.critic_target.params, &resumed.agent.critic_target.params),
+        (&straight.agent.actor_adam.v, &resumed.agent.actor_adam.v),
+    ] {
+        assert!(a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "parameters differ after resume");
+    }
+    assert_eq!(straight.agent.updates(), resumed.agent.updates());
+    assert_eq!(straight.replay, resumed.replay);
+    assert_eq!(straight.noise, resumed.noise);
+    assert_eq!(straight.rng.random::<u64>(), resumed.rng.random::<u64>());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn truncated_checkpoint_is_a_clear_error() {
+    let config = small_config();
+    let dir = temp_dir("truncated");
+    let run = Run::new(&config);
+    let path = dir.join("agent.safetensors");
+    run.agent.save(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    for cut in [3, 100, bytes.len() - 1] {
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        let err = MlpDdpg::load(&path, &config).err().expect("truncated file must not load");
+        assert!(matches!(err, LearnError::Safetensors { .. }), "cut {cut}: {err}");
+        assert!(err.to_string().contains("agent.safetensors"), "{err}");
+    }
+    assert!(matches!(MlpDdpg::load(&dir.join("missing.safetensors"), &config), Err(LearnError::Io { .. })));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn mismatched_checkpoint_names_the_tensor() {
+    let config = small_config();
+    let dir = temp_dir("mismatch");
+    let path = dir.join("agent.safetensors");
+    Run::new(&config).agent.save(&path).unwrap();
+    let other = DdpgConfig { actor_hidden: vec![16, 9], ..small_config() };
+    let err = MlpDdpg::load(&path, &other).err().expect("wrong shapes must not load");
+    match &err {
+        LearnError::TensorMismatch { tensor, expected, found, .. } => {
+            assert_eq!(tensor, "actor.1.weight");
+            assert_eq!((expected.clone(), found.clone()), (vec![16, 9], vec![16, 8]));
+        }
+        e => panic!("expected TensorMismatch, got {e}"),
+    }
+    let deeper = DdpgConfig { critic_hidden: vec![16, 8, 4], ..small_config() };
+    assert!(MlpDdpg::load(&path, &deeper).is_err());
+    let shallower = DdpgConfig { critic_hidden: vec![16], ..small_config() };
+    assert!(MlpDdpg::load(&path, &shallower).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn atomic_write_replaces_and_leaves_no_temp_file() {
+    let dir = temp_dir("atomic");
+    let path = dir.join("f.bin");
+    atomic_write(&path, b"old").unwrap();
+    atomic_write(&path, b"new").unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), b"new");
+    assert!(!dir.join("f.bin.tmp").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,58 @@
+//! # within-reach-sim: the simulated world
+//!
+//! A kinematic robot (from URDF) in front of a table, with stereo cameras that render by ray
+//! casting, touch sensing and contact checks with `parry3d`. It knows nothing of learning.
+//!
+//! ## What the learner may see, and what it may not
+//! [`World`] is the learner's view: joint angles ([`World::arm_angles`], [`World::head_angles`]),
+//! pixels ([`World::render_stereo`]) and the touch report of each arm step ([`ArmOutcome`]).
+//! Geometry (link poses, the object's position, projections, the camera angles that fixate a
+//! point) lives in [`oracle`] only, for evaluation and tests. Stage code must not import it.
+//!
+//! ## Deviations from the paper's Gazebo world
+//! - Objects never move: there are no dynamics, contacts are geometric queries.
+//! - The arm is position-controlled: a step adds a bounded `delta q`, clamped to the joint limits;
+//!   a step that would push a link into the table, the object or the body beyond
+//!   [`SimConfig::contact_tolerance`] is refused (`blocked`) and the arm stays where it was.
+//! - Cameras render the collision primitives (coloured by each link's URDF material) with Lambert
+//!   shading; there are no shadows and no lens effects.
+//!
+//! ## Frames
+//! World: z up, the robot faces +y, its base at the origin, the table top is the plane z = 0 over
+//! x in [-0.8, 0.8] m, y in [0.4, 1.2] m. A camera looks along its link's +y axis, image up is the
+//! link's +z axis, image right is the link's +x axis.
+
+pub mod bench;
+pub mod config;
+pub mod error;
+pub mod image;
+pub mod math;
+pub mod oracle;
+pub mod render;
+pub mod robot;
+pub mod roles;
+pub mod scene;
+pub mod shape;
+pub mod world;
+
+pub use config::SimConfig;
+pub use error::SimError;
+pub use image::{GreyImage, RgbImage};
+pub use robot::Robot;
+pub use roles::Roles;
+pub use scene::{Colour, ObjectKind, ObjectSet, ObjectShape, Scene};
+pub use world::{ArmOutcome, Side, World, WorldState};
+
+/// Path of the default robot URDF shipped in `assets/`, relative to the workspace root.
+pub const DEFAULT_URDF: &str = "assets/within_reach.urdf";
+/// Path of the default roles file shipped in `assets/`, relative to the workspace root.
+pub const DEFAULT_ROLES: &str = "assets/roles.toml";
+
+/// The default robot and roles, compiled into the library so that a binary works from any
+/// directory. `World::default_robot` uses these.
+pub mod assets {
+    /// Text of `assets/within_reach.urdf`.
+    pub const URDF: &str = include_str!("../../../assets/within_reach.urdf");
+    /// Text of `assets/roles.toml`.
+    pub const ROLES: &str = include_str!("../../../assets/roles.toml");
+}

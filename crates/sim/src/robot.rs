@@ -1,0 +1,318 @@
+//! The robot model read from URDF: a `Vec` of links with parent joints and a pure forward
+//! kinematics function. Only revolute joints (and fixed ones) are supported.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use crate::error::SimError;
+use crate::math::{Pose, Rot3, Vec3, pose_from_xyz_rpy};
+use crate::shape::{PlacedShape, Primitive};
+
+/// One rigid link: its name, the joint that carries it, its shapes.
+#[derive(Debug, Clone)]
+pub struct Link {
+    /// URDF link name.
+    pub name: String,
+    /// Index into [`Robot::joints`] of the joint whose child this link is (`None` for the root).
+    pub parent_joint: Option<usize>,
+    /// Collision shapes in the link frame (also what the cameras draw).
+    pub shapes: Vec<PlacedShape>,
+}
+
+/// The kind of a joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rigid.
+    Fixed,
+    /// Rotation about `axis`, within limits.
+    Revolute,
+}
+
+/// One joint of the tree.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    /// URDF joint name.
+    pub name: String,
+    /// Fixed or revolute.
+    pub kind: JointKind,
+    /// Index of the parent link.
+    pub parent: usize,
+    /// Index of the child link.
+    pub child: usize,
+    /// Pose of the joint frame in the parent link frame (URDF `origin`).
+    pub origin: Pose,
+    /// Unit rotation axis in the joint frame.
+    pub axis: Vec3,
+    /// Lower limit, radians.
+    pub lower: f32,
+    /// Upper limit, radians.
+    pub upper: f32,
+    /// Index of this joint's angle in the configuration vector (revolute joints only).
+    pub q_index: Option<usize>,
+}
+
+/// A kinematic tree read from URDF.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// The robot's URDF name.
+    pub name: String,
+    /// All links; index 0 is the root.
+    pub links: Vec<Link>,
+    /// All joints, in an order where a joint's parent link is placed before it (topological).
+    pub joints: Vec<Joint>,
+    /// Number of revolute joints, the length of a configuration vector.
+    pub dof: usize,
+    link_index: HashMap<String, usize>,
+    joint_index: HashMap<String, usize>,
+}
+
+impl Robot {
+    /// Reads a URDF file.
+    pub fn from_urdf_file(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        Self::from_urdf_str(&text, &path.display().to_string())
+    }
+
+    /// Parses URDF text; `file` names it in errors.
+    pub fn from_urdf_str(text: &str, file: &str) -> Result<Self, SimError> {
+        let urdf = urdf_rs::read_from_string(text).map_err(|e| SimError::UrdfParse {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        let invalid = |item: String, message: String| SimError::UrdfInvalid {
+            file: file.to_string(),
+            item,
+            message,
+        };
+        if urdf.links.is_empty() {
+            return Err(invalid("robot".into(), "has no links".into()));
+        }
+        let materials: HashMap<&str, [f32; 3]> = urdf
+            .materials
+            .iter()
+            .filter_map(|m| {
+                m.color
+                    .as_ref()
+                    .map(|c| (m.name.as_str(), [c.rgba[0] as f32, c.rgba[1] as f32, c.rgba[2] as f32]))
+            })
+            .collect();
+
+        let mut link_index = HashMap::new();
+        let mut links = Vec::with_capacity(urdf.links.len());
+        for l in &urdf.links {
+            if link_index.insert(l.name.clone(), links.len()).is_some() {
+                return Err(invalid(format!("link `{}`", l.name), "is defined twice".into()));
+            }
+            let albedo = l
+                .visual
+                .first()
+                .and_then(|v| v.material.as_ref())
+                .and_then(|m| {
+                    m.color
+                        .as_ref()
+                        .map(|c| [c.rgba[0] as f32, c.rgba[1] as f32, c.rgba[2] as f32])
+                        .or_else(|| materials.get(m.name.as_str()).copied())
+                })
+                .unwrap_or([0.7, 0.7, 0.7]);
+            let mut shapes = Vec::new();
+            for (k, c) in l.collision.iter().enumerate() {
+                let item = || format!("link `{}` collision #{k}", l.name);
+                let positive = |v: f64, what: &str| {
+                    if v.is_finite() && v > 0.0 {
+                        Ok(v as f32)
+                    } else {
+                        Err(invalid(item(), format!("{what} must be positive, got {v}")))
+                    }
+                };
+                let primitive = match &c.geometry {
+                    urdf_rs::Geometry::Box { size } => Primitive::Cuboid {
+                        half: Vec3::new(
+                            positive(size[0], "box size x")? / 2.0,
+                            positive(size[1], "box size y")? / 2.0,
+                            positive(size[2], "box size z")? / 2.0,
+                        ),
+                    },
+                    urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere {
+                        radius: positive(*radius, "radius")?,
+                    },
+                    urdf_rs::Geometry::Capsule { radius, length } => Primitive::Capsule {
+                        half_length: positive(*length, "length")? / 2.0,
+                        radius: positive(*radius, "radius")?,
+                    },
+                    urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
+                        half_length: positive(*length, "length")? / 2.0,
+                        radius: positive(*radius, "radius")?,
+                    },
+                    urdf_rs::Geometry::Mesh { filename, .. } => {
+                        return Err(invalid(
+                            item(),
+                            format!("mesh `{filename}` is not supported: use box, sphere, capsule or cylinder"),
+                        ));
+                    }
+                };
+                let pose = pose_from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0);
+                shapes.push(PlacedShape::new(primitive, pose, albedo));
+            }
+            links.push(Link {
+                name: l.name.clone(),
+                parent_joint: None,
+                shapes,
+            });
+        }
+
+        // joints, then a topological order from the root
+        let mut raw = Vec::with_capacity(urdf.joints.len());
+        let mut joint_index_raw = HashMap::new();
+        for j in &urdf.joints {
+            let item = format!("joint `{}`", j.name);
+            let parent = *link_index
+                .get(&j.parent.link)
+                .ok_or_else(|| invalid(item.clone(), format!("parent link `{}` does not exist", j.parent.link)))?;
+            let child = *link_index
+                .get(&j.child.link)
+                .ok_or_else(|| invalid(item.clone(), format!("child link `{}` does not exist", j.child.link)))?;
+            if links[child].parent_joint.is_some() {
+                return Err(invalid(item, format!("link `{}` has two parent joints", j.child.link)));
+            }
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Fixed => JointKind::Fixed,
+                urdf_rs::JointType::Revolute => JointKind::Revolute,
+                ref other => {
+                    return Err(invalid(item, format!("type {other:?} is not supported (revolute or fixed)")));
+                }
+            };
+            let axis = Vec3::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32);
+            let (lower, upper) = (j.limit.lower as f32, j.limit.upper as f32);
+            if kind == JointKind::Revolute {
+                if !(axis.length() > 1e-6) || !axis.is_finite() {
+                    return Err(invalid(item, "axis must be a non-zero vector".into()));
+                }
+                if !(lower.is_finite() && upper.is_finite() && lower <= upper) {
+                    return Err(invalid(item, format!("limits must be finite with lower <= upper, got [{lower}, {upper}]")));
+                }
+            }
+            if joint_index_raw.insert(j.name.clone(), raw.len()).is_some() {
+                return Err(invalid(item, "is defined twice".into()));
+            }
+            links[child].parent_joint = Some(raw.len());
+            raw.push(Joint {
+                name: j.name.clone(),
+                kind,
+                parent,
+                child,
+                origin: pose_from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0),
+                axis: axis.normalize_or_zero(),
+                lower,
+                upper,
+                q_index: None,
+            });
+        }
+        let roots: Vec<usize> = (0..links.len()).filter(|&i| links[i].parent_joint.is_none()).collect();
+        if roots.len() != 1 {
+            let names: Vec<&str> = roots.iter().map(|&i| links[i].name.as_str()).collect();
+            return Err(invalid("robot".into(), format!("must have exactly one root link, found {names:?}")));
+        }
+        // order joints breadth-first from the root; renumber links so that the root is 0
+        let root = roots[0];
+        let mut order_links = vec![root];
+        let mut order_joints = Vec::with_capacity(raw.len());
+        let mut k = 0;
+        while k < order_links.len() {
+            let l = order_links[k];
+            for (ji, j) in raw.iter().enumerate() {
+                if j.parent == l {
+                    order_joints.push(ji);
+                    order_links.push(j.child);
+                }
+            }
+            k += 1;
+        }
+        if order_links.len() != links.len() {
+            return Err(invalid("robot".into(), "the joints do not form a tree (a cycle or a detached link)".into()));
+        }
+        let mut new_of_old = vec![0usize; links.len()];
+        for (new, &old) in order_links.iter().enumerate() {
+            new_of_old[old] = new;
+        }
+        let mut joints = Vec::with_capacity(raw.len());
+        let mut dof = 0;
+        for &ji in &order_joints {
+            let mut j = raw[ji].clone();
+            j.parent = new_of_old[j.parent];
+            j.child = new_of_old[j.child];
+            if j.kind == JointKind::Revolute {
+                j.q_index = Some(dof);
+                dof += 1;
+            }
+            joints.push(j);
+        }
+        let mut new_links: Vec<Link> = order_links.iter().map(|&old| links[old].clone()).collect();
+        for (ji, j) in joints.iter().enumerate() {
+            new_links[j.child].parent_joint = Some(ji);
+        }
+        new_links[0].parent_joint = None;
+        let link_index = new_links.iter().enumerate().map(|(i, l)| (l.name.clone(), i)).collect();
+        let joint_index = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
+        Ok(Robot {
+            name: urdf.name,
+            links: new_links,
+            joints,
+            dof,
+            link_index,
+            joint_index,
+        })
+    }
+
+    /// Index of a link by name.
+    pub fn link(&self, name: &str) -> Option<usize> {
+        self.link_index.get(name).copied()
+    }
+
+    /// Index of a joint by name.
+    pub fn joint(&self, name: &str) -> Option<usize> {
+        self.joint_index.get(name).copied()
+    }
+
+    /// Pure forward kinematics: the world pose of every link for configuration `q`
+    /// (one angle per revolute joint, in `q_index` order). `out` must hold `links.len()` poses.
+    pub fn forward_kinematics(&self, q: &[f32], out: &mut [Pose]) {
+        debug_assert_eq!(q.len(), self.dof);
+        debug_assert_eq!(out.len(), self.links.len());
+        out[0] = Pose::IDENTITY;
+        for j in &self.joints {
+            let mut pose = out[j.parent] * j.origin;
+            if let Some(qi) = j.q_index {
+                pose.rotation *= Rot3::from_axis_angle(j.axis, q[qi]);
+            }
+            out[j.child] = pose;
+        }
+    }
+
+    /// The links downstream of (and including) `link`, the subtree it carries.
+    pub fn subtree(&self, link: usize) -> Vec<usize> {
+        let mut out = vec![link];
+        let mut k = 0;
+        while k < out.len() {
+            let l = out[k];
+            for j in &self.joints {
+                if j.parent == l {
+                    out.push(j.child);
+                }
+            }
+            k += 1;
+        }
+        out
+    }
+
+    /// The configuration with every joint at the middle of its range, clamped to include 0 when
+    /// 0 is inside the limits.
+    pub fn zero_configuration(&self) -> Vec<f32> {
+        let mut q = vec![0.0; self.dof];
+        for j in &self.joints {
+            if let Some(qi) = j.q_index {
+                q[qi] = 0.0f32.clamp(j.lower, j.upper);
+            }
+        }
+        q
+    }
+}
