@@ -10,7 +10,12 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use burn::tensor::{Tensor, TensorData};
+
+use crate::activation::Activation;
+use crate::burn_nets::{BurnActor, BurnDdpg, BurnMlp, ConvEncoder, ConvEncoderConfig, DeviceKind};
 use crate::ddpg_config::DdpgConfig;
+use crate::fast::MlpConfig;
 use crate::error::Result;
 use crate::mlp_ddpg::MlpDdpg;
 use crate::replay::ReplayBuffer;
@@ -44,10 +49,9 @@ impl Default for BenchOptions {
 pub struct BenchReport {
     /// Median ms of one fast-path DDPG update at the paper's sizes, 1 thread.
     pub ddpg_update_ms: f64,
-    /// Same figure, explicitly: 1 thread (the fast path is single-threaded and deterministic).
+    /// Same figure, explicitly: 1 thread (the default, bit-for-bit deterministic).
     pub ddpg_update_ms_1_thread: f64,
-    /// Median ms with 2 threads; `None`: the fast path does not use a second thread (see the
-    /// crate README), so the figure equals the 1-thread one.
+    /// Median ms with 2 threads (`DdpgConfig::threads = 2`: the batch split in halves).
     pub ddpg_update_ms_2_threads: Option<f64>,
     /// 1000 / `ddpg_update_ms`.
     pub ddpg_updates_per_s: f64,
@@ -110,18 +114,69 @@ pub fn fast_ddpg_update_ms(config: &DdpgConfig, opts: &BenchOptions) -> Result<(
     Ok(percentiles(&mut samples))
 }
 
+/// Median ms of one burn-path update at `config`'s sizes (no encoder: the same networks as the
+/// fast path).
+pub fn burn_ddpg_update_ms(config: &DdpgConfig, opts: &BenchOptions) -> Result<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let replay = filled_replay(config, 10_000, &mut rng)?;
+    let mut agent = BurnDdpg::new(config, DeviceKind::Flex, &mut rng)?;
+    let iters = (opts.ddpg_iters / 3).max(1);
+    let mut samples = time_ms(opts.warmup.min(10), iters, || {
+        agent.update(&replay, &mut rng).expect("replay holds enough transitions");
+    });
+    Ok(percentiles(&mut samples).0)
+}
+
+/// The conv step's network: the encoder of [`conv_step_encoder`] and a linear head to 7 values.
+pub fn conv_step_encoder() -> ConvEncoderConfig {
+    ConvEncoderConfig { height: 48, width: 48, ..ConvEncoderConfig::default() }
+}
+
+/// Median ms of one conv step on burn: batch 32 of 2x48x48 images, 3 conv layers (16, 32, 32
+/// channels, kernels 5/3/3, stride 2), 200 hidden features, a linear head to 7 outputs, MSE,
+/// forward + backward + Adam.
+pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
+    use burn::optim::GradientsParams;
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let device = DeviceKind::Flex.autodiff_device();
+    let enc = conv_step_encoder();
+    let head = MlpConfig::new(vec![enc.features, 7], Activation::Relu, Activation::Identity);
+    let mut net = BurnActor {
+        encoder: Some(ConvEncoder::init(&enc, &mut rng, &device)?),
+        head: BurnMlp::init(&head, &mut rng, &device)?,
+    };
+    let mut optim = burn::optim::AdamConfig::new().init();
+    let batch = 32;
+    let x: Vec<f32> = (0..batch * enc.pixels()).map(|_| rng.random_range(0.0..1.0)).collect();
+    let y: Vec<f32> = (0..batch * 7).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let x = Tensor::<2>::from_data(TensorData::new(x, [batch, enc.pixels()]), &device);
+    let y = Tensor::<2>::from_data(TensorData::new(y, [batch, 7]), &device);
+    let mut samples = time_ms(opts.warmup.min(5), opts.conv_iters, || {
+        let loss = (net.forward(x.clone()) - y.clone()).powi_scalar(2).mean();
+        let grads = GradientsParams::from_grads(loss.backward(), &net);
+        net = optim.step(1e-4, net.clone(), grads);
+        let _ = crate::burn_nets::values(&loss); // wait for the result
+    });
+    Ok(percentiles(&mut samples).0)
+}
+
 /// Runs the measurements.
 pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
     let config = DdpgConfig::default();
     let (med, p10, p90) = fast_ddpg_update_ms(&config, opts)?;
+    let two = DdpgConfig { threads: 2, ..config.clone() };
+    let (med2, _, _) = fast_ddpg_update_ms(&two, opts)?;
+    let burn_ms = if opts.burn_ddpg { Some(burn_ddpg_update_ms(&config, opts)?) } else { None };
+    let conv_ms = if opts.conv { Some(conv_step_ms(opts)?) } else { None };
     Ok(BenchReport {
         ddpg_update_ms: med,
         ddpg_update_ms_1_thread: med,
-        ddpg_update_ms_2_threads: None,
+        ddpg_update_ms_2_threads: Some(med2),
         ddpg_updates_per_s: 1e3 / med,
         ddpg_update_p10_p90_ms: (p10, p90),
-        burn_ddpg_update_ms: None,
-        conv_step_ms: None,
+        burn_ddpg_update_ms: burn_ms,
+        conv_step_ms: conv_ms,
         available_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
     })
 }

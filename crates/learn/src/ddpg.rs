@@ -7,7 +7,7 @@ use rand::Rng;
 
 use crate::burn_nets::{BurnDdpg, DeviceKind};
 use crate::ddpg_config::DdpgConfig;
-use crate::error::{LearnError, Result};
+use crate::error::Result;
 use crate::mlp_ddpg::{MlpDdpg, UpdateStats};
 use crate::replay::ReplayBuffer;
 
@@ -65,7 +65,7 @@ impl Ddpg {
         }
     }
 
-    /// Saves the agent (fast path: networks, targets and Adam state in one safetensors file).
+    /// Saves networks, targets and Adam state in one safetensors file (atomic).
     pub fn save(&self, path: &Path) -> Result<()> {
         match self {
             Ddpg::Mlp(a) => a.save(path),
@@ -80,8 +80,4 @@ impl Ddpg {
             Some(_) => Ok(Ddpg::Conv(Box::new(BurnDdpg::load(path, config, DeviceKind::default())?))),
         }
     }
-}
-
-pub(crate) fn unsupported(path: &Path, what: &str) -> LearnError {
-    LearnError::ConfigMismatch { path: path.to_path_buf(), reason: what.to_string() }
 }

@@ -47,6 +47,11 @@ pub struct DdpgConfig {
     pub action_bounds: ActionBounds,
     /// Image encoder for the fixation stages; `None` (default) selects the fast MLP path.
     pub encoder: Option<ConvEncoderConfig>,
+    /// Threads of the fast path's update (default 1). With 2 the batch is split in halves whose
+    /// gradients are summed: still deterministic for a given thread count, but the summation
+    /// order differs, so results differ in the last bits from the 1-thread run. Not an
+    /// algorithm parameter; the burn path ignores it.
+    pub threads: usize,
 }
 
 impl Default for DdpgConfig {
@@ -66,6 +71,7 @@ impl Default for DdpgConfig {
             critic_adam: AdamConfig::with_lr(1e-3),
             action_bounds: ActionBounds::uniform(7, -1.0, 1.0),
             encoder: None,
+            threads: 1,
         }
     }
 }
@@ -139,6 +145,9 @@ impl DdpgConfig {
         }
         if self.replay_capacity == 0 {
             return Err(invalid("ddpg.replay_capacity", "must be positive"));
+        }
+        if !(1..=64).contains(&self.threads) {
+            return Err(invalid("ddpg.threads", format!("must be in 1..=64, got {}", self.threads)));
         }
         self.actor_adam.validate("ddpg.actor_adam")?;
         self.critic_adam.validate("ddpg.critic_adam")?;

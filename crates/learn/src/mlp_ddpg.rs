@@ -43,25 +43,143 @@ pub struct DdpgGradients {
     pub critic_loss: f32,
 }
 
-struct Workspace {
-    batch: Batch,
+/// Rows `[r0, r1)` of a batch, as slices.
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    n: usize,
+    s: &'a [f32],
+    a: &'a [f32],
+    r: &'a [f32],
+    s2: &'a [f32],
+    bootstrap: &'a [f32],
+}
+
+impl<'a> Rows<'a> {
+    fn of(b: &'a Batch, r0: usize, r1: usize, o: usize, n: usize) -> Self {
+        Self {
+            n: r1 - r0,
+            s: &b.s[r0 * o..r1 * o],
+            a: &b.a[r0 * n..r1 * n],
+            r: &b.r[r0..r1],
+            s2: &b.s2[r0 * o..r1 * o],
+            bootstrap: &b.bootstrap[r0..r1],
+        }
+    }
+}
+
+/// Buffers of one shard of the batch (the whole batch with one thread, half with two).
+struct Shard {
+    rows: usize,
     actor: MlpWorkspace,
     critic: MlpWorkspace,
-    act1: MlpWorkspace,
-    /// `[s | a]`, `[N_b, obs + act]`.
+    /// `[s | a]`, `[rows, obs + act]`.
     critic_in: Vec<f32>,
-    /// `[N_b]`.
+    /// `[rows]`.
     y: Vec<f32>,
-    /// `[N_b]`.
+    /// `[rows]`.
     d_q: Vec<f32>,
-    /// dQ/d(critic input), `[N_b, obs + act]`.
+    /// dQ/d(critic input), `[rows, obs + act]`.
     d_critic_in: Vec<f32>,
-    /// `[N_b, act]`.
+    /// `[rows, act]`.
     a_pi: Vec<f32>,
-    /// `[N_b, act]`.
+    /// `[rows, act]`.
     d_a: Vec<f32>,
     critic_grads: Vec<f32>,
     actor_grads: Vec<f32>,
+}
+
+impl Shard {
+    fn new(rows: usize, o: usize, n: usize, actor: &FastMlp, critic: &FastMlp) -> Self {
+        Self {
+            rows,
+            actor: actor.workspace(rows),
+            critic: critic.workspace(rows),
+            critic_in: vec![0.0; rows * (o + n)],
+            y: vec![0.0; rows],
+            d_q: vec![0.0; rows],
+            d_critic_in: vec![0.0; rows * (o + n)],
+            a_pi: vec![0.0; rows * n],
+            d_a: vec![0.0; rows * n],
+            critic_grads: vec![0.0; critic.params.len()],
+            actor_grads: vec![0.0; actor.params.len()],
+        }
+    }
+}
+
+struct Workspace {
+    batch: Batch,
+    /// One shard per thread; shard 0 also receives the summed gradients.
+    shards: Vec<Shard>,
+    act1: MlpWorkspace,
+}
+
+/// Steps 2-3 on a shard: TD targets and the critic's parameter gradient (of the loss over the
+/// whole batch of `total` rows). Returns the shard's sum of squared TD errors.
+fn critic_pass(
+    cfg: &DdpgConfig,
+    actor_target: &FastMlp,
+    critic_target: &FastMlp,
+    critic: &FastMlp,
+    rows: Rows<'_>,
+    total: usize,
+    sh: &mut Shard,
+) -> f64 {
+    let (b, o, n) = (rows.n, cfg.obs_dim, cfg.action_dim);
+    let ci = &mut sh.critic_in[..b * (o + n)];
+    // --- TD(0) targets from the target nets, eq. (2)-(3) ---
+    let a2 = actor_target.forward(rows.s2, b, &mut sh.actor); // [rows, act]
+    concat_rows(rows.s2, o, a2, n, ci); // [rows, obs + act]
+    let q2 = critic_target.forward(ci, b, &mut sh.critic); // [rows, 1]
+    for k in 0..b {
+        // Time-outs keep bootstrap = 1: only success is terminal.
+        sh.y[k] = rows.r[k] + cfg.gamma * rows.bootstrap[k] * q2[k];
+    }
+    // --- critic loss mean (Q(s, a) - y)^2 over the whole batch, and its gradient ---
+    concat_rows(rows.s, o, rows.a, n, ci);
+    let q = critic.forward(ci, b, &mut sh.critic); // [rows, 1]
+    let mut sq = 0.0f64;
+    for k in 0..b {
+        let e = q[k] - sh.y[k];
+        sq += (e * e) as f64;
+        sh.d_q[k] = 2.0 * e / total as f32;
+    }
+    critic.backward(ci, b, &mut sh.critic, &sh.d_q[..b], Some(&mut sh.critic_grads), None);
+    sq
+}
+
+/// Step 4 on a shard: the actor's gradient through the critic, eq. (4), with inverting
+/// gradients; the critic's parameter gradients are not computed. Returns the sum of Q(s, pi(s)).
+fn actor_pass(cfg: &DdpgConfig, actor: &FastMlp, critic: &FastMlp, rows: Rows<'_>, total: usize, sh: &mut Shard) -> f64 {
+    let (b, o, n) = (rows.n, cfg.obs_dim, cfg.action_dim);
+    let ci = &mut sh.critic_in[..b * (o + n)];
+    let a_pi = actor.forward(rows.s, b, &mut sh.actor); // [rows, act]
+    sh.a_pi[..b * n].copy_from_slice(a_pi);
+    concat_rows(rows.s, o, &sh.a_pi[..b * n], n, ci);
+    let q = critic.forward(ci, b, &mut sh.critic); // [rows, 1]
+    let q_sum = q.iter().map(|&v| v as f64).sum::<f64>();
+    // d(mean Q)/dQ = 1/N_b; dQ/d[s | a] through the critic, no critic parameter gradients.
+    sh.d_q[..b].fill(1.0 / total as f32);
+    critic.backward(ci, b, &mut sh.critic, &sh.d_q[..b], None, Some(&mut sh.d_critic_in[..b * (o + n)]));
+    for (da, row) in sh.d_a[..b * n].chunks_exact_mut(n).zip(sh.d_critic_in.chunks_exact(o + n)) {
+        da.copy_from_slice(&row[o..]); // dQ/da, the ascent direction
+    }
+    // --- inverting gradients (Hausknecht & Stone 2016) bound each action component ---
+    invert_gradients(&mut sh.d_a[..b * n], &sh.a_pi[..b * n], &cfg.action_bounds);
+    // We maximise Q: the actor's loss gradient is the negative of the ascent direction.
+    sh.d_a[..b * n].iter_mut().for_each(|g| *g = -*g);
+    actor.backward(rows.s, b, &mut sh.actor, &sh.d_a[..b * n], Some(&mut sh.actor_grads), None);
+    q_sum
+}
+
+/// Adds shard 1's gradients into shard 0's.
+fn reduce(shards: &mut [Shard], pick: impl Fn(&mut Shard) -> &mut Vec<f32>) {
+    if let [first, rest @ ..] = shards {
+        for other in rest {
+            let theirs = std::mem::take(pick(other));
+            pick(first).iter_mut().zip(&theirs).for_each(|(g, t)| *g += t);
+            *pick(other) = theirs;
+        }
+    }
 }
 
 /// DDPG with fully-connected actor and critic, target nets and Adam on the fast path.
@@ -113,20 +231,11 @@ impl MlpDdpg {
             return Err(invalid("ddpg.critic_hidden", "critic network does not match the config"));
         }
         let (b, o, n) = (config.batch_size, config.obs_dim, config.action_dim);
-        let ws = Workspace {
-            batch: Batch::new(b, o, n),
-            actor: actor.workspace(b),
-            critic: critic.workspace(b),
-            act1: actor.workspace(1),
-            critic_in: vec![0.0; b * (o + n)],
-            y: vec![0.0; b],
-            d_q: vec![0.0; b],
-            d_critic_in: vec![0.0; b * (o + n)],
-            a_pi: vec![0.0; b * n],
-            d_a: vec![0.0; b * n],
-            critic_grads: vec![0.0; critic.params.len()],
-            actor_grads: vec![0.0; actor.params.len()],
-        };
+        let threads = config.threads.clamp(1, b);
+        let shards = (0..threads)
+            .map(|t| Shard::new(b * (t + 1) / threads - b * t / threads, o, n, &actor, &critic))
+            .collect();
+        let ws = Workspace { batch: Batch::new(b, o, n), shards, act1: actor.workspace(1) };
         Ok(Self {
             actor_adam: Adam::new(config.actor_adam, actor.params.len()),
             critic_adam: Adam::new(config.critic_adam, critic.params.len()),
@@ -168,54 +277,55 @@ impl MlpDdpg {
         Ok(self.critic.forward(&x, 1, &mut ws)[0])
     }
 
-    /// Step 2-3: TD targets and the critic's gradient on the workspace batch. Returns the loss.
-    fn critic_gradients(&mut self) -> f32 {
-        let (b, o, n) = (self.config.batch_size, self.config.obs_dim, self.config.action_dim);
-        let ws = &mut self.ws;
-        // --- TD(0) targets from the target nets, eq. (2)-(3) ---
-        let a2 = self.actor_target.forward(&ws.batch.s2, b, &mut ws.actor); // [N_b, act]
-        concat_rows(&ws.batch.s2, o, a2, n, &mut ws.critic_in); // [N_b, obs + act]
-        let q2 = self.critic_target.forward(&ws.critic_in, b, &mut ws.critic); // [N_b, 1]
-        let gamma = self.config.gamma;
-        for k in 0..b {
-            // Time-outs keep bootstrap = 1: only success is terminal.
-            ws.y[k] = ws.batch.r[k] + gamma * ws.batch.bootstrap[k] * q2[k];
-        }
-        // --- critic loss mean (Q(s, a) - y)^2 and its gradient ---
-        concat_rows(&ws.batch.s, o, &ws.batch.a, n, &mut ws.critic_in);
-        let q = self.critic.forward(&ws.critic_in, b, &mut ws.critic); // [N_b, 1]
-        let mut loss = 0.0f64;
-        for k in 0..b {
-            let e = q[k] - ws.y[k];
-            loss += (e * e) as f64;
-            ws.d_q[k] = 2.0 * e / b as f32;
-        }
-        self.critic.backward(&ws.critic_in, b, &mut ws.critic, &ws.d_q, Some(&mut ws.critic_grads), None);
-        (loss / b as f64) as f32
+    /// Runs `f` on every shard (in parallel with more than one), each on its rows of the batch.
+    fn on_shards(&mut self, f: impl Fn(&Self, Rows<'_>, &mut Shard) -> f64 + Sync) -> f64 {
+        let (o, n) = (self.config.obs_dim, self.config.action_dim);
+        let mut shards = std::mem::take(&mut self.ws.shards);
+        let me = &*self;
+        let mut r0 = 0;
+        let jobs: Vec<(Rows<'_>, &mut Shard)> = shards
+            .iter_mut()
+            .map(|sh| {
+                let rows = Rows::of(&me.ws.batch, r0, r0 + sh.rows, o, n);
+                r0 += sh.rows;
+                (rows, sh)
+            })
+            .collect();
+        let total = if jobs.len() == 1 {
+            let (rows, sh) = jobs.into_iter().next().expect("one shard");
+            f(me, rows, sh)
+        } else {
+            std::thread::scope(|scope| {
+                let mut jobs = jobs.into_iter();
+                let (rows0, sh0) = jobs.next().expect("at least one shard");
+                let handles: Vec<_> = jobs.map(|(rows, sh)| { let f = &f; scope.spawn(move || f(me, rows, sh)) }).collect();
+                let mut total = f(me, rows0, sh0);
+                for h in handles {
+                    total += h.join().expect("a DDPG worker thread panicked");
+                }
+                total
+            })
+        };
+        self.ws.shards = shards;
+        total
     }
 
-    /// Step 4: the actor's gradient through the critic, eq. (4), with inverting gradients.
-    /// Returns mean Q(s, pi(s)). The critic's parameter gradients are not computed.
+    /// Steps 2-3 over all shards; gradients end up in shard 0. Returns the critic loss.
+    fn critic_gradients(&mut self) -> f32 {
+        let b = self.config.batch_size;
+        let sq = self.on_shards(|me, rows, sh| {
+            critic_pass(&me.config, &me.actor_target, &me.critic_target, &me.critic, rows, b, sh)
+        });
+        reduce(&mut self.ws.shards, |sh| &mut sh.critic_grads);
+        (sq / b as f64) as f32
+    }
+
+    /// Step 4 over all shards; gradients end up in shard 0. Returns mean Q(s, pi(s)).
     fn actor_gradients(&mut self) -> f32 {
-        let (b, o, n) = (self.config.batch_size, self.config.obs_dim, self.config.action_dim);
-        let ws = &mut self.ws;
-        let a_pi = self.actor.forward(&ws.batch.s, b, &mut ws.actor); // [N_b, act]
-        ws.a_pi.copy_from_slice(a_pi);
-        concat_rows(&ws.batch.s, o, &ws.a_pi, n, &mut ws.critic_in);
-        let q = self.critic.forward(&ws.critic_in, b, &mut ws.critic); // [N_b, 1]
-        let mean_q = q.iter().map(|&v| v as f64).sum::<f64>() / b as f64;
-        // d(mean Q)/dQ = 1/N_b; dQ/d[s | a] through the critic, no critic parameter gradients.
-        ws.d_q.fill(1.0 / b as f32);
-        self.critic.backward(&ws.critic_in, b, &mut ws.critic, &ws.d_q, None, Some(&mut ws.d_critic_in));
-        for (da, row) in ws.d_a.chunks_exact_mut(n).zip(ws.d_critic_in.chunks_exact(o + n)) {
-            da.copy_from_slice(&row[o..]); // dQ/da, the ascent direction
-        }
-        // --- inverting gradients (Hausknecht & Stone 2016) bound each action component ---
-        invert_gradients(&mut ws.d_a, &ws.a_pi, &self.config.action_bounds);
-        // We maximise Q: the actor's loss gradient is the negative of the ascent direction.
-        ws.d_a.iter_mut().for_each(|g| *g = -*g);
-        self.actor.backward(&ws.batch.s, b, &mut ws.actor, &ws.d_a, Some(&mut ws.actor_grads), None);
-        mean_q as f32
+        let b = self.config.batch_size;
+        let q = self.on_shards(|me, rows, sh| actor_pass(&me.config, &me.actor, &me.critic, rows, b, sh));
+        reduce(&mut self.ws.shards, |sh| &mut sh.actor_grads);
+        (q / b as f64) as f32
     }
 
     /// One DDPG update on a batch sampled from `replay` with `rng`.
@@ -229,9 +339,9 @@ impl MlpDdpg {
     /// One update on the batch already in the workspace.
     fn update_on_batch(&mut self) -> UpdateStats {
         let critic_loss = self.critic_gradients();
-        self.critic_adam.step(&mut self.critic.params, &self.ws.critic_grads);
+        self.critic_adam.step(&mut self.critic.params, &self.ws.shards[0].critic_grads);
         let mean_q = self.actor_gradients();
-        self.actor_adam.step(&mut self.actor.params, &self.ws.actor_grads);
+        self.actor_adam.step(&mut self.actor.params, &self.ws.shards[0].actor_grads);
         // --- soft target updates ---
         soft_update(&mut self.critic_target.params, &self.critic.params, self.config.tau);
         soft_update(&mut self.actor_target.params, &self.actor.params, self.config.tau);
@@ -263,7 +373,8 @@ impl MlpDdpg {
         self.load_batch(batch)?;
         let critic_loss = self.critic_gradients();
         self.actor_gradients();
-        Ok(DdpgGradients { critic: self.ws.critic_grads.clone(), actor: self.ws.actor_grads.clone(), critic_loss })
+        let sh = &self.ws.shards[0];
+        Ok(DdpgGradients { critic: sh.critic_grads.clone(), actor: sh.actor_grads.clone(), critic_loss })
     }
 
     /// Saves networks, targets, Adam moments and counters to one safetensors file (atomic).

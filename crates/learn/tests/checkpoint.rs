@@ -173,3 +173,66 @@ fn atomic_write_replaces_and_leaves_no_temp_file() {
     assert!(!dir.join("f.bin.tmp").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn small_conv_config() -> DdpgConfig {
+    use within_reach_learn::burn_nets::ConvEncoderConfig;
+    DdpgConfig {
+        obs_dim: 2 * 12 * 12 + 2,
+        action_dim: 2,
+        actor_hidden: vec![16],
+        critic_hidden: vec![16],
+        batch_size: 4,
+        replay_capacity: 40,
+        action_bounds: within_reach_learn::ActionBounds::uniform(2, -1.0, 1.0),
+        encoder: Some(ConvEncoderConfig {
+            height: 12,
+            width: 12,
+            conv_channels: vec![3, 4],
+            kernels: vec![3, 3],
+            strides: vec![2, 2],
+            features: 8,
+            ..ConvEncoderConfig::default()
+        }),
+        ..DdpgConfig::default()
+    }
+}
+
+#[test]
+fn conv_ddpg_save_load_train_is_bit_identical() {
+    use within_reach_learn::Ddpg;
+    let config = small_conv_config();
+    let dir = temp_dir("conv-resume");
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let replay = within_reach_learn::bench::filled_replay(&config, 30, &mut rng).unwrap();
+    let mut agent_rng = ChaCha8Rng::seed_from_u64(2);
+    let mut straight = Ddpg::new(&config, &mut agent_rng.clone()).unwrap();
+    let mut first = Ddpg::new(&config, &mut agent_rng).unwrap();
+    assert!(matches!(straight, Ddpg::Conv(_)));
+    let mut rng_a = ChaCha8Rng::seed_from_u64(3);
+    let mut rng_b = rng_a.clone();
+    for _ in 0..4 {
+        straight.update(&replay, &mut rng_a).unwrap();
+    }
+    for _ in 0..2 {
+        first.update(&replay, &mut rng_b).unwrap();
+    }
+    let path = dir.join("fixation.safetensors");
+    first.save(&path).unwrap();
+    drop(first);
+    let mut resumed = Ddpg::load(&path, &config).unwrap();
+    for _ in 0..2 {
+        resumed.update(&replay, &mut rng_b).unwrap();
+    }
+    assert_eq!(resumed.updates(), 4);
+    let obs: Vec<f32> = (0..config.obs_dim).map(|i| (i % 7) as f32 / 7.0).collect();
+    let (mut a, mut b) = (vec![0.0; 2], vec![0.0; 2]);
+    straight.act(&obs, &mut a).unwrap();
+    resumed.act(&obs, &mut b).unwrap();
+    assert_eq!(a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    // A different encoder does not load.
+    let mut other = small_conv_config();
+    other.encoder.as_mut().unwrap().features = 9;
+    let err = Ddpg::load(&path, &other).err().expect("mismatched encoder must not load");
+    assert!(matches!(err, LearnError::TensorMismatch { .. }), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -143,3 +143,22 @@ fn conv_ddpg_updates_and_acts() {
     assert_ne!(agent.actor_target.head.to_fast(&config.actor_mlp()).unwrap().params, target_before);
     assert_eq!(agent.updates(), 5);
 }
+
+#[test]
+fn two_threads_match_one_thread_and_are_deterministic() {
+    let one = paper_config();
+    let two = DdpgConfig { threads: 2, ..paper_config() };
+    let batch = sample_batch(&one, 4);
+    let mut a = MlpDdpg::new(&one, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
+    let mut b = MlpDdpg::new(&two, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
+    let (ga, gb) = (a.gradients(&batch).unwrap(), b.gradients(&batch).unwrap());
+    assert!(rel_err(&gb.critic, &ga.critic) < 1e-5 && rel_err(&gb.actor, &ga.actor) < 1e-5);
+    let mut c = MlpDdpg::new(&two, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
+    for k in 0..3 {
+        let batch = sample_batch(&one, 20 + k);
+        b.update_with_batch(&batch).unwrap();
+        c.update_with_batch(&batch).unwrap();
+    }
+    assert_eq!(b.actor.params, c.actor.params, "2-thread updates are not deterministic");
+    assert_eq!(b.critic_target.params, c.critic_target.params);
+}

@@ -46,7 +46,7 @@ impl Default for SimBenchOptions {
 }
 
 /// A configuration near the table: the arm reaching forward and down, where contacts happen.
-pub const REACH_POSE: [f32; ARM_DOF] = [0.2, -0.6, 0.0, -0.6, 0.0, -0.3, 0.0];
+pub const REACH_POSE: [f32; ARM_DOF] = [0.5, -0.2, -0.9, -1.5, 1.5, 0.8, -0.1];
 
 /// Random arm steps near the table (so that the contact code is exercised), then stereo renders.
 pub fn run(world: &World, opts: &SimBenchOptions) -> SimBenchReport {

@@ -24,9 +24,9 @@ pub fn oracle(world: &World) -> Oracle<'_> {
 }
 
 /// Where the third-person overview camera stands and looks.
-pub const OVERVIEW_EYE: [f32; 3] = [1.05, -0.75, 1.05];
+pub const OVERVIEW_EYE: [f32; 3] = [0.55, 1.95, 0.95];
 /// The point the overview camera looks at.
-pub const OVERVIEW_TARGET: [f32; 3] = [-0.15, 0.65, 0.0];
+pub const OVERVIEW_TARGET: [f32; 3] = [-0.2, 0.45, 0.05];
 
 impl<'a> Oracle<'a> {
     /// World pose of a link by name.
@@ -285,5 +285,78 @@ impl Oracle<'_> {
             }
         }
         PalmReachMap { cell, nx, ny, cells }
+    }
+}
+
+/// Who a shape belongs to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ShapeOwner {
+    /// A robot link; `arm` when the arm carries it.
+    Link { index: usize, name: String, arm: bool },
+    /// The table top.
+    Table,
+    /// The object.
+    Object,
+}
+
+/// A shape placed in the world, for brute-force checks in tests.
+#[derive(Debug, Clone)]
+pub struct WorldShape {
+    pub owner: ShapeOwner,
+    pub primitive: crate::shape::Primitive,
+    /// World pose of the primitive.
+    pub pose: Pose,
+    /// The parry shape and its world pose.
+    pub parry: parry3d::shape::SharedShape,
+    pub parry_pose: Pose,
+}
+
+impl<'a> Oracle<'a> {
+    /// The robot model.
+    pub fn robot(&self) -> &'a crate::robot::Robot {
+        self.world.robot()
+    }
+
+    /// The resolved roles.
+    pub fn roles(&self) -> &'a crate::roles::Roles {
+        self.world.roles()
+    }
+
+    /// Every shape of the world (robot links, table, object) with its world pose.
+    pub fn world_shapes(&self) -> Vec<WorldShape> {
+        let robot = self.world.robot();
+        let arm = robot.subtree(robot.joints[self.world.roles().arm_first_joint].child);
+        let mut out = Vec::new();
+        for (li, link) in robot.links.iter().enumerate() {
+            for s in &link.shapes {
+                let pose = self.world.poses()[li] * s.pose_in_link;
+                out.push(WorldShape {
+                    owner: ShapeOwner::Link {
+                        index: li,
+                        name: link.name.clone(),
+                        arm: arm.contains(&li),
+                    },
+                    primitive: s.primitive,
+                    pose,
+                    parry: s.parry.clone(),
+                    parry_pose: pose * s.parry_offset,
+                });
+            }
+        }
+        let scene = self.world.scene();
+        let mut add = |owner: ShapeOwner, s: &crate::shape::PlacedShape| {
+            out.push(WorldShape {
+                owner,
+                primitive: s.primitive,
+                pose: s.pose_in_link,
+                parry: s.parry.clone(),
+                parry_pose: s.pose_in_link * s.parry_offset,
+            })
+        };
+        add(ShapeOwner::Table, &scene.table);
+        if let Some(o) = scene.object_shape.as_ref() {
+            add(ShapeOwner::Object, o);
+        }
+        out
     }
 }

@@ -3,16 +3,20 @@
 //! steps). Used by the fixation stages (image observations) and, without an encoder, as the
 //! reference the fast path's gradients are checked against.
 
-use burn::module::Module;
+use std::collections::HashMap;
+
+use burn::module::{Module, Param, ParamId};
+use burn::nn::Linear;
 use burn::optim::{GradientsParams, ModuleOptimizer};
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use rand::Rng;
 
 use super::conv::ConvEncoder;
 use super::mlp::{BurnMlp, soft_update_mlp, values};
 use super::DeviceKind;
 use crate::ddpg_config::DdpgConfig;
-use crate::error::{Result, check_len};
+use crate::checkpoint::{SafeFile, TensorOut, save_safetensors};
+use crate::error::{LearnError, Result, check_len};
 use crate::inverting::invert_gradients;
 use crate::mlp_ddpg::{DdpgGradients, UpdateStats};
 use crate::replay::{Batch, ReplayBuffer};
@@ -270,5 +274,165 @@ impl rand::RngCore for RngRef<'_> {
     }
     fn fill_bytes(&mut self, dst: &mut [u8]) {
         self.0.fill_bytes(dst)
+    }
+}
+
+// --- checkpoint plumbing: every parameter by name, with its ParamId so that the optimiser
+// state (keyed by id) applies again after loading ---
+
+/// Collected tensors to save: name, shape, values, param id.
+type Saved = Vec<(String, Vec<usize>, Vec<f32>, u64)>;
+
+fn save_param<const D: usize>(out: &mut Saved, name: String, p: &Param<Tensor<D>>) {
+    let v = p.val();
+    out.push((name, v.dims().to_vec(), values(&v), p.id.val()));
+}
+
+fn save_linear(out: &mut Saved, name: &str, l: &Linear) {
+    save_param(out, format!("{name}.weight"), &l.weight);
+    if let Some(b) = &l.bias {
+        save_param(out, format!("{name}.bias"), b);
+    }
+}
+
+fn save_encoder(out: &mut Saved, name: &str, e: &Option<ConvEncoder>) {
+    if let Some(e) = e {
+        for (i, c) in e.convs.iter().enumerate() {
+            save_param(out, format!("{name}.encoder.conv{i}.weight"), &c.weight);
+            if let Some(b) = &c.bias {
+                save_param(out, format!("{name}.encoder.conv{i}.bias"), b);
+            }
+        }
+        save_linear(out, &format!("{name}.encoder.fc"), &e.fc);
+    }
+}
+
+fn save_head(out: &mut Saved, name: &str, h: &BurnMlp) {
+    for (l, layer) in h.layers.iter().enumerate() {
+        save_linear(out, &format!("{name}.head.{l}"), layer);
+    }
+}
+
+struct Loader<'a> {
+    f: &'a SafeFile,
+    meta: HashMap<String, String>,
+    device: &'a Device,
+}
+
+impl Loader<'_> {
+    fn param<const D: usize>(&self, name: &str, p: Param<Tensor<D>>) -> Result<Param<Tensor<D>>> {
+        let shape: Vec<usize> = p.val().dims().to_vec();
+        let v = self.f.read_f32(name, &shape)?;
+        let dims: [usize; D] = shape.clone().try_into().expect("shape has rank D");
+        let mut q = Param::from_tensor(Tensor::<D>::from_data(TensorData::new(v, dims), self.device));
+        let id = self.meta.get(&format!("id.{name}")).and_then(|s| s.parse::<u64>().ok()).ok_or_else(|| {
+            LearnError::ConfigMismatch { path: self.f.path().to_path_buf(), reason: format!("no parameter id for `{name}`") }
+        })?;
+        q.id = ParamId::from(id);
+        Ok(q)
+    }
+
+    fn linear(&self, name: &str, l: Linear) -> Result<Linear> {
+        Ok(Linear {
+            weight: self.param(&format!("{name}.weight"), l.weight)?,
+            bias: l.bias.map(|b| self.param(&format!("{name}.bias"), b)).transpose()?,
+        })
+    }
+
+    fn encoder(&self, name: &str, e: Option<ConvEncoder>) -> Result<Option<ConvEncoder>> {
+        let Some(mut e) = e else { return Ok(None) };
+        let convs = std::mem::take(&mut e.convs);
+        for (i, mut c) in convs.into_iter().enumerate() {
+            c.weight = self.param(&format!("{name}.encoder.conv{i}.weight"), c.weight)?;
+            c.bias = c.bias.map(|b| self.param(&format!("{name}.encoder.conv{i}.bias"), b)).transpose()?;
+            e.convs.push(c);
+        }
+        e.fc = self.linear(&format!("{name}.encoder.fc"), e.fc)?;
+        Ok(Some(e))
+    }
+
+    fn head(&self, name: &str, h: BurnMlp) -> Result<BurnMlp> {
+        let BurnMlp { layers, hidden, output } = h;
+        let layers = layers
+            .into_iter()
+            .enumerate()
+            .map(|(l, layer)| self.linear(&format!("{name}.head.{l}"), layer))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(BurnMlp { layers, hidden, output })
+    }
+
+    fn optim(&self, name: &str, optim: ModuleOptimizer) -> Result<ModuleOptimizer> {
+        let n = self.f.meta_usize(&format!("{name}.bytes"))?;
+        let bytes = self.f.read_u8(name, &[n])?;
+        optim.from_bytes(Bytes::from_bytes_vec(bytes)).map_err(|e| LearnError::ConfigMismatch {
+            path: self.f.path().to_path_buf(),
+            reason: format!("optimiser state `{name}`: {e:?}"),
+        })
+    }
+}
+
+impl BurnDdpg {
+    /// Saves networks, targets (safetensors tensors named `actor.head.0.weight`, ...), their
+    /// parameter ids and both Adam states (burnpack bytes, as u8 tensors) in one file, atomically.
+    pub fn save(&self, path: &std::path::Path) -> Result<()> {
+        let mut saved = Saved::new();
+        for (name, enc, head) in [
+            ("actor", &self.actor.encoder, &self.actor.head),
+            ("actor_target", &self.actor_target.encoder, &self.actor_target.head),
+        ]
+        .into_iter()
+        .chain([
+            ("critic", &self.critic.encoder, &self.critic.head),
+            ("critic_target", &self.critic_target.encoder, &self.critic_target.head),
+        ]) {
+            save_encoder(&mut saved, name, enc);
+            save_head(&mut saved, name, head);
+        }
+        let optim_err = |e: String| LearnError::ConfigMismatch {
+            path: path.to_path_buf(),
+            reason: format!("cannot serialise the optimiser state: {e}"),
+        };
+        let actor_optim = self.actor_optim.into_bytes().map_err(|e| optim_err(format!("{e:?}")))?.to_vec();
+        let critic_optim = self.critic_optim.into_bytes().map_err(|e| optim_err(format!("{e:?}")))?.to_vec();
+        let mut meta: HashMap<String, String> =
+            saved.iter().map(|(n, _, _, id)| (format!("id.{n}"), id.to_string())).collect();
+        meta.insert("updates".into(), self.updates.to_string());
+        meta.insert("actor_optim.bytes".into(), actor_optim.len().to_string());
+        meta.insert("critic_optim.bytes".into(), critic_optim.len().to_string());
+        meta.insert("format".into(), "within-reach-learn burn-ddpg v1".into());
+        let mut tensors: Vec<TensorOut<'_>> =
+            saved.iter().map(|(n, s, v, _)| TensorOut::F32(n.clone(), s.clone(), v)).collect();
+        tensors.push(TensorOut::U8("actor_optim".into(), vec![actor_optim.len()], &actor_optim));
+        tensors.push(TensorOut::U8("critic_optim".into(), vec![critic_optim.len()], &critic_optim));
+        save_safetensors(path, tensors, meta)
+    }
+
+    /// Loads what [`BurnDdpg::save`] wrote, for modules shaped by `config`; a missing or
+    /// mis-shaped tensor is an error naming the file and the tensor.
+    pub fn load(path: &std::path::Path, config: &DdpgConfig, device: DeviceKind) -> Result<Self> {
+        let f = SafeFile::open(path)?;
+        // Shapes come from the config; every value is then overwritten from the file.
+        let mut shell = Self::new(config, device, &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0))?;
+        let loader = Loader { f: &f, meta: f.metadata(), device: &shell.device };
+        let a = std::mem::replace(&mut shell.actor, shell.actor_target.clone());
+        shell.actor = BurnActor { encoder: loader.encoder("actor", a.encoder)?, head: loader.head("actor", a.head)? };
+        let c = std::mem::replace(&mut shell.critic, shell.critic_target.clone());
+        shell.critic = BurnCritic { encoder: loader.encoder("critic", c.encoder)?, head: loader.head("critic", c.head)? };
+        let at = shell.actor_target.clone();
+        shell.actor_target = BurnActor {
+            encoder: loader.encoder("actor_target", at.encoder)?,
+            head: loader.head("actor_target", at.head)?,
+        }
+        .no_grad();
+        let ct = shell.critic_target.clone();
+        shell.critic_target = BurnCritic {
+            encoder: loader.encoder("critic_target", ct.encoder)?,
+            head: loader.head("critic_target", ct.head)?,
+        }
+        .no_grad();
+        shell.actor_optim = loader.optim("actor_optim", adam(&config.actor_adam))?;
+        shell.critic_optim = loader.optim("critic_optim", adam(&config.critic_adam))?;
+        shell.updates = f.meta_usize("updates")? as u64;
+        Ok(shell)
     }
 }

@@ -42,7 +42,7 @@ pub(crate) fn linear_from(w: &[f32], b: &[f32], inp: usize, out: usize, device: 
 }
 
 /// Values of a tensor as f32.
-pub(crate) fn values<const D: usize>(t: &Tensor<D>) -> Vec<f32> {
+pub fn values<const D: usize>(t: &Tensor<D>) -> Vec<f32> {
     t.to_data().convert::<f32>().try_to_vec::<f32>().expect("tensor data is f32 after convert")
 }
 

@@ -7,7 +7,7 @@ mod mlp;
 
 pub use ddpg::{BurnActor, BurnCritic, BurnDdpg};
 pub use conv::{ConvEncoder, ConvEncoderConfig};
-pub use mlp::{BurnMlp, apply, soft_update_mlp};
+pub use mlp::{BurnMlp, apply, soft_update_mlp, values};
 
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};

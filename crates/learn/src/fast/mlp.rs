@@ -209,13 +209,10 @@ impl FastMlp {
             let input: &[f32] = if l == 0 { x } else { &prev[l - 1][..batch * s.inp] };
             let y = &mut rest[0][..batch * s.out];
             let (w, b) = (&self.params[s.w_off..s.b_off], &self.params[s.b_off..s.b_off + s.out]);
-            // y = x W + b                                   // [batch, out]
-            for row in y.chunks_exact_mut(s.out) {
-                row.copy_from_slice(b);
-            }
-            gemm(batch, s.inp, s.out, 1.0, input, false, w, false, 1.0, y);
+            // y = act(x W + b)                              // [batch, out]
+            gemm(batch, s.inp, s.out, 1.0, input, false, w, false, 0.0, y);
             let act = if l + 1 == n_layers { self.config.output } else { self.config.hidden };
-            act.apply(y);
+            act.apply_bias(y, b);
         }
         &ws.outs[n_layers - 1][..batch * self.output_size()]
     }
