@@ -35,9 +35,18 @@ impl Activation {
     pub fn apply_bias(self, y: &mut [f32], b: &[f32]) {
         for row in y.chunks_exact_mut(b.len()) {
             match self {
-                Activation::Relu => row.iter_mut().zip(b).for_each(|(x, &b)| *x = (*x + b).max(0.0)),
-                Activation::Tanh => row.iter_mut().zip(b).for_each(|(x, &b)| *x = (*x + b).tanh()),
-                Activation::Sigmoid => row.iter_mut().zip(b).for_each(|(x, &b)| *x = sigmoid(*x + b)),
+                Activation::Relu => row
+                    .iter_mut()
+                    .zip(b)
+                    .for_each(|(x, &b)| *x = (*x + b).max(0.0)),
+                Activation::Tanh => row
+                    .iter_mut()
+                    .zip(b)
+                    .for_each(|(x, &b)| *x = (*x + b).tanh()),
+                Activation::Sigmoid => row
+                    .iter_mut()
+                    .zip(b)
+                    .for_each(|(x, &b)| *x = sigmoid(*x + b)),
                 Activation::Identity => row.iter_mut().zip(b).for_each(|(x, &b)| *x += b),
             }
         }
@@ -49,9 +58,18 @@ impl Activation {
         debug_assert_eq!(y.len(), delta.len());
         match self {
             // A select, not a conditional store, so that the loop vectorises.
-            Activation::Relu => delta.iter_mut().zip(y).for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
-            Activation::Tanh => delta.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y),
-            Activation::Sigmoid => delta.iter_mut().zip(y).for_each(|(d, &y)| *d *= y * (1.0 - y)),
+            Activation::Relu => delta
+                .iter_mut()
+                .zip(y)
+                .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
+            Activation::Tanh => delta
+                .iter_mut()
+                .zip(y)
+                .for_each(|(d, &y)| *d *= 1.0 - y * y),
+            Activation::Sigmoid => delta
+                .iter_mut()
+                .zip(y)
+                .for_each(|(d, &y)| *d *= y * (1.0 - y)),
             Activation::Identity => {}
         }
     }

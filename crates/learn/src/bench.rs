@@ -15,8 +15,8 @@ use burn::tensor::{Tensor, TensorData};
 use crate::activation::Activation;
 use crate::burn_nets::{BurnActor, BurnDdpg, BurnMlp, ConvEncoder, ConvEncoderConfig, DeviceKind};
 use crate::ddpg_config::DdpgConfig;
-use crate::fast::MlpConfig;
 use crate::error::Result;
+use crate::fast::MlpConfig;
 use crate::mlp_ddpg::MlpDdpg;
 use crate::replay::ReplayBuffer;
 
@@ -40,7 +40,14 @@ pub struct BenchOptions {
 
 impl Default for BenchOptions {
     fn default() -> Self {
-        Self { ddpg_iters: 300, warmup: 20, conv_iters: 30, burn_ddpg: true, conv: true, seed: 0 }
+        Self {
+            ddpg_iters: 300,
+            warmup: 20,
+            conv_iters: 30,
+            burn_ddpg: true,
+            conv: true,
+            seed: 0,
+        }
     }
 }
 
@@ -98,7 +105,14 @@ pub fn filled_replay(config: &DdpgConfig, n: usize, rng: &mut ChaCha8Rng) -> Res
         s.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
         a.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
         s2.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
-        replay.push(&s, &a, rng.random_range(-1.0..0.0), &s2, i % 97 == 0, i % 100 == 99)?;
+        replay.push(
+            &s,
+            &a,
+            rng.random_range(-1.0..0.0),
+            &s2,
+            i % 97 == 0,
+            i % 100 == 99,
+        )?;
     }
     Ok(replay)
 }
@@ -109,7 +123,9 @@ pub fn fast_ddpg_update_ms(config: &DdpgConfig, opts: &BenchOptions) -> Result<(
     let replay = filled_replay(config, 10_000, &mut rng)?;
     let mut agent = MlpDdpg::new(config, &mut rng)?;
     let mut samples = time_ms(opts.warmup, opts.ddpg_iters, || {
-        agent.update(&replay, &mut rng).expect("replay holds enough transitions");
+        agent
+            .update(&replay, &mut rng)
+            .expect("replay holds enough transitions");
     });
     Ok(percentiles(&mut samples))
 }
@@ -122,14 +138,20 @@ pub fn burn_ddpg_update_ms(config: &DdpgConfig, opts: &BenchOptions) -> Result<f
     let mut agent = BurnDdpg::new(config, DeviceKind::Flex, &mut rng)?;
     let iters = (opts.ddpg_iters / 3).max(1);
     let mut samples = time_ms(opts.warmup.min(10), iters, || {
-        agent.update(&replay, &mut rng).expect("replay holds enough transitions");
+        agent
+            .update(&replay, &mut rng)
+            .expect("replay holds enough transitions");
     });
     Ok(percentiles(&mut samples).0)
 }
 
 /// The conv step's network: the encoder of [`conv_step_encoder`] and a linear head to 7 values.
 pub fn conv_step_encoder() -> ConvEncoderConfig {
-    ConvEncoderConfig { height: 48, width: 48, ..ConvEncoderConfig::default() }
+    ConvEncoderConfig {
+        height: 48,
+        width: 48,
+        ..ConvEncoderConfig::default()
+    }
 }
 
 /// Median ms of one conv step on burn: batch 32 of 2x48x48 images, 3 conv layers (16, 32, 32
@@ -141,15 +163,23 @@ pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let device = DeviceKind::Flex.autodiff_device();
     let enc = conv_step_encoder();
-    let head = MlpConfig::new(vec![enc.features, 7], Activation::Relu, Activation::Identity);
+    let head = MlpConfig::new(
+        vec![enc.features, 7],
+        Activation::Relu,
+        Activation::Identity,
+    );
     let mut net = BurnActor {
         encoder: Some(ConvEncoder::init(&enc, &mut rng, &device)?),
         head: BurnMlp::init(&head, &mut rng, &device)?,
     };
     let mut optim = burn::optim::AdamConfig::new().init();
     let batch = 32;
-    let x: Vec<f32> = (0..batch * enc.pixels()).map(|_| rng.random_range(0.0..1.0)).collect();
-    let y: Vec<f32> = (0..batch * 7).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let x: Vec<f32> = (0..batch * enc.pixels())
+        .map(|_| rng.random_range(0.0..1.0))
+        .collect();
+    let y: Vec<f32> = (0..batch * 7)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
     let x = Tensor::<2>::from_data(TensorData::new(x, [batch, enc.pixels()]), &device);
     let y = Tensor::<2>::from_data(TensorData::new(y, [batch, 7]), &device);
     let mut samples = time_ms(opts.warmup.min(5), opts.conv_iters, || {
@@ -165,10 +195,21 @@ pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
 pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
     let config = DdpgConfig::default();
     let (med, p10, p90) = fast_ddpg_update_ms(&config, opts)?;
-    let two = DdpgConfig { threads: 2, ..config.clone() };
+    let two = DdpgConfig {
+        threads: 2,
+        ..config.clone()
+    };
     let (med2, _, _) = fast_ddpg_update_ms(&two, opts)?;
-    let burn_ms = if opts.burn_ddpg { Some(burn_ddpg_update_ms(&config, opts)?) } else { None };
-    let conv_ms = if opts.conv { Some(conv_step_ms(opts)?) } else { None };
+    let burn_ms = if opts.burn_ddpg {
+        Some(burn_ddpg_update_ms(&config, opts)?)
+    } else {
+        None
+    };
+    let conv_ms = if opts.conv {
+        Some(conv_step_ms(opts)?)
+    } else {
+        None
+    };
     Ok(BenchReport {
         ddpg_update_ms: med,
         ddpg_update_ms_1_thread: med,

@@ -14,7 +14,10 @@ use serde::{Serialize, de::DeserializeOwned};
 use crate::error::{LearnError, Result};
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LearnError + '_ {
-    move |source| LearnError::Io { path: path.to_path_buf(), source }
+    move |source| LearnError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Writes `bytes` to `path` atomically: temp file, fsync, rename, fsync of the directory.
@@ -45,14 +48,20 @@ pub fn read(path: &Path) -> Result<Vec<u8>> {
 
 /// Serialises `value` as pretty JSON and writes it atomically.
 pub fn save_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let bytes = serde_json::to_vec_pretty(value).map_err(|source| LearnError::Json { path: path.to_path_buf(), source })?;
+    let bytes = serde_json::to_vec_pretty(value).map_err(|source| LearnError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
     atomic_write(path, &bytes)
 }
 
 /// Reads JSON written by [`save_json`].
 pub fn load_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
     let bytes = read(path)?;
-    serde_json::from_slice(&bytes).map_err(|source| LearnError::Json { path: path.to_path_buf(), source })
+    serde_json::from_slice(&bytes).map_err(|source| LearnError::Json {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// One tensor to write: name, shape, values.
@@ -72,7 +81,11 @@ fn f32_bytes(v: &[f32]) -> Vec<u8> {
 }
 
 /// Writes tensors (and string metadata) as one safetensors file, atomically.
-pub fn save_safetensors(path: &Path, tensors: Vec<TensorOut<'_>>, metadata: HashMap<String, String>) -> Result<()> {
+pub fn save_safetensors(
+    path: &Path,
+    tensors: Vec<TensorOut<'_>>,
+    metadata: HashMap<String, String>,
+) -> Result<()> {
     let owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = tensors
         .into_iter()
         .map(|t| match t {
@@ -80,12 +93,20 @@ pub fn save_safetensors(path: &Path, tensors: Vec<TensorOut<'_>>, metadata: Hash
             TensorOut::U8(n, s, v) => (n, Dtype::U8, s, v.to_vec()),
         })
         .collect();
-    let safe_err = |reason: String| LearnError::Safetensors { path: path.to_path_buf(), reason };
+    let safe_err = |reason: String| LearnError::Safetensors {
+        path: path.to_path_buf(),
+        reason,
+    };
     let mut views = Vec::with_capacity(owned.len());
     for (n, d, s, b) in &owned {
-        views.push((n.clone(), TensorView::new(*d, s.clone(), b).map_err(|e| safe_err(format!("tensor `{n}`: {e}")))?));
+        views.push((
+            n.clone(),
+            TensorView::new(*d, s.clone(), b)
+                .map_err(|e| safe_err(format!("tensor `{n}`: {e}")))?,
+        ));
     }
-    let bytes = safetensors::serialize(views, Some(metadata)).map_err(|e| safe_err(e.to_string()))?;
+    let bytes =
+        safetensors::serialize(views, Some(metadata)).map_err(|e| safe_err(e.to_string()))?;
     atomic_write(path, &bytes)
 }
 
@@ -99,9 +120,14 @@ impl SafeFile {
     /// Reads and parses the header (so that a truncated file fails here, naming the file).
     pub fn open(path: &Path) -> Result<Self> {
         let bytes = read(path)?;
-        SafeTensors::deserialize(&bytes)
-            .map_err(|e| LearnError::Safetensors { path: path.to_path_buf(), reason: e.to_string() })?;
-        Ok(Self { path: path.to_path_buf(), bytes })
+        SafeTensors::deserialize(&bytes).map_err(|e| LearnError::Safetensors {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            bytes,
+        })
     }
 
     fn parsed(&self) -> SafeTensors<'_> {
@@ -123,17 +149,21 @@ impl SafeFile {
 
     /// A metadata entry parsed as an integer, or an error naming the key.
     pub fn meta_usize(&self, key: &str) -> Result<usize> {
-        self.metadata().get(key).and_then(|v| v.parse().ok()).ok_or_else(|| LearnError::ConfigMismatch {
-            path: self.path.clone(),
-            reason: format!("metadata `{key}` missing or not an integer"),
-        })
+        self.metadata()
+            .get(key)
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| LearnError::ConfigMismatch {
+                path: self.path.clone(),
+                reason: format!("metadata `{key}` missing or not an integer"),
+            })
     }
 
     fn view(&self, name: &str, dtype: Dtype, shape: &[usize]) -> Result<TensorView<'_>> {
         let st = self.parsed();
-        let v = st
-            .tensor(name)
-            .map_err(|_| LearnError::MissingTensor { path: self.path.clone(), tensor: name.to_string() })?;
+        let v = st.tensor(name).map_err(|_| LearnError::MissingTensor {
+            path: self.path.clone(),
+            tensor: name.to_string(),
+        })?;
         if v.dtype() != dtype || v.shape() != shape {
             return Err(LearnError::TensorMismatch {
                 path: self.path.clone(),
@@ -149,7 +179,11 @@ impl SafeFile {
     /// Reads an f32 tensor of exactly `shape` into `out` (whose length must be the product).
     pub fn read_f32_into(&self, name: &str, shape: &[usize], out: &mut [f32]) -> Result<()> {
         let v = self.view(name, Dtype::F32, shape)?;
-        assert_eq!(out.len(), shape.iter().product::<usize>(), "read_f32_into: out does not match shape");
+        assert_eq!(
+            out.len(),
+            shape.iter().product::<usize>(),
+            "read_f32_into: out does not match shape"
+        );
         for (o, c) in out.iter_mut().zip(v.data().chunks_exact(4)) {
             *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
         }

@@ -14,7 +14,7 @@ use crate::replay::ReplayBuffer;
 /// A DDPG agent on either path.
 pub enum Ddpg {
     /// Vector observations: hand-written MLPs on a GEMM (stage 3).
-    Mlp(MlpDdpg),
+    Mlp(Box<MlpDdpg>),
     /// Image observations: conv encoder + MLP heads on burn (fixation stages 1-2).
     Conv(Box<BurnDdpg>),
 }
@@ -26,9 +26,13 @@ impl Ddpg {
     }
 
     /// As [`Ddpg::new`], with the burn path on `device`.
-    pub fn with_device(config: &DdpgConfig, device: DeviceKind, rng: &mut impl Rng) -> Result<Self> {
+    pub fn with_device(
+        config: &DdpgConfig,
+        device: DeviceKind,
+        rng: &mut impl Rng,
+    ) -> Result<Self> {
         Ok(match config.encoder {
-            None => Ddpg::Mlp(MlpDdpg::new(config, rng)?),
+            None => Ddpg::Mlp(Box::new(MlpDdpg::new(config, rng)?)),
             Some(_) => Ddpg::Conv(Box::new(BurnDdpg::new(config, device, rng)?)),
         })
     }
@@ -76,8 +80,12 @@ impl Ddpg {
     /// Loads an agent saved by [`Ddpg::save`] for `config`.
     pub fn load(path: &Path, config: &DdpgConfig) -> Result<Self> {
         match config.encoder {
-            None => Ok(Ddpg::Mlp(MlpDdpg::load(path, config)?)),
-            Some(_) => Ok(Ddpg::Conv(Box::new(BurnDdpg::load(path, config, DeviceKind::default())?))),
+            None => Ok(Ddpg::Mlp(Box::new(MlpDdpg::load(path, config)?))),
+            Some(_) => Ok(Ddpg::Conv(Box::new(BurnDdpg::load(
+                path,
+                config,
+                DeviceKind::default(),
+            )?))),
         }
     }
 }

@@ -49,7 +49,9 @@ pub enum LearnError {
         tensor: String,
     },
     /// A tensor in a checkpoint has the wrong shape or dtype.
-    #[error("checkpoint {path}: tensor `{tensor}` has shape {found:?} ({dtype}), expected {expected:?} (F32)")]
+    #[error(
+        "checkpoint {path}: tensor `{tensor}` has shape {found:?} ({dtype}), expected {expected:?} (F32)"
+    )]
     TensorMismatch {
         /// The file concerned.
         path: PathBuf,
@@ -92,13 +94,20 @@ pub enum LearnError {
 pub type Result<T, E = LearnError> = std::result::Result<T, E>;
 
 pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> LearnError {
-    LearnError::InvalidConfig { field: field.to_string(), reason: reason.into() }
+    LearnError::InvalidConfig {
+        field: field.to_string(),
+        reason: reason.into(),
+    }
 }
 
 pub(crate) fn check_len(what: &str, expected: usize, got: usize) -> Result<()> {
     if expected == got {
         Ok(())
     } else {
-        Err(LearnError::Shape { what: what.to_string(), expected, got })
+        Err(LearnError::Shape {
+            what: what.to_string(),
+            expected,
+            got,
+        })
     }
 }

@@ -19,7 +19,10 @@ pub struct ActionBounds {
 impl ActionBounds {
     /// The same `[min, max]` for each of `n` components.
     pub fn uniform(n: usize, min: f32, max: f32) -> Self {
-        Self { min: vec![min; n], max: vec![max; n] }
+        Self {
+            min: vec![min; n],
+            max: vec![max; n],
+        }
     }
 
     /// Number of components.
@@ -37,12 +40,19 @@ impl ActionBounds {
         if self.min.len() != n || self.max.len() != n {
             return Err(invalid(
                 field,
-                format!("needs {n} min and max values, got {} and {}", self.min.len(), self.max.len()),
+                format!(
+                    "needs {n} min and max values, got {} and {}",
+                    self.min.len(),
+                    self.max.len()
+                ),
             ));
         }
         for (i, (lo, hi)) in self.min.iter().zip(&self.max).enumerate() {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return Err(invalid(&format!("{field}[{i}]"), format!("needs min < max, got [{lo}, {hi}]")));
+                return Err(invalid(
+                    &format!("{field}[{i}]"),
+                    format!("needs min < max, got [{lo}, {hi}]"),
+                ));
             }
         }
         Ok(())
@@ -66,15 +76,27 @@ impl ActionBounds {
 #[inline]
 pub fn invert_gradient(g: f32, p: f32, p_min: f32, p_max: f32) -> f32 {
     let width = p_max - p_min;
-    if g > 0.0 { g * (p_max - p) / width } else { g * (p - p_min) / width }
+    if g > 0.0 {
+        g * (p_max - p) / width
+    } else {
+        g * (p - p_min) / width
+    }
 }
 
 /// Applies [`invert_gradient`] in place to `grad` (`[batch, n]`, dQ/da) given the actions `a`
 /// (`[batch, n]`) that produced it.
 pub fn invert_gradients(grad: &mut [f32], a: &[f32], bounds: &ActionBounds) {
     let n = bounds.len();
-    assert_eq!(grad.len(), a.len(), "invert_gradients: grad and actions differ in shape");
-    assert_eq!(grad.len() % n, 0, "invert_gradients: rows are not of the action size");
+    assert_eq!(
+        grad.len(),
+        a.len(),
+        "invert_gradients: grad and actions differ in shape"
+    );
+    assert_eq!(
+        grad.len() % n,
+        0,
+        "invert_gradients: rows are not of the action size"
+    );
     for (grow, arow) in grad.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
         for i in 0..n {
             grow[i] = invert_gradient(grow[i], arow[i], bounds.min[i], bounds.max[i]);

@@ -21,8 +21,8 @@ pub mod replay;
 pub mod supervised;
 
 pub use activation::Activation;
-pub use ddpg::Ddpg;
 pub use burn_nets::DeviceKind;
+pub use ddpg::Ddpg;
 pub use ddpg_config::DdpgConfig;
 pub use error::{LearnError, Result};
 pub use fast::{Adam, AdamConfig, FastMlp, MlpConfig, soft_update};

@@ -130,26 +130,40 @@ fn critic_pass(
     let a2 = actor_target.forward(rows.s2, b, &mut sh.actor); // [rows, act]
     concat_rows(rows.s2, o, a2, n, ci); // [rows, obs + act]
     let q2 = critic_target.forward(ci, b, &mut sh.critic); // [rows, 1]
-    for k in 0..b {
+    for (((y, &r), &boot), &q2) in sh.y.iter_mut().zip(rows.r).zip(rows.bootstrap).zip(q2) {
         // Time-outs keep bootstrap = 1: only success is terminal.
-        sh.y[k] = rows.r[k] + cfg.gamma * rows.bootstrap[k] * q2[k];
+        *y = r + cfg.gamma * boot * q2;
     }
     // --- critic loss mean (Q(s, a) - y)^2 over the whole batch, and its gradient ---
     concat_rows(rows.s, o, rows.a, n, ci);
     let q = critic.forward(ci, b, &mut sh.critic); // [rows, 1]
     let mut sq = 0.0f64;
-    for k in 0..b {
-        let e = q[k] - sh.y[k];
+    for ((d, &q), &y) in sh.d_q.iter_mut().zip(q).zip(&sh.y) {
+        let e = q - y;
         sq += (e * e) as f64;
-        sh.d_q[k] = 2.0 * e / total as f32;
+        *d = 2.0 * e / total as f32;
     }
-    critic.backward(ci, b, &mut sh.critic, &sh.d_q[..b], Some(&mut sh.critic_grads), None);
+    critic.backward(
+        ci,
+        b,
+        &mut sh.critic,
+        &sh.d_q[..b],
+        Some(&mut sh.critic_grads),
+        None,
+    );
     sq
 }
 
 /// Step 4 on a shard: the actor's gradient through the critic, eq. (4), with inverting
 /// gradients; the critic's parameter gradients are not computed. Returns the sum of Q(s, pi(s)).
-fn actor_pass(cfg: &DdpgConfig, actor: &FastMlp, critic: &FastMlp, rows: Rows<'_>, total: usize, sh: &mut Shard) -> f64 {
+fn actor_pass(
+    cfg: &DdpgConfig,
+    actor: &FastMlp,
+    critic: &FastMlp,
+    rows: Rows<'_>,
+    total: usize,
+    sh: &mut Shard,
+) -> f64 {
     let (b, o, n) = (rows.n, cfg.obs_dim, cfg.action_dim);
     let ci = &mut sh.critic_in[..b * (o + n)];
     let a_pi = actor.forward(rows.s, b, &mut sh.actor); // [rows, act]
@@ -159,15 +173,32 @@ fn actor_pass(cfg: &DdpgConfig, actor: &FastMlp, critic: &FastMlp, rows: Rows<'_
     let q_sum = q.iter().map(|&v| v as f64).sum::<f64>();
     // d(mean Q)/dQ = 1/N_b; dQ/d[s | a] through the critic, no critic parameter gradients.
     sh.d_q[..b].fill(1.0 / total as f32);
-    critic.backward(ci, b, &mut sh.critic, &sh.d_q[..b], None, Some(&mut sh.d_critic_in[..b * (o + n)]));
-    for (da, row) in sh.d_a[..b * n].chunks_exact_mut(n).zip(sh.d_critic_in.chunks_exact(o + n)) {
+    critic.backward(
+        ci,
+        b,
+        &mut sh.critic,
+        &sh.d_q[..b],
+        None,
+        Some(&mut sh.d_critic_in[..b * (o + n)]),
+    );
+    for (da, row) in sh.d_a[..b * n]
+        .chunks_exact_mut(n)
+        .zip(sh.d_critic_in.chunks_exact(o + n))
+    {
         da.copy_from_slice(&row[o..]); // dQ/da, the ascent direction
     }
     // --- inverting gradients (Hausknecht & Stone 2016) bound each action component ---
     invert_gradients(&mut sh.d_a[..b * n], &sh.a_pi[..b * n], &cfg.action_bounds);
     // We maximise Q: the actor's loss gradient is the negative of the ascent direction.
     sh.d_a[..b * n].iter_mut().for_each(|g| *g = -*g);
-    actor.backward(rows.s, b, &mut sh.actor, &sh.d_a[..b * n], Some(&mut sh.actor_grads), None);
+    actor.backward(
+        rows.s,
+        b,
+        &mut sh.actor,
+        &sh.d_a[..b * n],
+        Some(&mut sh.actor_grads),
+        None,
+    );
     q_sum
 }
 
@@ -176,7 +207,10 @@ fn reduce(shards: &mut [Shard], pick: impl Fn(&mut Shard) -> &mut Vec<f32>) {
     if let [first, rest @ ..] = shards {
         for other in rest {
             let theirs = std::mem::take(pick(other));
-            pick(first).iter_mut().zip(&theirs).for_each(|(g, t)| *g += t);
+            pick(first)
+                .iter_mut()
+                .zip(&theirs)
+                .for_each(|(g, t)| *g += t);
             *pick(other) = theirs;
         }
     }
@@ -203,7 +237,11 @@ pub struct MlpDdpg {
 
 /// Writes `[x | a]` row by row into `out`.
 fn concat_rows(x: &[f32], xd: usize, a: &[f32], ad: usize, out: &mut [f32]) {
-    for ((o, xr), ar) in out.chunks_exact_mut(xd + ad).zip(x.chunks_exact(xd)).zip(a.chunks_exact(ad)) {
+    for ((o, xr), ar) in out
+        .chunks_exact_mut(xd + ad)
+        .zip(x.chunks_exact(xd))
+        .zip(a.chunks_exact(ad))
+    {
         o[..xd].copy_from_slice(xr);
         o[xd..].copy_from_slice(ar);
     }
@@ -214,7 +252,10 @@ impl MlpDdpg {
     pub fn new(config: &DdpgConfig, rng: &mut impl Rng) -> Result<Self> {
         config.validate()?;
         if config.encoder.is_some() {
-            return Err(invalid("ddpg.encoder", "the fast MLP path takes vector observations only"));
+            return Err(invalid(
+                "ddpg.encoder",
+                "the fast MLP path takes vector observations only",
+            ));
         }
         let actor = FastMlp::new(&config.actor_mlp(), rng)?;
         let critic = FastMlp::new(&config.critic_mlp(), rng)?;
@@ -225,17 +266,35 @@ impl MlpDdpg {
     pub fn from_networks(config: &DdpgConfig, actor: FastMlp, critic: FastMlp) -> Result<Self> {
         config.validate()?;
         if actor.config().sizes != config.actor_mlp().sizes {
-            return Err(invalid("ddpg.actor_hidden", "actor network does not match the config"));
+            return Err(invalid(
+                "ddpg.actor_hidden",
+                "actor network does not match the config",
+            ));
         }
         if critic.config().sizes != config.critic_mlp().sizes {
-            return Err(invalid("ddpg.critic_hidden", "critic network does not match the config"));
+            return Err(invalid(
+                "ddpg.critic_hidden",
+                "critic network does not match the config",
+            ));
         }
         let (b, o, n) = (config.batch_size, config.obs_dim, config.action_dim);
         let threads = config.threads.clamp(1, b);
         let shards = (0..threads)
-            .map(|t| Shard::new(b * (t + 1) / threads - b * t / threads, o, n, &actor, &critic))
+            .map(|t| {
+                Shard::new(
+                    b * (t + 1) / threads - b * t / threads,
+                    o,
+                    n,
+                    &actor,
+                    &critic,
+                )
+            })
             .collect();
-        let ws = Workspace { batch: Batch::new(b, o, n), shards, act1: actor.workspace(1) };
+        let ws = Workspace {
+            batch: Batch::new(b, o, n),
+            shards,
+            act1: actor.workspace(1),
+        };
         Ok(Self {
             actor_adam: Adam::new(config.actor_adam, actor.params.len()),
             critic_adam: Adam::new(config.critic_adam, critic.params.len()),
@@ -298,7 +357,12 @@ impl MlpDdpg {
             std::thread::scope(|scope| {
                 let mut jobs = jobs.into_iter();
                 let (rows0, sh0) = jobs.next().expect("at least one shard");
-                let handles: Vec<_> = jobs.map(|(rows, sh)| { let f = &f; scope.spawn(move || f(me, rows, sh)) }).collect();
+                let handles: Vec<_> = jobs
+                    .map(|(rows, sh)| {
+                        let f = &f;
+                        scope.spawn(move || f(me, rows, sh))
+                    })
+                    .collect();
                 let mut total = f(me, rows0, sh0);
                 for h in handles {
                     total += h.join().expect("a DDPG worker thread panicked");
@@ -314,7 +378,15 @@ impl MlpDdpg {
     fn critic_gradients(&mut self) -> f32 {
         let b = self.config.batch_size;
         let sq = self.on_shards(|me, rows, sh| {
-            critic_pass(&me.config, &me.actor_target, &me.critic_target, &me.critic, rows, b, sh)
+            critic_pass(
+                &me.config,
+                &me.actor_target,
+                &me.critic_target,
+                &me.critic,
+                rows,
+                b,
+                sh,
+            )
         });
         reduce(&mut self.ws.shards, |sh| &mut sh.critic_grads);
         (sq / b as f64) as f32
@@ -323,15 +395,24 @@ impl MlpDdpg {
     /// Step 4 over all shards; gradients end up in shard 0. Returns mean Q(s, pi(s)).
     fn actor_gradients(&mut self) -> f32 {
         let b = self.config.batch_size;
-        let q = self.on_shards(|me, rows, sh| actor_pass(&me.config, &me.actor, &me.critic, rows, b, sh));
+        let q = self
+            .on_shards(|me, rows, sh| actor_pass(&me.config, &me.actor, &me.critic, rows, b, sh));
         reduce(&mut self.ws.shards, |sh| &mut sh.actor_grads);
         (q / b as f64) as f32
     }
 
     /// One DDPG update on a batch sampled from `replay` with `rng`.
     pub fn update(&mut self, replay: &ReplayBuffer, rng: &mut impl Rng) -> Result<UpdateStats> {
-        check_len("update: replay observation width", self.config.obs_dim, replay.obs_dim())?;
-        check_len("update: replay action width", self.config.action_dim, replay.act_dim())?;
+        check_len(
+            "update: replay observation width",
+            self.config.obs_dim,
+            replay.obs_dim(),
+        )?;
+        check_len(
+            "update: replay action width",
+            self.config.action_dim,
+            replay.act_dim(),
+        )?;
         replay.sample_into(rng, &mut self.ws.batch)?;
         Ok(self.update_on_batch())
     }
@@ -339,14 +420,27 @@ impl MlpDdpg {
     /// One update on the batch already in the workspace.
     fn update_on_batch(&mut self) -> UpdateStats {
         let critic_loss = self.critic_gradients();
-        self.critic_adam.step(&mut self.critic.params, &self.ws.shards[0].critic_grads);
+        self.critic_adam
+            .step(&mut self.critic.params, &self.ws.shards[0].critic_grads);
         let mean_q = self.actor_gradients();
-        self.actor_adam.step(&mut self.actor.params, &self.ws.shards[0].actor_grads);
+        self.actor_adam
+            .step(&mut self.actor.params, &self.ws.shards[0].actor_grads);
         // --- soft target updates ---
-        soft_update(&mut self.critic_target.params, &self.critic.params, self.config.tau);
-        soft_update(&mut self.actor_target.params, &self.actor.params, self.config.tau);
+        soft_update(
+            &mut self.critic_target.params,
+            &self.critic.params,
+            self.config.tau,
+        );
+        soft_update(
+            &mut self.actor_target.params,
+            &self.actor.params,
+            self.config.tau,
+        );
         self.updates += 1;
-        UpdateStats { critic_loss, mean_q }
+        UpdateStats {
+            critic_loss,
+            mean_q,
+        }
     }
 
     /// One update on a given batch (size must be N_b).
@@ -374,7 +468,11 @@ impl MlpDdpg {
         let critic_loss = self.critic_gradients();
         self.actor_gradients();
         let sh = &self.ws.shards[0];
-        Ok(DdpgGradients { critic: sh.critic_grads.clone(), actor: sh.actor_grads.clone(), critic_loss })
+        Ok(DdpgGradients {
+            critic: sh.critic_grads.clone(),
+            actor: sh.actor_grads.clone(),
+            critic_loss,
+        })
     }
 
     /// Saves networks, targets, Adam moments and counters to one safetensors file (atomic).
@@ -383,15 +481,29 @@ impl MlpDdpg {
         for (name, net) in self.nets() {
             push_mlp_tensors(&mut tensors, name, net);
         }
-        for (name, adam) in [("actor_adam", &self.actor_adam), ("critic_adam", &self.critic_adam)] {
-            tensors.push(TensorOut::F32(format!("{name}.m"), vec![adam.m.len()], &adam.m));
-            tensors.push(TensorOut::F32(format!("{name}.v"), vec![adam.v.len()], &adam.v));
+        for (name, adam) in [
+            ("actor_adam", &self.actor_adam),
+            ("critic_adam", &self.critic_adam),
+        ] {
+            tensors.push(TensorOut::F32(
+                format!("{name}.m"),
+                vec![adam.m.len()],
+                &adam.m,
+            ));
+            tensors.push(TensorOut::F32(
+                format!("{name}.v"),
+                vec![adam.v.len()],
+                &adam.v,
+            ));
         }
         let meta = HashMap::from([
             ("updates".to_string(), self.updates.to_string()),
             ("actor_adam.t".to_string(), self.actor_adam.t.to_string()),
             ("critic_adam.t".to_string(), self.critic_adam.t.to_string()),
-            ("format".to_string(), "within-reach-learn mlp-ddpg v1".to_string()),
+            (
+                "format".to_string(),
+                "within-reach-learn mlp-ddpg v1".to_string(),
+            ),
         ]);
         save_safetensors(path, tensors, meta)
     }
@@ -414,7 +526,10 @@ impl MlpDdpg {
         let mut me = Self::from_networks(config, actor, critic)?;
         me.actor_target = read_mlp(&f, "actor_target", &config.actor_mlp())?;
         me.critic_target = read_mlp(&f, "critic_target", &config.critic_mlp())?;
-        for (name, adam) in [("actor_adam", &mut me.actor_adam), ("critic_adam", &mut me.critic_adam)] {
+        for (name, adam) in [
+            ("actor_adam", &mut me.actor_adam),
+            ("critic_adam", &mut me.critic_adam),
+        ] {
             let n = adam.m.len();
             f.read_f32_into(&format!("{name}.m"), &[n], &mut adam.m)?;
             f.read_f32_into(&format!("{name}.v"), &[n], &mut adam.v)?;
@@ -429,24 +544,48 @@ impl MlpDdpg {
 pub(crate) fn push_mlp_tensors<'a>(out: &mut Vec<TensorOut<'a>>, name: &str, net: &'a FastMlp) {
     for (l, s) in net.layers().iter().enumerate() {
         let (w, b) = net.layer_params(l);
-        out.push(TensorOut::F32(format!("{name}.{l}.weight"), vec![s.inp, s.out], w));
+        out.push(TensorOut::F32(
+            format!("{name}.{l}.weight"),
+            vec![s.inp, s.out],
+            w,
+        ));
         out.push(TensorOut::F32(format!("{name}.{l}.bias"), vec![s.out], b));
     }
 }
 
 /// Reads an MLP written by [`push_mlp_tensors`], checking every shape against `config`.
-pub(crate) fn read_mlp(f: &SafeFile, name: &str, config: &crate::fast::MlpConfig) -> Result<FastMlp> {
+pub(crate) fn read_mlp(
+    f: &SafeFile,
+    name: &str,
+    config: &crate::fast::MlpConfig,
+) -> Result<FastMlp> {
     let mut net = FastMlp::from_params(config, vec![0.0; config.n_params()])?;
     let layers = net.layers().to_vec();
     for (l, s) in layers.iter().enumerate() {
-        f.read_f32_into(&format!("{name}.{l}.weight"), &[s.inp, s.out], &mut net.params[s.w_off..s.b_off])?;
-        f.read_f32_into(&format!("{name}.{l}.bias"), &[s.out], &mut net.params[s.b_off..s.b_off + s.out])?;
+        f.read_f32_into(
+            &format!("{name}.{l}.weight"),
+            &[s.inp, s.out],
+            &mut net.params[s.w_off..s.b_off],
+        )?;
+        f.read_f32_into(
+            &format!("{name}.{l}.bias"),
+            &[s.out],
+            &mut net.params[s.b_off..s.b_off + s.out],
+        )?;
     }
     let extra = format!("{name}.{}.weight", layers.len());
-    if f.read_f32(&extra, &[0]).is_ok() || matches!(f.read_f32(&extra, &[0]), Err(LearnError::TensorMismatch { .. })) {
+    if f.read_f32(&extra, &[0]).is_ok()
+        || matches!(
+            f.read_f32(&extra, &[0]),
+            Err(LearnError::TensorMismatch { .. })
+        )
+    {
         return Err(LearnError::ConfigMismatch {
             path: f.path().to_path_buf(),
-            reason: format!("`{name}` has more layers than the config's {}", layers.len()),
+            reason: format!(
+                "`{name}` has more layers than the config's {}",
+                layers.len()
+            ),
         });
     }
     Ok(net)

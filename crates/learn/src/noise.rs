@@ -27,7 +27,11 @@ pub struct NoiseConfig {
 
 impl Default for NoiseConfig {
     fn default() -> Self {
-        Self { theta: 0.8, mu: 0.0, sigma: vec![0.01, 0.01, 0.01, 0.01, 0.04, 0.04, 0.04] }
+        Self {
+            theta: 0.8,
+            mu: 0.0,
+            sigma: vec![0.01, 0.01, 0.01, 0.01, 0.04, 0.04, 0.04],
+        }
     }
 }
 
@@ -35,7 +39,10 @@ impl NoiseConfig {
     /// Range checks: theta in [0, 1], sigma non-negative, `n` components.
     pub fn validate(&self, field: &str, n: usize) -> Result<()> {
         if !(0.0..=1.0).contains(&self.theta) {
-            return Err(invalid(&format!("{field}.theta"), format!("must be in [0, 1], got {}", self.theta)));
+            return Err(invalid(
+                &format!("{field}.theta"),
+                format!("must be in [0, 1], got {}", self.theta),
+            ));
         }
         if !self.mu.is_finite() {
             return Err(invalid(&format!("{field}.mu"), "must be finite"));
@@ -43,11 +50,21 @@ impl NoiseConfig {
         if self.sigma.len() != n {
             return Err(invalid(
                 &format!("{field}.sigma"),
-                format!("needs one value per action component ({n}), got {}", self.sigma.len()),
+                format!(
+                    "needs one value per action component ({n}), got {}",
+                    self.sigma.len()
+                ),
             ));
         }
-        if let Some(i) = self.sigma.iter().position(|s| !(*s >= 0.0 && s.is_finite())) {
-            return Err(invalid(&format!("{field}.sigma[{i}]"), "must be non-negative and finite"));
+        if let Some(i) = self
+            .sigma
+            .iter()
+            .position(|s| !(*s >= 0.0 && s.is_finite()))
+        {
+            return Err(invalid(
+                &format!("{field}.sigma[{i}]"),
+                "must be non-negative and finite",
+            ));
         }
         Ok(())
     }
@@ -77,7 +94,11 @@ impl PaperNoise {
 
     /// Advances eq. (11) one step and returns `j(t)`.
     pub fn sample(&mut self, rng: &mut impl Rng) -> &[f32] {
-        let NoiseConfig { theta, mu, ref sigma } = self.config;
+        let NoiseConfig {
+            theta,
+            mu,
+            ref sigma,
+        } = self.config;
         for (j, &s) in self.j.iter_mut().zip(sigma) {
             let xi: f32 = StandardNormal.sample(rng);
             *j = theta * mu + (1.0 - theta) * *j + s * xi;

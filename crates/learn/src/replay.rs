@@ -114,7 +114,15 @@ impl ReplayBuffer {
 
     /// Stores one transition, overwriting the oldest when full. `terminal`: the episode ended in
     /// a terminal state (success); `timeout`: it was cut at N_max (still bootstraps).
-    pub fn push(&mut self, s: &[f32], a: &[f32], r: f32, s2: &[f32], terminal: bool, timeout: bool) -> Result<()> {
+    pub fn push(
+        &mut self,
+        s: &[f32],
+        a: &[f32],
+        r: f32,
+        s2: &[f32],
+        terminal: bool,
+        timeout: bool,
+    ) -> Result<()> {
         check_len("replay push: s", self.obs_dim, s.len())?;
         check_len("replay push: a", self.act_dim, a.len())?;
         check_len("replay push: s'", self.obs_dim, s2.len())?;
@@ -149,7 +157,10 @@ impl ReplayBuffer {
     /// Draws `batch.size` indices uniformly with replacement from `rng` and copies the rows.
     pub fn sample_into(&self, rng: &mut impl Rng, batch: &mut Batch) -> Result<()> {
         if self.len == 0 || self.len < batch.size.min(self.capacity) {
-            return Err(LearnError::NotEnoughTransitions { len: self.len, batch: batch.size });
+            return Err(LearnError::NotEnoughTransitions {
+                len: self.len,
+                batch: batch.size,
+            });
         }
         let (o, n) = (self.obs_dim, self.act_dim);
         for k in 0..batch.size {
@@ -193,7 +204,12 @@ impl ReplayBuffer {
     pub fn load(path: &Path) -> Result<Self> {
         let f = SafeFile::open(path)?;
         let capacity = f.meta_usize("capacity")?;
-        let (o, n, l, next) = (f.meta_usize("obs_dim")?, f.meta_usize("act_dim")?, f.meta_usize("len")?, f.meta_usize("next")?);
+        let (o, n, l, next) = (
+            f.meta_usize("obs_dim")?,
+            f.meta_usize("act_dim")?,
+            f.meta_usize("len")?,
+            f.meta_usize("next")?,
+        );
         let pushed = f.meta_usize("pushed")? as u64;
         if l > capacity || next >= capacity.max(1) {
             return Err(LearnError::ConfigMismatch {

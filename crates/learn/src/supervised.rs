@@ -34,7 +34,12 @@ macro_rules! supervised_config {
 
         impl Default for $name {
             fn default() -> Self {
-                Self { sizes: $sizes, hidden: Activation::Tanh, adam: AdamConfig::default(), batch_size: 64 }
+                Self {
+                    sizes: $sizes,
+                    hidden: Activation::Tanh,
+                    adam: AdamConfig::default(),
+                    batch_size: 64,
+                }
             }
         }
 
@@ -92,7 +97,12 @@ struct Trainer {
 }
 
 impl Trainer {
-    fn new(mlp: &MlpConfig, adam: AdamConfig, batch_size: usize, rng: &mut impl Rng) -> Result<Self> {
+    fn new(
+        mlp: &MlpConfig,
+        adam: AdamConfig,
+        batch_size: usize,
+        rng: &mut impl Rng,
+    ) -> Result<Self> {
         let net = FastMlp::new(mlp, rng)?;
         Ok(Self::from_net(net, adam, batch_size))
     }
@@ -118,13 +128,19 @@ impl Trainer {
     }
 
     /// One step: `loss_grad(output, d_out) -> loss`.
-    fn step(&mut self, x: &[f32], n: usize, loss_grad: impl FnOnce(&[f32], &mut [f32]) -> f32) -> f32 {
+    fn step(
+        &mut self,
+        x: &[f32],
+        n: usize,
+        loss_grad: impl FnOnce(&[f32], &mut [f32]) -> f32,
+    ) -> f32 {
         self.ensure(n);
         let out_w = self.net.output_size();
         let out = self.net.forward(x, n, &mut self.ws);
         let d_out = &mut self.d_out[..n * out_w];
         let loss = loss_grad(out, d_out);
-        self.net.backward(x, n, &mut self.ws, d_out, Some(&mut self.grads), None);
+        self.net
+            .backward(x, n, &mut self.ws, d_out, Some(&mut self.grads), None);
         self.adam.step(&mut self.net.params, &self.grads);
         loss
     }
@@ -170,9 +186,20 @@ impl Trainer {
     fn save(&self, path: &Path, kind: &str) -> Result<()> {
         let mut tensors = Vec::new();
         push_mlp_tensors(&mut tensors, "net", &self.net);
-        tensors.push(TensorOut::F32("adam.m".into(), vec![self.adam.m.len()], &self.adam.m));
-        tensors.push(TensorOut::F32("adam.v".into(), vec![self.adam.v.len()], &self.adam.v));
-        let meta = HashMap::from([("adam.t".to_string(), self.adam.t.to_string()), ("format".to_string(), kind.to_string())]);
+        tensors.push(TensorOut::F32(
+            "adam.m".into(),
+            vec![self.adam.m.len()],
+            &self.adam.m,
+        ));
+        tensors.push(TensorOut::F32(
+            "adam.v".into(),
+            vec![self.adam.v.len()],
+            &self.adam.v,
+        ));
+        let meta = HashMap::from([
+            ("adam.t".to_string(), self.adam.t.to_string()),
+            ("format".to_string(), kind.to_string()),
+        ]);
         save_safetensors(path, tensors, meta)
     }
 
@@ -222,7 +249,10 @@ impl Regressor {
     /// A fresh network initialised from `rng`.
     pub fn new(config: &RegressorConfig, rng: &mut impl Rng) -> Result<Self> {
         config.validate()?;
-        Ok(Self { t: Trainer::new(&config.mlp(), config.adam, config.batch_size, rng)?, config: config.clone() })
+        Ok(Self {
+            t: Trainer::new(&config.mlp(), config.adam, config.batch_size, rng)?,
+            config: config.clone(),
+        })
     }
 
     /// The network.
@@ -238,10 +268,19 @@ impl Regressor {
     }
 
     /// `epochs` passes of shuffled mini-batches over `n` rows; returns the last epoch's MSE.
-    pub fn fit(&mut self, x: &[f32], y: &[f32], n: usize, epochs: usize, rng: &mut impl Rng) -> Result<f32> {
+    pub fn fit(
+        &mut self,
+        x: &[f32],
+        y: &[f32],
+        n: usize,
+        epochs: usize,
+        rng: &mut impl Rng,
+    ) -> Result<f32> {
         check_len("regressor x", n * self.t.net.input_size(), x.len())?;
         check_len("regressor y", n * self.t.net.output_size(), y.len())?;
-        Ok(self.t.fit(x, y, n, epochs, rng, |t, xb, yb, m| t.step(xb, m, |out, d| mse_grad(out, yb, d))))
+        Ok(self.t.fit(x, y, n, epochs, rng, |t, xb, yb, m| {
+            t.step(xb, m, |out, d| mse_grad(out, yb, d))
+        }))
     }
 
     /// Predictions for `n` rows into `out` (`[n, out]`).
@@ -257,7 +296,12 @@ impl Regressor {
         let mut out = vec![0.0; y.len()];
         self.predict(x, n, &mut out)?;
         check_len("regressor y", out.len(), y.len())?;
-        Ok(out.iter().zip(y).map(|(o, t)| ((o - t) * (o - t)) as f64).sum::<f64>() as f32 / y.len().max(1) as f32)
+        Ok(out
+            .iter()
+            .zip(y)
+            .map(|(o, t)| ((o - t) * (o - t)) as f64)
+            .sum::<f64>() as f32
+            / y.len().max(1) as f32)
     }
 
     /// Saves weights and Adam state (atomic).
@@ -268,7 +312,10 @@ impl Regressor {
     /// Loads what [`Regressor::save`] wrote for a network shaped by `config`.
     pub fn load(path: &Path, config: &RegressorConfig) -> Result<Self> {
         config.validate()?;
-        Ok(Self { t: Trainer::load(path, &config.mlp(), config.adam, config.batch_size)?, config: config.clone() })
+        Ok(Self {
+            t: Trainer::load(path, &config.mlp(), config.adam, config.batch_size)?,
+            config: config.clone(),
+        })
     }
 
     /// The config.
@@ -291,7 +338,10 @@ impl BinaryClassifier {
         if config.mlp().output_size() != 1 {
             return Err(invalid("sizes", "a binary classifier has one output"));
         }
-        Ok(Self { t: Trainer::new(&config.mlp(), config.adam, config.batch_size, rng)?, config: config.clone() })
+        Ok(Self {
+            t: Trainer::new(&config.mlp(), config.adam, config.batch_size, rng)?,
+            config: config.clone(),
+        })
     }
 
     /// The network (its output is the logit).
@@ -308,10 +358,19 @@ impl BinaryClassifier {
     }
 
     /// `epochs` passes of shuffled mini-batches; returns the last epoch's cross-entropy.
-    pub fn fit(&mut self, x: &[f32], labels: &[f32], n: usize, epochs: usize, rng: &mut impl Rng) -> Result<f32> {
+    pub fn fit(
+        &mut self,
+        x: &[f32],
+        labels: &[f32],
+        n: usize,
+        epochs: usize,
+        rng: &mut impl Rng,
+    ) -> Result<f32> {
         check_len("classifier x", n * self.t.net.input_size(), x.len())?;
         check_len("classifier labels", n, labels.len())?;
-        Ok(self.t.fit(x, labels, n, epochs, rng, |t, xb, yb, m| t.step(xb, m, |z, d| bce_grad(z, yb, d))))
+        Ok(self.t.fit(x, labels, n, epochs, rng, |t, xb, yb, m| {
+            t.step(xb, m, |z, d| bce_grad(z, yb, d))
+        }))
     }
 
     /// P(label = 1) for `n` rows into `out` (`[n]`).
@@ -332,7 +391,10 @@ impl BinaryClassifier {
     /// Loads what [`BinaryClassifier::save`] wrote for a network shaped by `config`.
     pub fn load(path: &Path, config: &ClassifierConfig) -> Result<Self> {
         config.validate()?;
-        Ok(Self { t: Trainer::load(path, &config.mlp(), config.adam, config.batch_size)?, config: config.clone() })
+        Ok(Self {
+            t: Trainer::load(path, &config.mlp(), config.adam, config.batch_size)?,
+            config: config.clone(),
+        })
     }
 
     /// The config.

@@ -31,9 +31,18 @@ impl Run {
     fn new(config: &DdpgConfig) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let agent = MlpDdpg::new(config, &mut rng).unwrap();
-        let replay = ReplayBuffer::new(config.replay_capacity, config.obs_dim, config.action_dim).unwrap();
-        let noise = PaperNoise::new(NoiseConfig { sigma: vec![0.2, 0.2], ..NoiseConfig::default() });
-        Self { agent, replay, noise, rng }
+        let replay =
+            ReplayBuffer::new(config.replay_capacity, config.obs_dim, config.action_dim).unwrap();
+        let noise = PaperNoise::new(NoiseConfig {
+            sigma: vec![0.2, 0.2],
+            ..NoiseConfig::default()
+        });
+        Self {
+            agent,
+            replay,
+            noise,
+            rng,
+        }
     }
 
     /// A fake environment step and an update, all from the run's own random stream.
@@ -48,7 +57,9 @@ impl Run {
             }
             let s2: Vec<f32> = s.iter().map(|x| x * 0.9).collect();
             let r = -s.iter().map(|x| x * x).sum::<f32>();
-            self.replay.push(&s, &a, r, &s2, i % 11 == 0, i % 13 == 0).unwrap();
+            self.replay
+                .push(&s, &a, r, &s2, i.is_multiple_of(11), i.is_multiple_of(13))
+                .unwrap();
             if self.replay.len() >= 8 {
                 self.agent.update(&self.replay, &mut self.rng).unwrap();
             }
@@ -90,14 +101,26 @@ fn save_load_train_is_bit_identical_to_straight_training() {
         again.save(&dir);
         let loaded = Run::load(&dir, &config);
         assert_eq!(again.agent.actor.params, loaded.agent.actor.params, "actor");
-        assert_eq!(again.agent.critic_adam.m, loaded.agent.critic_adam.m, "adam m");
-        assert_eq!(again.agent.critic_adam.t, loaded.agent.critic_adam.t, "adam t");
-        assert_eq!(again.agent.actor_target.params, loaded.agent.actor_target.params, "target");
+        assert_eq!(
+            again.agent.critic_adam.m, loaded.agent.critic_adam.m,
+            "adam m"
+        );
+        assert_eq!(
+            again.agent.critic_adam.t, loaded.agent.critic_adam.t,
+            "adam t"
+        );
+        assert_eq!(
+            again.agent.actor_target.params, loaded.agent.actor_target.params,
+            "target"
+        );
         assert_eq!(again.replay, loaded.replay, "replay");
         assert_eq!(again.noise, loaded.noise, "noise");
         assert_eq!(again.rng, loaded.rng, "rng");
         again.steps(50);
-        assert_eq!(again.agent.actor.params, straight.agent.actor.params, "determinism");
+        assert_eq!(
+            again.agent.actor.params, straight.agent.actor.params,
+            "determinism"
+        );
     }
 
     let mut first = Run::new(&config);
@@ -110,11 +133,22 @@ fn save_load_train_is_bit_identical_to_straight_training() {
     for (a, b) in [
         (&straight.agent.actor.params, &resumed.agent.actor.params),
         (&straight.agent.critic.params, &resumed.agent.critic.params),
-        (&straight.agent.actor_target.params, &resumed.agent.actor_target.params),
-        (&straight.agent.critic_target.params, &resumed.agent.critic_target.params),
+        (
+            &straight.agent.actor_target.params,
+            &resumed.agent.actor_target.params,
+        ),
+        (
+            &straight.agent.critic_target.params,
+            &resumed.agent.critic_target.params,
+        ),
         (&straight.agent.actor_adam.v, &resumed.agent.actor_adam.v),
     ] {
-        assert!(a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "parameters differ after resume");
+        assert!(
+            a.iter()
+                .zip(b.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "parameters differ after resume"
+        );
     }
     assert_eq!(straight.agent.updates(), resumed.agent.updates());
     assert_eq!(straight.replay, resumed.replay);
@@ -133,11 +167,19 @@ fn truncated_checkpoint_is_a_clear_error() {
     let bytes = std::fs::read(&path).unwrap();
     for cut in [3, 100, bytes.len() - 1] {
         std::fs::write(&path, &bytes[..cut]).unwrap();
-        let err = MlpDdpg::load(&path, &config).err().expect("truncated file must not load");
-        assert!(matches!(err, LearnError::Safetensors { .. }), "cut {cut}: {err}");
+        let err = MlpDdpg::load(&path, &config)
+            .err()
+            .expect("truncated file must not load");
+        assert!(
+            matches!(err, LearnError::Safetensors { .. }),
+            "cut {cut}: {err}"
+        );
         assert!(err.to_string().contains("agent.safetensors"), "{err}");
     }
-    assert!(matches!(MlpDdpg::load(&dir.join("missing.safetensors"), &config), Err(LearnError::Io { .. })));
+    assert!(matches!(
+        MlpDdpg::load(&dir.join("missing.safetensors"), &config),
+        Err(LearnError::Io { .. })
+    ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -147,18 +189,37 @@ fn mismatched_checkpoint_names_the_tensor() {
     let dir = temp_dir("mismatch");
     let path = dir.join("agent.safetensors");
     Run::new(&config).agent.save(&path).unwrap();
-    let other = DdpgConfig { actor_hidden: vec![16, 9], ..small_config() };
-    let err = MlpDdpg::load(&path, &other).err().expect("wrong shapes must not load");
+    let other = DdpgConfig {
+        actor_hidden: vec![16, 9],
+        ..small_config()
+    };
+    let err = MlpDdpg::load(&path, &other)
+        .err()
+        .expect("wrong shapes must not load");
     match &err {
-        LearnError::TensorMismatch { tensor, expected, found, .. } => {
+        LearnError::TensorMismatch {
+            tensor,
+            expected,
+            found,
+            ..
+        } => {
             assert_eq!(tensor, "actor.1.weight");
-            assert_eq!((expected.clone(), found.clone()), (vec![16, 9], vec![16, 8]));
+            assert_eq!(
+                (expected.clone(), found.clone()),
+                (vec![16, 9], vec![16, 8])
+            );
         }
         e => panic!("expected TensorMismatch, got {e}"),
     }
-    let deeper = DdpgConfig { critic_hidden: vec![16, 8, 4], ..small_config() };
+    let deeper = DdpgConfig {
+        critic_hidden: vec![16, 8, 4],
+        ..small_config()
+    };
     assert!(MlpDdpg::load(&path, &deeper).is_err());
-    let shallower = DdpgConfig { critic_hidden: vec![16], ..small_config() };
+    let shallower = DdpgConfig {
+        critic_hidden: vec![16],
+        ..small_config()
+    };
     assert!(MlpDdpg::load(&path, &shallower).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -228,11 +289,16 @@ fn conv_ddpg_save_load_train_is_bit_identical() {
     let (mut a, mut b) = (vec![0.0; 2], vec![0.0; 2]);
     straight.act(&obs, &mut a).unwrap();
     resumed.act(&obs, &mut b).unwrap();
-    assert_eq!(a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(
+        a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
     // A different encoder does not load.
     let mut other = small_conv_config();
     other.encoder.as_mut().unwrap().features = 9;
-    let err = Ddpg::load(&path, &other).err().expect("mismatched encoder must not load");
+    let err = Ddpg::load(&path, &other)
+        .err()
+        .expect("mismatched encoder must not load");
     assert!(matches!(err, LearnError::TensorMismatch { .. }), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

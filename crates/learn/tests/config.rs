@@ -14,7 +14,10 @@ fn defaults_hold_the_paper_values() {
     assert_eq!(c.actor_mlp().sizes, vec![18, 200, 150, 7]);
     assert_eq!(c.critic_mlp().sizes, vec![25, 250, 200, 1]);
     assert_eq!(c.actor_mlp().output, Activation::Identity); // inverting gradients bound it
-    assert_eq!((c.tau, c.actor_adam.lr, c.critic_adam.lr), (0.001, 1e-4, 1e-3)); // our choices
+    assert_eq!(
+        (c.tau, c.actor_adam.lr, c.critic_adam.lr),
+        (0.001, 1e-4, 1e-3)
+    ); // our choices
     c.validate().unwrap();
     let n = NoiseConfig::default(); // Table III
     assert_eq!((n.theta, n.mu), (0.8, 0.0));
@@ -30,7 +33,13 @@ fn json_round_trip_defaults_and_unknown_fields() {
     assert_eq!(serde_json::from_str::<DdpgConfig>(&s).unwrap(), c);
     // Missing fields take their defaults.
     let partial: DdpgConfig = serde_json::from_str(r#"{"tau": 0.005}"#).unwrap();
-    assert_eq!(partial, DdpgConfig { tau: 0.005, ..DdpgConfig::default() });
+    assert_eq!(
+        partial,
+        DdpgConfig {
+            tau: 0.005,
+            ..DdpgConfig::default()
+        }
+    );
     // Unknown fields are refused (a typo must not be silently ignored).
     let err = serde_json::from_str::<DdpgConfig>(r#"{"tua": 0.005}"#).unwrap_err();
     assert!(err.to_string().contains("tua"), "{err}");
@@ -43,23 +52,63 @@ fn json_round_trip_defaults_and_unknown_fields() {
 #[test]
 fn validate_names_the_bad_field() {
     let cases: Vec<(DdpgConfig, &str)> = vec![
-        (DdpgConfig { tau: 0.0, ..DdpgConfig::default() }, "ddpg.tau"),
-        (DdpgConfig { gamma: 1.5, ..DdpgConfig::default() }, "ddpg.gamma"),
-        (DdpgConfig { batch_size: 0, ..DdpgConfig::default() }, "ddpg.batch_size"),
-        (DdpgConfig { actor_hidden: vec![200, 0], ..DdpgConfig::default() }, "ddpg.actor_hidden[1]"),
-        (DdpgConfig { action_dim: 6, ..DdpgConfig::default() }, "ddpg.action_bounds"),
         (
-            DdpgConfig { critic_adam: within_reach_learn::AdamConfig::with_lr(-1.0), ..DdpgConfig::default() },
+            DdpgConfig {
+                tau: 0.0,
+                ..DdpgConfig::default()
+            },
+            "ddpg.tau",
+        ),
+        (
+            DdpgConfig {
+                gamma: 1.5,
+                ..DdpgConfig::default()
+            },
+            "ddpg.gamma",
+        ),
+        (
+            DdpgConfig {
+                batch_size: 0,
+                ..DdpgConfig::default()
+            },
+            "ddpg.batch_size",
+        ),
+        (
+            DdpgConfig {
+                actor_hidden: vec![200, 0],
+                ..DdpgConfig::default()
+            },
+            "ddpg.actor_hidden[1]",
+        ),
+        (
+            DdpgConfig {
+                action_dim: 6,
+                ..DdpgConfig::default()
+            },
+            "ddpg.action_bounds",
+        ),
+        (
+            DdpgConfig {
+                critic_adam: within_reach_learn::AdamConfig::with_lr(-1.0),
+                ..DdpgConfig::default()
+            },
             "ddpg.critic_adam.lr",
         ),
         (
-            DdpgConfig { encoder: Some(ConvEncoderConfig::default()), ..DdpgConfig::default() },
+            DdpgConfig {
+                encoder: Some(ConvEncoderConfig::default()),
+                ..DdpgConfig::default()
+            },
             "ddpg.obs_dim",
         ),
         (
             DdpgConfig {
                 obs_dim: 2 * 8 * 8,
-                encoder: Some(ConvEncoderConfig { height: 8, width: 8, ..ConvEncoderConfig::default() }),
+                encoder: Some(ConvEncoderConfig {
+                    height: 8,
+                    width: 8,
+                    ..ConvEncoderConfig::default()
+                }),
                 ..DdpgConfig::default()
             },
             "ddpg.encoder.kernels",
@@ -67,11 +116,22 @@ fn validate_names_the_bad_field() {
     ];
     for (c, field) in cases {
         let err = c.validate().expect_err(field).to_string();
-        assert!(err.contains(&format!("`{field}`")), "expected `{field}` in: {err}");
+        assert!(
+            err.contains(&format!("`{field}`")),
+            "expected `{field}` in: {err}"
+        );
     }
     let bad = DdpgConfig {
-        action_bounds: within_reach_learn::ActionBounds { min: vec![0.0; 7], max: vec![0.0; 7] },
+        action_bounds: within_reach_learn::ActionBounds {
+            min: vec![0.0; 7],
+            max: vec![0.0; 7],
+        },
         ..DdpgConfig::default()
     };
-    assert!(bad.validate().unwrap_err().to_string().contains("ddpg.action_bounds[0]"));
+    assert!(
+        bad.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("ddpg.action_bounds[0]")
+    );
 }

@@ -3,7 +3,9 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use within_reach_learn::{ActionBounds, AdamConfig, DdpgConfig, MlpDdpg, NoiseConfig, PaperNoise, ReplayBuffer};
+use within_reach_learn::{
+    ActionBounds, AdamConfig, DdpgConfig, MlpDdpg, NoiseConfig, PaperNoise, ReplayBuffer,
+};
 
 const N_MAX: usize = 40;
 const SPEED: f32 = 0.1;
@@ -18,7 +20,10 @@ struct PointMass {
 impl PointMass {
     fn reset(rng: &mut impl Rng) -> Self {
         let mut r = || rng.random_range(-0.8f32..0.8);
-        Self { p: [r(), r()], g: [r(), r()] }
+        Self {
+            p: [r(), r()],
+            g: [r(), r()],
+        }
     }
     fn obs(&self) -> [f32; 4] {
         [self.p[0], self.p[1], self.g[0], self.g[1]]
@@ -28,11 +33,15 @@ impl PointMass {
     }
     /// Action components in [-1, 1] (clamped), times SPEED; returns (reward, success).
     fn step(&mut self, a: &[f32]) -> (f32, bool) {
-        for i in 0..2 {
-            self.p[i] = (self.p[i] + SPEED * a[i].clamp(-1.0, 1.0)).clamp(-1.0, 1.0);
+        for (p, a) in self.p.iter_mut().zip(a) {
+            *p = (*p + SPEED * a.clamp(-1.0, 1.0)).clamp(-1.0, 1.0);
         }
         let d = self.dist();
-        if d < GOAL_RADIUS { (1.0, true) } else { (-0.1 * d, false) }
+        if d < GOAL_RADIUS {
+            (1.0, true)
+        } else {
+            (-0.1 * d, false)
+        }
     }
 }
 
@@ -77,7 +86,11 @@ fn learns_to_reach_a_goal_within_the_budget() {
     let mut agent = MlpDdpg::new(&config, &mut rng).unwrap();
     let before = success_rate(&mut agent, 100, &mut eval_rng.clone());
     let mut replay = ReplayBuffer::new(config.replay_capacity, 4, 2).unwrap();
-    let mut noise = PaperNoise::new(NoiseConfig { theta: 0.8, mu: 0.0, sigma: vec![0.3, 0.3] });
+    let mut noise = PaperNoise::new(NoiseConfig {
+        theta: 0.8,
+        mu: 0.0,
+        sigma: vec![0.3, 0.3],
+    });
     let budget = 8_000; // environment steps, one update per step once the buffer holds a batch
     let (mut steps, mut a) = (0, [0.0f32; 2]);
     while steps < budget {
@@ -91,7 +104,9 @@ fn learns_to_reach_a_goal_within_the_budget() {
             }
             let (r, success) = env.step(&a);
             let timeout = !success && t == N_MAX - 1;
-            replay.push(&s, &a, r, &env.obs(), success, timeout).unwrap();
+            replay
+                .push(&s, &a, r, &env.obs(), success, timeout)
+                .unwrap();
             steps += 1;
             if replay.len() >= 1_000 {
                 agent.update(&replay, &mut rng).unwrap();
@@ -103,5 +118,8 @@ fn learns_to_reach_a_goal_within_the_budget() {
     }
     let after = success_rate(&mut agent, 100, &mut eval_rng);
     eprintln!("success before {before}, after {after}");
-    assert!(after >= 0.8, "success rate {after} below 0.8 after {budget} steps (before: {before})");
+    assert!(
+        after >= 0.8,
+        "success rate {after} below 0.8 after {budget} steps (before: {before})"
+    );
 }

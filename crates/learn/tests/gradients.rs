@@ -20,19 +20,27 @@ fn mlp_backward_matches_finite_differences() {
     let config = MlpConfig::new(vec![4, 6, 5, 3], Activation::Tanh, Activation::Sigmoid);
     let mut net = FastMlp::new(&config, &mut rng).unwrap();
     let batch = 5;
-    let x: Vec<f32> = (0..batch * 4).map(|_| rng.random_range(-1.0..1.0)).collect();
-    let w: Vec<f32> = (0..batch * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let x: Vec<f32> = (0..batch * 4)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let w: Vec<f32> = (0..batch * 3)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
     let mut ws = net.workspace(batch);
     // L = sum(w * f(x)); dL/d(out) = w.
     let loss = |net: &FastMlp, ws: &mut _| -> f64 {
-        net.forward(&x, batch, ws).iter().zip(&w).map(|(o, w)| (o * w) as f64).sum()
+        net.forward(&x, batch, ws)
+            .iter()
+            .zip(&w)
+            .map(|(o, w)| (o * w) as f64)
+            .sum()
     };
     loss(&net, &mut ws);
     let mut grads = vec![0.0; net.params.len()];
     let mut dx = vec![0.0; batch * 4];
     net.backward(&x, batch, &mut ws, &w, Some(&mut grads), Some(&mut dx));
     let h = 1e-2f32;
-    for i in 0..net.params.len() {
+    for (i, &g) in grads.iter().enumerate() {
         let p = net.params[i];
         net.params[i] = p + h;
         let up = loss(&net, &mut ws);
@@ -40,7 +48,10 @@ fn mlp_backward_matches_finite_differences() {
         let down = loss(&net, &mut ws);
         net.params[i] = p;
         let fd = (up - down) / (2.0 * h as f64);
-        assert!((fd - grads[i] as f64).abs() < 2e-3 * (1.0 + fd.abs()), "param {i}: fd {fd} vs {}", grads[i]);
+        assert!(
+            (fd - g as f64).abs() < 2e-3 * (1.0 + fd.abs()),
+            "param {i}: fd {fd} vs {g}"
+        );
     }
     assert!(dx.iter().any(|&g| g != 0.0));
 }
@@ -63,15 +74,34 @@ fn fast_path_gradients_match_burn_autodiff_at_the_paper_sizes() {
     let mut fast = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(9)).unwrap();
     let burn = BurnDdpg::new(&config, DeviceKind::Flex, &mut ChaCha8Rng::seed_from_u64(9)).unwrap();
     // Same seed, same draws: identical weights.
-    assert_eq!(burn.actor.head.to_fast(&config.actor_mlp()).unwrap().params, fast.actor.params);
-    assert_eq!(burn.critic.head.to_fast(&config.critic_mlp()).unwrap().params, fast.critic.params);
+    assert_eq!(
+        burn.actor.head.to_fast(&config.actor_mlp()).unwrap().params,
+        fast.actor.params
+    );
+    assert_eq!(
+        burn.critic
+            .head
+            .to_fast(&config.critic_mlp())
+            .unwrap()
+            .params,
+        fast.critic.params
+    );
     // Push actions near and beyond the bounds so that inverting gradients matter.
     let mut batch = sample_batch(&config, 1);
-    batch.a.iter_mut().enumerate().for_each(|(i, a)| *a *= 1.0 + (i % 3) as f32 * 0.4);
+    batch
+        .a
+        .iter_mut()
+        .enumerate()
+        .for_each(|(i, a)| *a *= 1.0 + (i % 3) as f32 * 0.4);
     let g_fast = fast.gradients(&batch).unwrap();
     let g_burn = burn.head_gradients(&batch);
-    assert!((g_fast.critic_loss - g_burn.critic_loss).abs() <= 1e-5 * g_burn.critic_loss.abs().max(1.0));
-    let (ec, ea) = (rel_err(&g_fast.critic, &g_burn.critic), rel_err(&g_fast.actor, &g_burn.actor));
+    assert!(
+        (g_fast.critic_loss - g_burn.critic_loss).abs() <= 1e-5 * g_burn.critic_loss.abs().max(1.0)
+    );
+    let (ec, ea) = (
+        rel_err(&g_fast.critic, &g_burn.critic),
+        rel_err(&g_fast.actor, &g_burn.actor),
+    );
     eprintln!("relative gradient error: critic {ec:e}, actor {ea:e}");
     assert!(ec < 1e-4, "critic gradients differ: relative error {ec}");
     assert!(ea < 1e-4, "actor gradients differ: relative error {ea}");
@@ -80,9 +110,13 @@ fn fast_path_gradients_match_burn_autodiff_at_the_paper_sizes() {
 
 #[test]
 fn fast_and_burn_updates_stay_together() {
-    let config = DdpgConfig { tau: 0.05, ..paper_config() };
+    let config = DdpgConfig {
+        tau: 0.05,
+        ..paper_config()
+    };
     let mut fast = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
-    let mut burn = BurnDdpg::new(&config, DeviceKind::Flex, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+    let mut burn =
+        BurnDdpg::new(&config, DeviceKind::Flex, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
     let before = fast.actor.params.clone();
     for k in 0..3 {
         let batch = sample_batch(&config, 10 + k);
@@ -90,11 +124,38 @@ fn fast_and_burn_updates_stay_together() {
         burn.update_with_batch(&batch);
     }
     for (name, f, b, init) in [
-        ("actor", &fast.actor.params, burn.actor.head.to_fast(&config.actor_mlp()).unwrap().params, &before),
-        ("critic", &fast.critic.params, burn.critic.head.to_fast(&config.critic_mlp()).unwrap().params, &before),
-        ("actor_target", &fast.actor_target.params, burn.actor_target.head.to_fast(&config.actor_mlp()).unwrap().params, &before),
+        (
+            "actor",
+            &fast.actor.params,
+            burn.actor.head.to_fast(&config.actor_mlp()).unwrap().params,
+            &before,
+        ),
+        (
+            "critic",
+            &fast.critic.params,
+            burn.critic
+                .head
+                .to_fast(&config.critic_mlp())
+                .unwrap()
+                .params,
+            &before,
+        ),
+        (
+            "actor_target",
+            &fast.actor_target.params,
+            burn.actor_target
+                .head
+                .to_fast(&config.actor_mlp())
+                .unwrap()
+                .params,
+            &before,
+        ),
     ] {
-        let max_diff = f.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        let max_diff = f
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max);
         eprintln!("{name}: max |fast - burn| = {max_diff:e}");
         // Three Adam steps move a weight by up to ~3 lr; the two paths must agree far closer.
         assert!(max_diff < 1e-5, "{name} parameters diverge: {max_diff}");
@@ -131,7 +192,12 @@ fn conv_ddpg_updates_and_acts() {
     let mut a = vec![0.0; 3];
     let obs = vec![0.5; config.obs_dim];
     agent.act(&obs, &mut a).unwrap();
-    let target_before = agent.actor_target.head.to_fast(&config.actor_mlp()).unwrap().params;
+    let target_before = agent
+        .actor_target
+        .head
+        .to_fast(&config.actor_mlp())
+        .unwrap()
+        .params;
     let mut losses = Vec::new();
     for _ in 0..5 {
         losses.push(agent.update(&replay, &mut rng).unwrap().critic_loss);
@@ -140,14 +206,25 @@ fn conv_ddpg_updates_and_acts() {
     let mut a2 = vec![0.0; 3];
     agent.act(&obs, &mut a2).unwrap();
     assert_ne!(a, a2, "the actor did not change");
-    assert_ne!(agent.actor_target.head.to_fast(&config.actor_mlp()).unwrap().params, target_before);
+    assert_ne!(
+        agent
+            .actor_target
+            .head
+            .to_fast(&config.actor_mlp())
+            .unwrap()
+            .params,
+        target_before
+    );
     assert_eq!(agent.updates(), 5);
 }
 
 #[test]
 fn two_threads_match_one_thread_and_are_deterministic() {
     let one = paper_config();
-    let two = DdpgConfig { threads: 2, ..paper_config() };
+    let two = DdpgConfig {
+        threads: 2,
+        ..paper_config()
+    };
     let batch = sample_batch(&one, 4);
     let mut a = MlpDdpg::new(&one, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
     let mut b = MlpDdpg::new(&two, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
@@ -159,6 +236,9 @@ fn two_threads_match_one_thread_and_are_deterministic() {
         b.update_with_batch(&batch).unwrap();
         c.update_with_batch(&batch).unwrap();
     }
-    assert_eq!(b.actor.params, c.actor.params, "2-thread updates are not deterministic");
+    assert_eq!(
+        b.actor.params, c.actor.params,
+        "2-thread updates are not deterministic"
+    );
     assert_eq!(b.critic_target.params, c.critic_target.params);
 }

@@ -20,7 +20,10 @@ fn shrinks_to_zero_at_the_bound_it_points_at() {
     let mut last = f32::INFINITY;
     for p in [0.0, 0.25, 0.4, 0.49, 0.5] {
         let g = invert_gradient(1.0, p, lo, hi);
-        assert!(g >= 0.0 && g < last, "p={p}: {g} should shrink (last {last})");
+        assert!(
+            g >= 0.0 && g < last,
+            "p={p}: {g} should shrink (last {last})"
+        );
         last = g;
     }
     assert_eq!(invert_gradient(1.0, hi, lo, hi), 0.0);
@@ -43,7 +46,10 @@ fn reverses_sign_beyond_the_bound() {
 
 #[test]
 fn batch_version_uses_each_components_own_bounds() {
-    let bounds = ActionBounds { min: vec![0.0, -10.0], max: vec![1.0, 10.0] };
+    let bounds = ActionBounds {
+        min: vec![0.0, -10.0],
+        max: vec![1.0, 10.0],
+    };
     let a = [0.75, 5.0, 0.25, -5.0];
     let mut g = [1.0, 1.0, -1.0, -1.0];
     invert_gradients(&mut g, &a, &bounds);

@@ -19,14 +19,22 @@ fn moments(config: NoiseConfig, steps: usize, seed: u64) -> (Vec<f64>, Vec<f64>)
         }
     }
     let mean: Vec<f64> = s.iter().map(|v| v / steps as f64).collect();
-    let var = s2.iter().zip(&mean).map(|(v, m)| v / steps as f64 - m * m).collect();
+    let var = s2
+        .iter()
+        .zip(&mean)
+        .map(|(v, m)| v / steps as f64 - m * m)
+        .collect();
     (mean, var)
 }
 
 #[test]
 fn stationary_mean_and_variance_match_the_closed_form() {
     // mu != 0 and a slow theta, so that the test can tell the printed form from OU's.
-    let config = NoiseConfig { theta: 0.3, mu: 0.5, sigma: vec![0.2, 1.0] };
+    let config = NoiseConfig {
+        theta: 0.3,
+        mu: 0.5,
+        sigma: vec![0.2, 1.0],
+    };
     let steps = 200_000;
     let (mean, var) = moments(config.clone(), steps, 7);
     let noise = PaperNoise::new(config.clone());
@@ -36,10 +44,18 @@ fn stationary_mean_and_variance_match_the_closed_form() {
         assert!((v_true - (config.sigma[i] as f64).powi(2) / (1.0 - a * a)).abs() < 1e-6);
         // AR(1): the sample mean's variance is v / n * (1 + a) / (1 - a); allow 5 standard errors.
         let se_mean = (v_true / steps as f64 * (1.0 + a) / (1.0 - a)).sqrt();
-        assert!((mean[i] - 0.5).abs() < 5.0 * se_mean, "mean[{i}] = {} vs 0.5 (se {se_mean})", mean[i]);
+        assert!(
+            (mean[i] - 0.5).abs() < 5.0 * se_mean,
+            "mean[{i}] = {} vs 0.5 (se {se_mean})",
+            mean[i]
+        );
         // Sample variance of a Gaussian AR(1): se ~ v * sqrt(2 (1 + a^2) / ((1 - a^2) n)).
         let se_var = v_true * (2.0 * (1.0 + a * a) / ((1.0 - a * a) * steps as f64)).sqrt();
-        assert!((var[i] - v_true).abs() < 5.0 * se_var, "var[{i}] = {} vs {v_true} (se {se_var})", var[i]);
+        assert!(
+            (var[i] - v_true).abs() < 5.0 * se_var,
+            "var[{i}] = {} vs {v_true} (se {se_var})",
+            var[i]
+        );
     }
 }
 
@@ -66,10 +82,31 @@ fn paper_values_and_reset() {
 
 #[test]
 fn validate_names_the_bad_field() {
-    let bad = NoiseConfig { theta: 1.5, ..NoiseConfig::default() };
-    assert!(bad.validate("noise", 7).unwrap_err().to_string().contains("noise.theta"));
+    let bad = NoiseConfig {
+        theta: 1.5,
+        ..NoiseConfig::default()
+    };
+    assert!(
+        bad.validate("noise", 7)
+            .unwrap_err()
+            .to_string()
+            .contains("noise.theta")
+    );
     let bad = NoiseConfig::default();
-    assert!(bad.validate("noise", 3).unwrap_err().to_string().contains("noise.sigma"));
-    let bad = NoiseConfig { sigma: vec![0.1, -0.1], ..NoiseConfig::default() };
-    assert!(bad.validate("noise", 2).unwrap_err().to_string().contains("noise.sigma[1]"));
+    assert!(
+        bad.validate("noise", 3)
+            .unwrap_err()
+            .to_string()
+            .contains("noise.sigma")
+    );
+    let bad = NoiseConfig {
+        sigma: vec![0.1, -0.1],
+        ..NoiseConfig::default()
+    };
+    assert!(
+        bad.validate("noise", 2)
+            .unwrap_err()
+            .to_string()
+            .contains("noise.sigma[1]")
+    );
 }

@@ -6,7 +6,15 @@ use within_reach_learn::{Batch, LearnError, ReplayBuffer};
 
 fn push_id(b: &mut ReplayBuffer, id: usize, terminal: bool, timeout: bool) {
     let v = id as f32;
-    b.push(&[v, v + 0.5], &[-v], v * 10.0, &[v + 1.0, v + 1.5], terminal, timeout).unwrap();
+    b.push(
+        &[v, v + 0.5],
+        &[-v],
+        v * 10.0,
+        &[v + 1.0, v + 1.5],
+        terminal,
+        timeout,
+    )
+    .unwrap();
 }
 
 #[test]
@@ -24,7 +32,10 @@ fn wrap_around_keeps_the_newest_n() {
     for i in 0..5 {
         let (s, a, r, s2, _, _) = b.get(i);
         let v = s[0];
-        assert_eq!((s[1], a[0], r, s2[0], s2[1]), (v + 0.5, -v, v * 10.0, v + 1.0, v + 1.5));
+        assert_eq!(
+            (s[1], a[0], r, s2[0], s2[1]),
+            (v + 0.5, -v, v * 10.0, v + 1.0, v + 1.5)
+        );
     }
 }
 
@@ -49,9 +60,15 @@ fn sampling_is_uniform_chi_square() {
     assert!(counts[..7].iter().all(|&c| c == 0));
     let total = (draws * batch.size) as f64;
     let expected = total / n as f64;
-    let chi2: f64 = counts[7..].iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
+    let chi2: f64 = counts[7..]
+        .iter()
+        .map(|&c| (c as f64 - expected).powi(2) / expected)
+        .sum();
     // 19 degrees of freedom: the 99.9% quantile is 43.8.
-    assert!(chi2 < 43.8, "chi-square {chi2} too large for uniform sampling");
+    assert!(
+        chi2 < 43.8,
+        "chi-square {chi2} too large for uniform sampling"
+    );
     // And not suspiciously perfect either (0.1% quantile 5.4).
     assert!(chi2 > 5.4, "chi-square {chi2} too small");
 }
@@ -77,10 +94,16 @@ fn terminal_and_timeout_are_stored_apart() {
 #[test]
 fn errors_instead_of_panics() {
     let mut b = ReplayBuffer::new(3, 2, 1).unwrap();
-    assert!(matches!(b.push(&[0.0], &[0.0], 0.0, &[0.0, 0.0], false, false), Err(LearnError::Shape { .. })));
+    assert!(matches!(
+        b.push(&[0.0], &[0.0], 0.0, &[0.0, 0.0], false, false),
+        Err(LearnError::Shape { .. })
+    ));
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut batch = Batch::new(2, 2, 1);
-    assert!(matches!(b.sample_into(&mut rng, &mut batch), Err(LearnError::NotEnoughTransitions { .. })));
+    assert!(matches!(
+        b.sample_into(&mut rng, &mut batch),
+        Err(LearnError::NotEnoughTransitions { .. })
+    ));
     assert!(ReplayBuffer::new(0, 2, 1).is_err());
 }
 

@@ -118,6 +118,11 @@ struct Item<'a> {
     origin_local: Vec3,
     rot_world: Rot3,
     rect: [usize; 4],
+    /// Smallest forward depth of the bounding sphere: no hit of this shape is nearer.
+    near: f32,
+    /// For the table seen from above: its top face (z, x0, x1, y0, y1) in the world, tested
+    /// first without a change of frame (the first hit whenever the ray crosses it).
+    top_face: Option<[f32; 5]>,
     _shape: &'a PlacedShape,
 }
 
@@ -155,9 +160,19 @@ impl Renderer {
         let cam_rot = Mat3::from_quat(cam.pose.rotation);
         let mut items = Vec::with_capacity(32);
         let mut add = |shape: &'a PlacedShape, world: Pose, surface: Surface, label: PixelLabel| {
-            let Some(rect) = screen_rect(cam, world.translation, shape.primitive.bounding_radius()) else {
+            let radius = shape.primitive.bounding_radius();
+            let Some(mut rect) = screen_rect(cam, world.translation, radius) else {
                 return;
             };
+            // boxes, capsules and cylinders: the projected corners of their local bounding box
+            // are tighter than the bounding sphere's when the box is wholly in front
+            if let Some(tight) = box_rect(cam, &world, local_half_extents(&shape.primitive)) {
+                rect = [rect[0].max(tight[0]), rect[1].min(tight[1]), rect[2].max(tight[2]), rect[3].min(tight[3])];
+                if rect[0] > rect[1] || rect[2] > rect[3] {
+                    return;
+                }
+            }
+            let near = cam.pose.inverse_transform_point(world.translation).y - radius;
             let rot_inv = Mat3::from_quat(world.rotation.inverse());
             items.push(Item {
                 primitive: shape.primitive,
@@ -168,6 +183,8 @@ impl Renderer {
                 origin_local: rot_inv * (cam.pose.translation - world.translation),
                 rot_world: world.rotation,
                 rect,
+                near,
+                top_face: None,
                 _shape: shape,
             });
         };
@@ -183,6 +200,17 @@ impl Renderer {
                 add(s, poses[li] * s.pose_in_link, Surface::Plain, PixelLabel::Robot(li));
             }
         }
+        if let Primitive::Cuboid { half } = scene.table.primitive {
+            let c = scene.table.pose_in_link.translation;
+            let axis_aligned = scene.table.pose_in_link.rotation.abs_diff_eq(Rot3::IDENTITY, 1e-7);
+            if axis_aligned && cam.pose.translation.z > c.z + half.z {
+                for it in items.iter_mut().filter(|it| it.label == PixelLabel::Table) {
+                    it.top_face = Some([c.z + half.z, c.x - half.x, c.x + half.x, c.y - half.y, c.y + half.y]);
+                }
+            }
+        }
+        // nearest first, so that a pixel can stop once the next shape cannot be nearer
+        items.sort_by(|a, b| a.near.total_cmp(&b.near));
         items
     }
 
@@ -195,14 +223,34 @@ impl Renderer {
         let cands: Vec<usize> = (0..items.len())
             .filter(|&k| row >= items[k].rect[2] && row <= items[k].rect[3])
             .collect();
+        let origin = cam.pose.translation;
         for (i, px) in out_row.iter_mut().enumerate() {
             let d_cam = cam.pixel_dir(i, row);
+            let d_world = cam_rot * d_cam;
             let mut best_t = f32::INFINITY;
             let mut best: Option<(usize, Vec3)> = None;
             for &k in &cands {
                 let it = &items[k];
+                // t is the forward depth (the camera-frame direction has a forward component of 1)
+                if it.near > best_t {
+                    break;
+                }
                 if i < it.rect[0] || i > it.rect[1] {
                     continue;
+                }
+                if let Some([z, x0, x1, y0, y1]) = it.top_face
+                    && d_world.z < 0.0
+                {
+                    let t = (z - origin.z) / d_world.z;
+                    let (x, y) = (origin.x + t * d_world.x, origin.y + t * d_world.y);
+                    if x >= x0 && x <= x1 && y >= y0 && y <= y1 {
+                        if t < best_t {
+                            best_t = t;
+                            // the normal in the table's frame, which is the world's
+                            best = Some((k, Vec3::Z));
+                        }
+                        continue;
+                    }
                 }
                 let d_local = it.cam_to_local * d_cam;
                 if let Some((t, nrm)) = it.primitive.ray_local(it.origin_local, d_local)
@@ -212,7 +260,6 @@ impl Renderer {
                     best = Some((k, nrm));
                 }
             }
-            let d_world = cam_rot * d_cam;
             let (rgb, label) = match best {
                 None => {
                     let a = room_albedo(cam.pose.translation, d_world);
@@ -267,6 +314,48 @@ impl Renderer {
         });
         labels
     }
+}
+
+/// Half extents of a primitive's local axis-aligned bounding box.
+fn local_half_extents(p: &Primitive) -> Vec3 {
+    match *p {
+        Primitive::Cuboid { half } => half,
+        Primitive::Sphere { radius } => Vec3::splat(radius),
+        Primitive::Capsule { half_length, radius } => Vec3::new(radius, radius, half_length + radius),
+        Primitive::Cylinder { half_length, radius } => Vec3::new(radius, radius, half_length),
+    }
+}
+
+/// The pixel rectangle covered by the projection of a posed box's 8 corners, when all of them are
+/// in front of the camera (a conservative bound of anything inside the box); `None` otherwise.
+fn box_rect(cam: &Camera, pose: &Pose, half: Vec3) -> Option<[usize; 4]> {
+    let (w, h) = (cam.width as f32, cam.height as f32);
+    let (mut u0, mut u1, mut v0, mut v1) = (f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY);
+    for k in 0..8 {
+        let corner = Vec3::new(
+            if k & 1 == 0 { -half.x } else { half.x },
+            if k & 2 == 0 { -half.y } else { half.y },
+            if k & 4 == 0 { -half.z } else { half.z },
+        );
+        let c = cam.pose.inverse_transform_point(pose.transform_point(corner));
+        if c.y <= 1e-3 {
+            return None;
+        }
+        let u = w / 2.0 + cam.focal_px * c.x / c.y;
+        let v = h / 2.0 - cam.focal_px * c.z / c.y;
+        u0 = u0.min(u);
+        u1 = u1.max(u);
+        v0 = v0.min(v);
+        v1 = v1.max(v);
+    }
+    let to_index = |lo: f32, hi: f32, n: f32| -> [usize; 2] {
+        let k0 = (lo - 1.5).floor().clamp(0.0, n - 1.0);
+        let k1 = (hi + 0.5).ceil().clamp(0.0, n - 1.0);
+        [k0 as usize, k1 as usize]
+    };
+    let [i0, i1] = to_index(u0, u1, w);
+    let [j0, j1] = to_index(v0, v1, h);
+    Some([i0, i1, j0, j1])
 }
 
 /// The pixel rectangle [i0, i1, j0, j1] (inclusive) that a sphere can cover, from its exact

@@ -247,9 +247,40 @@ impl Scene {
     }
 }
 
+/// Shade factor of the table top's wood-like stripes at (x, y): the analytic pattern.
+fn wood_shade(x: f32, y: f32) -> f32 {
+    0.82 + 0.18 * (38.0 * x + 2.5 * (9.0 * y).sin()).sin() * (0.6 + 0.4 * (5.0 * y).cos())
+}
+
+/// Texels per metre of the tabulated wood pattern (2.5 mm texels: finer than a 64 px camera sees).
+const WOOD_TEXELS_PER_M: f32 = 400.0;
+const WOOD_NX: usize = 660;
+const WOOD_NY: usize = 340;
+
+/// The wood pattern tabulated once over the table top (plus a margin), nearest-texel lookups:
+/// the per-pixel sines were a tenth of the render time.
+static WOOD: std::sync::LazyLock<Vec<f32>> = std::sync::LazyLock::new(|| {
+    let mut t = vec![0.0; WOOD_NX * WOOD_NY];
+    for j in 0..WOOD_NY {
+        for i in 0..WOOD_NX {
+            let x = TABLE_X[0] - 0.02 + (i as f32 + 0.5) / WOOD_TEXELS_PER_M;
+            let y = TABLE_Y[0] - 0.02 + (j as f32 + 0.5) / WOOD_TEXELS_PER_M;
+            t[j * WOOD_NX + i] = wood_shade(x, y);
+        }
+    }
+    t
+});
+
 /// Albedo of the table top at world point `p`: wood-like stripes along x.
+#[inline]
 pub(crate) fn wood_albedo(p: Vec3, base: [f32; 3]) -> [f32; 3] {
-    let s = 0.82 + 0.18 * (38.0 * p.x + 2.5 * (9.0 * p.y).sin()).sin() * (0.6 + 0.4 * (5.0 * p.y).cos());
+    let i = ((p.x - TABLE_X[0] + 0.02) * WOOD_TEXELS_PER_M) as isize;
+    let j = ((p.y - TABLE_Y[0] + 0.02) * WOOD_TEXELS_PER_M) as isize;
+    let s = if i >= 0 && j >= 0 && (i as usize) < WOOD_NX && (j as usize) < WOOD_NY {
+        WOOD[j as usize * WOOD_NX + i as usize]
+    } else {
+        wood_shade(p.x, p.y)
+    };
     [base[0] * s, base[1] * s, base[2] * s]
 }
 
@@ -261,7 +292,7 @@ pub(crate) fn room_albedo(origin: Vec3, dir: Vec3) -> [f32; 3] {
         let t = (FLOOR_Z - origin.z) / dir.z;
         let p = origin + dir * t;
         if p.y < WALL_Y {
-            let c = ((p.x / 0.3).floor() + (p.y / 0.3).floor()) as i64 & 1;
+            let c = (floor_i(p.x / 0.3) + floor_i(p.y / 0.3)) & 1;
             let v = if c == 0 { 0.30 } else { 0.42 };
             return [v, v * 0.97, v * 0.92];
         }
@@ -270,11 +301,18 @@ pub(crate) fn room_albedo(origin: Vec3, dir: Vec3) -> [f32; 3] {
     if dir.y > 1e-6 {
         let t = (WALL_Y - origin.y) / dir.y;
         let p = origin + dir * t;
-        let stripe = ((p.x / 0.25).floor() as i64 & 1) as f32;
-        let band = if ((p.z + 2.0) / 0.6).floor() as i64 & 1 == 0 { 1.0 } else { 0.9 };
+        let stripe = (floor_i(p.x / 0.25) & 1) as f32;
+        let band = if floor_i((p.z + 2.0) / 0.6) & 1 == 0 { 1.0 } else { 0.9 };
         let v = (0.55 + 0.12 * stripe) * band;
         return [v * 0.95, v, v * 1.05];
     }
     // behind the robot: a plain darker wall
     [0.35, 0.36, 0.40]
+}
+
+/// `x.floor() as i64` without the libm call (the room's textures call it per pixel).
+#[inline]
+fn floor_i(x: f32) -> i64 {
+    let i = x as i64;
+    if (i as f32) > x { i - 1 } else { i }
 }

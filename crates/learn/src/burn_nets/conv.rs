@@ -66,31 +66,52 @@ impl ConvEncoderConfig {
 
     /// Width of the flattened conv output.
     pub fn flat_size(&self) -> usize {
-        let (h, w) = self.spatial_sizes().last().copied().unwrap_or((self.height, self.width));
+        let (h, w) = self
+            .spatial_sizes()
+            .last()
+            .copied()
+            .unwrap_or((self.height, self.width));
         h * w * self.conv_channels.last().copied().unwrap_or(self.channels)
     }
 
     /// Range checks; the error names the field.
     pub fn validate(&self, field: &str) -> Result<()> {
-        for (name, v) in [("channels", self.channels), ("height", self.height), ("width", self.width), ("features", self.features)] {
+        for (name, v) in [
+            ("channels", self.channels),
+            ("height", self.height),
+            ("width", self.width),
+            ("features", self.features),
+        ] {
             if v == 0 {
                 return Err(invalid(&format!("{field}.{name}"), "must be positive"));
             }
         }
         let n = self.conv_channels.len();
         if n == 0 {
-            return Err(invalid(&format!("{field}.conv_channels"), "needs at least one conv layer"));
+            return Err(invalid(
+                &format!("{field}.conv_channels"),
+                "needs at least one conv layer",
+            ));
         }
         if self.kernels.len() != n || self.strides.len() != n {
-            return Err(invalid(&format!("{field}.kernels"), "conv_channels, kernels and strides need the same length"));
+            return Err(invalid(
+                &format!("{field}.kernels"),
+                "conv_channels, kernels and strides need the same length",
+            ));
         }
         for i in 0..n {
             if self.conv_channels[i] == 0 || self.kernels[i] == 0 || self.strides[i] == 0 {
-                return Err(invalid(&format!("{field}.conv_channels[{i}]"), "channels, kernel and stride must be positive"));
+                return Err(invalid(
+                    &format!("{field}.conv_channels[{i}]"),
+                    "channels, kernel and stride must be positive",
+                ));
             }
         }
         if self.flat_size() == 0 {
-            return Err(invalid(&format!("{field}.kernels"), "the image is too small for these kernels and strides"));
+            return Err(invalid(
+                &format!("{field}.kernels"),
+                "the image is too small for these kernels and strides",
+            ));
         }
         Ok(())
     }
@@ -119,13 +140,25 @@ impl ConvEncoder {
         let mut convs = Vec::new();
         let mut c_in = config.channels;
         for i in 0..config.conv_channels.len() {
-            let (c_out, k, s) = (config.conv_channels[i], config.kernels[i], config.strides[i]);
-            let mut conv = Conv2dConfig::new([c_in, c_out], [k, k]).with_stride([s, s]).init(device);
+            let (c_out, k, s) = (
+                config.conv_channels[i],
+                config.kernels[i],
+                config.strides[i],
+            );
+            let mut conv = Conv2dConfig::new([c_in, c_out], [k, k])
+                .with_stride([s, s])
+                .init(device);
             let bound = 1.0 / ((c_in * k * k) as f32).sqrt();
             let w = uniform(c_out * c_in * k * k, bound, rng);
             let b = uniform(c_out, bound, rng);
-            conv.weight = Param::from_tensor(Tensor::<4>::from_data(TensorData::new(w, [c_out, c_in, k, k]), device));
-            conv.bias = Some(Param::from_tensor(Tensor::<1>::from_data(TensorData::new(b, [c_out]), device)));
+            conv.weight = Param::from_tensor(Tensor::<4>::from_data(
+                TensorData::new(w, [c_out, c_in, k, k]),
+                device,
+            ));
+            conv.bias = Some(Param::from_tensor(Tensor::<1>::from_data(
+                TensorData::new(b, [c_out]),
+                device,
+            )));
             convs.push(conv);
             c_in = c_out;
         }
@@ -134,7 +167,11 @@ impl ConvEncoder {
         let w = uniform(flat * config.features, bound, rng);
         let b = uniform(config.features, bound, rng);
         let fc = linear_from(&w, &b, flat, config.features, device);
-        Ok(Self { convs, fc, input_shape: [config.channels, config.height, config.width] })
+        Ok(Self {
+            convs,
+            fc,
+            input_shape: [config.channels, config.height, config.width],
+        })
     }
 
     /// `images: [batch, channels, height, width]` -> `[batch, features]`.
@@ -163,6 +200,10 @@ impl ConvEncoder {
                 t
             })
             .collect();
-        Self { convs, fc: soft_linear(self.fc, &online.fc, tau), input_shape: self.input_shape }
+        Self {
+            convs,
+            fc: soft_linear(self.fc, &online.fc, tau),
+            input_shape: self.input_shape,
+        }
     }
 }

@@ -11,11 +11,11 @@ use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use rand::Rng;
 
+use super::DeviceKind;
 use super::conv::ConvEncoder;
 use super::mlp::{BurnMlp, soft_update_mlp, values};
-use super::DeviceKind;
-use crate::ddpg_config::DdpgConfig;
 use crate::checkpoint::{SafeFile, TensorOut, save_safetensors};
+use crate::ddpg_config::DdpgConfig;
 use crate::error::{LearnError, Result, check_len};
 use crate::inverting::invert_gradients;
 use crate::mlp_ddpg::{DdpgGradients, UpdateStats};
@@ -74,7 +74,11 @@ impl BurnCritic {
     }
 }
 
-fn soft_update_encoder(t: Option<ConvEncoder>, o: &Option<ConvEncoder>, tau: f32) -> Option<ConvEncoder> {
+fn soft_update_encoder(
+    t: Option<ConvEncoder>,
+    o: &Option<ConvEncoder>,
+    tau: f32,
+) -> Option<ConvEncoder> {
     match (t, o) {
         (Some(t), Some(o)) => Some(t.soft_update(o, tau)),
         (t, _) => t,
@@ -114,17 +118,32 @@ impl BurnDdpg {
         config.validate()?;
         let device = device.autodiff_device();
         let enc = |rng: &mut dyn rand::RngCore| -> Result<Option<ConvEncoder>> {
-            config.encoder.as_ref().map(|e| ConvEncoder::init(e, &mut RngRef(rng), &device)).transpose()
+            config
+                .encoder
+                .as_ref()
+                .map(|e| ConvEncoder::init(e, &mut RngRef(rng), &device))
+                .transpose()
         };
         let actor_enc = enc(rng)?;
-        let actor = BurnActor { encoder: actor_enc, head: BurnMlp::init(&config.actor_mlp(), rng, &device)? };
+        let actor = BurnActor {
+            encoder: actor_enc,
+            head: BurnMlp::init(&config.actor_mlp(), rng, &device)?,
+        };
         let critic_enc = enc(rng)?;
-        let critic = BurnCritic { encoder: critic_enc, head: BurnMlp::init(&config.critic_mlp(), rng, &device)? };
+        let critic = BurnCritic {
+            encoder: critic_enc,
+            head: BurnMlp::init(&config.critic_mlp(), rng, &device)?,
+        };
         Ok(Self::from_modules(config, device, actor, critic))
     }
 
     /// Builds the agent around given modules (targets are copies, fresh Adam).
-    pub fn from_modules(config: &DdpgConfig, device: Device, actor: BurnActor, critic: BurnCritic) -> Self {
+    pub fn from_modules(
+        config: &DdpgConfig,
+        device: Device,
+        actor: BurnActor,
+        critic: BurnCritic,
+    ) -> Self {
         Self {
             actor_target: actor.clone().no_grad(),
             critic_target: critic.clone().no_grad(),
@@ -162,7 +181,10 @@ impl BurnDdpg {
     pub fn act(&self, obs: &[f32], out: &mut [f32]) -> Result<()> {
         check_len("act: observation", self.config.obs_dim, obs.len())?;
         check_len("act: action", self.config.action_dim, out.len())?;
-        let a = self.actor.forward(self.tensor(obs, 1, self.config.obs_dim)).detach();
+        let a = self
+            .actor
+            .forward(self.tensor(obs, 1, self.config.obs_dim))
+            .detach();
         out.copy_from_slice(&values(&a));
         Ok(())
     }
@@ -195,7 +217,9 @@ impl BurnDdpg {
         let q_mean = self.critic.forward(s, a_leaf.clone()).mean(); // [1]
         let mean_q = values(&q_mean.clone().detach())[0];
         let critic_grads = q_mean.backward();
-        let dq_da = a_leaf.grad(&critic_grads).expect("the action leaf requires a gradient"); // [N_b, act]
+        let dq_da = a_leaf
+            .grad(&critic_grads)
+            .expect("the action leaf requires a gradient"); // [N_b, act]
         let a_vals = values(&a.clone().detach());
         let mut g = values(&dq_da);
         // --- inverting gradients bound each action component ---
@@ -209,7 +233,9 @@ impl BurnDdpg {
     /// One update on a batch sampled from `replay` with `rng`.
     pub fn update(&mut self, replay: &ReplayBuffer, rng: &mut impl Rng) -> Result<UpdateStats> {
         let mut batch = std::mem::replace(&mut self.batch, Batch::new(0, 0, 0));
-        let res = replay.sample_into(rng, &mut batch).map(|_| self.update_with_batch(&batch));
+        let res = replay
+            .sample_into(rng, &mut batch)
+            .map(|_| self.update_with_batch(&batch));
         self.batch = batch;
         res
     }
@@ -219,25 +245,34 @@ impl BurnDdpg {
         let (loss, grads) = self.critic_loss(batch);
         let grads = GradientsParams::from_grads(grads, &self.critic);
         let critic = self.critic.clone();
-        self.critic = self.critic_optim.step(self.config.critic_adam.lr as f64, critic, grads);
+        self.critic = self
+            .critic_optim
+            .step(self.config.critic_adam.lr as f64, critic, grads);
         let (mean_q, grads) = self.actor_loss(batch);
         let grads = GradientsParams::from_grads(grads, &self.actor);
         let actor = self.actor.clone();
-        self.actor = self.actor_optim.step(self.config.actor_adam.lr as f64, actor, grads);
+        self.actor = self
+            .actor_optim
+            .step(self.config.actor_adam.lr as f64, actor, grads);
         // --- soft target updates ---
         let tau = self.config.tau;
-        let BurnCritic { encoder, head } = std::mem::replace(&mut self.critic_target, self.critic.clone());
+        let BurnCritic { encoder, head } =
+            std::mem::replace(&mut self.critic_target, self.critic.clone());
         self.critic_target = BurnCritic {
             encoder: soft_update_encoder(encoder, &self.critic.encoder, tau),
             head: soft_update_mlp(head, &self.critic.head, tau),
         };
-        let BurnActor { encoder, head } = std::mem::replace(&mut self.actor_target, self.actor.clone());
+        let BurnActor { encoder, head } =
+            std::mem::replace(&mut self.actor_target, self.actor.clone());
         self.actor_target = BurnActor {
             encoder: soft_update_encoder(encoder, &self.actor.encoder, tau),
             head: soft_update_mlp(head, &self.actor.head, tau),
         };
         self.updates += 1;
-        UpdateStats { critic_loss: values(&loss)[0], mean_q }
+        UpdateStats {
+            critic_loss: values(&loss)[0],
+            mean_q,
+        }
     }
 
     /// Gradients of the MLP heads at the current parameters, in the fast path's flat layout
@@ -247,16 +282,30 @@ impl BurnDdpg {
         let critic = flat_grads(&self.critic.head, &grads);
         let (_, grads) = self.actor_loss(batch);
         let actor = flat_grads(&self.actor.head, &grads);
-        DdpgGradients { critic, actor, critic_loss: values(&loss)[0] }
+        DdpgGradients {
+            critic,
+            actor,
+            critic_loss: values(&loss)[0],
+        }
     }
 }
 
 fn flat_grads(mlp: &BurnMlp, grads: &burn::tensor::Gradients) -> Vec<f32> {
     let mut out = Vec::new();
     for layer in &mlp.layers {
-        let w = layer.weight.val().grad(grads).expect("weight has a gradient");
+        let w = layer
+            .weight
+            .val()
+            .grad(grads)
+            .expect("weight has a gradient");
         out.extend(values(&w));
-        let b = layer.bias.as_ref().expect("layers have biases").val().grad(grads).expect("bias has a gradient");
+        let b = layer
+            .bias
+            .as_ref()
+            .expect("layers have biases")
+            .val()
+            .grad(grads)
+            .expect("bias has a gradient");
         out.extend(values(&b));
     }
     out
@@ -324,10 +373,18 @@ impl Loader<'_> {
         let shape: Vec<usize> = p.val().dims().to_vec();
         let v = self.f.read_f32(name, &shape)?;
         let dims: [usize; D] = shape.clone().try_into().expect("shape has rank D");
-        let mut q = Param::from_tensor(Tensor::<D>::from_data(TensorData::new(v, dims), self.device));
-        let id = self.meta.get(&format!("id.{name}")).and_then(|s| s.parse::<u64>().ok()).ok_or_else(|| {
-            LearnError::ConfigMismatch { path: self.f.path().to_path_buf(), reason: format!("no parameter id for `{name}`") }
-        })?;
+        let mut q = Param::from_tensor(Tensor::<D>::from_data(
+            TensorData::new(v, dims),
+            self.device,
+        ));
+        let id = self
+            .meta
+            .get(&format!("id.{name}"))
+            .and_then(|s| s.parse::<u64>().ok())
+            .ok_or_else(|| LearnError::ConfigMismatch {
+                path: self.f.path().to_path_buf(),
+                reason: format!("no parameter id for `{name}`"),
+            })?;
         q.id = ParamId::from(id);
         Ok(q)
     }
@@ -335,7 +392,10 @@ impl Loader<'_> {
     fn linear(&self, name: &str, l: Linear) -> Result<Linear> {
         Ok(Linear {
             weight: self.param(&format!("{name}.weight"), l.weight)?,
-            bias: l.bias.map(|b| self.param(&format!("{name}.bias"), b)).transpose()?,
+            bias: l
+                .bias
+                .map(|b| self.param(&format!("{name}.bias"), b))
+                .transpose()?,
         })
     }
 
@@ -344,7 +404,10 @@ impl Loader<'_> {
         let convs = std::mem::take(&mut e.convs);
         for (i, mut c) in convs.into_iter().enumerate() {
             c.weight = self.param(&format!("{name}.encoder.conv{i}.weight"), c.weight)?;
-            c.bias = c.bias.map(|b| self.param(&format!("{name}.encoder.conv{i}.bias"), b)).transpose()?;
+            c.bias = c
+                .bias
+                .map(|b| self.param(&format!("{name}.encoder.conv{i}.bias"), b))
+                .transpose()?;
             e.convs.push(c);
         }
         e.fc = self.linear(&format!("{name}.encoder.fc"), e.fc)?;
@@ -352,22 +415,32 @@ impl Loader<'_> {
     }
 
     fn head(&self, name: &str, h: BurnMlp) -> Result<BurnMlp> {
-        let BurnMlp { layers, hidden, output } = h;
+        let BurnMlp {
+            layers,
+            hidden,
+            output,
+        } = h;
         let layers = layers
             .into_iter()
             .enumerate()
             .map(|(l, layer)| self.linear(&format!("{name}.head.{l}"), layer))
             .collect::<Result<Vec<_>>>()?;
-        Ok(BurnMlp { layers, hidden, output })
+        Ok(BurnMlp {
+            layers,
+            hidden,
+            output,
+        })
     }
 
     fn optim(&self, name: &str, optim: ModuleOptimizer) -> Result<ModuleOptimizer> {
         let n = self.f.meta_usize(&format!("{name}.bytes"))?;
         let bytes = self.f.read_u8(name, &[n])?;
-        optim.from_bytes(Bytes::from_bytes_vec(bytes)).map_err(|e| LearnError::ConfigMismatch {
-            path: self.f.path().to_path_buf(),
-            reason: format!("optimiser state `{name}`: {e:?}"),
-        })
+        optim
+            .from_bytes(Bytes::from_bytes_vec(bytes))
+            .map_err(|e| LearnError::ConfigMismatch {
+                path: self.f.path().to_path_buf(),
+                reason: format!("optimiser state `{name}`: {e:?}"),
+            })
     }
 }
 
@@ -378,12 +451,20 @@ impl BurnDdpg {
         let mut saved = Saved::new();
         for (name, enc, head) in [
             ("actor", &self.actor.encoder, &self.actor.head),
-            ("actor_target", &self.actor_target.encoder, &self.actor_target.head),
+            (
+                "actor_target",
+                &self.actor_target.encoder,
+                &self.actor_target.head,
+            ),
         ]
         .into_iter()
         .chain([
             ("critic", &self.critic.encoder, &self.critic.head),
-            ("critic_target", &self.critic_target.encoder, &self.critic_target.head),
+            (
+                "critic_target",
+                &self.critic_target.encoder,
+                &self.critic_target.head,
+            ),
         ]) {
             save_encoder(&mut saved, name, enc);
             save_head(&mut saved, name, head);
@@ -392,18 +473,38 @@ impl BurnDdpg {
             path: path.to_path_buf(),
             reason: format!("cannot serialise the optimiser state: {e}"),
         };
-        let actor_optim = self.actor_optim.into_bytes().map_err(|e| optim_err(format!("{e:?}")))?.to_vec();
-        let critic_optim = self.critic_optim.into_bytes().map_err(|e| optim_err(format!("{e:?}")))?.to_vec();
-        let mut meta: HashMap<String, String> =
-            saved.iter().map(|(n, _, _, id)| (format!("id.{n}"), id.to_string())).collect();
+        let actor_optim = self
+            .actor_optim
+            .into_bytes()
+            .map_err(|e| optim_err(format!("{e:?}")))?
+            .to_vec();
+        let critic_optim = self
+            .critic_optim
+            .into_bytes()
+            .map_err(|e| optim_err(format!("{e:?}")))?
+            .to_vec();
+        let mut meta: HashMap<String, String> = saved
+            .iter()
+            .map(|(n, _, _, id)| (format!("id.{n}"), id.to_string()))
+            .collect();
         meta.insert("updates".into(), self.updates.to_string());
         meta.insert("actor_optim.bytes".into(), actor_optim.len().to_string());
         meta.insert("critic_optim.bytes".into(), critic_optim.len().to_string());
         meta.insert("format".into(), "within-reach-learn burn-ddpg v1".into());
-        let mut tensors: Vec<TensorOut<'_>> =
-            saved.iter().map(|(n, s, v, _)| TensorOut::F32(n.clone(), s.clone(), v)).collect();
-        tensors.push(TensorOut::U8("actor_optim".into(), vec![actor_optim.len()], &actor_optim));
-        tensors.push(TensorOut::U8("critic_optim".into(), vec![critic_optim.len()], &critic_optim));
+        let mut tensors: Vec<TensorOut<'_>> = saved
+            .iter()
+            .map(|(n, s, v, _)| TensorOut::F32(n.clone(), s.clone(), v))
+            .collect();
+        tensors.push(TensorOut::U8(
+            "actor_optim".into(),
+            vec![actor_optim.len()],
+            &actor_optim,
+        ));
+        tensors.push(TensorOut::U8(
+            "critic_optim".into(),
+            vec![critic_optim.len()],
+            &critic_optim,
+        ));
         save_safetensors(path, tensors, meta)
     }
 
@@ -412,12 +513,26 @@ impl BurnDdpg {
     pub fn load(path: &std::path::Path, config: &DdpgConfig, device: DeviceKind) -> Result<Self> {
         let f = SafeFile::open(path)?;
         // Shapes come from the config; every value is then overwritten from the file.
-        let mut shell = Self::new(config, device, &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0))?;
-        let loader = Loader { f: &f, meta: f.metadata(), device: &shell.device };
+        let mut shell = Self::new(
+            config,
+            device,
+            &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0),
+        )?;
+        let loader = Loader {
+            f: &f,
+            meta: f.metadata(),
+            device: &shell.device,
+        };
         let a = std::mem::replace(&mut shell.actor, shell.actor_target.clone());
-        shell.actor = BurnActor { encoder: loader.encoder("actor", a.encoder)?, head: loader.head("actor", a.head)? };
+        shell.actor = BurnActor {
+            encoder: loader.encoder("actor", a.encoder)?,
+            head: loader.head("actor", a.head)?,
+        };
         let c = std::mem::replace(&mut shell.critic, shell.critic_target.clone());
-        shell.critic = BurnCritic { encoder: loader.encoder("critic", c.encoder)?, head: loader.head("critic", c.head)? };
+        shell.critic = BurnCritic {
+            encoder: loader.encoder("critic", c.encoder)?,
+            head: loader.head("critic", c.head)?,
+        };
         let at = shell.actor_target.clone();
         shell.actor_target = BurnActor {
             encoder: loader.encoder("actor_target", at.encoder)?,

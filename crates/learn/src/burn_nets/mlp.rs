@@ -36,14 +36,23 @@ pub struct BurnMlp {
 /// A `Linear` with the given `W` (`[inp, out]` row-major) and `b`.
 pub(crate) fn linear_from(w: &[f32], b: &[f32], inp: usize, out: usize, device: &Device) -> Linear {
     Linear {
-        weight: Param::from_tensor(Tensor::<2>::from_data(TensorData::new(w.to_vec(), [inp, out]), device)),
-        bias: Some(Param::from_tensor(Tensor::<1>::from_data(TensorData::new(b.to_vec(), [out]), device))),
+        weight: Param::from_tensor(Tensor::<2>::from_data(
+            TensorData::new(w.to_vec(), [inp, out]),
+            device,
+        )),
+        bias: Some(Param::from_tensor(Tensor::<1>::from_data(
+            TensorData::new(b.to_vec(), [out]),
+            device,
+        ))),
     }
 }
 
 /// Values of a tensor as f32.
 pub fn values<const D: usize>(t: &Tensor<D>) -> Vec<f32> {
-    t.to_data().convert::<f32>().try_to_vec::<f32>().expect("tensor data is f32 after convert")
+    t.to_data()
+        .convert::<f32>()
+        .try_to_vec::<f32>()
+        .expect("tensor data is f32 after convert")
 }
 
 impl BurnMlp {
@@ -63,7 +72,11 @@ impl BurnMlp {
                 linear_from(w, b, s.inp, s.out, device)
             })
             .collect();
-        Self { layers, hidden: net.config().hidden, output: net.config().output }
+        Self {
+            layers,
+            hidden: net.config().hidden,
+            output: net.config().output,
+        }
     }
 
     /// The weights in the fast path's flat layout.
@@ -71,7 +84,13 @@ impl BurnMlp {
         let mut params = Vec::with_capacity(config.n_params());
         for layer in &self.layers {
             params.extend(values(&layer.weight.val()));
-            params.extend(values(&layer.bias.as_ref().expect("BurnMlp layers have biases").val()));
+            params.extend(values(
+                &layer
+                    .bias
+                    .as_ref()
+                    .expect("BurnMlp layers have biases")
+                    .val(),
+            ));
         }
         FastMlp::from_params(config, params)
     }
@@ -89,7 +108,11 @@ impl BurnMlp {
 }
 
 /// `target <- tau * online + (1 - tau) * target` for one parameter, gradient-free.
-pub(crate) fn soft_param<const D: usize>(target: Param<Tensor<D>>, online: &Param<Tensor<D>>, tau: f32) -> Param<Tensor<D>> {
+pub(crate) fn soft_param<const D: usize>(
+    target: Param<Tensor<D>>,
+    online: &Param<Tensor<D>>,
+    tau: f32,
+) -> Param<Tensor<D>> {
     let o = online.val().detach();
     target.map(|t| (t.detach().mul_scalar(1.0 - tau) + o.mul_scalar(tau)).set_require_grad(false))
 }
@@ -106,7 +129,19 @@ pub(crate) fn soft_linear(target: Linear, online: &Linear, tau: f32) -> Linear {
 
 /// Soft update of a whole [`BurnMlp`] (Lillicrap et al. 2016), returning the new target.
 pub fn soft_update_mlp(target: BurnMlp, online: &BurnMlp, tau: f32) -> BurnMlp {
-    let BurnMlp { layers, hidden, output } = target;
-    let layers = layers.into_iter().zip(&online.layers).map(|(t, o)| soft_linear(t, o, tau)).collect();
-    BurnMlp { layers, hidden, output }
+    let BurnMlp {
+        layers,
+        hidden,
+        output,
+    } = target;
+    let layers = layers
+        .into_iter()
+        .zip(&online.layers)
+        .map(|(t, o)| soft_linear(t, o, tau))
+        .collect();
+    BurnMlp {
+        layers,
+        hidden,
+        output,
+    }
 }

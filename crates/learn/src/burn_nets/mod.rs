@@ -5,8 +5,8 @@ mod conv;
 mod ddpg;
 mod mlp;
 
-pub use ddpg::{BurnActor, BurnCritic, BurnDdpg};
 pub use conv::{ConvEncoder, ConvEncoderConfig};
+pub use ddpg::{BurnActor, BurnCritic, BurnDdpg};
 pub use mlp::{BurnMlp, apply, soft_update_mlp, values};
 
 use burn::tensor::Device;

@@ -20,28 +20,45 @@ pub struct AdamConfig {
 
 impl Default for AdamConfig {
     fn default() -> Self {
-        Self { lr: 1e-3, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+        Self {
+            lr: 1e-3,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+        }
     }
 }
 
 impl AdamConfig {
     /// Same defaults with the given learning rate.
     pub fn with_lr(lr: f32) -> Self {
-        Self { lr, ..Self::default() }
+        Self {
+            lr,
+            ..Self::default()
+        }
     }
 
     /// Range checks; `field` prefixes the names in errors.
     pub fn validate(&self, field: &str) -> Result<()> {
         if !(self.lr > 0.0 && self.lr.is_finite()) {
-            return Err(invalid(&format!("{field}.lr"), format!("must be positive, got {}", self.lr)));
+            return Err(invalid(
+                &format!("{field}.lr"),
+                format!("must be positive, got {}", self.lr),
+            ));
         }
         for (name, b) in [("beta1", self.beta1), ("beta2", self.beta2)] {
             if !(0.0..1.0).contains(&b) {
-                return Err(invalid(&format!("{field}.{name}"), format!("must be in [0, 1), got {b}")));
+                return Err(invalid(
+                    &format!("{field}.{name}"),
+                    format!("must be in [0, 1), got {b}"),
+                ));
             }
         }
-        if !(self.eps > 0.0) {
-            return Err(invalid(&format!("{field}.eps"), format!("must be positive, got {}", self.eps)));
+        if self.eps.is_nan() || self.eps <= 0.0 {
+            return Err(invalid(
+                &format!("{field}.eps"),
+                format!("must be positive, got {}", self.eps),
+            ));
         }
         Ok(())
     }
@@ -63,7 +80,12 @@ pub struct Adam {
 impl Adam {
     /// Zero moments for `n` parameters.
     pub fn new(config: AdamConfig, n: usize) -> Self {
-        Self { config, m: vec![0.0; n], v: vec![0.0; n], t: 0 }
+        Self {
+            config,
+            m: vec![0.0; n],
+            v: vec![0.0; n],
+            t: 0,
+        }
     }
 
     /// One step: `theta <- theta - lr * m_hat / (sqrt(v_hat) + eps)`.
@@ -71,7 +93,12 @@ impl Adam {
         assert_eq!(params.len(), self.m.len(), "adam: parameter count changed");
         assert_eq!(grads.len(), self.m.len(), "adam: gradient count differs");
         self.t += 1;
-        let AdamConfig { lr, beta1, beta2, eps } = self.config;
+        let AdamConfig {
+            lr,
+            beta1,
+            beta2,
+            eps,
+        } = self.config;
         // Bias corrections in f64: beta^t underflows gracefully and keeps its precision.
         let t = self.t as f64;
         let c1 = 1.0 - (beta1 as f64).powf(t);
@@ -80,11 +107,56 @@ impl Adam {
         // lr * m/c1 / (sqrt(v/c2) + eps) = (lr * sqrt(c2)/c1) * m / (sqrt(v) + eps * sqrt(c2)).
         let step = (lr as f64 * c2.sqrt() / c1) as f32;
         let eps_hat = (eps as f64 * c2.sqrt()) as f32;
-        let (ob1, ob2) = (1.0 - beta1, 1.0 - beta2);
-        for ((p, &g), (m, v)) in params.iter_mut().zip(grads).zip(self.m.iter_mut().zip(self.v.iter_mut())) {
-            *m = beta1 * *m + ob1 * g;
-            *v = beta2 * *v + ob2 * g * g;
-            *p -= step * *m / (v.sqrt() + eps_hat);
+        let k = AdamStep { beta1, beta2, step, eps_hat };
+        adam_update(k, params, grads, &mut self.m, &mut self.v);
+    }
+}
+
+/// The per-element constants of one Adam step.
+#[derive(Clone, Copy)]
+struct AdamStep {
+    beta1: f32,
+    beta2: f32,
+    step: f32,
+    eps_hat: f32,
+}
+
+#[inline(always)]
+fn adam_body(k: AdamStep, params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]) {
+    let (ob1, ob2) = (1.0 - k.beta1, 1.0 - k.beta2);
+    for ((p, &g), (m, v)) in params.iter_mut().zip(grads).zip(m.iter_mut().zip(v.iter_mut())) {
+        *m = k.beta1 * *m + ob1 * g;
+        *v = k.beta2 * *v + ob2 * g * g;
+        *p -= k.step * *m / (v.sqrt() + k.eps_hat);
+    }
+}
+
+/// The same loop compiled for wider vectors. No fused multiply-add is introduced (Rust does not
+/// contract `a * b + c`), and sqrt and division are correctly rounded, so every variant gives
+/// the same bits: the choice of variant never changes results.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn adam_avx512(k: AdamStep, params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]) {
+    adam_body(k, params, grads, m, v)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn adam_avx2(k: AdamStep, params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]) {
+    adam_body(k, params, grads, m, v)
+}
+
+fn adam_update(k: AdamStep, params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F, checked just above.
+            return unsafe { adam_avx512(k, params, grads, m, v) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { adam_avx2(k, params, grads, m, v) };
         }
     }
+    adam_body(k, params, grads, m, v)
 }

@@ -46,21 +46,35 @@ impl Default for MlpConfig {
 impl MlpConfig {
     /// A config with the given sizes and activations, fan-in initialisation everywhere.
     pub fn new(sizes: Vec<usize>, hidden: Activation, output: Activation) -> Self {
-        Self { sizes, hidden, output, final_layer_bound: None }
+        Self {
+            sizes,
+            hidden,
+            output,
+            final_layer_bound: None,
+        }
     }
 
     /// Checks that there are at least two sizes, none zero, and a positive final bound.
     pub fn validate(&self, field: &str) -> Result<()> {
         if self.sizes.len() < 2 {
-            return Err(invalid(&format!("{field}.sizes"), "needs at least input and output sizes"));
+            return Err(invalid(
+                &format!("{field}.sizes"),
+                "needs at least input and output sizes",
+            ));
         }
         if let Some(i) = self.sizes.iter().position(|&s| s == 0) {
-            return Err(invalid(&format!("{field}.sizes[{i}]"), "layer width must be positive"));
+            return Err(invalid(
+                &format!("{field}.sizes[{i}]"),
+                "layer width must be positive",
+            ));
         }
         if let Some(b) = self.final_layer_bound
             && !(b > 0.0 && b.is_finite())
         {
-            return Err(invalid(&format!("{field}.final_layer_bound"), "must be positive and finite"));
+            return Err(invalid(
+                &format!("{field}.final_layer_bound"),
+                "must be positive and finite",
+            ));
         }
         Ok(())
     }
@@ -125,7 +139,12 @@ fn layer_shapes(sizes: &[usize]) -> Vec<LayerShape> {
     sizes
         .windows(2)
         .map(|w| {
-            let s = LayerShape { inp: w[0], out: w[1], w_off: off, b_off: off + w[0] * w[1] };
+            let s = LayerShape {
+                inp: w[0],
+                out: w[1],
+                w_off: off,
+                b_off: off + w[0] * w[1],
+            };
             off += w[0] * w[1] + w[1];
             s
         })
@@ -150,14 +169,22 @@ impl FastMlp {
                 params.push(rng.random_range(-bound..=bound));
             }
         }
-        Ok(Self { config: config.clone(), layers, params })
+        Ok(Self {
+            config: config.clone(),
+            layers,
+            params,
+        })
     }
 
     /// Builds a network from given parameters (flat layout, see the module docs).
     pub fn from_params(config: &MlpConfig, params: Vec<f32>) -> Result<Self> {
         config.validate("mlp")?;
         crate::error::check_len("mlp parameters", config.n_params(), params.len())?;
-        Ok(Self { config: config.clone(), layers: layer_shapes(&config.sizes), params })
+        Ok(Self {
+            config: config.clone(),
+            layers: layer_shapes(&config.sizes),
+            params,
+        })
     }
 
     /// The config this network was built from.
@@ -183,15 +210,28 @@ impl FastMlp {
     /// `(W, b)` of layer `l`.
     pub fn layer_params(&self, l: usize) -> (&[f32], &[f32]) {
         let s = self.layers[l];
-        (&self.params[s.w_off..s.b_off], &self.params[s.b_off..s.b_off + s.out])
+        (
+            &self.params[s.w_off..s.b_off],
+            &self.params[s.b_off..s.b_off + s.out],
+        )
     }
 
     /// A workspace for batches of up to `batch_cap` rows.
     pub fn workspace(&self, batch_cap: usize) -> MlpWorkspace {
-        let max_w = self.config.sizes.iter().copied().max().expect("validated sizes");
+        let max_w = self
+            .config
+            .sizes
+            .iter()
+            .copied()
+            .max()
+            .expect("validated sizes");
         MlpWorkspace {
             batch_cap,
-            outs: self.layers.iter().map(|s| vec![0.0; batch_cap * s.out]).collect(),
+            outs: self
+                .layers
+                .iter()
+                .map(|s| vec![0.0; batch_cap * s.out])
+                .collect(),
             delta: vec![0.0; batch_cap * max_w],
             delta2: vec![0.0; batch_cap * max_w],
         }
@@ -201,17 +241,36 @@ impl FastMlp {
     /// which lives in the workspace until the next call. Keeps every layer's output for
     /// [`FastMlp::backward`].
     pub fn forward<'w>(&self, x: &[f32], batch: usize, ws: &'w mut MlpWorkspace) -> &'w [f32] {
-        assert!(batch <= ws.batch_cap, "batch {batch} exceeds workspace capacity {}", ws.batch_cap);
-        assert_eq!(x.len(), batch * self.input_size(), "forward: input is not [batch, in]");
+        assert!(
+            batch <= ws.batch_cap,
+            "batch {batch} exceeds workspace capacity {}",
+            ws.batch_cap
+        );
+        assert_eq!(
+            x.len(),
+            batch * self.input_size(),
+            "forward: input is not [batch, in]"
+        );
         let n_layers = self.layers.len();
         for (l, s) in self.layers.iter().enumerate() {
             let (prev, rest) = ws.outs.split_at_mut(l);
-            let input: &[f32] = if l == 0 { x } else { &prev[l - 1][..batch * s.inp] };
+            let input: &[f32] = if l == 0 {
+                x
+            } else {
+                &prev[l - 1][..batch * s.inp]
+            };
             let y = &mut rest[0][..batch * s.out];
-            let (w, b) = (&self.params[s.w_off..s.b_off], &self.params[s.b_off..s.b_off + s.out]);
+            let (w, b) = (
+                &self.params[s.w_off..s.b_off],
+                &self.params[s.b_off..s.b_off + s.out],
+            );
             // y = act(x W + b)                              // [batch, out]
             gemm(batch, s.inp, s.out, 1.0, input, false, w, false, 0.0, y);
-            let act = if l + 1 == n_layers { self.config.output } else { self.config.hidden };
+            let act = if l + 1 == n_layers {
+                self.config.output
+            } else {
+                self.config.hidden
+            };
             act.apply_bias(y, b);
         }
         &ws.outs[n_layers - 1][..batch * self.output_size()]
@@ -236,19 +295,39 @@ impl FastMlp {
         d_x: Option<&mut [f32]>,
     ) {
         let n_layers = self.layers.len();
-        assert_eq!(d_out.len(), batch * self.output_size(), "backward: d_out is not [batch, out]");
+        assert_eq!(
+            d_out.len(),
+            batch * self.output_size(),
+            "backward: d_out is not [batch, out]"
+        );
         if let Some(g) = grads.as_deref() {
-            assert_eq!(g.len(), self.params.len(), "backward: grads has the wrong length");
+            assert_eq!(
+                g.len(),
+                self.params.len(),
+                "backward: grads has the wrong length"
+            );
         }
-        let MlpWorkspace { outs, delta, delta2, .. } = ws;
+        let MlpWorkspace {
+            outs,
+            delta,
+            delta2,
+            ..
+        } = ws;
         let last = self.layers[n_layers - 1];
         // delta = dL/dz of the last layer = d_out * act'(y)      // [batch, out]
         delta[..batch * last.out].copy_from_slice(d_out);
-        self.config.output.backprop(&outs[n_layers - 1][..batch * last.out], &mut delta[..batch * last.out]);
+        self.config.output.backprop(
+            &outs[n_layers - 1][..batch * last.out],
+            &mut delta[..batch * last.out],
+        );
         let mut d_x = d_x;
         for l in (0..n_layers).rev() {
             let s = self.layers[l];
-            let input: &[f32] = if l == 0 { x } else { &outs[l - 1][..batch * s.inp] };
+            let input: &[f32] = if l == 0 {
+                x
+            } else {
+                &outs[l - 1][..batch * s.inp]
+            };
             let dz = &delta[..batch * s.out];
             if let Some(g) = grads.as_deref_mut() {
                 let (gw, gb) = g[s.w_off..s.b_off + s.out].split_at_mut(s.inp * s.out);
@@ -265,7 +344,9 @@ impl FastMlp {
                 // dL/d(input) = dz W^T, then through the previous activation   // [batch, in]
                 let dst = &mut delta2[..batch * s.inp];
                 gemm(batch, s.out, s.inp, 1.0, dz, false, w, true, 0.0, dst);
-                self.config.hidden.backprop(&outs[l - 1][..batch * s.inp], dst);
+                self.config
+                    .hidden
+                    .backprop(&outs[l - 1][..batch * s.inp], dst);
                 std::mem::swap(delta, delta2);
             } else if let Some(dx) = d_x.as_deref_mut() {
                 assert_eq!(dx.len(), batch * s.inp, "backward: d_x is not [batch, in]");
@@ -278,7 +359,14 @@ impl FastMlp {
 /// Soft target update `theta' <- tau * theta + (1 - tau) * theta'` (Lillicrap et al. 2016,
 /// the paper's Section II.A), element by element on flat parameters.
 pub fn soft_update(target: &mut [f32], online: &[f32], tau: f32) {
-    assert_eq!(target.len(), online.len(), "soft_update: parameter vectors differ in length");
+    assert_eq!(
+        target.len(),
+        online.len(),
+        "soft_update: parameter vectors differ in length"
+    );
     let keep = 1.0 - tau;
-    target.iter_mut().zip(online).for_each(|(t, &o)| *t = tau * o + keep * *t);
+    target
+        .iter_mut()
+        .zip(online)
+        .for_each(|(t, &o)| *t = tau * o + keep * *t);
 }
