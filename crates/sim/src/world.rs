@@ -106,6 +106,9 @@ pub struct World {
     renderer: Arc<Renderer>,
     limits: Arc<Vec<[f32; 2]>>,
     last_outcome: ArmOutcome,
+    /// World (parry) poses of the body shapes, in `contact.body_shapes` order. The body moves only
+    /// with the head, so this is refreshed when the head moves, not at every arm step.
+    body_poses: Vec<Pose>,
     scratch_q: Vec<f32>,
     scratch_poses: Vec<Pose>,
 }
@@ -189,7 +192,9 @@ impl World {
             renderer: Arc::new(renderer),
             limits: Arc::new(limits),
             last_outcome: ArmOutcome::default(),
+            body_poses: Vec::new(),
         };
+        world.refresh_body_poses();
         world.last_outcome = world.sense_current();
         Ok(world)
     }
@@ -339,6 +344,7 @@ impl World {
             }
         }
         self.robot.forward_kinematics(&self.q, &mut self.poses);
+        self.refresh_body_poses();
         // the arm may now touch the moved head; touches are about the table and object only
     }
 
@@ -377,6 +383,7 @@ impl World {
         }
         self.q.copy_from_slice(&state.q);
         self.robot.forward_kinematics(&self.q, &mut self.poses);
+        self.refresh_body_poses();
         self.place_object(state.object.clone());
         Ok(())
     }
@@ -384,6 +391,19 @@ impl World {
     // ---------------------------------------------------------------------------------------
     // Internals (geometry: reachable from the oracle only)
     // ---------------------------------------------------------------------------------------
+
+    fn refresh_body_poses(&mut self) {
+        let poses = &self.poses;
+        self.body_poses = self
+            .contact
+            .body_shapes
+            .iter()
+            .map(|br| {
+                let s = &self.robot.links[br.link].shapes[br.shape];
+                poses[br.link] * s.pose_in_link * s.parry_offset
+            })
+            .collect();
+    }
 
     /// Checks `scratch_q`; commits it if no link penetrates beyond the tolerance.
     fn try_commit(&mut self) -> ArmOutcome {
@@ -470,8 +490,7 @@ impl World {
                     continue;
                 }
                 let other = &self.robot.links[br.link].shapes[br.shape];
-                let pose_b = poses[br.link] * other.pose_in_link * other.parry_offset;
-                test(Obstacle::Body(br.link), other, &pose_b);
+                test(Obstacle::Body(br.link), other, &self.body_poses[b]);
             }
         }
         (penetrating, out)

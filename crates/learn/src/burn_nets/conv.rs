@@ -47,6 +47,11 @@ impl Default for ConvEncoderConfig {
 }
 
 impl ConvEncoderConfig {
+    /// The module for this config (see [`ConvEncoder::init`]).
+    pub fn init(&self, rng: &mut impl Rng, device: &Device) -> Result<ConvEncoder> {
+        ConvEncoder::init(self, rng, device)
+    }
+
     /// Pixels per observation, `channels * height * width`.
     pub fn pixels(&self) -> usize {
         self.channels * self.height * self.width

@@ -9,6 +9,13 @@ use crate::activation::Activation;
 use crate::error::Result;
 use crate::fast::{FastMlp, MlpConfig};
 
+impl MlpConfig {
+    /// The burn module for this config, weights drawn from `rng` as [`FastMlp::new`] does.
+    pub fn init_burn(&self, rng: &mut impl Rng, device: &Device) -> Result<BurnMlp> {
+        BurnMlp::init(self, rng, device)
+    }
+}
+
 /// Applies `act` to a burn tensor.
 pub fn apply<const D: usize>(act: Activation, x: Tensor<D>) -> Tensor<D> {
     match act {
