@@ -11,7 +11,11 @@ use within_reach_sim::oracle::oracle;
 use within_reach_sim::{ObjectSet, SimConfig, World};
 
 #[derive(Debug, Parser)]
-#[command(name = "within-reach", version, about = "Learning to touch objects without prior models (de La Bourdonnaye et al. 2019), in Rust.")]
+#[command(
+    name = "within-reach",
+    version,
+    about = "Learning to touch objects without prior models (de La Bourdonnaye et al. 2019), in Rust."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -127,8 +131,14 @@ fn parse_size(s: &str) -> Result<(usize, usize)> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .with_context(|| format!("--size `{s}`: expected WxH, e.g. 64x64"))?;
-    let w: usize = w.trim().parse().with_context(|| format!("--size `{s}`: width `{w}` is not a whole number"))?;
-    let h: usize = h.trim().parse().with_context(|| format!("--size `{s}`: height `{h}` is not a whole number"))?;
+    let w: usize = w
+        .trim()
+        .parse()
+        .with_context(|| format!("--size `{s}`: width `{w}` is not a whole number"))?;
+    let h: usize = h
+        .trim()
+        .parse()
+        .with_context(|| format!("--size `{s}`: height `{h}` is not a whole number"))?;
     Ok((w, h))
 }
 
@@ -181,9 +191,18 @@ fn bench_sim(json: bool, seconds: f64, args: &RobotArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&r)?);
     } else {
         println!("arm steps per second (1 thread):        {:>10.0}", r.arm_steps_per_s);
-        println!("  blocked share / touch share:           {:.3} / {:.3}", r.arm_blocked_share, r.arm_touch_share);
-        println!("stereo {}x{} pairs per second, 1 thread: {:>8.0}", r.image_size[0], r.image_size[1], r.stereo_pairs_per_s_1thread);
-        println!("stereo {}x{} pairs per second, 2 threads:{:>8.0}", r.image_size[0], r.image_size[1], r.stereo_pairs_per_s_2threads);
+        println!(
+            "  blocked share / touch share:           {:.3} / {:.3}",
+            r.arm_blocked_share, r.arm_touch_share
+        );
+        println!(
+            "stereo {}x{} pairs per second, 1 thread: {:>8.0}",
+            r.image_size[0], r.image_size[1], r.stereo_pairs_per_s_1thread
+        );
+        println!(
+            "stereo {}x{} pairs per second, 2 threads:{:>8.0}",
+            r.image_size[0], r.image_size[1], r.stereo_pairs_per_s_2threads
+        );
     }
     Ok(())
 }

@@ -4,7 +4,10 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_within-reach")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_within-reach"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -19,7 +22,15 @@ fn assets() -> std::path::PathBuf {
 fn render_writes_three_pngs_of_the_requested_size() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let out = dir.path().join("views");
-    let o = run(&["render", "--out", out.to_str().expect("utf-8 path"), "--seed", "4", "--size", "48x32"]);
+    let o = run(&[
+        "render",
+        "--out",
+        out.to_str().expect("utf-8 path"),
+        "--seed",
+        "4",
+        "--size",
+        "48x32",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     for name in ["left.png", "right.png", "overview.png"] {
         let bytes = std::fs::read(out.join(name)).expect("written");
@@ -33,9 +44,20 @@ fn render_writes_three_pngs_of_the_requested_size() {
     }
     // the same seed writes the same images
     let again = dir.path().join("again");
-    let o = run(&["render", "--out", again.to_str().expect("utf-8 path"), "--seed", "4", "--size", "48x32"]);
+    let o = run(&[
+        "render",
+        "--out",
+        again.to_str().expect("utf-8 path"),
+        "--seed",
+        "4",
+        "--size",
+        "48x32",
+    ]);
     assert!(o.status.success());
-    assert_eq!(std::fs::read(out.join("left.png")).expect("read"), std::fs::read(again.join("left.png")).expect("read"));
+    assert_eq!(
+        std::fs::read(out.join("left.png")).expect("read"),
+        std::fs::read(again.join("left.png")).expect("read")
+    );
 }
 
 #[test]
@@ -54,7 +76,13 @@ fn a_malformed_urdf_is_an_error_naming_the_file() {
     let urdf = dir.path().join("broken.urdf");
     std::fs::write(&urdf, "<robot name='x'><link name='a'>").expect("write");
     let roles = assets().join("roles.toml");
-    let o = run(&["check", "--robot", urdf.to_str().expect("utf-8"), "--roles", roles.to_str().expect("utf-8")]);
+    let o = run(&[
+        "check",
+        "--robot",
+        urdf.to_str().expect("utf-8"),
+        "--roles",
+        roles.to_str().expect("utf-8"),
+    ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("broken.urdf"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("panicked"));
@@ -67,13 +95,25 @@ fn roles_naming_a_missing_joint_is_an_error_naming_file_and_joint() {
     let roles = dir.path().join("bad_roles.toml");
     std::fs::write(&roles, roles_text.replace("\"wrist_yaw\"", "\"wrist_twist\"")).expect("write");
     let urdf = assets().join("within_reach.urdf");
-    let o = run(&["check", "--robot", urdf.to_str().expect("utf-8"), "--roles", roles.to_str().expect("utf-8")]);
+    let o = run(&[
+        "check",
+        "--robot",
+        urdf.to_str().expect("utf-8"),
+        "--roles",
+        roles.to_str().expect("utf-8"),
+    ]);
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("bad_roles.toml") && e.contains("wrist_twist"), "{e}");
     // and the shipped pair is fine
     let good = assets().join("roles.toml");
-    let o = run(&["check", "--robot", urdf.to_str().expect("utf-8"), "--roles", good.to_str().expect("utf-8")]);
+    let o = run(&[
+        "check",
+        "--robot",
+        urdf.to_str().expect("utf-8"),
+        "--roles",
+        good.to_str().expect("utf-8"),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -84,7 +124,11 @@ fn out_of_range_settings_are_errors_naming_the_key() {
     std::fs::write(&cfg, "contact_tolerance = 2.0\n").expect("write");
     let o = run(&["check", "--sim-config", cfg.to_str().expect("utf-8")]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("contact_tolerance") && stderr(&o).contains("sim.toml"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("contact_tolerance") && stderr(&o).contains("sim.toml"),
+        "{}",
+        stderr(&o)
+    );
     let out = dir.path().join("o");
     let o = run(&["render", "--out", out.to_str().expect("utf-8"), "--size", "2x64"]);
     assert!(!o.status.success());

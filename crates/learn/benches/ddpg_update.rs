@@ -18,10 +18,9 @@ fn ddpg(c: &mut Criterion) {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let replay = filled_replay(&config, 10_000, &mut rng).expect("replay fills");
         let mut agent = MlpDdpg::new(&config, &mut rng).expect("agent builds");
-        c.bench_function(
-            &format!("fast ddpg update, paper sizes, {threads} thread(s)"),
-            |b| b.iter(|| agent.update(&replay, &mut rng).expect("update runs")),
-        );
+        c.bench_function(&format!("fast ddpg update, paper sizes, {threads} thread(s)"), |b| {
+            b.iter(|| agent.update(&replay, &mut rng).expect("update runs"))
+        });
     }
     let config = DdpgConfig::default();
     let mut rng = ChaCha8Rng::seed_from_u64(0);

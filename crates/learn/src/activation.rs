@@ -35,18 +35,9 @@ impl Activation {
     pub fn apply_bias(self, y: &mut [f32], b: &[f32]) {
         for row in y.chunks_exact_mut(b.len()) {
             match self {
-                Activation::Relu => row
-                    .iter_mut()
-                    .zip(b)
-                    .for_each(|(x, &b)| *x = (*x + b).max(0.0)),
-                Activation::Tanh => row
-                    .iter_mut()
-                    .zip(b)
-                    .for_each(|(x, &b)| *x = (*x + b).tanh()),
-                Activation::Sigmoid => row
-                    .iter_mut()
-                    .zip(b)
-                    .for_each(|(x, &b)| *x = sigmoid(*x + b)),
+                Activation::Relu => row.iter_mut().zip(b).for_each(|(x, &b)| *x = (*x + b).max(0.0)),
+                Activation::Tanh => row.iter_mut().zip(b).for_each(|(x, &b)| *x = (*x + b).tanh()),
+                Activation::Sigmoid => row.iter_mut().zip(b).for_each(|(x, &b)| *x = sigmoid(*x + b)),
                 Activation::Identity => row.iter_mut().zip(b).for_each(|(x, &b)| *x += b),
             }
         }
@@ -62,14 +53,8 @@ impl Activation {
                 .iter_mut()
                 .zip(y)
                 .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 }),
-            Activation::Tanh => delta
-                .iter_mut()
-                .zip(y)
-                .for_each(|(d, &y)| *d *= 1.0 - y * y),
-            Activation::Sigmoid => delta
-                .iter_mut()
-                .zip(y)
-                .for_each(|(d, &y)| *d *= y * (1.0 - y)),
+            Activation::Tanh => delta.iter_mut().zip(y).for_each(|(d, &y)| *d *= 1.0 - y * y),
+            Activation::Sigmoid => delta.iter_mut().zip(y).for_each(|(d, &y)| *d *= y * (1.0 - y)),
             Activation::Identity => {}
         }
     }

@@ -105,14 +105,7 @@ pub fn filled_replay(config: &DdpgConfig, n: usize, rng: &mut ChaCha8Rng) -> Res
         s.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
         a.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
         s2.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
-        replay.push(
-            &s,
-            &a,
-            rng.random_range(-1.0..0.0),
-            &s2,
-            i % 97 == 0,
-            i % 100 == 99,
-        )?;
+        replay.push(&s, &a, rng.random_range(-1.0..0.0), &s2, i % 97 == 0, i % 100 == 99)?;
     }
     Ok(replay)
 }
@@ -163,23 +156,15 @@ pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let device = DeviceKind::Flex.autodiff_device();
     let enc = conv_step_encoder();
-    let head = MlpConfig::new(
-        vec![enc.features, 7],
-        Activation::Relu,
-        Activation::Identity,
-    );
+    let head = MlpConfig::new(vec![enc.features, 7], Activation::Relu, Activation::Identity);
     let mut net = BurnActor {
         encoder: Some(ConvEncoder::init(&enc, &mut rng, &device)?),
         head: BurnMlp::init(&head, &mut rng, &device)?,
     };
     let mut optim = burn::optim::AdamConfig::new().init();
     let batch = 32;
-    let x: Vec<f32> = (0..batch * enc.pixels())
-        .map(|_| rng.random_range(0.0..1.0))
-        .collect();
-    let y: Vec<f32> = (0..batch * 7)
-        .map(|_| rng.random_range(-1.0..1.0))
-        .collect();
+    let x: Vec<f32> = (0..batch * enc.pixels()).map(|_| rng.random_range(0.0..1.0)).collect();
+    let y: Vec<f32> = (0..batch * 7).map(|_| rng.random_range(-1.0..1.0)).collect();
     let x = Tensor::<2>::from_data(TensorData::new(x, [batch, enc.pixels()]), &device);
     let y = Tensor::<2>::from_data(TensorData::new(y, [batch, 7]), &device);
     let mut samples = time_ms(opts.warmup.min(5), opts.conv_iters, || {
@@ -205,11 +190,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
     } else {
         None
     };
-    let conv_ms = if opts.conv {
-        Some(conv_step_ms(opts)?)
-    } else {
-        None
-    };
+    let conv_ms = if opts.conv { Some(conv_step_ms(opts)?) } else { None };
     Ok(BenchReport {
         ddpg_update_ms: med,
         ddpg_update_ms_1_thread: med,

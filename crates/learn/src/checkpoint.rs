@@ -81,11 +81,7 @@ fn f32_bytes(v: &[f32]) -> Vec<u8> {
 }
 
 /// Writes tensors (and string metadata) as one safetensors file, atomically.
-pub fn save_safetensors(
-    path: &Path,
-    tensors: Vec<TensorOut<'_>>,
-    metadata: HashMap<String, String>,
-) -> Result<()> {
+pub fn save_safetensors(path: &Path, tensors: Vec<TensorOut<'_>>, metadata: HashMap<String, String>) -> Result<()> {
     let owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = tensors
         .into_iter()
         .map(|t| match t {
@@ -101,12 +97,10 @@ pub fn save_safetensors(
     for (n, d, s, b) in &owned {
         views.push((
             n.clone(),
-            TensorView::new(*d, s.clone(), b)
-                .map_err(|e| safe_err(format!("tensor `{n}`: {e}")))?,
+            TensorView::new(*d, s.clone(), b).map_err(|e| safe_err(format!("tensor `{n}`: {e}")))?,
         ));
     }
-    let bytes =
-        safetensors::serialize(views, Some(metadata)).map_err(|e| safe_err(e.to_string()))?;
+    let bytes = safetensors::serialize(views, Some(metadata)).map_err(|e| safe_err(e.to_string()))?;
     atomic_write(path, &bytes)
 }
 

@@ -26,11 +26,7 @@ impl Ddpg {
     }
 
     /// As [`Ddpg::new`], with the burn path on `device`.
-    pub fn with_device(
-        config: &DdpgConfig,
-        device: DeviceKind,
-        rng: &mut impl Rng,
-    ) -> Result<Self> {
+    pub fn with_device(config: &DdpgConfig, device: DeviceKind, rng: &mut impl Rng) -> Result<Self> {
         Ok(match config.encoder {
             None => Ddpg::Mlp(Box::new(MlpDdpg::new(config, rng)?)),
             Some(_) => Ddpg::Conv(Box::new(BurnDdpg::new(config, device, rng)?)),

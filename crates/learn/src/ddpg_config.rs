@@ -126,34 +126,19 @@ impl DdpgConfig {
             return Err(invalid("ddpg.action_dim", "must be positive"));
         }
         if let Some(i) = self.actor_hidden.iter().position(|&h| h == 0) {
-            return Err(invalid(
-                &format!("ddpg.actor_hidden[{i}]"),
-                "must be positive",
-            ));
+            return Err(invalid(&format!("ddpg.actor_hidden[{i}]"), "must be positive"));
         }
         if let Some(i) = self.critic_hidden.iter().position(|&h| h == 0) {
-            return Err(invalid(
-                &format!("ddpg.critic_hidden[{i}]"),
-                "must be positive",
-            ));
+            return Err(invalid(&format!("ddpg.critic_hidden[{i}]"), "must be positive"));
         }
         if !(self.final_layer_bound > 0.0 && self.final_layer_bound.is_finite()) {
-            return Err(invalid(
-                "ddpg.final_layer_bound",
-                "must be positive and finite",
-            ));
+            return Err(invalid("ddpg.final_layer_bound", "must be positive and finite"));
         }
         if !(0.0..=1.0).contains(&self.gamma) {
-            return Err(invalid(
-                "ddpg.gamma",
-                format!("must be in [0, 1], got {}", self.gamma),
-            ));
+            return Err(invalid("ddpg.gamma", format!("must be in [0, 1], got {}", self.gamma)));
         }
         if !(self.tau > 0.0 && self.tau <= 1.0) {
-            return Err(invalid(
-                "ddpg.tau",
-                format!("must be in (0, 1], got {}", self.tau),
-            ));
+            return Err(invalid("ddpg.tau", format!("must be in (0, 1], got {}", self.tau)));
         }
         if self.batch_size == 0 {
             return Err(invalid("ddpg.batch_size", "must be positive"));
@@ -169,8 +154,7 @@ impl DdpgConfig {
         }
         self.actor_adam.validate("ddpg.actor_adam")?;
         self.critic_adam.validate("ddpg.critic_adam")?;
-        self.action_bounds
-            .validate("ddpg.action_bounds", self.action_dim)?;
+        self.action_bounds.validate("ddpg.action_bounds", self.action_dim)?;
         if let Some(e) = &self.encoder {
             e.validate("ddpg.encoder")?;
             if e.pixels() > self.obs_dim {

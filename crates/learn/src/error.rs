@@ -49,9 +49,7 @@ pub enum LearnError {
         tensor: String,
     },
     /// A tensor in a checkpoint has the wrong shape or dtype.
-    #[error(
-        "checkpoint {path}: tensor `{tensor}` has shape {found:?} ({dtype}), expected {expected:?} (F32)"
-    )]
+    #[error("checkpoint {path}: tensor `{tensor}` has shape {found:?} ({dtype}), expected {expected:?} (F32)")]
     TensorMismatch {
         /// The file concerned.
         path: PathBuf,

@@ -92,11 +92,7 @@ pub fn invert_gradients(grad: &mut [f32], a: &[f32], bounds: &ActionBounds) {
         a.len(),
         "invert_gradients: grad and actions differ in shape"
     );
-    assert_eq!(
-        grad.len() % n,
-        0,
-        "invert_gradients: rows are not of the action size"
-    );
+    assert_eq!(grad.len() % n, 0, "invert_gradients: rows are not of the action size");
     for (grow, arow) in grad.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
         for i in 0..n {
             grow[i] = invert_gradient(grow[i], arow[i], bounds.min[i], bounds.max[i]);

@@ -143,14 +143,7 @@ fn critic_pass(
         sq += (e * e) as f64;
         *d = 2.0 * e / total as f32;
     }
-    critic.backward(
-        ci,
-        b,
-        &mut sh.critic,
-        &sh.d_q[..b],
-        Some(&mut sh.critic_grads),
-        None,
-    );
+    critic.backward(ci, b, &mut sh.critic, &sh.d_q[..b], Some(&mut sh.critic_grads), None);
     sq
 }
 
@@ -207,10 +200,7 @@ fn reduce(shards: &mut [Shard], pick: impl Fn(&mut Shard) -> &mut Vec<f32>) {
     if let [first, rest @ ..] = shards {
         for other in rest {
             let theirs = std::mem::take(pick(other));
-            pick(first)
-                .iter_mut()
-                .zip(&theirs)
-                .for_each(|(g, t)| *g += t);
+            pick(first).iter_mut().zip(&theirs).for_each(|(g, t)| *g += t);
             *pick(other) = theirs;
         }
     }
@@ -266,10 +256,7 @@ impl MlpDdpg {
     pub fn from_networks(config: &DdpgConfig, actor: FastMlp, critic: FastMlp) -> Result<Self> {
         config.validate()?;
         if actor.config().sizes != config.actor_mlp().sizes {
-            return Err(invalid(
-                "ddpg.actor_hidden",
-                "actor network does not match the config",
-            ));
+            return Err(invalid("ddpg.actor_hidden", "actor network does not match the config"));
         }
         if critic.config().sizes != config.critic_mlp().sizes {
             return Err(invalid(
@@ -280,15 +267,7 @@ impl MlpDdpg {
         let (b, o, n) = (config.batch_size, config.obs_dim, config.action_dim);
         let threads = config.threads.clamp(1, b);
         let shards = (0..threads)
-            .map(|t| {
-                Shard::new(
-                    b * (t + 1) / threads - b * t / threads,
-                    o,
-                    n,
-                    &actor,
-                    &critic,
-                )
-            })
+            .map(|t| Shard::new(b * (t + 1) / threads - b * t / threads, o, n, &actor, &critic))
             .collect();
         let ws = Workspace {
             batch: Batch::new(b, o, n),
@@ -378,15 +357,7 @@ impl MlpDdpg {
     fn critic_gradients(&mut self) -> f32 {
         let b = self.config.batch_size;
         let sq = self.on_shards(|me, rows, sh| {
-            critic_pass(
-                &me.config,
-                &me.actor_target,
-                &me.critic_target,
-                &me.critic,
-                rows,
-                b,
-                sh,
-            )
+            critic_pass(&me.config, &me.actor_target, &me.critic_target, &me.critic, rows, b, sh)
         });
         reduce(&mut self.ws.shards, |sh| &mut sh.critic_grads);
         (sq / b as f64) as f32
@@ -395,8 +366,7 @@ impl MlpDdpg {
     /// Step 4 over all shards; gradients end up in shard 0. Returns mean Q(s, pi(s)).
     fn actor_gradients(&mut self) -> f32 {
         let b = self.config.batch_size;
-        let q = self
-            .on_shards(|me, rows, sh| actor_pass(&me.config, &me.actor, &me.critic, rows, b, sh));
+        let q = self.on_shards(|me, rows, sh| actor_pass(&me.config, &me.actor, &me.critic, rows, b, sh));
         reduce(&mut self.ws.shards, |sh| &mut sh.actor_grads);
         (q / b as f64) as f32
     }
@@ -408,11 +378,7 @@ impl MlpDdpg {
             self.config.obs_dim,
             replay.obs_dim(),
         )?;
-        check_len(
-            "update: replay action width",
-            self.config.action_dim,
-            replay.act_dim(),
-        )?;
+        check_len("update: replay action width", self.config.action_dim, replay.act_dim())?;
         replay.sample_into(rng, &mut self.ws.batch)?;
         Ok(self.update_on_batch())
     }
@@ -426,21 +392,10 @@ impl MlpDdpg {
         self.actor_adam
             .step(&mut self.actor.params, &self.ws.shards[0].actor_grads);
         // --- soft target updates ---
-        soft_update(
-            &mut self.critic_target.params,
-            &self.critic.params,
-            self.config.tau,
-        );
-        soft_update(
-            &mut self.actor_target.params,
-            &self.actor.params,
-            self.config.tau,
-        );
+        soft_update(&mut self.critic_target.params, &self.critic.params, self.config.tau);
+        soft_update(&mut self.actor_target.params, &self.actor.params, self.config.tau);
         self.updates += 1;
-        UpdateStats {
-            critic_loss,
-            mean_q,
-        }
+        UpdateStats { critic_loss, mean_q }
     }
 
     /// One update on a given batch (size must be N_b).
@@ -481,29 +436,15 @@ impl MlpDdpg {
         for (name, net) in self.nets() {
             push_mlp_tensors(&mut tensors, name, net);
         }
-        for (name, adam) in [
-            ("actor_adam", &self.actor_adam),
-            ("critic_adam", &self.critic_adam),
-        ] {
-            tensors.push(TensorOut::F32(
-                format!("{name}.m"),
-                vec![adam.m.len()],
-                &adam.m,
-            ));
-            tensors.push(TensorOut::F32(
-                format!("{name}.v"),
-                vec![adam.v.len()],
-                &adam.v,
-            ));
+        for (name, adam) in [("actor_adam", &self.actor_adam), ("critic_adam", &self.critic_adam)] {
+            tensors.push(TensorOut::F32(format!("{name}.m"), vec![adam.m.len()], &adam.m));
+            tensors.push(TensorOut::F32(format!("{name}.v"), vec![adam.v.len()], &adam.v));
         }
         let meta = HashMap::from([
             ("updates".to_string(), self.updates.to_string()),
             ("actor_adam.t".to_string(), self.actor_adam.t.to_string()),
             ("critic_adam.t".to_string(), self.critic_adam.t.to_string()),
-            (
-                "format".to_string(),
-                "within-reach-learn mlp-ddpg v1".to_string(),
-            ),
+            ("format".to_string(), "within-reach-learn mlp-ddpg v1".to_string()),
         ]);
         save_safetensors(path, tensors, meta)
     }
@@ -526,10 +467,7 @@ impl MlpDdpg {
         let mut me = Self::from_networks(config, actor, critic)?;
         me.actor_target = read_mlp(&f, "actor_target", &config.actor_mlp())?;
         me.critic_target = read_mlp(&f, "critic_target", &config.critic_mlp())?;
-        for (name, adam) in [
-            ("actor_adam", &mut me.actor_adam),
-            ("critic_adam", &mut me.critic_adam),
-        ] {
+        for (name, adam) in [("actor_adam", &mut me.actor_adam), ("critic_adam", &mut me.critic_adam)] {
             let n = adam.m.len();
             f.read_f32_into(&format!("{name}.m"), &[n], &mut adam.m)?;
             f.read_f32_into(&format!("{name}.v"), &[n], &mut adam.v)?;
@@ -544,21 +482,13 @@ impl MlpDdpg {
 pub(crate) fn push_mlp_tensors<'a>(out: &mut Vec<TensorOut<'a>>, name: &str, net: &'a FastMlp) {
     for (l, s) in net.layers().iter().enumerate() {
         let (w, b) = net.layer_params(l);
-        out.push(TensorOut::F32(
-            format!("{name}.{l}.weight"),
-            vec![s.inp, s.out],
-            w,
-        ));
+        out.push(TensorOut::F32(format!("{name}.{l}.weight"), vec![s.inp, s.out], w));
         out.push(TensorOut::F32(format!("{name}.{l}.bias"), vec![s.out], b));
     }
 }
 
 /// Reads an MLP written by [`push_mlp_tensors`], checking every shape against `config`.
-pub(crate) fn read_mlp(
-    f: &SafeFile,
-    name: &str,
-    config: &crate::fast::MlpConfig,
-) -> Result<FastMlp> {
+pub(crate) fn read_mlp(f: &SafeFile, name: &str, config: &crate::fast::MlpConfig) -> Result<FastMlp> {
     let mut net = FastMlp::from_params(config, vec![0.0; config.n_params()])?;
     let layers = net.layers().to_vec();
     for (l, s) in layers.iter().enumerate() {
@@ -574,18 +504,10 @@ pub(crate) fn read_mlp(
         )?;
     }
     let extra = format!("{name}.{}.weight", layers.len());
-    if f.read_f32(&extra, &[0]).is_ok()
-        || matches!(
-            f.read_f32(&extra, &[0]),
-            Err(LearnError::TensorMismatch { .. })
-        )
-    {
+    if f.read_f32(&extra, &[0]).is_ok() || matches!(f.read_f32(&extra, &[0]), Err(LearnError::TensorMismatch { .. })) {
         return Err(LearnError::ConfigMismatch {
             path: f.path().to_path_buf(),
-            reason: format!(
-                "`{name}` has more layers than the config's {}",
-                layers.len()
-            ),
+            reason: format!("`{name}` has more layers than the config's {}", layers.len()),
         });
     }
     Ok(net)

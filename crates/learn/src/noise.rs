@@ -50,17 +50,10 @@ impl NoiseConfig {
         if self.sigma.len() != n {
             return Err(invalid(
                 &format!("{field}.sigma"),
-                format!(
-                    "needs one value per action component ({n}), got {}",
-                    self.sigma.len()
-                ),
+                format!("needs one value per action component ({n}), got {}", self.sigma.len()),
             ));
         }
-        if let Some(i) = self
-            .sigma
-            .iter()
-            .position(|s| !(*s >= 0.0 && s.is_finite()))
-        {
+        if let Some(i) = self.sigma.iter().position(|s| !(*s >= 0.0 && s.is_finite())) {
             return Err(invalid(
                 &format!("{field}.sigma[{i}]"),
                 "must be non-negative and finite",
@@ -94,11 +87,7 @@ impl PaperNoise {
 
     /// Advances eq. (11) one step and returns `j(t)`.
     pub fn sample(&mut self, rng: &mut impl Rng) -> &[f32] {
-        let NoiseConfig {
-            theta,
-            mu,
-            ref sigma,
-        } = self.config;
+        let NoiseConfig { theta, mu, ref sigma } = self.config;
         for (j, &s) in self.j.iter_mut().zip(sigma) {
             let xi: f32 = StandardNormal.sample(rng);
             *j = theta * mu + (1.0 - theta) * *j + s * xi;

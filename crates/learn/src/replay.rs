@@ -2,6 +2,11 @@
 //!
 //! Terminal (success) and time-out (episode cut at N_max) are stored apart: a time-out is not a
 //! terminal state, so its target still bootstraps from `s'` (`bootstrap = !terminal`).
+//!
+//! Image observations: [`ReplayBuffer::with_pixels`] stores the first `pixels` values of `s` and
+//! `s'` as bytes (`round(255 x)`, `x` clamped to [0, 1]) and hands them back as `byte / 255`:
+//! a 2x64x64 stereo observation takes 8 KB instead of 32 KB. Grey levels rendered as bytes
+//! survive exactly; other values are quantised to 1/255.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -17,6 +22,13 @@ pub struct ReplayBuffer {
     capacity: usize,
     obs_dim: usize,
     act_dim: usize,
+    /// Leading observation values stored as bytes (0 without images).
+    pixels: usize,
+    /// Bytes of s, `[capacity, pixels]`.
+    s_px: Vec<u8>,
+    /// Bytes of s', `[capacity, pixels]`.
+    s2_px: Vec<u8>,
+    /// The f32 part of s, `[capacity, obs_dim - pixels]`.
     s: Vec<f32>,
     a: Vec<f32>,
     r: Vec<f32>,
@@ -65,6 +77,18 @@ impl Batch {
 impl ReplayBuffer {
     /// An empty buffer; all memory is allocated here.
     pub fn new(capacity: usize, obs_dim: usize, act_dim: usize) -> Result<Self> {
+        Self::with_pixels(capacity, obs_dim, act_dim, 0)
+    }
+
+    /// An empty buffer whose observations start with `pixels` values in [0, 1] stored as bytes
+    /// (see the module docs).
+    pub fn with_pixels(capacity: usize, obs_dim: usize, act_dim: usize, pixels: usize) -> Result<Self> {
+        if pixels > obs_dim {
+            return Err(invalid(
+                "replay.pixels",
+                format!("{pixels} pixels exceed the observation width {obs_dim}"),
+            ));
+        }
         if capacity == 0 {
             return Err(invalid("replay.capacity", "must be positive"));
         }
@@ -75,10 +99,13 @@ impl ReplayBuffer {
             capacity,
             obs_dim,
             act_dim,
-            s: vec![0.0; capacity * obs_dim],
+            pixels,
+            s_px: vec![0; capacity * pixels],
+            s2_px: vec![0; capacity * pixels],
+            s: vec![0.0; capacity * (obs_dim - pixels)],
             a: vec![0.0; capacity * act_dim],
             r: vec![0.0; capacity],
-            s2: vec![0.0; capacity * obs_dim],
+            s2: vec![0.0; capacity * (obs_dim - pixels)],
             terminal: vec![0; capacity],
             timeout: vec![0; capacity],
             len: 0,
@@ -107,6 +134,10 @@ impl ReplayBuffer {
     pub fn act_dim(&self) -> usize {
         self.act_dim
     }
+    /// Leading observation values stored as bytes.
+    pub fn pixels(&self) -> usize {
+        self.pixels
+    }
     /// Transitions pushed since creation (including overwritten ones).
     pub fn pushed(&self) -> u64 {
         self.pushed
@@ -114,24 +145,18 @@ impl ReplayBuffer {
 
     /// Stores one transition, overwriting the oldest when full. `terminal`: the episode ended in
     /// a terminal state (success); `timeout`: it was cut at N_max (still bootstraps).
-    pub fn push(
-        &mut self,
-        s: &[f32],
-        a: &[f32],
-        r: f32,
-        s2: &[f32],
-        terminal: bool,
-        timeout: bool,
-    ) -> Result<()> {
+    pub fn push(&mut self, s: &[f32], a: &[f32], r: f32, s2: &[f32], terminal: bool, timeout: bool) -> Result<()> {
         check_len("replay push: s", self.obs_dim, s.len())?;
         check_len("replay push: a", self.act_dim, a.len())?;
         check_len("replay push: s'", self.obs_dim, s2.len())?;
         let i = self.next;
-        let (o, n) = (self.obs_dim, self.act_dim);
-        self.s[i * o..(i + 1) * o].copy_from_slice(s);
+        let (p, o, n) = (self.pixels, self.obs_dim - self.pixels, self.act_dim);
+        quantise(&s[..p], &mut self.s_px[i * p..(i + 1) * p]);
+        quantise(&s2[..p], &mut self.s2_px[i * p..(i + 1) * p]);
+        self.s[i * o..(i + 1) * o].copy_from_slice(&s[p..]);
         self.a[i * n..(i + 1) * n].copy_from_slice(a);
         self.r[i] = r;
-        self.s2[i * o..(i + 1) * o].copy_from_slice(s2);
+        self.s2[i * o..(i + 1) * o].copy_from_slice(&s2[p..]);
         self.terminal[i] = terminal as u8;
         self.timeout[i] = timeout as u8;
         self.next = (i + 1) % self.capacity;
@@ -140,18 +165,31 @@ impl ReplayBuffer {
         Ok(())
     }
 
-    /// Transition `i` (storage order) as `(s, a, r, s', terminal, timeout)`.
-    pub fn get(&self, i: usize) -> (&[f32], &[f32], f32, &[f32], bool, bool) {
+    /// Transition `i` (storage order) as `(s, a, r, s', terminal, timeout)`; pixels come back
+    /// as `byte / 255`.
+    pub fn get(&self, i: usize) -> (Vec<f32>, &[f32], f32, Vec<f32>, bool, bool) {
         assert!(i < self.len, "replay index {i} out of {} stored", self.len);
         let (o, n) = (self.obs_dim, self.act_dim);
+        let (mut s, mut s2) = (vec![0.0; o], vec![0.0; o]);
+        self.read_obs(i, &mut s, &mut s2);
         (
-            &self.s[i * o..(i + 1) * o],
+            s,
             &self.a[i * n..(i + 1) * n],
             self.r[i],
-            &self.s2[i * o..(i + 1) * o],
+            s2,
             self.terminal[i] != 0,
             self.timeout[i] != 0,
         )
+    }
+
+    /// Writes row `i`'s s and s' (full width) into `s` and `s2`.
+    #[inline]
+    fn read_obs(&self, i: usize, s: &mut [f32], s2: &mut [f32]) {
+        let (p, o) = (self.pixels, self.obs_dim - self.pixels);
+        dequantise(&self.s_px[i * p..(i + 1) * p], &mut s[..p]);
+        dequantise(&self.s2_px[i * p..(i + 1) * p], &mut s2[..p]);
+        s[p..].copy_from_slice(&self.s[i * o..(i + 1) * o]);
+        s2[p..].copy_from_slice(&self.s2[i * o..(i + 1) * o]);
     }
 
     /// Draws `batch.size` indices uniformly with replacement from `rng` and copies the rows.
@@ -166,10 +204,9 @@ impl ReplayBuffer {
         for k in 0..batch.size {
             let i = rng.random_range(0..self.len);
             batch.indices[k] = i;
-            batch.s[k * o..(k + 1) * o].copy_from_slice(&self.s[i * o..(i + 1) * o]);
+            self.read_obs(i, &mut batch.s[k * o..(k + 1) * o], &mut batch.s2[k * o..(k + 1) * o]);
             batch.a[k * n..(k + 1) * n].copy_from_slice(&self.a[i * n..(i + 1) * n]);
             batch.r[k] = self.r[i];
-            batch.s2[k * o..(k + 1) * o].copy_from_slice(&self.s2[i * o..(i + 1) * o]);
             batch.bootstrap[k] = if self.terminal[i] != 0 { 0.0 } else { 1.0 };
         }
         Ok(())
@@ -177,10 +214,12 @@ impl ReplayBuffer {
 
     /// Saves the stored rows and the ring position to one safetensors file.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let (l, o, n) = (self.len, self.obs_dim, self.act_dim);
+        let (l, p, n) = (self.len, self.pixels, self.act_dim);
+        let o = self.obs_dim - p;
         let meta = HashMap::from([
             ("capacity".to_string(), self.capacity.to_string()),
-            ("obs_dim".to_string(), o.to_string()),
+            ("pixels".to_string(), p.to_string()),
+            ("obs_dim".to_string(), self.obs_dim.to_string()),
             ("act_dim".to_string(), n.to_string()),
             ("len".to_string(), l.to_string()),
             ("next".to_string(), self.next.to_string()),
@@ -195,6 +234,8 @@ impl ReplayBuffer {
                 TensorOut::F32("s2".into(), vec![l, o], &self.s2[..l * o]),
                 TensorOut::U8("terminal".into(), vec![l], &self.terminal[..l]),
                 TensorOut::U8("timeout".into(), vec![l], &self.timeout[..l]),
+                TensorOut::U8("s_px".into(), vec![l, p], &self.s_px[..l * p]),
+                TensorOut::U8("s2_px".into(), vec![l, p], &self.s2_px[..l * p]),
             ],
             meta,
         )
@@ -217,7 +258,11 @@ impl ReplayBuffer {
                 reason: format!("len {l} / next {next} do not fit capacity {capacity}"),
             });
         }
-        let mut b = Self::new(capacity, o, n)?;
+        let p = f.meta_usize("pixels")?;
+        let mut b = Self::with_pixels(capacity, o, n, p)?;
+        let o = o - p;
+        b.s_px[..l * p].copy_from_slice(&f.read_u8("s_px", &[l, p])?);
+        b.s2_px[..l * p].copy_from_slice(&f.read_u8("s2_px", &[l, p])?);
         f.read_f32_into("s", &[l, o], &mut b.s[..l * o])?;
         f.read_f32_into("a", &[l, n], &mut b.a[..l * n])?;
         f.read_f32_into("r", &[l], &mut b.r[..l])?;
@@ -228,5 +273,19 @@ impl ReplayBuffer {
         b.next = next;
         b.pushed = pushed;
         Ok(b)
+    }
+}
+
+/// `round(255 x)` with `x` clamped to [0, 1].
+fn quantise(x: &[f32], out: &mut [u8]) {
+    for (o, &v) in out.iter_mut().zip(x) {
+        *o = (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+    }
+}
+
+/// `byte / 255`.
+fn dequantise(px: &[u8], out: &mut [f32]) {
+    for (o, &b) in out.iter_mut().zip(px) {
+        *o = b as f32 / 255.0;
     }
 }

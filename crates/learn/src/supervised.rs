@@ -97,12 +97,7 @@ struct Trainer {
 }
 
 impl Trainer {
-    fn new(
-        mlp: &MlpConfig,
-        adam: AdamConfig,
-        batch_size: usize,
-        rng: &mut impl Rng,
-    ) -> Result<Self> {
+    fn new(mlp: &MlpConfig, adam: AdamConfig, batch_size: usize, rng: &mut impl Rng) -> Result<Self> {
         let net = FastMlp::new(mlp, rng)?;
         Ok(Self::from_net(net, adam, batch_size))
     }
@@ -128,12 +123,7 @@ impl Trainer {
     }
 
     /// One step: `loss_grad(output, d_out) -> loss`.
-    fn step(
-        &mut self,
-        x: &[f32],
-        n: usize,
-        loss_grad: impl FnOnce(&[f32], &mut [f32]) -> f32,
-    ) -> f32 {
+    fn step(&mut self, x: &[f32], n: usize, loss_grad: impl FnOnce(&[f32], &mut [f32]) -> f32) -> f32 {
         self.ensure(n);
         let out_w = self.net.output_size();
         let out = self.net.forward(x, n, &mut self.ws);
@@ -186,16 +176,8 @@ impl Trainer {
     fn save(&self, path: &Path, kind: &str) -> Result<()> {
         let mut tensors = Vec::new();
         push_mlp_tensors(&mut tensors, "net", &self.net);
-        tensors.push(TensorOut::F32(
-            "adam.m".into(),
-            vec![self.adam.m.len()],
-            &self.adam.m,
-        ));
-        tensors.push(TensorOut::F32(
-            "adam.v".into(),
-            vec![self.adam.v.len()],
-            &self.adam.v,
-        ));
+        tensors.push(TensorOut::F32("adam.m".into(), vec![self.adam.m.len()], &self.adam.m));
+        tensors.push(TensorOut::F32("adam.v".into(), vec![self.adam.v.len()], &self.adam.v));
         let meta = HashMap::from([
             ("adam.t".to_string(), self.adam.t.to_string()),
             ("format".to_string(), kind.to_string()),
@@ -268,14 +250,7 @@ impl Regressor {
     }
 
     /// `epochs` passes of shuffled mini-batches over `n` rows; returns the last epoch's MSE.
-    pub fn fit(
-        &mut self,
-        x: &[f32],
-        y: &[f32],
-        n: usize,
-        epochs: usize,
-        rng: &mut impl Rng,
-    ) -> Result<f32> {
+    pub fn fit(&mut self, x: &[f32], y: &[f32], n: usize, epochs: usize, rng: &mut impl Rng) -> Result<f32> {
         check_len("regressor x", n * self.t.net.input_size(), x.len())?;
         check_len("regressor y", n * self.t.net.output_size(), y.len())?;
         Ok(self.t.fit(x, y, n, epochs, rng, |t, xb, yb, m| {
@@ -296,12 +271,7 @@ impl Regressor {
         let mut out = vec![0.0; y.len()];
         self.predict(x, n, &mut out)?;
         check_len("regressor y", out.len(), y.len())?;
-        Ok(out
-            .iter()
-            .zip(y)
-            .map(|(o, t)| ((o - t) * (o - t)) as f64)
-            .sum::<f64>() as f32
-            / y.len().max(1) as f32)
+        Ok(out.iter().zip(y).map(|(o, t)| ((o - t) * (o - t)) as f64).sum::<f64>() as f32 / y.len().max(1) as f32)
     }
 
     /// Saves weights and Adam state (atomic).
@@ -358,14 +328,7 @@ impl BinaryClassifier {
     }
 
     /// `epochs` passes of shuffled mini-batches; returns the last epoch's cross-entropy.
-    pub fn fit(
-        &mut self,
-        x: &[f32],
-        labels: &[f32],
-        n: usize,
-        epochs: usize,
-        rng: &mut impl Rng,
-    ) -> Result<f32> {
+    pub fn fit(&mut self, x: &[f32], labels: &[f32], n: usize, epochs: usize, rng: &mut impl Rng) -> Result<f32> {
         check_len("classifier x", n * self.t.net.input_size(), x.len())?;
         check_len("classifier labels", n, labels.len())?;
         Ok(self.t.fit(x, labels, n, epochs, rng, |t, xb, yb, m| {

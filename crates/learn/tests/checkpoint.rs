@@ -31,8 +31,7 @@ impl Run {
     fn new(config: &DdpgConfig) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let agent = MlpDdpg::new(config, &mut rng).unwrap();
-        let replay =
-            ReplayBuffer::new(config.replay_capacity, config.obs_dim, config.action_dim).unwrap();
+        let replay = ReplayBuffer::new(config.replay_capacity, config.obs_dim, config.action_dim).unwrap();
         let noise = PaperNoise::new(NoiseConfig {
             sigma: vec![0.2, 0.2],
             ..NoiseConfig::default()
@@ -101,14 +100,8 @@ fn save_load_train_is_bit_identical_to_straight_training() {
         again.save(&dir);
         let loaded = Run::load(&dir, &config);
         assert_eq!(again.agent.actor.params, loaded.agent.actor.params, "actor");
-        assert_eq!(
-            again.agent.critic_adam.m, loaded.agent.critic_adam.m,
-            "adam m"
-        );
-        assert_eq!(
-            again.agent.critic_adam.t, loaded.agent.critic_adam.t,
-            "adam t"
-        );
+        assert_eq!(again.agent.critic_adam.m, loaded.agent.critic_adam.m, "adam m");
+        assert_eq!(again.agent.critic_adam.t, loaded.agent.critic_adam.t, "adam t");
         assert_eq!(
             again.agent.actor_target.params, loaded.agent.actor_target.params,
             "target"
@@ -117,10 +110,7 @@ fn save_load_train_is_bit_identical_to_straight_training() {
         assert_eq!(again.noise, loaded.noise, "noise");
         assert_eq!(again.rng, loaded.rng, "rng");
         again.steps(50);
-        assert_eq!(
-            again.agent.actor.params, straight.agent.actor.params,
-            "determinism"
-        );
+        assert_eq!(again.agent.actor.params, straight.agent.actor.params, "determinism");
     }
 
     let mut first = Run::new(&config);
@@ -133,10 +123,7 @@ fn save_load_train_is_bit_identical_to_straight_training() {
     for (a, b) in [
         (&straight.agent.actor.params, &resumed.agent.actor.params),
         (&straight.agent.critic.params, &resumed.agent.critic.params),
-        (
-            &straight.agent.actor_target.params,
-            &resumed.agent.actor_target.params,
-        ),
+        (&straight.agent.actor_target.params, &resumed.agent.actor_target.params),
         (
             &straight.agent.critic_target.params,
             &resumed.agent.critic_target.params,
@@ -144,9 +131,7 @@ fn save_load_train_is_bit_identical_to_straight_training() {
         (&straight.agent.actor_adam.v, &resumed.agent.actor_adam.v),
     ] {
         assert!(
-            a.iter()
-                .zip(b.iter())
-                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()),
             "parameters differ after resume"
         );
     }
@@ -170,10 +155,7 @@ fn truncated_checkpoint_is_a_clear_error() {
         let err = MlpDdpg::load(&path, &config)
             .err()
             .expect("truncated file must not load");
-        assert!(
-            matches!(err, LearnError::Safetensors { .. }),
-            "cut {cut}: {err}"
-        );
+        assert!(matches!(err, LearnError::Safetensors { .. }), "cut {cut}: {err}");
         assert!(err.to_string().contains("agent.safetensors"), "{err}");
     }
     assert!(matches!(
@@ -193,9 +175,7 @@ fn mismatched_checkpoint_names_the_tensor() {
         actor_hidden: vec![16, 9],
         ..small_config()
     };
-    let err = MlpDdpg::load(&path, &other)
-        .err()
-        .expect("wrong shapes must not load");
+    let err = MlpDdpg::load(&path, &other).err().expect("wrong shapes must not load");
     match &err {
         LearnError::TensorMismatch {
             tensor,
@@ -204,10 +184,7 @@ fn mismatched_checkpoint_names_the_tensor() {
             ..
         } => {
             assert_eq!(tensor, "actor.1.weight");
-            assert_eq!(
-                (expected.clone(), found.clone()),
-                (vec![16, 9], vec![16, 8])
-            );
+            assert_eq!((expected.clone(), found.clone()), (vec![16, 9], vec![16, 8]));
         }
         e => panic!("expected TensorMismatch, got {e}"),
     }

@@ -14,10 +14,7 @@ fn defaults_hold_the_paper_values() {
     assert_eq!(c.actor_mlp().sizes, vec![18, 200, 150, 7]);
     assert_eq!(c.critic_mlp().sizes, vec![25, 250, 200, 1]);
     assert_eq!(c.actor_mlp().output, Activation::Identity); // inverting gradients bound it
-    assert_eq!(
-        (c.tau, c.actor_adam.lr, c.critic_adam.lr),
-        (0.001, 1e-4, 1e-3)
-    ); // our choices
+    assert_eq!((c.tau, c.actor_adam.lr, c.critic_adam.lr), (0.001, 1e-4, 1e-3)); // our choices
     c.validate().unwrap();
     let n = NoiseConfig::default(); // Table III
     assert_eq!((n.theta, n.mu), (0.8, 0.0));
@@ -43,8 +40,7 @@ fn json_round_trip_defaults_and_unknown_fields() {
     // Unknown fields are refused (a typo must not be silently ignored).
     let err = serde_json::from_str::<DdpgConfig>(r#"{"tua": 0.005}"#).unwrap_err();
     assert!(err.to_string().contains("tua"), "{err}");
-    let with_encoder: DdpgConfig =
-        serde_json::from_str(r#"{"obs_dim": 8192, "encoder": {"features": 64}}"#).unwrap();
+    let with_encoder: DdpgConfig = serde_json::from_str(r#"{"obs_dim": 8192, "encoder": {"features": 64}}"#).unwrap();
     assert_eq!(with_encoder.encoder.as_ref().unwrap().features, 64);
     with_encoder.validate().unwrap();
 }
@@ -116,10 +112,7 @@ fn validate_names_the_bad_field() {
     ];
     for (c, field) in cases {
         let err = c.validate().expect_err(field).to_string();
-        assert!(
-            err.contains(&format!("`{field}`")),
-            "expected `{field}` in: {err}"
-        );
+        assert!(err.contains(&format!("`{field}`")), "expected `{field}` in: {err}");
     }
     let bad = DdpgConfig {
         action_bounds: within_reach_learn::ActionBounds {

@@ -3,9 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use within_reach_learn::{
-    ActionBounds, AdamConfig, DdpgConfig, MlpDdpg, NoiseConfig, PaperNoise, ReplayBuffer,
-};
+use within_reach_learn::{ActionBounds, AdamConfig, DdpgConfig, MlpDdpg, NoiseConfig, PaperNoise, ReplayBuffer};
 
 const N_MAX: usize = 40;
 const SPEED: f32 = 0.1;
@@ -104,9 +102,7 @@ fn learns_to_reach_a_goal_within_the_budget() {
             }
             let (r, success) = env.step(&a);
             let timeout = !success && t == N_MAX - 1;
-            replay
-                .push(&s, &a, r, &env.obs(), success, timeout)
-                .unwrap();
+            replay.push(&s, &a, r, &env.obs(), success, timeout).unwrap();
             steps += 1;
             if replay.len() >= 1_000 {
                 agent.update(&replay, &mut rng).unwrap();

@@ -20,12 +20,8 @@ fn mlp_backward_matches_finite_differences() {
     let config = MlpConfig::new(vec![4, 6, 5, 3], Activation::Tanh, Activation::Sigmoid);
     let mut net = FastMlp::new(&config, &mut rng).unwrap();
     let batch = 5;
-    let x: Vec<f32> = (0..batch * 4)
-        .map(|_| rng.random_range(-1.0..1.0))
-        .collect();
-    let w: Vec<f32> = (0..batch * 3)
-        .map(|_| rng.random_range(-1.0..1.0))
-        .collect();
+    let x: Vec<f32> = (0..batch * 4).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let w: Vec<f32> = (0..batch * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
     let mut ws = net.workspace(batch);
     // L = sum(w * f(x)); dL/d(out) = w.
     let loss = |net: &FastMlp, ws: &mut _| -> f64 {
@@ -79,11 +75,7 @@ fn fast_path_gradients_match_burn_autodiff_at_the_paper_sizes() {
         fast.actor.params
     );
     assert_eq!(
-        burn.critic
-            .head
-            .to_fast(&config.critic_mlp())
-            .unwrap()
-            .params,
+        burn.critic.head.to_fast(&config.critic_mlp()).unwrap().params,
         fast.critic.params
     );
     // Push actions near and beyond the bounds so that inverting gradients matter.
@@ -95,9 +87,7 @@ fn fast_path_gradients_match_burn_autodiff_at_the_paper_sizes() {
         .for_each(|(i, a)| *a *= 1.0 + (i % 3) as f32 * 0.4);
     let g_fast = fast.gradients(&batch).unwrap();
     let g_burn = burn.head_gradients(&batch);
-    assert!(
-        (g_fast.critic_loss - g_burn.critic_loss).abs() <= 1e-5 * g_burn.critic_loss.abs().max(1.0)
-    );
+    assert!((g_fast.critic_loss - g_burn.critic_loss).abs() <= 1e-5 * g_burn.critic_loss.abs().max(1.0));
     let (ec, ea) = (
         rel_err(&g_fast.critic, &g_burn.critic),
         rel_err(&g_fast.actor, &g_burn.actor),
@@ -115,8 +105,7 @@ fn fast_and_burn_updates_stay_together() {
         ..paper_config()
     };
     let mut fast = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
-    let mut burn =
-        BurnDdpg::new(&config, DeviceKind::Flex, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+    let mut burn = BurnDdpg::new(&config, DeviceKind::Flex, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
     let before = fast.actor.params.clone();
     for k in 0..3 {
         let batch = sample_batch(&config, 10 + k);
@@ -133,29 +122,17 @@ fn fast_and_burn_updates_stay_together() {
         (
             "critic",
             &fast.critic.params,
-            burn.critic
-                .head
-                .to_fast(&config.critic_mlp())
-                .unwrap()
-                .params,
+            burn.critic.head.to_fast(&config.critic_mlp()).unwrap().params,
             &before,
         ),
         (
             "actor_target",
             &fast.actor_target.params,
-            burn.actor_target
-                .head
-                .to_fast(&config.actor_mlp())
-                .unwrap()
-                .params,
+            burn.actor_target.head.to_fast(&config.actor_mlp()).unwrap().params,
             &before,
         ),
     ] {
-        let max_diff = f
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0f32, f32::max);
+        let max_diff = f.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
         eprintln!("{name}: max |fast - burn| = {max_diff:e}");
         // Three Adam steps move a weight by up to ~3 lr; the two paths must agree far closer.
         assert!(max_diff < 1e-5, "{name} parameters diverge: {max_diff}");
@@ -192,12 +169,7 @@ fn conv_ddpg_updates_and_acts() {
     let mut a = vec![0.0; 3];
     let obs = vec![0.5; config.obs_dim];
     agent.act(&obs, &mut a).unwrap();
-    let target_before = agent
-        .actor_target
-        .head
-        .to_fast(&config.actor_mlp())
-        .unwrap()
-        .params;
+    let target_before = agent.actor_target.head.to_fast(&config.actor_mlp()).unwrap().params;
     let mut losses = Vec::new();
     for _ in 0..5 {
         losses.push(agent.update(&replay, &mut rng).unwrap().critic_loss);
@@ -207,12 +179,7 @@ fn conv_ddpg_updates_and_acts() {
     agent.act(&obs, &mut a2).unwrap();
     assert_ne!(a, a2, "the actor did not change");
     assert_ne!(
-        agent
-            .actor_target
-            .head
-            .to_fast(&config.actor_mlp())
-            .unwrap()
-            .params,
+        agent.actor_target.head.to_fast(&config.actor_mlp()).unwrap().params,
         target_before
     );
     assert_eq!(agent.updates(), 5);
@@ -236,9 +203,6 @@ fn two_threads_match_one_thread_and_are_deterministic() {
         b.update_with_batch(&batch).unwrap();
         c.update_with_batch(&batch).unwrap();
     }
-    assert_eq!(
-        b.actor.params, c.actor.params,
-        "2-thread updates are not deterministic"
-    );
+    assert_eq!(b.actor.params, c.actor.params, "2-thread updates are not deterministic");
     assert_eq!(b.critic_target.params, c.critic_target.params);
 }

@@ -20,10 +20,7 @@ fn shrinks_to_zero_at_the_bound_it_points_at() {
     let mut last = f32::INFINITY;
     for p in [0.0, 0.25, 0.4, 0.49, 0.5] {
         let g = invert_gradient(1.0, p, lo, hi);
-        assert!(
-            g >= 0.0 && g < last,
-            "p={p}: {g} should shrink (last {last})"
-        );
+        assert!(g >= 0.0 && g < last, "p={p}: {g} should shrink (last {last})");
         last = g;
     }
     assert_eq!(invert_gradient(1.0, hi, lo, hi), 0.0);

@@ -19,11 +19,7 @@ fn moments(config: NoiseConfig, steps: usize, seed: u64) -> (Vec<f64>, Vec<f64>)
         }
     }
     let mean: Vec<f64> = s.iter().map(|v| v / steps as f64).collect();
-    let var = s2
-        .iter()
-        .zip(&mean)
-        .map(|(v, m)| v / steps as f64 - m * m)
-        .collect();
+    let var = s2.iter().zip(&mean).map(|(v, m)| v / steps as f64 - m * m).collect();
     (mean, var)
 }
 

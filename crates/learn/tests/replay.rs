@@ -6,15 +6,8 @@ use within_reach_learn::{Batch, LearnError, ReplayBuffer};
 
 fn push_id(b: &mut ReplayBuffer, id: usize, terminal: bool, timeout: bool) {
     let v = id as f32;
-    b.push(
-        &[v, v + 0.5],
-        &[-v],
-        v * 10.0,
-        &[v + 1.0, v + 1.5],
-        terminal,
-        timeout,
-    )
-    .unwrap();
+    b.push(&[v, v + 0.5], &[-v], v * 10.0, &[v + 1.0, v + 1.5], terminal, timeout)
+        .unwrap();
 }
 
 #[test]
@@ -32,10 +25,7 @@ fn wrap_around_keeps_the_newest_n() {
     for i in 0..5 {
         let (s, a, r, s2, _, _) = b.get(i);
         let v = s[0];
-        assert_eq!(
-            (s[1], a[0], r, s2[0], s2[1]),
-            (v + 0.5, -v, v * 10.0, v + 1.0, v + 1.5)
-        );
+        assert_eq!((s[1], a[0], r, s2[0], s2[1]), (v + 0.5, -v, v * 10.0, v + 1.0, v + 1.5));
     }
 }
 
@@ -65,10 +55,7 @@ fn sampling_is_uniform_chi_square() {
         .map(|&c| (c as f64 - expected).powi(2) / expected)
         .sum();
     // 19 degrees of freedom: the 99.9% quantile is 43.8.
-    assert!(
-        chi2 < 43.8,
-        "chi-square {chi2} too large for uniform sampling"
-    );
+    assert!(chi2 < 43.8, "chi-square {chi2} too large for uniform sampling");
     // And not suspiciously perfect either (0.1% quantile 5.4).
     assert!(chi2 > 5.4, "chi-square {chi2} too small");
 }
@@ -124,4 +111,29 @@ fn save_load_round_trip_and_truncation() {
     assert!(matches!(err, LearnError::Safetensors { .. }), "{err}");
     assert!(err.to_string().contains("replay.safetensors"));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn pixels_are_stored_as_bytes_and_come_back_exactly_for_grey_levels() {
+    let mut b = ReplayBuffer::with_pixels(4, 6, 1, 4).unwrap();
+    let s = [0.0, 1.0, 128.0 / 255.0, 0.3, -7.5, 2.25];
+    let s2 = [1.0, 0.0, 2.0, -1.0, 0.5, 0.25];
+    b.push(&s, &[0.1], 1.0, &s2, false, true).unwrap();
+    let (gs, _, _, gs2, _, timeout) = b.get(0);
+    assert_eq!(&gs[..3], &s[..3]); // exact grey levels
+    assert!((gs[3] - 0.3).abs() <= 0.5 / 255.0); // quantised to 1/255
+    assert_eq!(&gs[4..], &s[4..]); // the vector part stays f32
+    assert_eq!(gs2, vec![1.0, 0.0, 1.0, 0.0, 0.5, 0.25]); // clamped to [0, 1]
+    assert!(timeout);
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut batch = Batch::new(2, 6, 1);
+    b.sample_into(&mut rng, &mut batch).unwrap();
+    assert_eq!(&batch.s[..6], &gs[..]);
+    let dir = std::env::temp_dir().join(format!("wr-learn-replay-px-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("replay.safetensors");
+    b.save(&path).unwrap();
+    assert_eq!(ReplayBuffer::load(&path).unwrap(), b);
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(ReplayBuffer::with_pixels(4, 3, 1, 4).is_err());
 }

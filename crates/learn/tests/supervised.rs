@@ -2,9 +2,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use within_reach_learn::{
-    AdamConfig, BinaryClassifier, ClassifierConfig, Regressor, RegressorConfig,
-};
+use within_reach_learn::{AdamConfig, BinaryClassifier, ClassifierConfig, Regressor, RegressorConfig};
 
 #[test]
 fn regressor_fits_a_smooth_map_at_the_hand_eye_sizes() {
@@ -95,10 +93,7 @@ fn save_load_round_trip() {
     let path = dir.join("re_alpha.safetensors");
     a.save(&path).unwrap();
     let mut b = BinaryClassifier::load(&path, &config).unwrap();
-    assert_eq!(
-        a.train_step(&x, &t, 64).unwrap(),
-        b.train_step(&x, &t, 64).unwrap()
-    );
+    assert_eq!(a.train_step(&x, &t, 64).unwrap(), b.train_step(&x, &t, 64).unwrap());
     assert_eq!(a.net().params, b.net().params);
     assert!(Regressor::load(&path, &RegressorConfig::default()).is_err());
     std::fs::remove_dir_all(&dir).unwrap();

@@ -13,7 +13,11 @@ fn main() {
         let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
         let mut sum = 0u64;
         for _ in 0..200 {
-            w.set_head(&[rng.random_range(-0.9..-0.3), rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6)]);
+            w.set_head(&[
+                rng.random_range(-0.9..-0.3),
+                rng.random_range(-0.6..0.6),
+                rng.random_range(-0.6..0.6),
+            ]);
             w.render_stereo(&mut l, &mut r);
             sum += l.pixels[100] as u64 + r.pixels[2000] as u64;
         }

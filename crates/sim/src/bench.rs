@@ -83,7 +83,13 @@ pub fn run(world: &World, opts: &SimBenchOptions) -> SimBenchReport {
         w.place_random_object(ObjectSet::Seen, &mut rng);
         let (mut left, mut right) = (GreyImage::default(), GreyImage::default());
         let heads: Vec<[f32; 3]> = (0..64)
-            .map(|_| [rng.random_range(-0.9..-0.3), rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6)])
+            .map(|_| {
+                [
+                    rng.random_range(-0.9..-0.3),
+                    rng.random_range(-0.6..0.6),
+                    rng.random_range(-0.6..0.6),
+                ]
+            })
             .collect();
         pool.install(|| {
             let mut n = 0u64;

@@ -35,11 +35,7 @@ pub enum SimError {
     },
     /// The roles file names a link the URDF does not have.
     #[error("{file}: {key} names link `{link}`, which the URDF does not have")]
-    RolesLink {
-        file: String,
-        key: String,
-        link: String,
-    },
+    RolesLink { file: String, key: String, link: String },
     /// A setting is outside its allowed range.
     #[error("{source_name}: setting `{key}` = {value} is out of range: {expected}")]
     OutOfRange {

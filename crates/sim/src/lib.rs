@@ -22,6 +22,9 @@
 //! x in [-0.8, 0.8] m, y in [0.4, 1.2] m. A camera looks along its link's +y axis, image up is the
 //! link's +z axis, image right is the link's +x axis.
 
+// Joint vectors are indexed in parallel (angles, limits, role indices): index loops read best.
+#![allow(clippy::needless_range_loop)]
+
 pub mod bench;
 pub mod config;
 pub mod error;

@@ -37,7 +37,11 @@ impl<'a> Oracle<'a> {
     /// Every link's name and world pose.
     pub fn link_poses(&self) -> Vec<(String, Pose)> {
         let r = self.world.robot();
-        r.links.iter().zip(self.world.poses()).map(|(l, p)| (l.name.clone(), *p)).collect()
+        r.links
+            .iter()
+            .zip(self.world.poses())
+            .map(|(l, p)| (l.name.clone(), *p))
+            .collect()
     }
 
     /// World pose of the palm link (the first palm link of the roles file).
@@ -261,7 +265,7 @@ impl Oracle<'_> {
     /// Samples `samples` arm configurations uniformly within the limits (no object on the table)
     /// and marks the cells under the palm where it is low and the arm collision-free.
     pub fn palm_reach_map(&self, samples: usize, max_height: f32, cell: f32, rng: &mut impl rand::Rng) -> PalmReachMap {
-        use crate::scene::{TABLE_X, TABLE_Y, TABLE_TOP_Z};
+        use crate::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
         let nx = ((TABLE_X[1] - TABLE_X[0]) / cell).round() as usize;
         let ny = ((TABLE_Y[1] - TABLE_Y[0]) / cell).round() as usize;
         let mut cells = vec![false; nx * ny];

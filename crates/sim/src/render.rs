@@ -167,7 +167,12 @@ impl Renderer {
             // boxes, capsules and cylinders: the projected corners of their local bounding box
             // are tighter than the bounding sphere's when the box is wholly in front
             if let Some(tight) = box_rect(cam, &world, local_half_extents(&shape.primitive)) {
-                rect = [rect[0].max(tight[0]), rect[1].min(tight[1]), rect[2].max(tight[2]), rect[3].min(tight[3])];
+                rect = [
+                    rect[0].max(tight[0]),
+                    rect[1].min(tight[1]),
+                    rect[2].max(tight[2]),
+                    rect[3].min(tight[3]),
+                ];
                 if rect[0] > rect[1] || rect[2] > rect[3] {
                     return;
                 }
@@ -215,8 +220,14 @@ impl Renderer {
     }
 
     /// Traces every pixel of `cam`, calling `write(pixel index, rgb, label)` row chunk by row chunk.
-    fn trace<F>(&self, cam: &Camera, items: &[Item<'_>], row: usize, out_row: &mut [F], write: impl Fn(&mut F, [f32; 3], PixelLabel))
-    where
+    fn trace<F>(
+        &self,
+        cam: &Camera,
+        items: &[Item<'_>],
+        row: usize,
+        out_row: &mut [F],
+        write: impl Fn(&mut F, [f32; 3], PixelLabel),
+    ) where
         F: Send,
     {
         let cam_rot = cam.pose.rotation;
@@ -281,7 +292,15 @@ impl Renderer {
         }
     }
 
-    pub(crate) fn render_grey(&self, cam: &Camera, poses: &[Pose], scene: &Scene, robot: &Robot, robot_camera: bool, out: &mut GreyImage) {
+    pub(crate) fn render_grey(
+        &self,
+        cam: &Camera,
+        poses: &[Pose],
+        scene: &Scene,
+        robot: &Robot,
+        robot_camera: bool,
+        out: &mut GreyImage,
+    ) {
         let items = self.prepare(cam, robot, poses, scene, robot_camera);
         out.resize(cam.width, cam.height);
         out.pixels.par_chunks_mut(cam.width).enumerate().for_each(|(j, row)| {
@@ -292,7 +311,15 @@ impl Renderer {
         });
     }
 
-    pub(crate) fn render_rgb(&self, cam: &Camera, poses: &[Pose], scene: &Scene, robot: &Robot, robot_camera: bool, out: &mut RgbImage) {
+    pub(crate) fn render_rgb(
+        &self,
+        cam: &Camera,
+        poses: &[Pose],
+        scene: &Scene,
+        robot: &Robot,
+        robot_camera: bool,
+        out: &mut RgbImage,
+    ) {
         let items = self.prepare(cam, robot, poses, scene, robot_camera);
         out.resize(cam.width, cam.height);
         let mut rgb = vec![[0u8; 3]; cam.width * cam.height];
@@ -306,7 +333,14 @@ impl Renderer {
         }
     }
 
-    pub(crate) fn render_labels(&self, cam: &Camera, poses: &[Pose], scene: &Scene, robot: &Robot, robot_camera: bool) -> Vec<PixelLabel> {
+    pub(crate) fn render_labels(
+        &self,
+        cam: &Camera,
+        poses: &[Pose],
+        scene: &Scene,
+        robot: &Robot,
+        robot_camera: bool,
+    ) -> Vec<PixelLabel> {
         let items = self.prepare(cam, robot, poses, scene, robot_camera);
         let mut labels = vec![PixelLabel::Background; cam.width * cam.height];
         labels.par_chunks_mut(cam.width).enumerate().for_each(|(j, row)| {
@@ -375,8 +409,16 @@ fn screen_rect(cam: &Camera, centre_world: Vec3, radius: f32) -> Option<[usize; 
         let d = (lateral * lateral + c.y * c.y).sqrt();
         let a = lateral.atan2(c.y);
         let b = (radius / d).clamp(-1.0, 1.0).asin();
-        let lo = if a - b <= -std::f32::consts::FRAC_PI_2 + 1e-4 { f32::NEG_INFINITY } else { (a - b).tan() };
-        let hi = if a + b >= std::f32::consts::FRAC_PI_2 - 1e-4 { f32::INFINITY } else { (a + b).tan() };
+        let lo = if a - b <= -std::f32::consts::FRAC_PI_2 + 1e-4 {
+            f32::NEG_INFINITY
+        } else {
+            (a - b).tan()
+        };
+        let hi = if a + b >= std::f32::consts::FRAC_PI_2 - 1e-4 {
+            f32::INFINITY
+        } else {
+            (a + b).tan()
+        };
         (lo, hi)
     };
     let (x_lo, x_hi) = range(c.x);

@@ -178,17 +178,23 @@ impl Robot {
                 urdf_rs::JointType::Fixed => JointKind::Fixed,
                 urdf_rs::JointType::Revolute => JointKind::Revolute,
                 ref other => {
-                    return Err(invalid(item, format!("type {other:?} is not supported (revolute or fixed)")));
+                    return Err(invalid(
+                        item,
+                        format!("type {other:?} is not supported (revolute or fixed)"),
+                    ));
                 }
             };
             let axis = Vec3::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32);
             let (lower, upper) = (j.limit.lower as f32, j.limit.upper as f32);
             if kind == JointKind::Revolute {
-                if !(axis.length() > 1e-6) || !axis.is_finite() {
+                if !axis.is_finite() || axis.length() <= 1e-6 {
                     return Err(invalid(item, "axis must be a non-zero vector".into()));
                 }
                 if !(lower.is_finite() && upper.is_finite() && lower <= upper) {
-                    return Err(invalid(item, format!("limits must be finite with lower <= upper, got [{lower}, {upper}]")));
+                    return Err(invalid(
+                        item,
+                        format!("limits must be finite with lower <= upper, got [{lower}, {upper}]"),
+                    ));
                 }
             }
             if joint_index_raw.insert(j.name.clone(), raw.len()).is_some() {
@@ -210,7 +216,10 @@ impl Robot {
         let roots: Vec<usize> = (0..links.len()).filter(|&i| links[i].parent_joint.is_none()).collect();
         if roots.len() != 1 {
             let names: Vec<&str> = roots.iter().map(|&i| links[i].name.as_str()).collect();
-            return Err(invalid("robot".into(), format!("must have exactly one root link, found {names:?}")));
+            return Err(invalid(
+                "robot".into(),
+                format!("must have exactly one root link, found {names:?}"),
+            ));
         }
         // order joints breadth-first from the root; renumber links so that the root is 0
         let root = roots[0];
@@ -228,7 +237,10 @@ impl Robot {
             k += 1;
         }
         if order_links.len() != links.len() {
-            return Err(invalid("robot".into(), "the joints do not form a tree (a cycle or a detached link)".into()));
+            return Err(invalid(
+                "robot".into(),
+                "the joints do not form a tree (a cycle or a detached link)".into(),
+            ));
         }
         let mut new_of_old = vec![0usize; links.len()];
         for (new, &old) in order_links.iter().enumerate() {

@@ -123,7 +123,10 @@ impl Roles {
         if raw.arm.joints.len() != ARM_DOF {
             return Err(SimError::RolesParse {
                 file: file.to_string(),
-                message: format!("arm.joints must name {ARM_DOF} joints, it names {}", raw.arm.joints.len()),
+                message: format!(
+                    "arm.joints must name {ARM_DOF} joints, it names {}",
+                    raw.arm.joints.len()
+                ),
             });
         }
         let mut arm_q = [0usize; ARM_DOF];
@@ -163,7 +166,10 @@ impl Roles {
         if raw.touch.areas.len() != TOUCH_AREAS {
             return Err(SimError::RolesParse {
                 file: file.to_string(),
-                message: format!("touch.areas must name {TOUCH_AREAS} links, it names {}", raw.touch.areas.len()),
+                message: format!(
+                    "touch.areas must name {TOUCH_AREAS} links, it names {}",
+                    raw.touch.areas.len()
+                ),
             });
         }
         let mut touch_links = [0usize; TOUCH_AREAS];

@@ -96,10 +96,22 @@ pub enum ObjectSet {
 /// The shape/colour combinations held out from training: each shape appears once, with dark,
 /// mid and bright colours so that the grey images see new intensities too.
 pub const HELD_OUT: [ObjectKind; 4] = [
-    ObjectKind { shape: ObjectShape::Box, colour: Colour::Cyan },
-    ObjectKind { shape: ObjectShape::Cylinder, colour: Colour::Purple },
-    ObjectKind { shape: ObjectShape::Sphere, colour: Colour::Yellow },
-    ObjectKind { shape: ObjectShape::Box, colour: Colour::Orange },
+    ObjectKind {
+        shape: ObjectShape::Box,
+        colour: Colour::Cyan,
+    },
+    ObjectKind {
+        shape: ObjectShape::Cylinder,
+        colour: Colour::Purple,
+    },
+    ObjectKind {
+        shape: ObjectShape::Sphere,
+        colour: Colour::Yellow,
+    },
+    ObjectKind {
+        shape: ObjectShape::Box,
+        colour: Colour::Orange,
+    },
 ];
 
 impl ObjectSet {

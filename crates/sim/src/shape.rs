@@ -25,14 +25,8 @@ impl Primitive {
         match *self {
             Primitive::Cuboid { half } => half.length(),
             Primitive::Sphere { radius } => radius,
-            Primitive::Capsule {
-                half_length,
-                radius,
-            } => half_length + radius,
-            Primitive::Cylinder {
-                half_length,
-                radius,
-            } => (half_length * half_length + radius * radius).sqrt(),
+            Primitive::Capsule { half_length, radius } => half_length + radius,
+            Primitive::Cylinder { half_length, radius } => (half_length * half_length + radius * radius).sqrt(),
         }
     }
 
@@ -42,17 +36,10 @@ impl Primitive {
         match *self {
             Primitive::Cuboid { half } => (SharedShape::new(Cuboid::new(half)), Pose::IDENTITY),
             Primitive::Sphere { radius } => (SharedShape::new(Ball::new(radius)), Pose::IDENTITY),
-            Primitive::Capsule {
-                half_length,
-                radius,
-            } => (
-                SharedShape::new(Capsule::new_z(half_length, radius)),
-                Pose::IDENTITY,
-            ),
-            Primitive::Cylinder {
-                half_length,
-                radius,
-            } => (
+            Primitive::Capsule { half_length, radius } => {
+                (SharedShape::new(Capsule::new_z(half_length, radius)), Pose::IDENTITY)
+            }
+            Primitive::Cylinder { half_length, radius } => (
                 SharedShape::new(Cylinder::new(half_length, radius)),
                 // Rx(+90 deg) maps parry's y axis onto our z axis.
                 Pose::from_rotation(Rot3::from_rotation_x(std::f32::consts::FRAC_PI_2)),
@@ -67,14 +54,8 @@ impl Primitive {
         match *self {
             Primitive::Cuboid { half } => ray_box(origin, dir, half),
             Primitive::Sphere { radius } => ray_sphere(origin, dir, Vec3::ZERO, radius),
-            Primitive::Capsule {
-                half_length,
-                radius,
-            } => ray_capsule(origin, dir, half_length, radius),
-            Primitive::Cylinder {
-                half_length,
-                radius,
-            } => ray_cylinder(origin, dir, half_length, radius),
+            Primitive::Capsule { half_length, radius } => ray_capsule(origin, dir, half_length, radius),
+            Primitive::Cylinder { half_length, radius } => ray_cylinder(origin, dir, half_length, radius),
         }
     }
 }

@@ -254,12 +254,16 @@ impl World {
     pub fn render_camera(&self, side: Side, out: &mut GreyImage) {
         let cam = self.renderer.robot_camera(side, &self.poses);
         out.resize(self.config.image_width, self.config.image_height);
-        self.renderer.render_grey(&cam, &self.poses, &self.scene, &self.robot, true, out);
+        self.renderer
+            .render_grey(&cam, &self.poses, &self.scene, &self.robot, true, out);
     }
 
     /// Renders both robot cameras (in parallel on the current rayon pool).
     pub fn render_stereo(&self, left: &mut GreyImage, right: &mut GreyImage) {
-        rayon::join(|| self.render_camera(Side::Left, left), || self.render_camera(Side::Right, right));
+        rayon::join(
+            || self.render_camera(Side::Left, left),
+            || self.render_camera(Side::Right, right),
+        );
     }
 
     // ---------------------------------------------------------------------------------------
@@ -298,7 +302,11 @@ impl World {
         self.scratch_q.copy_from_slice(&self.q);
         let qi = self.roles.finger_q;
         let [lo, hi] = self.limits_of(qi);
-        self.scratch_q[qi] = if angle.is_finite() { angle.clamp(lo, hi) } else { self.q[qi] };
+        self.scratch_q[qi] = if angle.is_finite() {
+            angle.clamp(lo, hi)
+        } else {
+            self.q[qi]
+        };
         self.try_commit()
     }
 
@@ -529,12 +537,14 @@ impl World {
 
     /// Renders an arbitrary camera (the overview) in colour, the head included.
     pub(crate) fn render_rgb(&self, cam: &Camera, out: &mut crate::image::RgbImage) {
-        self.renderer.render_rgb(cam, &self.poses, &self.scene, &self.robot, false, out);
+        self.renderer
+            .render_rgb(cam, &self.poses, &self.scene, &self.robot, false, out);
     }
 
     /// What each pixel of `cam` sees; `robot_camera` hides the head as the robot cameras do.
     pub(crate) fn render_labels(&self, cam: &Camera, robot_camera: bool) -> Vec<crate::render::PixelLabel> {
-        self.renderer.render_labels(cam, &self.poses, &self.scene, &self.robot, robot_camera)
+        self.renderer
+            .render_labels(cam, &self.poses, &self.scene, &self.robot, robot_camera)
     }
 
     /// World centre of shape `shape` of link `link`.

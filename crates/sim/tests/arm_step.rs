@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Arm steps: limits, refusal of penetrating moves, touch bits, over seeded random configurations.
 mod common;
 
@@ -9,7 +10,12 @@ use within_reach_sim::scene::Object;
 use within_reach_sim::{ObjectSet, World};
 
 /// Random walks of arm steps from random collision-free starts near the table, with an object.
-fn walk(seed: u64, episodes: usize, steps: usize, mut visit: impl FnMut(&mut World, [f32; 7], [f32; 7], &within_reach_sim::ArmOutcome)) {
+fn walk(
+    seed: u64,
+    episodes: usize,
+    steps: usize,
+    mut visit: impl FnMut(&mut World, [f32; 7], [f32; 7], &within_reach_sim::ArmOutcome),
+) {
     let mut w = world();
     let mut r = rng(seed);
     for _ in 0..episodes {
@@ -75,7 +81,10 @@ fn no_accepted_step_leaves_a_penetration_beyond_the_tolerance() {
         }
     });
     // the walk must exercise both outcomes, or the test proves nothing
-    assert!(blocked > 20 && accepted > 1000, "blocked {blocked}, accepted {accepted}");
+    assert!(
+        blocked > 20 && accepted > 1000,
+        "blocked {blocked}, accepted {accepted}"
+    );
 }
 
 #[test]
@@ -94,7 +103,10 @@ fn blocked_steps_are_penetrations_and_leave_the_state_unchanged() {
             let reset = probe.reset_arm(&target);
             assert!(reset.blocked);
             let (depth, pair) = deepest_penetration(&probe);
-            assert!(depth < -tol + 1e-5, "blocked although the deepest contact is {depth} ({pair})");
+            assert!(
+                depth < -tol + 1e-5,
+                "blocked although the deepest contact is {depth} ({pair})"
+            );
         }
     });
     assert!(n > 20, "only {n} blocked steps");
@@ -133,7 +145,10 @@ fn touch_bits_agree_with_direct_contact_queries() {
         // the touch report of the world agrees with the last step's
         assert_eq!(w.touch().touch, out.touch);
     });
-    assert!(touches > 50 && palm_hits > 10, "touches {touches}, palm contacts {palm_hits}");
+    assert!(
+        touches > 50 && palm_hits > 10,
+        "touches {touches}, palm contacts {palm_hits}"
+    );
 }
 
 #[test]
@@ -170,7 +185,10 @@ fn the_palm_touching_an_object_is_success() {
             }
         }
     }
-    assert!(successes > 0, "random motion above objects never touched one with the palm");
+    assert!(
+        successes > 0,
+        "random motion above objects never touched one with the palm"
+    );
 }
 
 #[test]
@@ -182,10 +200,19 @@ fn finger_joint_moves_within_limits() {
     assert_eq!(w.finger_angle(), hi);
     assert!(!w.set_finger(lo - 1.0).blocked);
     assert_eq!(w.finger_angle(), lo);
-    let before = oracle(&w).link_pose("index_distal").expect("the index has a distal segment").translation;
+    let before = oracle(&w)
+        .link_pose("index_distal")
+        .expect("the index has a distal segment")
+        .translation;
     w.set_finger((lo + hi) / 2.0);
-    let after = oracle(&w).link_pose("index_distal").expect("the index has a distal segment").translation;
-    assert!(before.distance(after) > 0.01, "the driven finger joint moves the finger");
+    let after = oracle(&w)
+        .link_pose("index_distal")
+        .expect("the index has a distal segment")
+        .translation;
+    assert!(
+        before.distance(after) > 0.01,
+        "the driven finger joint moves the finger"
+    );
 }
 
 #[test]
@@ -205,6 +232,9 @@ fn world_state_round_trips() {
     w.render_stereo(&mut a, &mut b);
     other.render_stereo(&mut c, &mut d);
     assert_eq!((a, b), (c, d));
-    let bad = within_reach_sim::WorldState { q: vec![0.0; 3], object: None };
+    let bad = within_reach_sim::WorldState {
+        q: vec![0.0; 3],
+        object: None,
+    };
     assert!(other.restore(&bad).is_err());
 }

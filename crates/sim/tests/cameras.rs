@@ -14,7 +14,10 @@ use within_reach_sim::{GreyImage, ObjectSet, Side};
 fn fixation_angles_put_a_point_at_the_centre_of_both_images() {
     let mut w = world();
     let mut r = rng(11);
-    let (cx, cy) = (w.config().image_width as f32 / 2.0, w.config().image_height as f32 / 2.0);
+    let (cx, cy) = (
+        w.config().image_width as f32 / 2.0,
+        w.config().image_height as f32 / 2.0,
+    );
     let mut solved = 0;
     for _ in 0..200 {
         let p = Vec3::new(
@@ -25,7 +28,9 @@ fn fixation_angles_put_a_point_at_the_centre_of_both_images() {
         // from a random head pose
         let lim = w.head_limits();
         w.set_head(&std::array::from_fn(|i| r.random_range(lim[i][0]..lim[i][1])));
-        let Some(angles) = oracle(&w).fixation_angles(p) else { continue };
+        let Some(angles) = oracle(&w).fixation_angles(p) else {
+            continue;
+        };
         w.set_head(&angles);
         assert_eq!(w.head_angles(), angles, "the fixation angles are within the limits");
         for side in Side::BOTH {
@@ -62,13 +67,18 @@ fn rendered_object_pixels_lie_where_the_oracle_projects_it() {
         empty.render_stereo(&mut without, &mut without_r);
         for (side, img, bare) in [(Side::Left, &with, &without), (Side::Right, &with_r, &without_r)] {
             let labels = oracle(&w).labels(side);
-            let Some([u, v]) = oracle(&w).project(side, c) else { continue };
+            let Some([u, v]) = oracle(&w).project(side, c) else {
+                continue;
+            };
             if u < 2.0 || v < 2.0 || u > img.width as f32 - 2.0 || v > img.height as f32 - 2.0 {
                 continue;
             }
             // the pixel under the projected centre shows the object (unless the arm hides it)
             let centre_label = labels[v as usize * img.width + u as usize];
-            assert!(matches!(centre_label, Label::Object | Label::Robot(_)), "{side:?} centre pixel is {centre_label:?}");
+            assert!(
+                matches!(centre_label, Label::Object | Label::Robot(_)),
+                "{side:?} centre pixel is {centre_label:?}"
+            );
             // pixels that change when the object is removed are object pixels, and their
             // centroid is near the projection of the object's centre
             let (mut n, mut su, mut sv) = (0usize, 0.0f32, 0.0f32);
@@ -76,7 +86,11 @@ fn rendered_object_pixels_lie_where_the_oracle_projects_it() {
                 for i in 0..img.width {
                     let k = j * img.width + i;
                     if img.pixels[k] != bare.pixels[k] {
-                        assert_eq!(labels[k], Label::Object, "pixel ({i}, {j}) changed but is not the object");
+                        assert_eq!(
+                            labels[k],
+                            Label::Object,
+                            "pixel ({i}, {j}) changed but is not the object"
+                        );
                         n += 1;
                         su += i as f32 + 0.5;
                         sv += j as f32 + 0.5;
@@ -87,7 +101,10 @@ fn rendered_object_pixels_lie_where_the_oracle_projects_it() {
             let (mu, mv) = (su / n as f32, sv / n as f32);
             // a 3-D centre does not project to the 2-D centroid exactly: allow a fraction of the size
             let tol = 0.35 * (n as f32).sqrt() + 0.5;
-            assert!((mu - u).abs() < tol && (mv - v).abs() < tol, "{side:?}: centroid ({mu}, {mv}) vs projection ({u}, {v}), {n} px");
+            assert!(
+                (mu - u).abs() < tol && (mv - v).abs() < tol,
+                "{side:?}: centroid ({mu}, {mv}) vs projection ({u}, {v}), {n} px"
+            );
         }
     }
 }
@@ -115,23 +132,51 @@ fn the_same_seed_gives_identical_images() {
 
 #[test]
 fn analytic_ray_casts_agree_with_parry() {
-    use parry3d::query::{Ray, RayCast};
+    use parry3d::query::Ray;
     let mut r = rng(13);
     let mut hits = 0;
     for _ in 0..4000 {
         let prim = match r.random_range(0..4) {
-            0 => Primitive::Cuboid { half: Vec3::new(r.random_range(0.02..0.3), r.random_range(0.02..0.3), r.random_range(0.02..0.3)) },
-            1 => Primitive::Sphere { radius: r.random_range(0.02..0.3) },
-            2 => Primitive::Capsule { half_length: r.random_range(0.01..0.3), radius: r.random_range(0.02..0.2) },
-            _ => Primitive::Cylinder { half_length: r.random_range(0.01..0.3), radius: r.random_range(0.02..0.2) },
+            0 => Primitive::Cuboid {
+                half: Vec3::new(
+                    r.random_range(0.02..0.3),
+                    r.random_range(0.02..0.3),
+                    r.random_range(0.02..0.3),
+                ),
+            },
+            1 => Primitive::Sphere {
+                radius: r.random_range(0.02..0.3),
+            },
+            2 => Primitive::Capsule {
+                half_length: r.random_range(0.01..0.3),
+                radius: r.random_range(0.02..0.2),
+            },
+            _ => Primitive::Cylinder {
+                half_length: r.random_range(0.01..0.3),
+                radius: r.random_range(0.02..0.2),
+            },
         };
         let pose = Pose::from_parts(
-            Vec3::new(r.random_range(-0.5..0.5), r.random_range(-0.5..0.5), r.random_range(-0.5..0.5)),
-            Rot3::from_euler(parry3d::glamx::EulerRot::ZYX, r.random_range(-3.0..3.0), r.random_range(-1.5..1.5), r.random_range(-3.0..3.0)),
+            Vec3::new(
+                r.random_range(-0.5..0.5),
+                r.random_range(-0.5..0.5),
+                r.random_range(-0.5..0.5),
+            ),
+            Rot3::from_euler(
+                parry3d::glamx::EulerRot::ZYX,
+                r.random_range(-3.0..3.0),
+                r.random_range(-1.5..1.5),
+                r.random_range(-3.0..3.0),
+            ),
         );
         // an origin outside the shape, a direction toward its neighbourhood
         let origin = Vec3::new(r.random_range(-2.0..2.0), r.random_range(-2.0..2.0), 1.2);
-        let aim = pose.translation + Vec3::new(r.random_range(-0.3..0.3), r.random_range(-0.3..0.3), r.random_range(-0.3..0.3));
+        let aim = pose.translation
+            + Vec3::new(
+                r.random_range(-0.3..0.3),
+                r.random_range(-0.3..0.3),
+                r.random_range(-0.3..0.3),
+            );
         let dir = (aim - origin).normalize();
         let (shape, offset) = prim.to_parry();
         let parry_pose = pose * offset;
@@ -160,21 +205,35 @@ fn analytic_ray_casts_agree_with_parry() {
                 if n_world.dot(dir) < -0.05 {
                     let after = origin + dir * (t + 1e-3);
                     let d = shape.distance_to_point(&parry_pose, after, true);
-                    assert!(inside(t + 1e-3) || d < 1.5e-3, "{prim:?}: not inside after the hit at {t} (distance {d})");
+                    assert!(
+                        inside(t + 1e-3) || d < 1.5e-3,
+                        "{prim:?}: not inside after the hit at {t} (distance {d})"
+                    );
                 }
                 assert!(n_world.dot(dir) <= 1e-3, "{prim:?}: the normal faces away from the ray");
                 // parry's cast agrees where it is exact (boxes, spheres, capsules)
                 if !matches!(prim, Primitive::Cylinder { .. }) {
                     let h = theirs.expect("parry finds the hit too");
-                    assert!((t - h.time_of_impact).abs() < 1e-3, "{prim:?}: t {t} vs {}", h.time_of_impact);
-                    assert!(n_world.dot(h.normal) > 0.99, "{prim:?}: normal {n_world:?} vs {:?}", h.normal);
+                    assert!(
+                        (t - h.time_of_impact).abs() < 1e-3,
+                        "{prim:?}: t {t} vs {}",
+                        h.time_of_impact
+                    );
+                    assert!(
+                        n_world.dot(h.normal) > 0.99,
+                        "{prim:?}: normal {n_world:?} vs {:?}",
+                        h.normal
+                    );
                 }
             }
             None => {
                 // a miss: marching finds no inside point, except for a grazing chord
                 if let Some(f) = first_inside {
                     let d = shape.distance_to_point(&parry_pose, origin + dir * f, true);
-                    let depth = -shape.project_point(&parry_pose, origin + dir * f, false).point.distance(origin + dir * f);
+                    let depth = -shape
+                        .project_point(&parry_pose, origin + dir * f, false)
+                        .point
+                        .distance(origin + dir * f);
                     assert!(d <= 0.0 && depth > -2e-3, "{prim:?}: missed a ray that enters at {f}");
                 }
             }

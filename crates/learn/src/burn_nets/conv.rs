@@ -145,21 +145,14 @@ impl ConvEncoder {
         let mut convs = Vec::new();
         let mut c_in = config.channels;
         for i in 0..config.conv_channels.len() {
-            let (c_out, k, s) = (
-                config.conv_channels[i],
-                config.kernels[i],
-                config.strides[i],
-            );
+            let (c_out, k, s) = (config.conv_channels[i], config.kernels[i], config.strides[i]);
             let mut conv = Conv2dConfig::new([c_in, c_out], [k, k])
                 .with_stride([s, s])
                 .init(device);
             let bound = 1.0 / ((c_in * k * k) as f32).sqrt();
             let w = uniform(c_out * c_in * k * k, bound, rng);
             let b = uniform(c_out, bound, rng);
-            conv.weight = Param::from_tensor(Tensor::<4>::from_data(
-                TensorData::new(w, [c_out, c_in, k, k]),
-                device,
-            ));
+            conv.weight = Param::from_tensor(Tensor::<4>::from_data(TensorData::new(w, [c_out, c_in, k, k]), device));
             conv.bias = Some(Param::from_tensor(Tensor::<1>::from_data(
                 TensorData::new(b, [c_out]),
                 device,

@@ -74,11 +74,7 @@ impl BurnCritic {
     }
 }
 
-fn soft_update_encoder(
-    t: Option<ConvEncoder>,
-    o: &Option<ConvEncoder>,
-    tau: f32,
-) -> Option<ConvEncoder> {
+fn soft_update_encoder(t: Option<ConvEncoder>, o: &Option<ConvEncoder>, tau: f32) -> Option<ConvEncoder> {
     match (t, o) {
         (Some(t), Some(o)) => Some(t.soft_update(o, tau)),
         (t, _) => t,
@@ -138,12 +134,7 @@ impl BurnDdpg {
     }
 
     /// Builds the agent around given modules (targets are copies, fresh Adam).
-    pub fn from_modules(
-        config: &DdpgConfig,
-        device: Device,
-        actor: BurnActor,
-        critic: BurnCritic,
-    ) -> Self {
+    pub fn from_modules(config: &DdpgConfig, device: Device, actor: BurnActor, critic: BurnCritic) -> Self {
         Self {
             actor_target: actor.clone().no_grad(),
             critic_target: critic.clone().no_grad(),
@@ -181,10 +172,7 @@ impl BurnDdpg {
     pub fn act(&self, obs: &[f32], out: &mut [f32]) -> Result<()> {
         check_len("act: observation", self.config.obs_dim, obs.len())?;
         check_len("act: action", self.config.action_dim, out.len())?;
-        let a = self
-            .actor
-            .forward(self.tensor(obs, 1, self.config.obs_dim))
-            .detach();
+        let a = self.actor.forward(self.tensor(obs, 1, self.config.obs_dim)).detach();
         out.copy_from_slice(&values(&a));
         Ok(())
     }
@@ -217,9 +205,7 @@ impl BurnDdpg {
         let q_mean = self.critic.forward(s, a_leaf.clone()).mean(); // [1]
         let mean_q = values(&q_mean.clone().detach())[0];
         let critic_grads = q_mean.backward();
-        let dq_da = a_leaf
-            .grad(&critic_grads)
-            .expect("the action leaf requires a gradient"); // [N_b, act]
+        let dq_da = a_leaf.grad(&critic_grads).expect("the action leaf requires a gradient"); // [N_b, act]
         let a_vals = values(&a.clone().detach());
         let mut g = values(&dq_da);
         // --- inverting gradients bound each action component ---
@@ -245,25 +231,19 @@ impl BurnDdpg {
         let (loss, grads) = self.critic_loss(batch);
         let grads = GradientsParams::from_grads(grads, &self.critic);
         let critic = self.critic.clone();
-        self.critic = self
-            .critic_optim
-            .step(self.config.critic_adam.lr as f64, critic, grads);
+        self.critic = self.critic_optim.step(self.config.critic_adam.lr as f64, critic, grads);
         let (mean_q, grads) = self.actor_loss(batch);
         let grads = GradientsParams::from_grads(grads, &self.actor);
         let actor = self.actor.clone();
-        self.actor = self
-            .actor_optim
-            .step(self.config.actor_adam.lr as f64, actor, grads);
+        self.actor = self.actor_optim.step(self.config.actor_adam.lr as f64, actor, grads);
         // --- soft target updates ---
         let tau = self.config.tau;
-        let BurnCritic { encoder, head } =
-            std::mem::replace(&mut self.critic_target, self.critic.clone());
+        let BurnCritic { encoder, head } = std::mem::replace(&mut self.critic_target, self.critic.clone());
         self.critic_target = BurnCritic {
             encoder: soft_update_encoder(encoder, &self.critic.encoder, tau),
             head: soft_update_mlp(head, &self.critic.head, tau),
         };
-        let BurnActor { encoder, head } =
-            std::mem::replace(&mut self.actor_target, self.actor.clone());
+        let BurnActor { encoder, head } = std::mem::replace(&mut self.actor_target, self.actor.clone());
         self.actor_target = BurnActor {
             encoder: soft_update_encoder(encoder, &self.actor.encoder, tau),
             head: soft_update_mlp(head, &self.actor.head, tau),
@@ -293,11 +273,7 @@ impl BurnDdpg {
 fn flat_grads(mlp: &BurnMlp, grads: &burn::tensor::Gradients) -> Vec<f32> {
     let mut out = Vec::new();
     for layer in &mlp.layers {
-        let w = layer
-            .weight
-            .val()
-            .grad(grads)
-            .expect("weight has a gradient");
+        let w = layer.weight.val().grad(grads).expect("weight has a gradient");
         out.extend(values(&w));
         let b = layer
             .bias
@@ -373,10 +349,7 @@ impl Loader<'_> {
         let shape: Vec<usize> = p.val().dims().to_vec();
         let v = self.f.read_f32(name, &shape)?;
         let dims: [usize; D] = shape.clone().try_into().expect("shape has rank D");
-        let mut q = Param::from_tensor(Tensor::<D>::from_data(
-            TensorData::new(v, dims),
-            self.device,
-        ));
+        let mut q = Param::from_tensor(Tensor::<D>::from_data(TensorData::new(v, dims), self.device));
         let id = self
             .meta
             .get(&format!("id.{name}"))
@@ -392,10 +365,7 @@ impl Loader<'_> {
     fn linear(&self, name: &str, l: Linear) -> Result<Linear> {
         Ok(Linear {
             weight: self.param(&format!("{name}.weight"), l.weight)?,
-            bias: l
-                .bias
-                .map(|b| self.param(&format!("{name}.bias"), b))
-                .transpose()?,
+            bias: l.bias.map(|b| self.param(&format!("{name}.bias"), b)).transpose()?,
         })
     }
 
@@ -415,21 +385,13 @@ impl Loader<'_> {
     }
 
     fn head(&self, name: &str, h: BurnMlp) -> Result<BurnMlp> {
-        let BurnMlp {
-            layers,
-            hidden,
-            output,
-        } = h;
+        let BurnMlp { layers, hidden, output } = h;
         let layers = layers
             .into_iter()
             .enumerate()
             .map(|(l, layer)| self.linear(&format!("{name}.head.{l}"), layer))
             .collect::<Result<Vec<_>>>()?;
-        Ok(BurnMlp {
-            layers,
-            hidden,
-            output,
-        })
+        Ok(BurnMlp { layers, hidden, output })
     }
 
     fn optim(&self, name: &str, optim: ModuleOptimizer) -> Result<ModuleOptimizer> {
@@ -451,20 +413,12 @@ impl BurnDdpg {
         let mut saved = Saved::new();
         for (name, enc, head) in [
             ("actor", &self.actor.encoder, &self.actor.head),
-            (
-                "actor_target",
-                &self.actor_target.encoder,
-                &self.actor_target.head,
-            ),
+            ("actor_target", &self.actor_target.encoder, &self.actor_target.head),
         ]
         .into_iter()
         .chain([
             ("critic", &self.critic.encoder, &self.critic.head),
-            (
-                "critic_target",
-                &self.critic_target.encoder,
-                &self.critic_target.head,
-            ),
+            ("critic_target", &self.critic_target.encoder, &self.critic_target.head),
         ]) {
             save_encoder(&mut saved, name, enc);
             save_head(&mut saved, name, head);

@@ -43,10 +43,7 @@ pub struct BurnMlp {
 /// A `Linear` with the given `W` (`[inp, out]` row-major) and `b`.
 pub(crate) fn linear_from(w: &[f32], b: &[f32], inp: usize, out: usize, device: &Device) -> Linear {
     Linear {
-        weight: Param::from_tensor(Tensor::<2>::from_data(
-            TensorData::new(w.to_vec(), [inp, out]),
-            device,
-        )),
+        weight: Param::from_tensor(Tensor::<2>::from_data(TensorData::new(w.to_vec(), [inp, out]), device)),
         bias: Some(Param::from_tensor(Tensor::<1>::from_data(
             TensorData::new(b.to_vec(), [out]),
             device,
@@ -91,13 +88,7 @@ impl BurnMlp {
         let mut params = Vec::with_capacity(config.n_params());
         for layer in &self.layers {
             params.extend(values(&layer.weight.val()));
-            params.extend(values(
-                &layer
-                    .bias
-                    .as_ref()
-                    .expect("BurnMlp layers have biases")
-                    .val(),
-            ));
+            params.extend(values(&layer.bias.as_ref().expect("BurnMlp layers have biases").val()));
         }
         FastMlp::from_params(config, params)
     }
@@ -136,19 +127,11 @@ pub(crate) fn soft_linear(target: Linear, online: &Linear, tau: f32) -> Linear {
 
 /// Soft update of a whole [`BurnMlp`] (Lillicrap et al. 2016), returning the new target.
 pub fn soft_update_mlp(target: BurnMlp, online: &BurnMlp, tau: f32) -> BurnMlp {
-    let BurnMlp {
-        layers,
-        hidden,
-        output,
-    } = target;
+    let BurnMlp { layers, hidden, output } = target;
     let layers = layers
         .into_iter()
         .zip(&online.layers)
         .map(|(t, o)| soft_linear(t, o, tau))
         .collect();
-    BurnMlp {
-        layers,
-        hidden,
-        output,
-    }
+    BurnMlp { layers, hidden, output }
 }

@@ -32,10 +32,7 @@ impl Default for AdamConfig {
 impl AdamConfig {
     /// Same defaults with the given learning rate.
     pub fn with_lr(lr: f32) -> Self {
-        Self {
-            lr,
-            ..Self::default()
-        }
+        Self { lr, ..Self::default() }
     }
 
     /// Range checks; `field` prefixes the names in errors.
@@ -93,12 +90,7 @@ impl Adam {
         assert_eq!(params.len(), self.m.len(), "adam: parameter count changed");
         assert_eq!(grads.len(), self.m.len(), "adam: gradient count differs");
         self.t += 1;
-        let AdamConfig {
-            lr,
-            beta1,
-            beta2,
-            eps,
-        } = self.config;
+        let AdamConfig { lr, beta1, beta2, eps } = self.config;
         // Bias corrections in f64: beta^t underflows gracefully and keeps its precision.
         let t = self.t as f64;
         let c1 = 1.0 - (beta1 as f64).powf(t);
@@ -107,7 +99,12 @@ impl Adam {
         // lr * m/c1 / (sqrt(v/c2) + eps) = (lr * sqrt(c2)/c1) * m / (sqrt(v) + eps * sqrt(c2)).
         let step = (lr as f64 * c2.sqrt() / c1) as f32;
         let eps_hat = (eps as f64 * c2.sqrt()) as f32;
-        let k = AdamStep { beta1, beta2, step, eps_hat };
+        let k = AdamStep {
+            beta1,
+            beta2,
+            step,
+            eps_hat,
+        };
         adam_update(k, params, grads, &mut self.m, &mut self.v);
     }
 }

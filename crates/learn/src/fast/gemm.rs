@@ -18,34 +18,11 @@ pub(crate) fn gemm(
     beta: f32,
     c: &mut [f32],
 ) {
-    assert!(
-        a.len() >= m * k,
-        "gemm: a has {} values, needs {}",
-        a.len(),
-        m * k
-    );
-    assert!(
-        b.len() >= k * n,
-        "gemm: b has {} values, needs {}",
-        b.len(),
-        k * n
-    );
-    assert!(
-        c.len() >= m * n,
-        "gemm: c has {} values, needs {}",
-        c.len(),
-        m * n
-    );
-    let (rsa, csa) = if a_t {
-        (1, m as isize)
-    } else {
-        (k as isize, 1)
-    };
-    let (rsb, csb) = if b_t {
-        (1, k as isize)
-    } else {
-        (n as isize, 1)
-    };
+    assert!(a.len() >= m * k, "gemm: a has {} values, needs {}", a.len(), m * k);
+    assert!(b.len() >= k * n, "gemm: b has {} values, needs {}", b.len(), k * n);
+    assert!(c.len() >= m * n, "gemm: c has {} values, needs {}", c.len(), m * n);
+    let (rsa, csa) = if a_t { (1, m as isize) } else { (k as isize, 1) };
+    let (rsb, csb) = if b_t { (1, k as isize) } else { (n as isize, 1) };
     // SAFETY: the asserts above guarantee every index the strides reach is inside the slices;
     // `c` is a unique borrow, so it does not alias `a` or `b`.
     unsafe {

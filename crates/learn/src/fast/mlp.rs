@@ -63,10 +63,7 @@ impl MlpConfig {
             ));
         }
         if let Some(i) = self.sizes.iter().position(|&s| s == 0) {
-            return Err(invalid(
-                &format!("{field}.sizes[{i}]"),
-                "layer width must be positive",
-            ));
+            return Err(invalid(&format!("{field}.sizes[{i}]"), "layer width must be positive"));
         }
         if let Some(b) = self.final_layer_bound
             && !(b > 0.0 && b.is_finite())
@@ -210,28 +207,15 @@ impl FastMlp {
     /// `(W, b)` of layer `l`.
     pub fn layer_params(&self, l: usize) -> (&[f32], &[f32]) {
         let s = self.layers[l];
-        (
-            &self.params[s.w_off..s.b_off],
-            &self.params[s.b_off..s.b_off + s.out],
-        )
+        (&self.params[s.w_off..s.b_off], &self.params[s.b_off..s.b_off + s.out])
     }
 
     /// A workspace for batches of up to `batch_cap` rows.
     pub fn workspace(&self, batch_cap: usize) -> MlpWorkspace {
-        let max_w = self
-            .config
-            .sizes
-            .iter()
-            .copied()
-            .max()
-            .expect("validated sizes");
+        let max_w = self.config.sizes.iter().copied().max().expect("validated sizes");
         MlpWorkspace {
             batch_cap,
-            outs: self
-                .layers
-                .iter()
-                .map(|s| vec![0.0; batch_cap * s.out])
-                .collect(),
+            outs: self.layers.iter().map(|s| vec![0.0; batch_cap * s.out]).collect(),
             delta: vec![0.0; batch_cap * max_w],
             delta2: vec![0.0; batch_cap * max_w],
         }
@@ -246,24 +230,13 @@ impl FastMlp {
             "batch {batch} exceeds workspace capacity {}",
             ws.batch_cap
         );
-        assert_eq!(
-            x.len(),
-            batch * self.input_size(),
-            "forward: input is not [batch, in]"
-        );
+        assert_eq!(x.len(), batch * self.input_size(), "forward: input is not [batch, in]");
         let n_layers = self.layers.len();
         for (l, s) in self.layers.iter().enumerate() {
             let (prev, rest) = ws.outs.split_at_mut(l);
-            let input: &[f32] = if l == 0 {
-                x
-            } else {
-                &prev[l - 1][..batch * s.inp]
-            };
+            let input: &[f32] = if l == 0 { x } else { &prev[l - 1][..batch * s.inp] };
             let y = &mut rest[0][..batch * s.out];
-            let (w, b) = (
-                &self.params[s.w_off..s.b_off],
-                &self.params[s.b_off..s.b_off + s.out],
-            );
+            let (w, b) = (&self.params[s.w_off..s.b_off], &self.params[s.b_off..s.b_off + s.out]);
             // y = act(x W + b)                              // [batch, out]
             gemm(batch, s.inp, s.out, 1.0, input, false, w, false, 0.0, y);
             let act = if l + 1 == n_layers {
@@ -301,33 +274,21 @@ impl FastMlp {
             "backward: d_out is not [batch, out]"
         );
         if let Some(g) = grads.as_deref() {
-            assert_eq!(
-                g.len(),
-                self.params.len(),
-                "backward: grads has the wrong length"
-            );
+            assert_eq!(g.len(), self.params.len(), "backward: grads has the wrong length");
         }
         let MlpWorkspace {
-            outs,
-            delta,
-            delta2,
-            ..
+            outs, delta, delta2, ..
         } = ws;
         let last = self.layers[n_layers - 1];
         // delta = dL/dz of the last layer = d_out * act'(y)      // [batch, out]
         delta[..batch * last.out].copy_from_slice(d_out);
-        self.config.output.backprop(
-            &outs[n_layers - 1][..batch * last.out],
-            &mut delta[..batch * last.out],
-        );
+        self.config
+            .output
+            .backprop(&outs[n_layers - 1][..batch * last.out], &mut delta[..batch * last.out]);
         let mut d_x = d_x;
         for l in (0..n_layers).rev() {
             let s = self.layers[l];
-            let input: &[f32] = if l == 0 {
-                x
-            } else {
-                &outs[l - 1][..batch * s.inp]
-            };
+            let input: &[f32] = if l == 0 { x } else { &outs[l - 1][..batch * s.inp] };
             let dz = &delta[..batch * s.out];
             if let Some(g) = grads.as_deref_mut() {
                 let (gw, gb) = g[s.w_off..s.b_off + s.out].split_at_mut(s.inp * s.out);
@@ -344,9 +305,7 @@ impl FastMlp {
                 // dL/d(input) = dz W^T, then through the previous activation   // [batch, in]
                 let dst = &mut delta2[..batch * s.inp];
                 gemm(batch, s.out, s.inp, 1.0, dz, false, w, true, 0.0, dst);
-                self.config
-                    .hidden
-                    .backprop(&outs[l - 1][..batch * s.inp], dst);
+                self.config.hidden.backprop(&outs[l - 1][..batch * s.inp], dst);
                 std::mem::swap(delta, delta2);
             } else if let Some(dx) = d_x.as_deref_mut() {
                 assert_eq!(dx.len(), batch * s.inp, "backward: d_x is not [batch, in]");

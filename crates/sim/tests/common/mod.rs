@@ -36,7 +36,12 @@ pub fn deepest_penetration(world: &World) -> (f32, String) {
     let robot = o.robot();
     let mut worst = (f32::INFINITY, String::new());
     for a in &shapes {
-        let ShapeOwner::Link { index: la, arm: true, .. } = a.owner else { continue };
+        let ShapeOwner::Link {
+            index: la, arm: true, ..
+        } = a.owner
+        else {
+            continue;
+        };
         for b in &shapes {
             let lb = match &b.owner {
                 ShapeOwner::Link { arm: true, .. } => continue,
@@ -44,7 +49,10 @@ pub fn deepest_penetration(world: &World) -> (f32, String) {
                 _ => None,
             };
             if let Some(lb) = lb
-                && roles.ignore_pairs.iter().any(|&(x, y)| (x == la && y == lb) || (x == lb && y == la))
+                && roles
+                    .ignore_pairs
+                    .iter()
+                    .any(|&(x, y)| (x == la && y == lb) || (x == lb && y == la))
             {
                 continue;
             }
@@ -70,7 +78,10 @@ pub fn touch_distances(world: &World) -> ([(f32, f32); 8], (f32, f32)) {
     let roles = o.roles();
     let dist = |link: usize, target: &ShapeOwner| -> f32 {
         let mut best = f32::INFINITY;
-        for a in shapes.iter().filter(|s| matches!(s.owner, ShapeOwner::Link { index, .. } if index == link)) {
+        for a in shapes
+            .iter()
+            .filter(|s| matches!(s.owner, ShapeOwner::Link { index, .. } if index == link))
+        {
             for b in shapes.iter().filter(|s| &s.owner == target) {
                 let d = parry3d::query::distance(&a.parry_pose, &*a.parry, &b.parry_pose, &*b.parry)
                     .expect("primitive pairs are supported")
@@ -85,7 +96,10 @@ pub fn touch_distances(world: &World) -> ([(f32, f32); 8], (f32, f32)) {
         (dist(l, &ShapeOwner::Table), dist(l, &ShapeOwner::Object))
     });
     let palm = roles.palm_links.iter().fold((f32::INFINITY, f32::INFINITY), |acc, &l| {
-        (acc.0.min(dist(l, &ShapeOwner::Table)), acc.1.min(dist(l, &ShapeOwner::Object)))
+        (
+            acc.0.min(dist(l, &ShapeOwner::Table)),
+            acc.1.min(dist(l, &ShapeOwner::Object)),
+        )
     });
     (areas, palm)
 }
