@@ -32,7 +32,7 @@ pub struct BenchOptions {
     pub conv_iters: usize,
     /// Also time the burn DDPG update at the same sizes (default true).
     pub burn_ddpg: bool,
-    /// Also time the conv step (default true).
+    /// Also time the conv step and the conv DDPG update (default true).
     pub conv: bool,
     /// Seed of all generators (default 0).
     pub seed: u64,
@@ -69,6 +69,9 @@ pub struct BenchReport {
     /// Median ms of one conv step (batch 32, 2x48x48, 3 conv layers, 200 hidden, Adam), if
     /// measured.
     pub conv_step_ms: Option<f64>,
+    /// Median ms of one burn DDPG update with conv encoders (default encoder, 2x64x64 images,
+    /// batch 32, actor 200 -> 150 -> 7, critic 207 -> 250 -> 200 -> 1), if measured.
+    pub conv_ddpg_update_ms: Option<f64>,
     /// Threads available to the process.
     pub available_threads: usize,
 }
@@ -176,6 +179,24 @@ pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
     Ok(percentiles(&mut samples).0)
 }
 
+/// Median ms of one conv DDPG update (see [`BenchReport::conv_ddpg_update_ms`]).
+pub fn conv_ddpg_update_ms(opts: &BenchOptions) -> Result<f64> {
+    let config = DdpgConfig {
+        obs_dim: 2 * 64 * 64,
+        batch_size: 32,
+        replay_capacity: 1_000,
+        encoder: Some(ConvEncoderConfig::default()),
+        ..DdpgConfig::default()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let replay = filled_replay(&config, 200, &mut rng)?;
+    let mut agent = BurnDdpg::new(&config, DeviceKind::Flex, &mut rng)?;
+    let mut samples = time_ms(opts.warmup.min(3), (opts.conv_iters / 3).max(1), || {
+        agent.update(&replay, &mut rng).expect("replay holds enough transitions");
+    });
+    Ok(percentiles(&mut samples).0)
+}
+
 /// Runs the measurements.
 pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
     let config = DdpgConfig::default();
@@ -191,6 +212,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
         None
     };
     let conv_ms = if opts.conv { Some(conv_step_ms(opts)?) } else { None };
+    let conv_ddpg_ms = if opts.conv { Some(conv_ddpg_update_ms(opts)?) } else { None };
     Ok(BenchReport {
         ddpg_update_ms: med,
         ddpg_update_ms_1_thread: med,
@@ -199,6 +221,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
         ddpg_update_p10_p90_ms: (p10, p90),
         burn_ddpg_update_ms: burn_ms,
         conv_step_ms: conv_ms,
+        conv_ddpg_update_ms: conv_ddpg_ms,
         available_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
     })
 }

@@ -80,6 +80,13 @@ impl ReplayBuffer {
         Self::with_pixels(capacity, obs_dim, act_dim, 0)
     }
 
+    /// The buffer a DDPG config asks for: N_trans = `replay_capacity`, its widths, and the
+    /// encoder's image stored as bytes when there is one.
+    pub fn for_config(config: &crate::ddpg_config::DdpgConfig) -> Result<Self> {
+        let pixels = config.encoder.as_ref().map_or(0, |e| e.pixels());
+        Self::with_pixels(config.replay_capacity, config.obs_dim, config.action_dim, pixels)
+    }
+
     /// An empty buffer whose observations start with `pixels` values in [0, 1] stored as bytes
     /// (see the module docs).
     pub fn with_pixels(capacity: usize, obs_dim: usize, act_dim: usize, pixels: usize) -> Result<Self> {

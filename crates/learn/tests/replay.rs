@@ -126,7 +126,7 @@ fn pixels_are_stored_as_bytes_and_come_back_exactly_for_grey_levels() {
     assert_eq!(gs2, vec![1.0, 0.0, 1.0, 0.0, 0.5, 0.25]); // clamped to [0, 1]
     assert!(timeout);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut batch = Batch::new(2, 6, 1);
+    let mut batch = Batch::new(1, 6, 1);
     b.sample_into(&mut rng, &mut batch).unwrap();
     assert_eq!(&batch.s[..6], &gs[..]);
     let dir = std::env::temp_dir().join(format!("wr-learn-replay-px-{}", std::process::id()));

@@ -364,3 +364,62 @@ impl<'a> Oracle<'a> {
         out
     }
 }
+
+/// Forward kinematics of the palm alone, without contacts: for searches over arm configurations
+/// (ground truth), where cloning a world per evaluation would dominate.
+#[derive(Debug, Clone)]
+pub struct PalmProbe {
+    robot: std::sync::Arc<crate::robot::Robot>,
+    arm_q: [usize; ARM_DOF],
+    palm_link: usize,
+    pad_in_link: Pose,
+    q: Vec<f32>,
+    poses: Vec<Pose>,
+}
+
+impl PalmProbe {
+    /// The palm centre (as [`Oracle::palm_centre`]) for the arm at `q_arm` (not clamped).
+    pub fn palm_centre(&mut self, q_arm: &[f32; ARM_DOF]) -> Vec3 {
+        for i in 0..ARM_DOF {
+            self.q[self.arm_q[i]] = q_arm[i];
+        }
+        self.robot.forward_kinematics(&self.q, &mut self.poses);
+        (self.poses[self.palm_link] * self.pad_in_link).translation
+    }
+
+    /// The 3 x 7 Jacobian of the palm centre with respect to the arm angles, by central
+    /// differences, and the palm centre itself.
+    pub fn palm_jacobian(&mut self, q_arm: &[f32; ARM_DOF]) -> (Vec3, [Vec3; ARM_DOF]) {
+        let p = self.palm_centre(q_arm);
+        let eps = 1e-3;
+        let mut jac = [Vec3::ZERO; ARM_DOF];
+        for i in 0..ARM_DOF {
+            let mut qp = *q_arm;
+            let mut qm = *q_arm;
+            qp[i] += eps;
+            qm[i] -= eps;
+            jac[i] = (self.palm_centre(&qp) - self.palm_centre(&qm)) / (2.0 * eps);
+        }
+        (p, jac)
+    }
+}
+
+impl Oracle<'_> {
+    /// A palm forward-kinematics probe with the rest of the robot as it is now.
+    pub fn palm_probe(&self) -> PalmProbe {
+        let l = self.world.roles().palm_links[0];
+        let pad_in_link = self.world.robot().links[l]
+            .shapes
+            .first()
+            .map(|s| s.pose_in_link)
+            .unwrap_or(Pose::IDENTITY);
+        PalmProbe {
+            robot: self.world.robot_arc(),
+            arm_q: self.world.roles().arm_q,
+            palm_link: l,
+            pad_in_link,
+            q: self.world.q().to_vec(),
+            poses: self.world.poses().to_vec(),
+        }
+    }
+}

@@ -508,6 +508,10 @@ impl World {
         &self.robot
     }
 
+    pub(crate) fn robot_arc(&self) -> Arc<Robot> {
+        self.robot.clone()
+    }
+
     pub(crate) fn roles(&self) -> &Roles {
         &self.roles
     }

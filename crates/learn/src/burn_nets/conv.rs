@@ -38,7 +38,7 @@ impl Default for ConvEncoderConfig {
             channels: 2,
             height: 64,
             width: 64,
-            conv_channels: vec![16, 32, 32],
+            conv_channels: vec![17, 32, 32],
             kernels: vec![5, 3, 3],
             strides: vec![2, 2, 2],
             features: 200,

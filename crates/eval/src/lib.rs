@@ -1,0 +1,9 @@
+//! # within-reach-eval: how well the robot learned, measured with what the learner never sees
+//!
+//! This crate may use the simulator's geometry ([`within_reach_sim::oracle`]): it computes the
+//! ground truth the paper estimated by hand (which table positions are within reach), and, in
+//! later issues, the metrics and figures of the paper's Section III.
+
+pub mod ground_truth;
+
+pub use ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
