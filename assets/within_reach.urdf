@@ -65,7 +65,7 @@
     <parent link="arm_mount"/><child link="shoulder_yaw_link"/>
     <origin xyz="-0.46 0.22 0.30" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.45" upper="1.4" effort="10" velocity="2"/>
+    <limit lower="-0.25" upper="1.4" effort="10" velocity="2"/>
   </joint>
   <link name="shoulder_pitch_link"/>
   <joint name="shoulder_pitch" type="revolute">

@@ -202,7 +202,10 @@ impl BurnDdpg {
         let s = self.tensor(&batch.s, b, o); // [N_b, obs]
         let a = self.actor.forward(s.clone()); // [N_b, act], tracked
         let a_leaf = a.clone().detach().require_grad(); // cut: the critic's graph ends here
-        let q_mean = self.critic.forward(s, a_leaf.clone()).mean(); // [1]
+        // Only dQ/da is needed: the critic's image features are constants here, which saves a
+        // backward pass through its encoder.
+        let f = features(&self.critic.encoder, s.clone()).detach(); // [N_b, features + vector]
+        let q_mean = self.critic.head.forward(Tensor::cat(vec![f, a_leaf.clone()], 1)).mean(); // [1]
         let mean_q = values(&q_mean.clone().detach())[0];
         let critic_grads = q_mean.backward();
         let dq_da = a_leaf.grad(&critic_grads).expect("the action leaf requires a gradient"); // [N_b, act]
