@@ -33,12 +33,30 @@ fn main() {
         let t = Instant::now();
         for _ in 0..iters {
             unsafe {
-                matrixmultiply::sgemm(m, k, n, 1.0, a.as_ptr(), rsa, csa, b.as_ptr(), rsb, csb, 0.0, c.as_mut_ptr(), n as isize, 1);
+                matrixmultiply::sgemm(
+                    m,
+                    k,
+                    n,
+                    1.0,
+                    a.as_ptr(),
+                    rsa,
+                    csa,
+                    b.as_ptr(),
+                    rsb,
+                    csb,
+                    0.0,
+                    c.as_mut_ptr(),
+                    n as isize,
+                    1,
+                );
             }
         }
         let us = t.elapsed().as_secs_f64() * 1e6 / iters as f64;
         total += us;
-        println!("{label:14} {m:4}x{k:4}x{n:4}: {us:7.1} us, {:6.1} GFLOP/s", 2.0 * (m * k * n) as f64 / us / 1e3);
+        println!(
+            "{label:14} {m:4}x{k:4}x{n:4}: {us:7.1} us, {:6.1} GFLOP/s",
+            2.0 * (m * k * n) as f64 / us / 1e3
+        );
     }
     println!("sum of distinct shapes: {total:.0} us");
 }

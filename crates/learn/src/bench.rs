@@ -192,7 +192,9 @@ pub fn conv_ddpg_update_ms(opts: &BenchOptions) -> Result<f64> {
     let replay = filled_replay(&config, 200, &mut rng)?;
     let mut agent = BurnDdpg::new(&config, DeviceKind::Flex, &mut rng)?;
     let mut samples = time_ms(opts.warmup.min(3), (opts.conv_iters / 3).max(1), || {
-        agent.update(&replay, &mut rng).expect("replay holds enough transitions");
+        agent
+            .update(&replay, &mut rng)
+            .expect("replay holds enough transitions");
     });
     Ok(percentiles(&mut samples).0)
 }
@@ -212,7 +214,11 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
         None
     };
     let conv_ms = if opts.conv { Some(conv_step_ms(opts)?) } else { None };
-    let conv_ddpg_ms = if opts.conv { Some(conv_ddpg_update_ms(opts)?) } else { None };
+    let conv_ddpg_ms = if opts.conv {
+        Some(conv_ddpg_update_ms(opts)?)
+    } else {
+        None
+    };
     Ok(BenchReport {
         ddpg_update_ms: med,
         ddpg_update_ms_1_thread: med,

@@ -1,0 +1,50 @@
+//! Error of the finger-motion hand localiser against the oracle's projections (palm centre and
+//! index finger), on random arm poses with the hand in view:
+//! `cargo run --release -p within-reach-stages --example finger_loc`
+use rand::{Rng, SeedableRng};
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::{ObjectSet, SimConfig, Side, World};
+use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
+
+fn main() {
+    let mut w = World::default_robot(SimConfig::default()).expect("robot");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let lim = w.arm_limits();
+    let (mut e_palm, mut e_finger, mut missed, mut n) = (Vec::new(), Vec::new(), 0, 0);
+    while n < 300 {
+        w.place_random_object(ObjectSet::Seen, &mut rng);
+        let q: [f32; 7] = std::array::from_fn(|i| rng.random_range(lim[i][0]..lim[i][1]));
+        if w.reset_arm(&q).blocked {
+            continue;
+        }
+        let palm = oracle(&w).palm_centre();
+        if palm.z < 0.02 {
+            continue;
+        }
+        let Some(mut head) = oracle(&w).fixation_angles(palm) else { continue };
+        for h in head.iter_mut() {
+            *h += rng.random_range(-0.08..0.08);
+        }
+        w.set_head(&head);
+        n += 1;
+        let found = locate_hand_by_finger_motion(&mut w, &FingerMotionConfig::default());
+        let finger = oracle(&w).link_pose("index_medial").expect("index").translation;
+        for side in Side::BOTH {
+            let s = side as usize;
+            match (found[s], oracle(&w).project(side, palm), oracle(&w).project(side, finger)) {
+                (Some(f), Some(p), Some(g)) => {
+                    e_palm.push(((f[0] - p[0]).powi(2) + (f[1] - p[1]).powi(2)).sqrt());
+                    e_finger.push(((f[0] - g[0]).powi(2) + (f[1] - g[1]).powi(2)).sqrt());
+                }
+                _ => missed += 1,
+            }
+        }
+    }
+    let q = |v: &mut Vec<f32>, p: f32| {
+        v.sort_by(f32::total_cmp);
+        v[((v.len() - 1) as f32 * p) as usize]
+    };
+    println!("{} views, {missed} missed", 2 * n);
+    println!("vs palm centre: median {:.2} px, p90 {:.2} px", q(&mut e_palm, 0.5), q(&mut e_palm, 0.9));
+    println!("vs index medial: median {:.2} px, p90 {:.2} px", q(&mut e_finger, 0.5), q(&mut e_finger, 0.9));
+}
