@@ -289,7 +289,10 @@ impl ReachabilityGrid {
     }
 
     fn centre_of(cell: f32, ix: usize, iy: usize) -> (f32, f32) {
-        (TABLE_X[0] + (ix as f32 + 0.5) * cell, TABLE_Y[0] + (iy as f32 + 0.5) * cell)
+        (
+            TABLE_X[0] + (ix as f32 + 0.5) * cell,
+            TABLE_Y[0] + (iy as f32 + 0.5) * cell,
+        )
     }
 
     /// The centre of cell (ix, iy).
@@ -315,7 +318,12 @@ impl ReachabilityGrid {
     /// Share of cells on which two grids agree.
     pub fn agreement(&self, other: &ReachabilityGrid) -> f64 {
         assert_eq!(self.reachable.len(), other.reachable.len(), "grids of the same shape");
-        let same = self.reachable.iter().zip(&other.reachable).filter(|(a, b)| a == b).count();
+        let same = self
+            .reachable
+            .iter()
+            .zip(&other.reachable)
+            .filter(|(a, b)| a == b)
+            .count();
         same as f64 / self.reachable.len() as f64
     }
 

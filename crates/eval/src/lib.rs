@@ -5,5 +5,6 @@
 //! later issues, the metrics and figures of the paper's Section III.
 
 pub mod ground_truth;
+pub mod plot;
 
 pub use ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};

@@ -5,7 +5,10 @@ use within_reach_eval::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
 use within_reach_sim::scene::{Colour, Object, ObjectKind, ObjectShape};
 use within_reach_sim::{SimConfig, World};
 
-const KIND: ObjectKind = ObjectKind { shape: ObjectShape::Box, colour: Colour::Red };
+const KIND: ObjectKind = ObjectKind {
+    shape: ObjectShape::Box,
+    colour: Colour::Red,
+};
 const SIZE: [f32; 3] = [0.04, 0.04, 0.04];
 
 fn world() -> World {
@@ -20,17 +23,25 @@ fn hand_checked_positions_come_out_right() {
     // clearly inside: in front of the shoulder, a forearm away
     for (x, y) in [(-0.45, 0.6), (-0.6, 0.7), (-0.3, 0.5)] {
         let object = Object::on_table(KIND, SIZE, x, y, 0.0);
-        let q = gt.witness(&w, &object, &mut rng).unwrap_or_else(|| panic!("({x}, {y}) should be reachable"));
+        let q = gt
+            .witness(&w, &object, &mut rng)
+            .unwrap_or_else(|| panic!("({x}, {y}) should be reachable"));
         // the witness really touches with the palm and penetrates nothing
         let mut check = w.clone();
         check.place_object(Some(object));
         let out = check.reset_arm(&q);
-        assert!(out.palm_object && !out.blocked, "({x}, {y}): witness {q:?} gives {out:?}");
+        assert!(
+            out.palm_object && !out.blocked,
+            "({x}, {y}): witness {q:?} gives {out:?}"
+        );
     }
     // clearly outside: the far right, the far corners, beyond the arm's length
     for (x, y) in [(0.6, 1.1), (0.5, 0.5), (-0.75, 1.15), (0.0, 1.15), (0.3, 0.8)] {
         let object = Object::on_table(KIND, SIZE, x, y, 0.0);
-        assert!(gt.witness(&w, &object, &mut rng).is_none(), "({x}, {y}) should be out of reach");
+        assert!(
+            gt.witness(&w, &object, &mut rng).is_none(),
+            "({x}, {y}) should be out of reach"
+        );
     }
 }
 
@@ -44,7 +55,12 @@ fn two_independent_searches_agree_on_a_2cm_grid() {
     let gb = ReachabilityGrid::compute(&b, &w, KIND, SIZE, 0.02, 2);
     assert_eq!((ga.nx, ga.ny), (80, 40));
     let agreement = ga.agreement(&gb);
-    assert!(agreement >= 0.99, "agreement {agreement}\n{}\n{}", ga.ascii(), gb.ascii());
+    assert!(
+        agreement >= 0.99,
+        "agreement {agreement}\n{}\n{}",
+        ga.ascii(),
+        gb.ascii()
+    );
     // a curved region of a quarter to a half of the table, nearly all of it on the robot's left
     let f = ga.fraction();
     assert!((0.25..=0.45).contains(&f), "reachable fraction {f}");
@@ -58,7 +74,11 @@ fn two_independent_searches_agree_on_a_2cm_grid() {
             }
         }
     }
-    assert!(left as f64 / all as f64 > 0.95, "left share {}", left as f64 / all as f64);
+    assert!(
+        left as f64 / all as f64 > 0.95,
+        "left share {}",
+        left as f64 / all as f64
+    );
     // same seed, same grid
     let again = ReachabilityGrid::compute(&a, &w, KIND, SIZE, 0.02, 1);
     assert_eq!(again, ga);

@@ -170,6 +170,11 @@ impl SafeFile {
         Ok(v)
     }
 
+    /// True when the file holds a tensor called `name`.
+    pub fn has_tensor(&self, name: &str) -> bool {
+        self.parsed().tensor(name).is_ok()
+    }
+
     /// Reads an f32 tensor of exactly `shape` into `out` (whose length must be the product).
     pub fn read_f32_into(&self, name: &str, shape: &[usize], out: &mut [f32]) -> Result<()> {
         let v = self.view(name, Dtype::F32, shape)?;

@@ -1,8 +1,4 @@
-//! Learning core of *Within Reach?*: everything the three stages train with. It sees only
-//! vectors and tensors, never the simulator.
-//!
-//! See the crate README for the API, the choices (tau, learning rates, init) and where the time
-//! of an update goes.
+#![doc = include_str!("../README.md")]
 
 #![warn(missing_docs)]
 
@@ -21,7 +17,7 @@ pub mod replay;
 pub mod supervised;
 
 pub use activation::Activation;
-pub use burn_nets::DeviceKind;
+pub use burn_nets::{ConvEncoderConfig, DeviceKind};
 pub use ddpg::Ddpg;
 pub use ddpg_config::DdpgConfig;
 pub use error::{LearnError, Result};

@@ -306,7 +306,8 @@ impl MlpDdpg {
         Ok(())
     }
 
-    /// Q(s, a) of the online critic for one pair.
+    /// Q(s, a) of the online critic for one pair (allocates a small workspace: for evaluation
+    /// and logging, not for the training loop).
     pub fn q_value(&self, obs: &[f32], action: &[f32]) -> Result<f32> {
         check_len("q_value: observation", self.config.obs_dim, obs.len())?;
         check_len("q_value: action", self.config.action_dim, action.len())?;
@@ -320,21 +321,17 @@ impl MlpDdpg {
         let (o, n) = (self.config.obs_dim, self.config.action_dim);
         let mut shards = std::mem::take(&mut self.ws.shards);
         let me = &*self;
-        let mut r0 = 0;
-        let jobs: Vec<(Rows<'_>, &mut Shard)> = shards
-            .iter_mut()
-            .map(|sh| {
-                let rows = Rows::of(&me.ws.batch, r0, r0 + sh.rows, o, n);
-                r0 += sh.rows;
-                (rows, sh)
-            })
-            .collect();
-        let total = if jobs.len() == 1 {
-            let (rows, sh) = jobs.into_iter().next().expect("one shard");
-            f(me, rows, sh)
+        let total = if let [only] = shards.as_mut_slice() {
+            // One thread: no allocation, no synchronisation.
+            f(me, Rows::of(&me.ws.batch, 0, only.rows, o, n), only)
         } else {
             std::thread::scope(|scope| {
-                let mut jobs = jobs.into_iter();
+                let mut r0 = 0;
+                let mut jobs = shards.iter_mut().map(|sh| {
+                    let rows = Rows::of(&me.ws.batch, r0, r0 + sh.rows, o, n);
+                    r0 += sh.rows;
+                    (rows, sh)
+                });
                 let (rows0, sh0) = jobs.next().expect("at least one shard");
                 let handles: Vec<_> = jobs
                     .map(|(rows, sh)| {
@@ -503,8 +500,7 @@ pub(crate) fn read_mlp(f: &SafeFile, name: &str, config: &crate::fast::MlpConfig
             &mut net.params[s.b_off..s.b_off + s.out],
         )?;
     }
-    let extra = format!("{name}.{}.weight", layers.len());
-    if f.read_f32(&extra, &[0]).is_ok() || matches!(f.read_f32(&extra, &[0]), Err(LearnError::TensorMismatch { .. })) {
+    if f.has_tensor(&format!("{name}.{}.weight", layers.len())) {
         return Err(LearnError::ConfigMismatch {
             path: f.path().to_path_buf(),
             reason: format!("`{name}` has more layers than the config's {}", layers.len()),

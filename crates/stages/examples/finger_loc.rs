@@ -3,7 +3,7 @@
 //! `cargo run --release -p within-reach-stages --example finger_loc`
 use rand::{Rng, SeedableRng};
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::{ObjectSet, SimConfig, Side, World};
+use within_reach_sim::{ObjectSet, Side, SimConfig, World};
 use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
 
 fn main() {
@@ -21,7 +21,9 @@ fn main() {
         if palm.z < 0.02 {
             continue;
         }
-        let Some(mut head) = oracle(&w).fixation_angles(palm) else { continue };
+        let Some(mut head) = oracle(&w).fixation_angles(palm) else {
+            continue;
+        };
         for h in head.iter_mut() {
             *h += rng.random_range(-0.08..0.08);
         }
@@ -31,7 +33,11 @@ fn main() {
         let finger = oracle(&w).link_pose("index_medial").expect("index").translation;
         for side in Side::BOTH {
             let s = side as usize;
-            match (found[s], oracle(&w).project(side, palm), oracle(&w).project(side, finger)) {
+            match (
+                found[s],
+                oracle(&w).project(side, palm),
+                oracle(&w).project(side, finger),
+            ) {
                 (Some(f), Some(p), Some(g)) => {
                     e_palm.push(((f[0] - p[0]).powi(2) + (f[1] - p[1]).powi(2)).sqrt());
                     e_finger.push(((f[0] - g[0]).powi(2) + (f[1] - g[1]).powi(2)).sqrt());
@@ -45,6 +51,14 @@ fn main() {
         v[((v.len() - 1) as f32 * p) as usize]
     };
     println!("{} views, {missed} missed", 2 * n);
-    println!("vs palm centre: median {:.2} px, p90 {:.2} px", q(&mut e_palm, 0.5), q(&mut e_palm, 0.9));
-    println!("vs index medial: median {:.2} px, p90 {:.2} px", q(&mut e_finger, 0.5), q(&mut e_finger, 0.9));
+    println!(
+        "vs palm centre: median {:.2} px, p90 {:.2} px",
+        q(&mut e_palm, 0.5),
+        q(&mut e_palm, 0.9)
+    );
+    println!(
+        "vs index medial: median {:.2} px, p90 {:.2} px",
+        q(&mut e_finger, 0.5),
+        q(&mut e_finger, 0.9)
+    );
 }

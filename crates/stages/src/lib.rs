@@ -7,3 +7,4 @@
 //! the evaluation crate may.
 
 pub mod perception;
+pub mod tasks;

@@ -1,0 +1,327 @@
+//! Figures: line plots with confidence bands (the paper's Fig. 4, learning curves) and heat maps
+//! with a border and a hull (Fig. 5). PNG and SVG, written atomically, with an embedded font so
+//! that no system font library is needed.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+use within_reach_sim::image::atomic_write;
+
+/// Errors of figure writing.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("cannot draw {path}: {message}")]
+    Draw { path: String, message: String },
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+static FONT: std::sync::Once = std::sync::Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+        // registering a font that parses cannot fail; a failure would only lose the labels
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
+    });
+}
+
+/// One curve, optionally with a band (e.g. a 95% interval).
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    pub label: String,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Lower and upper edges of the band, same length as `y`.
+    pub band: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// Mean and 95% half-width `1.96 sigma / sqrt(n)` (the paper's Section III) of `values`; the
+/// half-width is 0 for a single value. `sigma` is the sample standard deviation.
+pub fn mean_ci95(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    if values.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = values.iter().sum::<f64>() / n;
+    if values.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, 1.96 * var.sqrt() / n.sqrt())
+}
+
+/// A line plot.
+#[derive(Debug, Clone)]
+pub struct LinePlot<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub series: Vec<Series>,
+    /// Fixed y range (default: fitted to the data).
+    pub y_range: Option<(f64, f64)>,
+}
+
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Draw {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, p: &LinePlot<'_>) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let xs = p.series.iter().flat_map(|s| s.x.iter().copied());
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (x0, x1) = if x0.is_finite() && x1 > x0 {
+        (x0, x1)
+    } else {
+        (0.0, 1.0)
+    };
+    let (y0, y1) = p.y_range.unwrap_or_else(|| {
+        let ys = p.series.iter().flat_map(|s| {
+            s.y.iter()
+                .copied()
+                .chain(s.band.iter().flat_map(|(l, h)| l.iter().chain(h).copied()))
+        });
+        let (a, b) = ys
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        if a.is_finite() && b > a {
+            let pad = 0.05 * (b - a);
+            (a - pad, b + pad)
+        } else if a.is_finite() {
+            (a - 1.0, a + 1.0)
+        } else {
+            (0.0, 1.0)
+        }
+    });
+    let mut chart = ChartBuilder::on(&root)
+        .caption(p.title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label)
+        .y_desc(p.y_label)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, s) in p.series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        if let Some((lo, hi)) = &s.band {
+            let mut poly: Vec<(f64, f64)> = s.x.iter().copied().zip(hi.iter().copied()).collect();
+            poly.extend(s.x.iter().copied().zip(lo.iter().copied()).rev());
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.2).filled())))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .draw_series(LineSeries::new(
+                s.x.iter().copied().zip(s.y.iter().copied()),
+                c.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    if p.series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `p` as `stem.png` and `stem.svg` (atomically).
+pub fn write_line_plot(stem: &Path, p: &LinePlot<'_>) -> Result<(), PlotError> {
+    register_font();
+    let (w, h) = (900u32, 560u32);
+    let png_path = stem.with_extension("png");
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    draw_lines(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(), p)
+        .map_err(|e| draw_err(&png_path, e))?;
+    write_png(&png_path, w, h, &buf)?;
+    let svg_path = stem.with_extension("svg");
+    let mut svg = String::new();
+    draw_lines(SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(), p).map_err(|e| draw_err(&svg_path, e))?;
+    atomic_write(&svg_path, svg.as_bytes()).map_err(|source| PlotError::Io {
+        path: svg_path.display().to_string(),
+        source,
+    })
+}
+
+fn write_png(path: &Path, w: u32, h: u32, rgb: &[u8]) -> Result<(), PlotError> {
+    let bytes = within_reach_sim::image::encode_png(w as usize, h as usize, png::ColorType::Rgb, rgb)
+        .map_err(|e| draw_err(path, e))?;
+    atomic_write(path, &bytes).map_err(|source| PlotError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// A heat map over a rectangle of the plane, with an optional border (the edge of a boolean
+/// region, drawn between cells that differ) and an optional polygon (a convex hull).
+#[derive(Debug, Clone)]
+pub struct HeatMap<'a> {
+    pub title: &'a str,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    pub nx: usize,
+    pub ny: usize,
+    /// `values[iy * nx + ix]` in [0, 1].
+    pub values: Vec<f64>,
+    /// A region on the same grid whose border is drawn (e.g. the ground-truth reachable cells).
+    pub region: Option<Vec<bool>>,
+    /// A closed polygon drawn on top (e.g. the convex hull of the hand positions seen).
+    pub polygon: Option<Vec<(f64, f64)>>,
+    pub value_label: &'a str,
+}
+
+fn draw_heat<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, m: &HeatMap<'_>) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (x0, x1) = m.x_range;
+    let (y0, y1) = m.y_range;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(m.title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let (dx, dy) = ((x1 - x0) / m.nx as f64, (y1 - y0) / m.ny as f64);
+    let cells = (0..m.nx * m.ny).map(|k| {
+        let (ix, iy) = (k % m.nx, k / m.nx);
+        let v = m.values[k].clamp(0.0, 1.0);
+        let c = ViridisRGB::get_color(v);
+        let (cx, cy) = (x0 + ix as f64 * dx, y0 + iy as f64 * dy);
+        Rectangle::new([(cx, cy), (cx + dx, cy + dy)], c.filled())
+    });
+    chart.draw_series(cells).map_err(|e| e.to_string())?;
+    if let Some(region) = &m.region {
+        let mut segs = Vec::new();
+        for iy in 0..m.ny {
+            for ix in 0..m.nx {
+                let here = region[iy * m.nx + ix];
+                let (cx, cy) = (x0 + ix as f64 * dx, y0 + iy as f64 * dy);
+                if ix + 1 < m.nx && region[iy * m.nx + ix + 1] != here {
+                    segs.push(vec![(cx + dx, cy), (cx + dx, cy + dy)]);
+                }
+                if iy + 1 < m.ny && region[(iy + 1) * m.nx + ix] != here {
+                    segs.push(vec![(cx, cy + dy), (cx + dx, cy + dy)]);
+                }
+            }
+        }
+        chart
+            .draw_series(segs.into_iter().map(|s| PathElement::new(s, RED.stroke_width(3))))
+            .map_err(|e| e.to_string())?
+            .label("ground-truth border")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
+    }
+    if let Some(poly) = &m.polygon
+        && !poly.is_empty()
+    {
+        let mut closed = poly.clone();
+        closed.push(poly[0]);
+        chart
+            .draw_series(std::iter::once(PathElement::new(closed, WHITE.stroke_width(2))))
+            .map_err(|e| e.to_string())?
+            .label("hull of hand positions (stage 2)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    }
+    if m.region.is_some() || m.polygon.is_some() {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `m` as `stem.png` and `stem.svg` (atomically).
+pub fn write_heat_map(stem: &Path, m: &HeatMap<'_>) -> Result<(), PlotError> {
+    register_font();
+    let (w, h) = (900u32, 520u32);
+    let png_path = stem.with_extension("png");
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    draw_heat(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(), m)
+        .map_err(|e| draw_err(&png_path, e))?;
+    write_png(&png_path, w, h, &buf)?;
+    let svg_path = stem.with_extension("svg");
+    let mut svg = String::new();
+    draw_heat(SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(), m).map_err(|e| draw_err(&svg_path, e))?;
+    atomic_write(&svg_path, svg.as_bytes()).map_err(|source| PlotError::Io {
+        path: svg_path.display().to_string(),
+        source,
+    })
+}
+
+/// The convex hull of `points` (counter-clockwise, no repeated first point), by the monotone chain.
+pub fn convex_hull(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut p: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+    // Andrew's monotone chain: the lower hull left to right, then the upper hull right to left
+    let mut hull: Vec<(f64, f64)> = Vec::with_capacity(2 * p.len());
+    for &pt in &p {
+        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], pt) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(pt);
+    }
+    let lower_len = hull.len() + 1;
+    for &pt in p.iter().rev().skip(1) {
+        while hull.len() >= lower_len && cross(hull[hull.len() - 2], hull[hull.len() - 1], pt) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(pt);
+    }
+    // the last point is the first again
+    hull.pop();
+    hull
+}

@@ -1,0 +1,95 @@
+//! The tasks of the three stages on top of the simulator: what is observed, how an episode starts
+//! and ends. Rewards come from perception (the learner's own localisers), so they live with each
+//! stage; the tasks only move the world and hand out pixels, joint angles and touch.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use within_reach_sim::{GreyImage, ObjectSet, World};
+
+/// Settings of the fixation tasks (stage 1: the object; stage 2: the hand).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FixationTaskConfig {
+    /// Steps per episode (not in the paper; default 16: a saccade and a few corrections).
+    pub max_steps: usize,
+    /// Bound of each head action component, radians per step (default 0.12: a step can cover
+    /// about 9 px of a 64 px, 45 degree image).
+    pub action_bound: f32,
+    /// Range of the random initial tilt, radians (default [-1.05, -0.35]: looking at the table).
+    pub initial_tilt: [f32; 2],
+    /// Range of the random initial pans, radians (default [-0.6, 0.6]).
+    pub initial_pan: [f32; 2],
+    /// Objects drawn for training (default: the seen set).
+    pub object_set: ObjectSet,
+}
+
+impl Default for FixationTaskConfig {
+    fn default() -> Self {
+        FixationTaskConfig {
+            max_steps: 16,
+            action_bound: 0.12,
+            initial_tilt: [-1.05, -0.35],
+            initial_pan: [-0.6, 0.6],
+            object_set: ObjectSet::Seen,
+        }
+    }
+}
+
+/// Moving the head to look at something: the world, the current stereo images and the step count.
+#[derive(Debug, Clone)]
+pub struct HeadTask {
+    pub world: World,
+    pub config: FixationTaskConfig,
+    pub left: GreyImage,
+    pub right: GreyImage,
+    pub t: usize,
+}
+
+impl HeadTask {
+    /// A task on `world`.
+    pub fn new(world: World, config: FixationTaskConfig) -> Self {
+        HeadTask {
+            world,
+            config,
+            left: GreyImage::default(),
+            right: GreyImage::default(),
+            t: 0,
+        }
+    }
+
+    /// Random initial head angles (tilt, pan_left, pan_right) within the configured ranges.
+    pub fn random_head(&self, rng: &mut impl Rng) -> [f32; 3] {
+        let c = &self.config;
+        [
+            rng.random_range(c.initial_tilt[0]..=c.initial_tilt[1]),
+            rng.random_range(c.initial_pan[0]..=c.initial_pan[1]),
+            rng.random_range(c.initial_pan[0]..=c.initial_pan[1]),
+        ]
+    }
+
+    /// Starts an object-fixation episode: a random object at a random place, the head at random
+    /// angles, the arm where it is.
+    pub fn reset_object(&mut self, rng: &mut impl Rng) {
+        self.world.place_random_object(self.config.object_set, rng);
+        let head = self.random_head(rng);
+        self.world.set_head(&head);
+        self.t = 0;
+        self.render();
+    }
+
+    /// Renders both cameras into `left` and `right`.
+    pub fn render(&mut self) {
+        self.world.render_stereo(&mut self.left, &mut self.right);
+    }
+
+    /// Applies a head action (clamped to `action_bound`), renders, counts the step; returns
+    /// whether the episode has reached `max_steps` (a time-out).
+    pub fn step(&mut self, action: &[f32; 3]) -> bool {
+        let b = self.config.action_bound;
+        self.world
+            .step_head(&action.map(|a| if a.is_finite() { a.clamp(-b, b) } else { 0.0 }));
+        self.t += 1;
+        self.render();
+        self.t >= self.config.max_steps
+    }
+}
