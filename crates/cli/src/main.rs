@@ -76,6 +76,18 @@ enum BenchWhat {
         #[command(flatten)]
         robot: RobotArgs,
     },
+    /// DDPG update time at the paper's sizes (1 and 2 threads), conv step time, updates per second.
+    Learn {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Timed DDPG updates per measurement.
+        #[arg(long, default_value_t = 300)]
+        iters: usize,
+        /// Skip the (slow) burn and conv measurements.
+        #[arg(long)]
+        fast_only: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -97,6 +109,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render { out, seed, size, robot } => render(&out, seed, size.as_deref(), &robot),
         Command::Bench { what } => match what {
             BenchWhat::Sim { json, seconds, robot } => bench_sim(json, seconds, &robot),
+            BenchWhat::Learn { json, iters, fast_only } => bench_learn(json, iters, fast_only),
         },
         Command::Check { robot } => {
             let world = load_world(&robot, None)?;
@@ -204,5 +217,36 @@ fn bench_sim(json: bool, seconds: f64, args: &RobotArgs) -> Result<()> {
             r.image_size[0], r.image_size[1], r.stereo_pairs_per_s_2threads
         );
     }
+    Ok(())
+}
+
+fn bench_learn(json: bool, iters: usize, fast_only: bool) -> Result<()> {
+    if iters == 0 {
+        bail!("--iters 0: expected at least one timed update");
+    }
+    let opts = within_reach_learn::bench::BenchOptions {
+        ddpg_iters: iters,
+        burn_ddpg: !fast_only,
+        conv: !fast_only,
+        ..Default::default()
+    };
+    let r = within_reach_learn::bench::run(&opts)?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    let opt = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.2} ms"));
+    println!(
+        "DDPG update, paper sizes, 1 thread:   {:.2} ms ({:.0} updates/s)",
+        r.ddpg_update_ms_1_thread,
+        1000.0 / r.ddpg_update_ms_1_thread
+    );
+    println!(
+        "DDPG update, paper sizes, 2 threads:  {}",
+        opt(r.ddpg_update_ms_2_threads)
+    );
+    println!("DDPG update on burn (reference):      {}", opt(r.burn_ddpg_update_ms));
+    println!("conv step (batch 32, 2x48x48):        {}", opt(r.conv_step_ms));
+    println!("conv DDPG update (batch 32, 2x64x64): {}", opt(r.conv_ddpg_update_ms));
     Ok(())
 }

@@ -32,6 +32,7 @@ fn main() {
         let iters = 2000;
         let t = Instant::now();
         for _ in 0..iters {
+            // SAFETY: a, b and c hold m*k, k*n and m*n values, matching the strides.
             unsafe {
                 matrixmultiply::sgemm(
                     m,

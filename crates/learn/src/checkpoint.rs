@@ -41,6 +41,71 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// A set of files that must change together (agent, replay, noise, generators, counters):
+/// written into `<root>/<name>.tmp/`, then renamed to `<root>/<name>/` and recorded in
+/// `<root>/LATEST`. A run killed at any point resumes from a complete set: the last committed one.
+pub struct CheckpointWriter {
+    root: PathBuf,
+    name: String,
+    staging: PathBuf,
+}
+
+impl CheckpointWriter {
+    /// Starts checkpoint `name` under `root` (created if needed; a stale staging directory of
+    /// the same name from a killed run is removed).
+    pub fn begin(root: &Path, name: &str) -> Result<Self> {
+        fs::create_dir_all(root).map_err(io_err(root))?;
+        let staging = root.join(format!("{name}.tmp"));
+        if staging.exists() {
+            fs::remove_dir_all(&staging).map_err(io_err(&staging))?;
+        }
+        fs::create_dir(&staging).map_err(io_err(&staging))?;
+        Ok(Self {
+            root: root.to_path_buf(),
+            name: name.to_string(),
+            staging,
+        })
+    }
+
+    /// Where to write `file` of this checkpoint (inside the staging directory).
+    pub fn path(&self, file: &str) -> PathBuf {
+        self.staging.join(file)
+    }
+
+    /// Makes the set visible: renames the staging directory to its final name and points
+    /// `LATEST` at it. Returns the final directory. Use a new name for each checkpoint (e.g. the
+    /// episode number): replacing an existing one of the same name is not atomic.
+    pub fn commit(self) -> Result<PathBuf> {
+        if let Ok(d) = fs::File::open(&self.staging) {
+            d.sync_all().map_err(io_err(&self.staging))?;
+        }
+        let done = self.root.join(&self.name);
+        if done.exists() {
+            fs::remove_dir_all(&done).map_err(io_err(&done))?;
+        }
+        fs::rename(&self.staging, &done).map_err(io_err(&done))?;
+        atomic_write(&self.root.join("LATEST"), self.name.as_bytes())?;
+        Ok(done)
+    }
+}
+
+/// The last committed checkpoint directory under `root`, if any.
+pub fn latest_checkpoint(root: &Path) -> Result<Option<PathBuf>> {
+    let latest = root.join("LATEST");
+    if !latest.exists() {
+        return Ok(None);
+    }
+    let name = String::from_utf8_lossy(&read(&latest)?).trim().to_string();
+    let dir = root.join(&name);
+    if name.is_empty() || !dir.is_dir() {
+        return Err(LearnError::ConfigMismatch {
+            path: latest,
+            reason: format!("points at `{name}`, which is not a checkpoint directory"),
+        });
+    }
+    Ok(Some(dir))
+}
+
 /// Reads a whole file.
 pub fn read(path: &Path) -> Result<Vec<u8>> {
     fs::read(path).map_err(io_err(path))

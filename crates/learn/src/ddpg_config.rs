@@ -79,7 +79,8 @@ impl Default for DdpgConfig {
 impl DdpgConfig {
     /// Width of the vector part of the observation (all of it without an encoder).
     pub fn vector_dim(&self) -> usize {
-        self.obs_dim.saturating_sub(self.encoder.as_ref().map_or(0, |e| e.pixels()))
+        self.obs_dim
+            .saturating_sub(self.encoder.as_ref().map_or(0, |e| e.pixels()))
     }
 
     /// Input width of the actor's and critic's MLPs: the observation, or the encoder's features

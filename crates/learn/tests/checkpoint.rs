@@ -279,3 +279,29 @@ fn conv_ddpg_save_load_train_is_bit_identical() {
     assert!(matches!(err, LearnError::TensorMismatch { .. }), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn checkpoint_sets_commit_together() {
+    use within_reach_learn::checkpoint::{CheckpointWriter, latest_checkpoint};
+    let root = temp_dir("sets");
+    assert!(latest_checkpoint(&root).unwrap().is_none());
+    let config = small_config();
+    let run = Run::new(&config);
+    for name in ["ep-000010", "ep-000020"] {
+        let w = CheckpointWriter::begin(&root, name).unwrap();
+        run.agent.save(&w.path("agent.safetensors")).unwrap();
+        save_json(&w.path("rng.json"), &run.rng).unwrap();
+        w.commit().unwrap();
+    }
+    // A set that was never committed (the run was killed while writing it) is not picked.
+    let w = CheckpointWriter::begin(&root, "ep-000030").unwrap();
+    save_json(&w.path("rng.json"), &run.rng).unwrap();
+    drop(w);
+    let latest = latest_checkpoint(&root).unwrap().unwrap();
+    assert_eq!(latest, root.join("ep-000020"));
+    MlpDdpg::load(&latest.join("agent.safetensors"), &config).unwrap();
+    let _: ChaCha8Rng = load_json(&latest.join("rng.json")).unwrap();
+    std::fs::write(root.join("LATEST"), "nowhere").unwrap();
+    assert!(latest_checkpoint(&root).is_err());
+    std::fs::remove_dir_all(&root).unwrap();
+}

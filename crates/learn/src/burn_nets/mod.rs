@@ -1,10 +1,13 @@
-//! The burn path: MLP and convolutional encoder modules, and DDPG with an image encoder.
+//! The burn path: MLP and convolutional encoder modules, DDPG with an image encoder, and the
+//! convolutional autoencoder of the perception (anomaly maps).
 //! The device is a setting ([`DeviceKind`]) so that burn's GPU backends stay a feature away.
 
+mod autoencoder;
 mod conv;
 mod ddpg;
 mod mlp;
 
+pub use autoencoder::{AutoencoderConfig, AutoencoderNet, ConvAutoencoder};
 pub use conv::{ConvEncoder, ConvEncoderConfig};
 pub use ddpg::{BurnActor, BurnCritic, BurnDdpg};
 pub use mlp::{BurnMlp, apply, soft_update_mlp, values};
