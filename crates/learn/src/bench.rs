@@ -163,6 +163,7 @@ pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
     let mut net = BurnActor {
         encoder: Some(ConvEncoder::init(&enc, &mut rng, &device)?),
         head: BurnMlp::init(&head, &mut rng, &device)?,
+        image_only: false,
     };
     let mut optim = burn::optim::AdamConfig::new().init();
     let batch = 32;

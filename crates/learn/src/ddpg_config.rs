@@ -47,6 +47,12 @@ pub struct DdpgConfig {
     pub action_bounds: ActionBounds,
     /// Image encoder for the fixation stages; `None` (default) selects the fast MLP path.
     pub encoder: Option<ConvEncoderConfig>,
+    /// Asymmetric actor-critic (Pinto et al. 2018; requires an `encoder`): the actor sees the
+    /// image only, the critic sees the vector part of the observation only and has no encoder.
+    /// The fixation stages use it with the robot's own perceived object position as the
+    /// critic's vector: a conv update then costs one conv backward pass instead of three.
+    /// Default false (the paper's symmetric DDPG).
+    pub asymmetric: bool,
     /// Threads of the fast path's update (default 1). With 2 the batch is split in halves whose
     /// gradients are summed: still deterministic for a given thread count, but the summation
     /// order differs, so results differ in the last bits from the 1-thread run. Not an
@@ -71,6 +77,7 @@ impl Default for DdpgConfig {
             critic_adam: AdamConfig::with_lr(1e-3),
             action_bounds: ActionBounds::uniform(7, -1.0, 1.0),
             encoder: None,
+            asymmetric: false,
             threads: 1,
         }
     }
@@ -94,7 +101,11 @@ impl DdpgConfig {
 
     /// The actor's MLP: features -> hidden -> action, linear output.
     pub fn actor_mlp(&self) -> MlpConfig {
-        let mut sizes = vec![self.feature_dim()];
+        let input = match (&self.encoder, self.asymmetric) {
+            (Some(e), true) => e.features,
+            _ => self.feature_dim(),
+        };
+        let mut sizes = vec![input];
         sizes.extend(&self.actor_hidden);
         sizes.push(self.action_dim);
         MlpConfig {
@@ -107,7 +118,12 @@ impl DdpgConfig {
 
     /// The critic's MLP: features ++ action -> hidden -> 1, linear output.
     pub fn critic_mlp(&self) -> MlpConfig {
-        let mut sizes = vec![self.feature_dim() + self.action_dim];
+        let input = if self.asymmetric {
+            self.vector_dim()
+        } else {
+            self.feature_dim()
+        };
+        let mut sizes = vec![input + self.action_dim];
         sizes.extend(&self.critic_hidden);
         sizes.push(1);
         MlpConfig {
@@ -122,6 +138,12 @@ impl DdpgConfig {
     pub fn validate(&self) -> Result<()> {
         if self.obs_dim == 0 {
             return Err(invalid("ddpg.obs_dim", "must be positive"));
+        }
+        if self.asymmetric && (self.encoder.is_none() || self.vector_dim() == 0) {
+            return Err(invalid(
+                "ddpg.asymmetric",
+                "needs an encoder and a vector part of the observation for the critic",
+            ));
         }
         if self.action_dim == 0 {
             return Err(invalid("ddpg.action_dim", "must be positive"));

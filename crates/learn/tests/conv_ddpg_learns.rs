@@ -53,13 +53,24 @@ impl Blob {
     }
 }
 
-fn success_rate(agent: &mut Ddpg, episodes: usize, rng: &mut impl Rng) -> f32 {
+/// The observation: the images, then (asymmetric mode) the blob's offset for the critic. The
+/// actor of an asymmetric agent must not see it: it gets NaN-free zeros at evaluation.
+fn observe(env: &Blob, asymmetric: bool, hide_vector: bool) -> Vec<f32> {
+    let mut o = env.obs();
+    if asymmetric {
+        o.extend(if hide_vector { [0.0, 0.0] } else { env.d });
+    }
+    o
+}
+
+fn success_rate(agent: &mut Ddpg, asymmetric: bool, episodes: usize, rng: &mut impl Rng) -> f32 {
     let mut a = [0.0f32; 2];
     let mut wins = 0;
     for _ in 0..episodes {
         let mut env = Blob::reset(rng);
         for _ in 0..N_MAX {
-            agent.act(&env.obs(), &mut a).unwrap();
+            // the vector is hidden at evaluation: an asymmetric actor acts from pixels alone
+            agent.act(&observe(&env, asymmetric, true), &mut a).unwrap();
             if env.step(&a).1 {
                 wins += 1;
                 break;
@@ -71,8 +82,18 @@ fn success_rate(agent: &mut Ddpg, episodes: usize, rng: &mut impl Rng) -> f32 {
 
 #[test]
 fn conv_ddpg_learns_to_centre_a_blob() {
+    learns(false);
+}
+
+#[test]
+fn asymmetric_conv_ddpg_learns_from_pixels_with_a_vector_critic() {
+    learns(true);
+}
+
+fn learns(asymmetric: bool) {
     let config = DdpgConfig {
-        obs_dim: 2 * SIZE * SIZE,
+        obs_dim: 2 * SIZE * SIZE + if asymmetric { 2 } else { 0 },
+        asymmetric,
         action_dim: 2,
         actor_hidden: vec![64],
         critic_hidden: vec![64],
@@ -98,7 +119,7 @@ fn conv_ddpg_learns_to_centre_a_blob() {
     let mut eval_rng = ChaCha8Rng::seed_from_u64(99);
     let mut agent = Ddpg::new(&config, &mut rng).unwrap();
     assert!(matches!(agent, Ddpg::Conv(_)));
-    let before = success_rate(&mut agent, 50, &mut eval_rng.clone());
+    let before = success_rate(&mut agent, asymmetric, 50, &mut eval_rng.clone());
     let mut replay = ReplayBuffer::for_config(&config).unwrap();
     let mut noise = PaperNoise::new(NoiseConfig {
         theta: 0.8,
@@ -111,14 +132,21 @@ fn conv_ddpg_learns_to_centre_a_blob() {
         let mut env = Blob::reset(&mut rng);
         noise.reset();
         for t in 0..N_MAX {
-            let s = env.obs();
+            let s = observe(&env, asymmetric, false);
             agent.act(&s, &mut a).unwrap();
             for (ai, j) in a.iter_mut().zip(noise.sample(&mut rng)) {
                 *ai = (*ai + j).clamp(-1.0, 1.0);
             }
             let (r, success) = env.step(&a);
             replay
-                .push(&s, &a, r, &env.obs(), success, !success && t == N_MAX - 1)
+                .push(
+                    &s,
+                    &a,
+                    r,
+                    &observe(&env, asymmetric, false),
+                    success,
+                    !success && t == N_MAX - 1,
+                )
                 .unwrap();
             steps += 1;
             if replay.len() >= 300 {
@@ -129,8 +157,8 @@ fn conv_ddpg_learns_to_centre_a_blob() {
             }
         }
     }
-    let after = success_rate(&mut agent, 50, &mut eval_rng);
-    eprintln!("conv success before {before}, after {after}");
+    let after = success_rate(&mut agent, asymmetric, 50, &mut eval_rng);
+    eprintln!("conv (asymmetric {asymmetric}) success before {before}, after {after}");
     assert!(
         after >= 0.8,
         "success rate {after} below 0.8 after {budget} steps (before {before})"

@@ -48,12 +48,23 @@ pub struct BurnActor {
     pub encoder: Option<ConvEncoder>,
     /// MLP head.
     pub head: BurnMlp,
+    /// Asymmetric mode: the head sees the image features only, not the vector part.
+    #[module(skip)]
+    pub image_only: bool,
 }
 
 impl BurnActor {
     /// `obs: [batch, obs_dim]` -> `[batch, action_dim]`.
     pub fn forward(&self, obs: Tensor<2>) -> Tensor<2> {
-        self.head.forward(features(&self.encoder, obs))
+        let x = match (&self.encoder, self.image_only) {
+            (Some(enc), true) => {
+                let [batch, _] = obs.dims();
+                let [c, h, w] = enc.input_shape;
+                enc.forward(obs.narrow(1, 0, c * h * w).reshape([batch, c, h, w])) // [batch, features]
+            }
+            _ => features(&self.encoder, obs),
+        };
+        self.head.forward(x)
     }
 }
 
@@ -64,12 +75,25 @@ pub struct BurnCritic {
     pub encoder: Option<ConvEncoder>,
     /// MLP head, input `features ++ action`.
     pub head: BurnMlp,
+    /// Asymmetric mode: the critic has no encoder and reads the observation from this column
+    /// on (the vector part); 0 otherwise.
+    #[module(skip)]
+    pub vector_offset: usize,
 }
 
 impl BurnCritic {
+    /// The head's input without the action: encoder features (++ vector), or the vector part.
+    pub fn input(&self, obs: Tensor<2>) -> Tensor<2> {
+        if self.encoder.is_none() && self.vector_offset > 0 {
+            let [_, obs_dim] = obs.dims();
+            return obs.narrow(1, self.vector_offset, obs_dim - self.vector_offset); // [batch, vector]
+        }
+        features(&self.encoder, obs)
+    }
+
     /// `obs: [batch, obs_dim]`, `a: [batch, action_dim]` -> `[batch, 1]`.
     pub fn forward(&self, obs: Tensor<2>, a: Tensor<2>) -> Tensor<2> {
-        let x = Tensor::cat(vec![features(&self.encoder, obs), a], 1); // [batch, features + act]
+        let x = Tensor::cat(vec![self.input(obs), a], 1); // [batch, features + act]
         self.head.forward(x)
     }
 }
@@ -124,11 +148,18 @@ impl BurnDdpg {
         let actor = BurnActor {
             encoder: actor_enc,
             head: BurnMlp::init(&config.actor_mlp(), rng, &device)?,
+            image_only: config.asymmetric,
         };
-        let critic_enc = enc(rng)?;
+        let critic_enc = if config.asymmetric { None } else { enc(rng)? };
+        let vector_offset = if config.asymmetric {
+            config.obs_dim - config.vector_dim()
+        } else {
+            0
+        };
         let critic = BurnCritic {
             encoder: critic_enc,
             head: BurnMlp::init(&config.critic_mlp(), rng, &device)?,
+            vector_offset,
         };
         Ok(Self::from_modules(config, device, actor, critic))
     }
@@ -204,7 +235,7 @@ impl BurnDdpg {
         let a_leaf = a.clone().detach().require_grad(); // cut: the critic's graph ends here
         // Only dQ/da is needed: the critic's image features are constants here, which saves a
         // backward pass through its encoder.
-        let f = features(&self.critic.encoder, s.clone()).detach(); // [N_b, features + vector]
+        let f = self.critic.input(s.clone()).detach(); // [N_b, features + vector]
         let q_mean = self.critic.head.forward(Tensor::cat(vec![f, a_leaf.clone()], 1)).mean(); // [1]
         let mean_q = values(&q_mean.clone().detach())[0];
         let critic_grads = q_mean.backward();
@@ -241,15 +272,25 @@ impl BurnDdpg {
         self.actor = self.actor_optim.step(self.config.actor_adam.lr as f64, actor, grads);
         // --- soft target updates ---
         let tau = self.config.tau;
-        let BurnCritic { encoder, head } = std::mem::replace(&mut self.critic_target, self.critic.clone());
+        let BurnCritic {
+            encoder,
+            head,
+            vector_offset,
+        } = std::mem::replace(&mut self.critic_target, self.critic.clone());
         self.critic_target = BurnCritic {
             encoder: soft_update_encoder(encoder, &self.critic.encoder, tau),
             head: soft_update_mlp(head, &self.critic.head, tau),
+            vector_offset,
         };
-        let BurnActor { encoder, head } = std::mem::replace(&mut self.actor_target, self.actor.clone());
+        let BurnActor {
+            encoder,
+            head,
+            image_only,
+        } = std::mem::replace(&mut self.actor_target, self.actor.clone());
         self.actor_target = BurnActor {
             encoder: soft_update_encoder(encoder, &self.actor.encoder, tau),
             head: soft_update_mlp(head, &self.actor.head, tau),
+            image_only,
         };
         self.updates += 1;
         UpdateStats {
@@ -484,22 +525,26 @@ impl BurnDdpg {
         shell.actor = BurnActor {
             encoder: loader.encoder("actor", a.encoder)?,
             head: loader.head("actor", a.head)?,
+            image_only: a.image_only,
         };
         let c = std::mem::replace(&mut shell.critic, shell.critic_target.clone());
         shell.critic = BurnCritic {
             encoder: loader.encoder("critic", c.encoder)?,
             head: loader.head("critic", c.head)?,
+            vector_offset: c.vector_offset,
         };
         let at = shell.actor_target.clone();
         shell.actor_target = BurnActor {
             encoder: loader.encoder("actor_target", at.encoder)?,
             head: loader.head("actor_target", at.head)?,
+            image_only: at.image_only,
         }
         .no_grad();
         let ct = shell.critic_target.clone();
         shell.critic_target = BurnCritic {
             encoder: loader.encoder("critic_target", ct.encoder)?,
             head: loader.head("critic_target", ct.head)?,
+            vector_offset: ct.vector_offset,
         }
         .no_grad();
         shell.actor_optim = loader.optim("actor_optim", adam(&config.actor_adam))?;
