@@ -261,7 +261,7 @@ impl Scene {
 
 /// Shade factor of the table top's wood-like stripes at (x, y): the analytic pattern.
 fn wood_shade(x: f32, y: f32) -> f32 {
-    0.82 + 0.18 * (38.0 * x + 2.5 * (9.0 * y).sin()).sin() * (0.6 + 0.4 * (5.0 * y).cos())
+    0.88 + 0.10 * (38.0 * x + 2.5 * (9.0 * y).sin()).sin() * (0.6 + 0.4 * (5.0 * y).cos())
 }
 
 /// Texels per metre of the tabulated wood pattern (2.5 mm texels: finer than a 64 px camera sees).
@@ -305,7 +305,7 @@ pub(crate) fn room_albedo(origin: Vec3, dir: Vec3) -> [f32; 3] {
         let p = origin + dir * t;
         if p.y < WALL_Y {
             let c = (floor_i(p.x / 0.3) + floor_i(p.y / 0.3)) & 1;
-            let v = if c == 0 { 0.30 } else { 0.42 };
+            let v = if c == 0 { 0.33 } else { 0.39 };
             return [v, v * 0.97, v * 0.92];
         }
     }
@@ -314,8 +314,8 @@ pub(crate) fn room_albedo(origin: Vec3, dir: Vec3) -> [f32; 3] {
         let t = (WALL_Y - origin.y) / dir.y;
         let p = origin + dir * t;
         let stripe = (floor_i(p.x / 0.25) & 1) as f32;
-        let band = if floor_i((p.z + 2.0) / 0.6) & 1 == 0 { 1.0 } else { 0.9 };
-        let v = (0.55 + 0.12 * stripe) * band;
+        let band = if floor_i((p.z + 2.0) / 0.6) & 1 == 0 { 1.0 } else { 0.95 };
+        let v = (0.57 + 0.05 * stripe) * band;
         return [v * 0.95, v, v * 1.05];
     }
     // behind the robot: a plain darker wall

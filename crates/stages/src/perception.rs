@@ -129,3 +129,214 @@ pub fn locate_hand_by_finger_motion(world: &mut World, cfg: &FingerMotionConfig)
     }
     out
 }
+
+// ------------------------------------------------------------------------------------------
+// Object localisation by anomaly detection (ref. [11])
+// ------------------------------------------------------------------------------------------
+
+use std::path::Path;
+
+use rand::Rng;
+use within_reach_learn::burn_nets::{AutoencoderConfig, ConvAutoencoder, DeviceKind};
+
+/// Finds the object in both camera images: `[left, right]` pixel positions, `None` where it is
+/// not seen. The stage's reward comes from one of these.
+pub trait ObjectLocaliser {
+    /// Locates the object in `left` and `right`, the current views of `world`. The anomaly
+    /// localiser looks at the pixels only; `world` is there for the oracle baseline of the
+    /// evaluation crate, which stage code never constructs itself.
+    fn locate(&mut self, world: &World, left: &GreyImage, right: &GreyImage) -> [Option<[f32; 2]>; 2];
+}
+
+/// Settings of the anomaly localiser.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnomalyConfig {
+    /// Views of the scene without the object the autoencoder is trained on (default 3000).
+    pub background_views: usize,
+    /// Training epochs over them (default 6).
+    pub epochs: usize,
+    /// Range of the head's tilt over the training views, radians (default [-1.3, -0.15]: wider
+    /// than the fixation task's initial range, which the head leaves while it moves).
+    pub tilt: [f32; 2],
+    /// Range of the pans over the training views, radians (default [-1.0, 1.0]).
+    pub pan: [f32; 2],
+    /// A pixel is anomalous when its (3x3-smoothed) reconstruction error exceeds the image's mean
+    /// error by this many standard deviations (default 4).
+    pub threshold_sigmas: f32,
+    /// And by at least this much absolute squared error (default 0.002: about 11 grey levels).
+    pub min_error: f32,
+    /// Fewest anomalous pixels for a detection (default 2).
+    pub min_pixels: usize,
+    /// Pixels at the image border ignored (default 3): a convolutional autoencoder reconstructs
+    /// its borders worst, and they would pass for objects.
+    pub border: usize,
+    /// The autoencoder (defaults of the learning core, sized to the camera images at training).
+    pub autoencoder: AutoencoderConfig,
+}
+
+impl Default for AnomalyConfig {
+    fn default() -> Self {
+        AnomalyConfig {
+            background_views: 3000,
+            epochs: 6,
+            tilt: [-1.3, -0.15],
+            pan: [-1.0, 1.0],
+            threshold_sigmas: 4.0,
+            min_error: 0.002,
+            min_pixels: 2,
+            border: 3,
+            autoencoder: AutoencoderConfig::default(),
+        }
+    }
+}
+
+/// The arm's rest configuration while the cameras learn about objects: raised and folded beside
+/// the body, out of the views of the table (chosen once by looking; a joint-space command, no
+/// kinematic model).
+pub const REST_ARM: [f32; 7] = [1.4, 0.6, 1.5, -2.2, 0.0, 0.0, 0.0];
+
+/// Object localisation by anomaly detection: a convolutional autoencoder trained on views
+/// without the object; the per-pixel reconstruction error is the anomaly map and the object's
+/// position is the error-weighted centroid of its largest above-threshold blob.
+pub struct AnomalyLocaliser {
+    pub config: AnomalyConfig,
+    pub autoencoder: ConvAutoencoder,
+    input: Vec<f32>,
+    map: Vec<f32>,
+}
+
+/// Grey bytes to [0, 1] floats.
+pub fn to_unit(img: &GreyImage, out: &mut [f32]) {
+    for (o, &p) in out.iter_mut().zip(&img.pixels) {
+        *o = p as f32 / 255.0;
+    }
+}
+
+impl AnomalyLocaliser {
+    /// Trains the autoencoder on `background_views` views of `world` without its object (the
+    /// world is left as it was). Returns the localiser and the last epoch's mean error.
+    pub fn train(world: &World, config: &AnomalyConfig, rng: &mut impl Rng) -> within_reach_learn::Result<(Self, f32)> {
+        let (w, h) = (world.config().image_width, world.config().image_height);
+        let mut ae_config = config.autoencoder.clone();
+        ae_config.height = h;
+        ae_config.width = w;
+        ae_config.channels = 1;
+        let mut scene = world.clone();
+        scene.place_object(None);
+        scene.reset_arm(&REST_ARM);
+        let n = config.background_views;
+        let mut data = vec![0.0f32; 2 * n.div_ceil(2) * w * h];
+        let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+        for k in 0..n.div_ceil(2) {
+            let head = [
+                rng.random_range(config.tilt[0]..=config.tilt[1]),
+                rng.random_range(config.pan[0]..=config.pan[1]),
+                rng.random_range(config.pan[0]..=config.pan[1]),
+            ];
+            scene.set_head(&head);
+            scene.render_stereo(&mut l, &mut r);
+            to_unit(&l, &mut data[(2 * k) * w * h..(2 * k + 1) * w * h]);
+            to_unit(&r, &mut data[(2 * k + 1) * w * h..(2 * k + 2) * w * h]);
+        }
+        let views = 2 * n.div_ceil(2);
+        let mut autoencoder = ConvAutoencoder::new(&ae_config, DeviceKind::Flex, rng)?;
+        let mse = autoencoder.fit(&data, views, config.epochs, rng)?;
+        let mut cfg = config.clone();
+        cfg.autoencoder = ae_config;
+        Ok((Self::from_autoencoder(cfg, autoencoder), mse))
+    }
+
+    /// Wraps a trained autoencoder.
+    pub fn from_autoencoder(config: AnomalyConfig, autoencoder: ConvAutoencoder) -> Self {
+        let px = config.autoencoder.height * config.autoencoder.width;
+        AnomalyLocaliser {
+            config,
+            autoencoder,
+            input: vec![0.0; 2 * px],
+            map: vec![0.0; 2 * px],
+        }
+    }
+
+    /// Saves the autoencoder (safetensors) at `path`.
+    pub fn save(&self, path: &Path) -> within_reach_learn::Result<()> {
+        self.autoencoder.save(path)
+    }
+
+    /// Loads what [`AnomalyLocaliser::save`] wrote, for `config` (as resolved at training).
+    pub fn load(path: &Path, config: &AnomalyConfig) -> within_reach_learn::Result<Self> {
+        let ae = ConvAutoencoder::load(path, &config.autoencoder, DeviceKind::Flex)?;
+        Ok(Self::from_autoencoder(config.clone(), ae))
+    }
+
+    /// The anomaly maps of both images (`[2, h, w]`, smoothed), for figures and tests.
+    pub fn anomaly_maps(&mut self, left: &GreyImage, right: &GreyImage) -> Vec<f32> {
+        self.compute_maps(left, right);
+        self.map.clone()
+    }
+
+    fn compute_maps(&mut self, left: &GreyImage, right: &GreyImage) {
+        let (w, h) = (self.config.autoencoder.width, self.config.autoencoder.height);
+        to_unit(left, &mut self.input[..w * h]);
+        to_unit(right, &mut self.input[w * h..]);
+        let mut raw = vec![0.0f32; 2 * w * h];
+        self.autoencoder
+            .error_map(&self.input, 2, &mut raw)
+            .expect("the localiser's buffers match its autoencoder");
+        let b = self.config.border;
+        for s in 0..2 {
+            let map = &mut self.map[s * w * h..(s + 1) * w * h];
+            box_blur3(&raw[s * w * h..(s + 1) * w * h], map, w, h);
+            for j in 0..h {
+                for i in 0..w {
+                    if i < b || j < b || i + b >= w || j + b >= h {
+                        map[j * w + i] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The object's position in one smoothed anomaly map.
+    fn locate_in(&self, map: &[f32], w: usize, h: usize) -> Option<[f32; 2]> {
+        let n = map.len() as f32;
+        let mean = map.iter().sum::<f32>() / n;
+        let var = map.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / n;
+        let threshold = (mean + self.config.threshold_sigmas * var.sqrt()).max(mean + self.config.min_error);
+        let shifted: Vec<f32> = map.iter().map(|v| (v - threshold).max(0.0)).collect();
+        largest_blob(&shifted, w, h, 0.0)
+            .filter(|b| b.pixels >= self.config.min_pixels)
+            .map(|b| b.centroid)
+    }
+}
+
+impl ObjectLocaliser for AnomalyLocaliser {
+    fn locate(&mut self, _world: &World, left: &GreyImage, right: &GreyImage) -> [Option<[f32; 2]>; 2] {
+        self.compute_maps(left, right);
+        let (w, h) = (self.config.autoencoder.width, self.config.autoencoder.height);
+        [
+            self.locate_in(&self.map[..w * h], w, h),
+            self.locate_in(&self.map[w * h..], w, h),
+        ]
+    }
+}
+
+/// 3x3 box filter with clamped borders.
+fn box_blur3(src: &[f32], dst: &mut [f32], w: usize, h: usize) {
+    for j in 0..h {
+        for i in 0..w {
+            let mut s = 0.0;
+            let mut n = 0.0;
+            for dj in -1i32..=1 {
+                for di in -1i32..=1 {
+                    let (x, y) = (i as i32 + di, j as i32 + dj);
+                    if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
+                        s += src[y as usize * w + x as usize];
+                        n += 1.0;
+                    }
+                }
+            }
+            dst[j * w + i] = s / n;
+        }
+    }
+}

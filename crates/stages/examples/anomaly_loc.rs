@@ -1,0 +1,95 @@
+//! Trains the anomaly localiser and measures it against the oracle's projection of the object's
+//! centre on held-out views (seen and unseen objects):
+//! `cargo run --release -p within-reach-stages --example anomaly_loc -- [views] [epochs]`
+use rand::{Rng, SeedableRng};
+use std::time::Instant;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::{GreyImage, ObjectSet, Side, SimConfig, World};
+use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let views = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3000);
+    let epochs = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
+    let mut w = World::default_robot(SimConfig::default()).expect("robot");
+    w.reset_arm(&REST_ARM);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let cfg = AnomalyConfig {
+        background_views: views,
+        epochs,
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let (mut loc, mse) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("trains");
+    println!(
+        "trained on {views} views, {epochs} epochs in {:.1} s, mse {mse:.5}",
+        t.elapsed().as_secs_f64()
+    );
+    for set in [ObjectSet::Seen, ObjectSet::Unseen] {
+        let (mut errs, mut missed, mut n) = (Vec::new(), 0, 0);
+        let mut signed: Vec<(f32, f32)> = Vec::new();
+        let t = Instant::now();
+        for _ in 0..300 {
+            w.place_random_object(set, &mut rng);
+            let c = oracle(&w).object_centre().expect("placed");
+            let mut head = oracle(&w).fixation_angles(c).expect("fixable");
+            head[0] += rng.random_range(-0.15..0.15);
+            head[1] += rng.random_range(-0.25..0.25);
+            head[2] += rng.random_range(-0.25..0.25);
+            w.set_head(&head);
+            let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+            w.render_stereo(&mut l, &mut r);
+            let found = loc.locate(&w, &l, &r);
+            for side in Side::BOTH {
+                // the object's image position: the centroid of its visible pixels
+                let labels = oracle(&w).labels(side);
+                let (mut k, mut su, mut sv) = (0.0f32, 0.0f32, 0.0f32);
+                for (idx, l) in labels.iter().enumerate() {
+                    if *l == within_reach_sim::oracle::Label::Object {
+                        k += 1.0;
+                        su += (idx % 64) as f32 + 0.5;
+                        sv += (idx / 64) as f32 + 0.5;
+                    }
+                }
+                if k < 1.0 {
+                    continue;
+                }
+                let p = [su / k, sv / k];
+                if p[0] < 0.0 || p[1] < 0.0 || p[0] > 64.0 || p[1] > 64.0 {
+                    continue;
+                }
+                n += 1;
+                match found[side as usize] {
+                    Some(f) => {
+                        let e = ((f[0] - p[0]).powi(2) + (f[1] - p[1]).powi(2)).sqrt();
+                        if e > 10.0 && std::env::var("WHY").is_ok() {
+                            let labels = oracle(&w).labels(side);
+                            let (i, j) = ((f[0] as usize).min(63), (f[1] as usize).min(63));
+                            println!("  miss: found {f:?} on {:?}, object at {p:?}", labels[j * 64 + i]);
+                        }
+                        if e < 10.0 {
+                            signed.push((f[0] - p[0], f[1] - p[1]));
+                        }
+                        errs.push(e)
+                    }
+                    None => missed += 1,
+                }
+            }
+        }
+        let m = signed.len() as f32;
+        println!(
+            "mean signed (du, dv) over good detections: ({:.2}, {:.2})",
+            signed.iter().map(|s| s.0).sum::<f32>() / m,
+            signed.iter().map(|s| s.1).sum::<f32>() / m
+        );
+        errs.sort_by(f32::total_cmp);
+        let q = |p: f32| errs[((errs.len() - 1) as f32 * p) as usize];
+        println!(
+            "{set:?}: {n} views with the object in the image, {missed} missed; error median {:.2} px, p90 {:.2} px, p99 {:.2} px ({:.2} ms per stereo pair)",
+            q(0.5),
+            q(0.9),
+            q(0.99),
+            t.elapsed().as_secs_f64() * 1000.0 / 300.0
+        );
+    }
+}
