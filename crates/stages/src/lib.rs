@@ -6,5 +6,6 @@
 //! only (joint angles, pixels, touch). It never imports `within_reach_sim::oracle`: only tests and
 //! the evaluation crate may.
 
+pub mod fixation;
 pub mod perception;
 pub mod tasks;

@@ -242,7 +242,13 @@ impl ConvAutoencoder {
     /// Reconstructions of `n` images into `out` (same layout).
     pub fn reconstruct(&self, x: &[f32], n: usize, out: &mut [f32]) -> Result<()> {
         check_len("autoencoder output", n * self.config.pixels(), out.len())?;
-        let y = self.net.forward(self.images(x, n)?).detach();
+        // on the plain device: an untracked forward leaves no autodiff graph behind (see
+        // `BurnDdpg::act`)
+        let c = &self.config;
+        check_len("autoencoder images", n * c.pixels(), x.len())?;
+        let plain = self.device.clone().without_autodiff();
+        let images = Tensor::<4>::from_data(TensorData::new(x.to_vec(), [n, c.channels, c.height, c.width]), &plain);
+        let y = self.net.valid().forward(images);
         out.copy_from_slice(&values(&y));
         Ok(())
     }

@@ -203,7 +203,13 @@ impl BurnDdpg {
     pub fn act(&self, obs: &[f32], out: &mut [f32]) -> Result<()> {
         check_len("act: observation", self.config.obs_dim, obs.len())?;
         check_len("act: action", self.config.action_dim, out.len())?;
-        let a = self.actor.forward(self.tensor(obs, 1, self.config.obs_dim)).detach();
+        // Inference on the plain device: a forward pass with tracked parameters that is never
+        // backpropagated leaves orphaned autodiff graph entries, and burn's cleanup of them grew
+        // with every call (a training run slowed to a crawl after a few thousand actions).
+        let actor = self.actor.valid();
+        let plain = self.device.clone().without_autodiff();
+        let x = Tensor::<2>::from_data(TensorData::new(obs.to_vec(), [1, self.config.obs_dim]), &plain);
+        let a = actor.forward(x);
         out.copy_from_slice(&values(&a));
         Ok(())
     }

@@ -1,0 +1,308 @@
+//! # Stage 1: learning to fixate objects from stereo pixels
+//!
+//! The paper's Section II.C and its ref. [11]: the robot moves its 3 camera joints (a common
+//! tilt, two pans) until the object is at the centre of both images. The reward is weakly
+//! supervised: an anomaly-detection localiser ([`crate::perception::AnomalyLocaliser`]) says where
+//! the object is in each image; nothing comes from the simulator's geometry. After fixation the
+//! camera angles `q_cam_fix` encode the object's position for stages 2-3.
+//!
+//! ## Deviations from the paper (and from ref. [11])
+//! - **Asymmetric critic.** The actor sees pixels only (both images, downsampled 2x to 32x32);
+//!   the critic sees the robot's own perceived object offsets in both images (from the anomaly
+//!   localiser) and the head angles, not pixels. A conv DDPG update with pixel critics costs
+//!   ~0.1 s here (`BENCHMARKS.md`), too slow for a laptop budget; the policy is still a map from
+//!   raw pixels to actions, learned by DDPG.
+//! - **Reward and termination** (not given in the paper): `r = -(e_L + e_R) / w`, `e` the
+//!   perceived distance of the object from each image centre in pixels (`miss_px` when it is not
+//!   seen), `w` the image width; when both are within `success_px` the episode ends with `r = 0`
+//!   (terminal). Otherwise it is cut after `max_steps` (a time-out, which bootstraps).
+//! - **Episode start.** Random object, random head; the head is redrawn (up to 20 times) until the
+//!   robot's own localiser sees the object in at least one image, so that episodes are about
+//!   fixating, not searching.
+//! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
+//!   stage-3 values only).
+
+use std::time::Instant;
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use within_reach_learn::burn_nets::ConvEncoderConfig;
+use within_reach_learn::{ActionBounds, AdamConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, ReplayBuffer};
+use within_reach_sim::{GreyImage, World};
+
+use crate::perception::{AnomalyConfig, ObjectLocaliser, REST_ARM};
+use crate::tasks::{FixationTaskConfig, HeadTask};
+
+/// Width of the critic's vector: per eye (du, dv, seen), then the 3 head angles.
+pub const CRITIC_OBS: usize = 9;
+
+/// Everything stage 1 trains with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FixationConfig {
+    /// The task: episode length, action bound, initial head range, objects.
+    pub task: FixationTaskConfig,
+    /// The anomaly localiser that gives the reward.
+    pub anomaly: AnomalyConfig,
+    /// DDPG (asymmetric): actor on `[2, 32, 32]` pixels, critic on the 9-value perceived state.
+    pub ddpg: DdpgConfig,
+    /// Exploration noise, eq. (11), one sigma per head joint.
+    pub noise: NoiseConfig,
+    /// Training episodes.
+    pub episodes: usize,
+    /// Transitions collected before the first update (default 500).
+    pub warmup_transitions: usize,
+    /// Perceived distance in pixels under which both eyes count as fixating (default 1.5).
+    pub success_px: f32,
+    /// Perceived distance charged for an eye that does not see the object (default 40).
+    pub miss_px: f32,
+    /// Downsampling of the camera images for the actor (default 2: 64x64 -> 32x32).
+    pub downsample: usize,
+}
+
+impl Default for FixationConfig {
+    fn default() -> Self {
+        let task = FixationTaskConfig::default();
+        let side = 32;
+        let b = task.action_bound;
+        FixationConfig {
+            ddpg: DdpgConfig {
+                obs_dim: 2 * side * side + CRITIC_OBS,
+                action_dim: 3,
+                actor_hidden: vec![128],
+                critic_hidden: vec![128, 128],
+                gamma: 0.9,
+                tau: 0.005,
+                batch_size: 32,
+                replay_capacity: 30_000,
+                actor_adam: AdamConfig::with_lr(3e-4),
+                critic_adam: AdamConfig::with_lr(1e-3),
+                action_bounds: ActionBounds::uniform(3, -b, b),
+                encoder: Some(ConvEncoderConfig {
+                    channels: 2,
+                    height: side,
+                    width: side,
+                    conv_channels: vec![17, 32, 32],
+                    kernels: vec![5, 3, 3],
+                    strides: vec![2, 2, 1],
+                    features: 128,
+                }),
+                asymmetric: true,
+                ..DdpgConfig::default()
+            },
+            noise: NoiseConfig {
+                theta: 0.8,
+                mu: 0.0,
+                sigma: vec![0.03, 0.03, 0.03],
+            },
+            task,
+            anomaly: AnomalyConfig::default(),
+            episodes: 1500,
+            warmup_transitions: 500,
+            success_px: 1.5,
+            miss_px: 40.0,
+            downsample: 2,
+        }
+    }
+}
+
+/// One episode's figures, as written to `metrics.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeMetrics {
+    pub episode: usize,
+    pub steps: usize,
+    pub episode_return: f32,
+    /// The robot's own verdict: both perceived errors within `success_px` at the end.
+    pub perceived_success: bool,
+    /// Perceived error at the end (mean of both eyes, pixels).
+    pub perceived_error_px: f32,
+    pub critic_loss: f32,
+    pub mean_q: f32,
+    pub wall_s: f64,
+}
+
+/// The observation: the actor's downsampled pixels, then the critic's perceived state.
+pub fn observe(
+    left: &GreyImage,
+    right: &GreyImage,
+    perceived: &[Option<[f32; 2]>; 2],
+    head: [f32; 3],
+    downsample: usize,
+    out: &mut Vec<f32>,
+) {
+    out.clear();
+    for img in [left, right] {
+        let (w, h) = (img.width / downsample, img.height / downsample);
+        let norm = 1.0 / (255.0 * (downsample * downsample) as f32);
+        for j in 0..h {
+            for i in 0..w {
+                let mut s = 0u32;
+                for dj in 0..downsample {
+                    for di in 0..downsample {
+                        s += img.get(i * downsample + di, j * downsample + dj) as u32;
+                    }
+                }
+                out.push(s as f32 * norm);
+            }
+        }
+    }
+    let half = [left.width as f32 / 2.0, left.height as f32 / 2.0];
+    for p in perceived {
+        match p {
+            Some([u, v]) => out.extend([(u - half[0]) / half[0], (v - half[1]) / half[1], 1.0]),
+            None => out.extend([0.0, 0.0, 0.0]),
+        }
+    }
+    out.extend(head);
+}
+
+/// Perceived distance of each eye's detection from its image centre (`miss` when unseen).
+pub fn perceived_errors(perceived: &[Option<[f32; 2]>; 2], width: usize, height: usize, miss: f32) -> [f32; 2] {
+    let c = [width as f32 / 2.0, height as f32 / 2.0];
+    perceived.map(|p| p.map_or(miss, |[u, v]| ((u - c[0]).powi(2) + (v - c[1]).powi(2)).sqrt().min(miss)))
+}
+
+/// The reward of reaching `perceived`, and whether it is the terminal success.
+pub fn reward(cfg: &FixationConfig, perceived: &[Option<[f32; 2]>; 2], width: usize, height: usize) -> (f32, bool) {
+    let e = perceived_errors(perceived, width, height, cfg.miss_px);
+    let success = perceived.iter().all(Option::is_some) && e.iter().all(|&e| e < cfg.success_px);
+    if success { (0.0, true) } else { (-(e[0] + e[1]) / width as f32, false) }
+}
+
+/// The trained fixation policy pi_fix: a DDPG actor on pixels.
+pub struct FixationPolicy {
+    pub agent: Ddpg,
+    pub downsample: usize,
+    obs: Vec<f32>,
+}
+
+impl FixationPolicy {
+    /// Wraps a trained agent.
+    pub fn new(agent: Ddpg, downsample: usize) -> Self {
+        FixationPolicy {
+            agent,
+            downsample,
+            obs: Vec::new(),
+        }
+    }
+
+    /// The head action for the current images (the critic's vector is not used by the actor).
+    pub fn act(&mut self, left: &GreyImage, right: &GreyImage, head: [f32; 3]) -> [f32; 3] {
+        observe(left, right, &[None, None], head, self.downsample, &mut self.obs);
+        let mut a = [0.0f32; 3];
+        self.agent.act(&self.obs, &mut a).expect("the policy's observation matches its config");
+        a
+    }
+}
+
+/// Starts an episode: random object, random head until the localiser sees the object in at
+/// least one image (up to 20 draws). Returns the perception of the first view.
+pub fn start_episode(
+    task: &mut HeadTask,
+    localiser: &mut dyn ObjectLocaliser,
+    rng: &mut impl Rng,
+) -> [Option<[f32; 2]>; 2] {
+    task.reset_object(rng);
+    let mut perceived = localiser.locate(&task.world, &task.left, &task.right);
+    for _ in 0..20 {
+        if perceived.iter().any(Option::is_some) {
+            break;
+        }
+        let head = task.random_head(rng);
+        task.world.set_head(&head);
+        task.render();
+        perceived = localiser.locate(&task.world, &task.left, &task.right);
+    }
+    perceived
+}
+
+/// Runs one episode of `policy` (no noise) with the robot's own termination rule; returns the
+/// number of steps.
+pub fn run_policy_episode(
+    cfg: &FixationConfig,
+    task: &mut HeadTask,
+    policy: &mut FixationPolicy,
+    localiser: &mut dyn ObjectLocaliser,
+    rng: &mut impl Rng,
+) -> usize {
+    start_episode(task, localiser, rng);
+    let (w, h) = (task.left.width, task.left.height);
+    for t in 0..task.config.max_steps {
+        let a = policy.act(&task.left, &task.right, task.world.head_angles());
+        let timeout = task.step(&a);
+        let perceived = localiser.locate(&task.world, &task.left, &task.right);
+        if reward(cfg, &perceived, w, h).1 || timeout {
+            return t + 1;
+        }
+    }
+    task.config.max_steps
+}
+
+/// Stage 1's training loop. `localiser` gives the reward (the anomaly localiser; the evaluation
+/// crate passes an oracle one for the comparison of ref. [11]). `on_episode` sees each episode's
+/// metrics (progress bars, CSV rows).
+pub fn train(
+    world: &World,
+    cfg: &FixationConfig,
+    localiser: &mut dyn ObjectLocaliser,
+    rng: &mut impl Rng,
+    mut on_episode: impl FnMut(&EpisodeMetrics),
+) -> within_reach_learn::Result<FixationPolicy> {
+    cfg.ddpg.validate()?;
+    let mut world = world.clone();
+    world.reset_arm(&REST_ARM);
+    let mut task = HeadTask::new(world, cfg.task.clone());
+    let mut agent = Ddpg::new(&cfg.ddpg, rng)?;
+    let mut replay = ReplayBuffer::for_config(&cfg.ddpg)?;
+    let mut noise = PaperNoise::new(cfg.noise.clone());
+    let b = cfg.task.action_bound;
+    let (mut obs, mut next_obs) = (Vec::new(), Vec::new());
+    let start = Instant::now();
+    let (mut critic_loss, mut mean_q) = (f32::NAN, f32::NAN);
+    for episode in 0..cfg.episodes {
+        // --- reset: random object and head, noise back to mu ---
+        let mut perceived = start_episode(&mut task, localiser, rng);
+        noise.reset();
+        let (w, h) = (task.left.width, task.left.height);
+        observe(&task.left, &task.right, &perceived, task.world.head_angles(), cfg.downsample, &mut obs);
+        let (mut ret, mut steps) = (0.0f32, 0);
+        let success = loop {
+            // --- a_t = pi(s_t) + noise, eq. (11) ---
+            let mut a = [0.0f32; 3];
+            agent.act(&obs, &mut a)?;
+            for (ai, j) in a.iter_mut().zip(noise.sample(rng)) {
+                *ai = (*ai + j).clamp(-b, b);
+            }
+            let timeout = task.step(&a);
+            steps += 1;
+            // --- reward from the robot's own perception of s_{t+1} ---
+            perceived = localiser.locate(&task.world, &task.left, &task.right);
+            let (r, done) = reward(cfg, &perceived, w, h);
+            observe(&task.left, &task.right, &perceived, task.world.head_angles(), cfg.downsample, &mut next_obs);
+            // success is terminal; a time-out bootstraps
+            replay.push(&obs, &a, r, &next_obs, done, timeout && !done)?;
+            ret += r;
+            if replay.len() >= cfg.warmup_transitions.max(cfg.ddpg.batch_size) {
+                let stats = agent.update(&replay, rng)?;
+                critic_loss = stats.critic_loss;
+                mean_q = stats.mean_q;
+            }
+            std::mem::swap(&mut obs, &mut next_obs);
+            if done || timeout {
+                break done;
+            }
+        };
+        let e = perceived_errors(&perceived, w, h, cfg.miss_px);
+        on_episode(&EpisodeMetrics {
+            episode,
+            steps,
+            episode_return: ret,
+            perceived_success: success,
+            perceived_error_px: (e[0] + e[1]) / 2.0,
+            critic_loss,
+            mean_q,
+            wall_s: start.elapsed().as_secs_f64(),
+        });
+    }
+    Ok(FixationPolicy::new(agent, cfg.downsample))
+}

@@ -1,0 +1,36 @@
+//! Stage 1's observation and reward.
+use within_reach_sim::GreyImage;
+use within_reach_stages::fixation::{CRITIC_OBS, FixationConfig, observe, reward};
+
+#[test]
+fn observation_is_downsampled_pixels_then_the_perceived_state() {
+    let mut left = GreyImage::new(64, 64);
+    let right = GreyImage::new(64, 64);
+    left.pixels[0] = 255;
+    left.pixels[1] = 255;
+    left.pixels[64] = 255;
+    left.pixels[65] = 255;
+    let mut out = Vec::new();
+    observe(&left, &right, &[Some([40.0, 32.0]), None], [0.1, 0.2, 0.3], 2, &mut out);
+    assert_eq!(out.len(), 2 * 32 * 32 + CRITIC_OBS);
+    assert_eq!(out[0], 1.0, "a 2x2 white block averages to 1");
+    assert_eq!(out[1], 0.0);
+    let v = &out[2 * 32 * 32..];
+    assert_eq!(v, &[0.25, 0.0, 1.0, 0.0, 0.0, 0.0, 0.1, 0.2, 0.3]);
+    let cfg = FixationConfig::default();
+    assert_eq!(cfg.ddpg.obs_dim, out.len());
+}
+
+#[test]
+fn reward_falls_with_the_perceived_distance_and_success_is_terminal() {
+    let cfg = FixationConfig::default();
+    let (r, done) = reward(&cfg, &[Some([32.5, 31.8]), Some([31.2, 32.0])], 64, 64);
+    assert!(done && r == 0.0);
+    let (r_near, done) = reward(&cfg, &[Some([36.0, 32.0]), Some([32.0, 32.0])], 64, 64);
+    assert!(!done && (r_near + 4.0 / 64.0).abs() < 1e-6);
+    let (r_far, _) = reward(&cfg, &[Some([50.0, 32.0]), Some([32.0, 32.0])], 64, 64);
+    assert!(r_far < r_near);
+    // an eye that does not see the object costs the most
+    let (r_miss, done) = reward(&cfg, &[None, Some([32.0, 32.0])], 64, 64);
+    assert!(!done && (r_miss + cfg.miss_px / 64.0).abs() < 1e-6 && r_miss < r_far);
+}
