@@ -223,28 +223,8 @@ fn damped_least_squares(jac: &[Vec3; 7], dp: Vec3, lambda: f32) -> [f32; 7] {
         row[i] += (lambda * lambda) as f64;
     }
     let b = [dp.x as f64, dp.y as f64, dp.z as f64];
-    let y = solve3(a, b).unwrap_or([0.0; 3]);
+    let y = within_reach_sim::math::solve3(a, b).unwrap_or([0.0; 3]);
     std::array::from_fn(|k| (jac[k].x as f64 * y[0] + jac[k].y as f64 * y[1] + jac[k].z as f64 * y[2]) as f32)
-}
-
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&a);
-    if d.abs() < 1e-18 {
-        return None;
-    }
-    let mut x = [0.0; 3];
-    for (c, xc) in x.iter_mut().enumerate() {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][c] = b[r];
-        }
-        *xc = det(&m) / d;
-    }
-    Some(x)
 }
 
 /// Ground truth over a regular grid of object positions on the table, for one object template.

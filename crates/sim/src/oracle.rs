@@ -179,7 +179,7 @@ impl<'a> Oracle<'a> {
                 a[i][i] += lambda;
                 b[i] = -(0..4).map(|k| jac[k][i] * r[k]).sum::<f64>();
             }
-            let dx = solve3(a, b)?;
+            let dx = crate::math::solve3(a, b)?;
             let mut qn = q.clone();
             for i in 0..3 {
                 let qi = roles.head_q[i];
@@ -204,26 +204,6 @@ impl<'a> Oracle<'a> {
         }
         Some(std::array::from_fn(|i| q[roles.head_q[i]]))
     }
-}
-
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&a);
-    if d.abs() < 1e-18 {
-        return None;
-    }
-    let mut x = [0.0; 3];
-    for (c, xc) in x.iter_mut().enumerate() {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][c] = b[r];
-        }
-        *xc = det(&m) / d;
-    }
-    Some(x)
 }
 
 /// A coarse map of where on the table the palm can be brought low (its pad centre between the

@@ -3,7 +3,7 @@
 use rand::SeedableRng;
 use std::time::Instant;
 use within_reach_sim::oracle::{Label, oracle};
-use within_reach_sim::{ObjectSet, SimConfig, Side, World};
+use within_reach_sim::{ObjectSet, Side, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, run_policy_episode, train};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::tasks::HeadTask;
@@ -20,7 +20,11 @@ fn mask_error(w: &World) -> f32 {
                 sv += (idx / 64) as f32 + 0.5;
             }
         }
-        let e = if k < 1.0 { 99.0 } else { ((su / k - 32.0).powi(2) + (sv / k - 32.0).powi(2)).sqrt() };
+        let e = if k < 1.0 {
+            99.0
+        } else {
+            ((su / k - 32.0).powi(2) + (sv / k - 32.0).powi(2)).sqrt()
+        };
         worst = worst.max(e);
     }
     worst
@@ -30,8 +34,15 @@ fn main() {
     let episodes = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(600);
     let world = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let mut cfg = FixationConfig { episodes, ..Default::default() };
-    cfg.anomaly = AnomalyConfig { background_views: 2000, epochs: 6, ..Default::default() };
+    let mut cfg = FixationConfig {
+        episodes,
+        ..Default::default()
+    };
+    cfg.anomaly = AnomalyConfig {
+        background_views: 2000,
+        epochs: 6,
+        ..Default::default()
+    };
     let t = Instant::now();
     let (mut loc, mse) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("localiser");
     println!("localiser: mse {mse:.5} in {:.1} s", t.elapsed().as_secs_f64());
@@ -40,7 +51,15 @@ fn main() {
         succ += m.perceived_success as usize;
         steps += m.steps;
         if (m.episode + 1) % 50 == 0 {
-            println!("ep {:5} perceived success {:.2} mean steps {:.1} q {:.3} loss {:.4} t {:.0} s", m.episode + 1, succ as f32 / 50.0, steps as f32 / 50.0, m.mean_q, m.critic_loss, m.wall_s);
+            println!(
+                "ep {:5} perceived success {:.2} mean steps {:.1} q {:.3} loss {:.4} t {:.0} s",
+                m.episode + 1,
+                succ as f32 / 50.0,
+                steps as f32 / 50.0,
+                m.mean_q,
+                m.critic_loss,
+                m.wall_s
+            );
             succ = 0;
             steps = 0;
         }
@@ -58,6 +77,9 @@ fn main() {
         }
         errs.sort_by(f32::total_cmp);
         let ok = errs.iter().filter(|&&e| e <= 2.0).count();
-        println!("{set:?}: success {ok}/100, median {:.2} px, p90 {:.2} px", errs[50], errs[90]);
+        println!(
+            "{set:?}: success {ok}/100, median {:.2} px, p90 {:.2} px",
+            errs[50], errs[90]
+        );
     }
 }

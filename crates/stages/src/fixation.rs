@@ -159,14 +159,22 @@ pub fn observe(
 /// Perceived distance of each eye's detection from its image centre (`miss` when unseen).
 pub fn perceived_errors(perceived: &[Option<[f32; 2]>; 2], width: usize, height: usize, miss: f32) -> [f32; 2] {
     let c = [width as f32 / 2.0, height as f32 / 2.0];
-    perceived.map(|p| p.map_or(miss, |[u, v]| ((u - c[0]).powi(2) + (v - c[1]).powi(2)).sqrt().min(miss)))
+    perceived.map(|p| {
+        p.map_or(miss, |[u, v]| {
+            ((u - c[0]).powi(2) + (v - c[1]).powi(2)).sqrt().min(miss)
+        })
+    })
 }
 
 /// The reward of reaching `perceived`, and whether it is the terminal success.
 pub fn reward(cfg: &FixationConfig, perceived: &[Option<[f32; 2]>; 2], width: usize, height: usize) -> (f32, bool) {
     let e = perceived_errors(perceived, width, height, cfg.miss_px);
     let success = perceived.iter().all(Option::is_some) && e.iter().all(|&e| e < cfg.success_px);
-    if success { (0.0, true) } else { (-(e[0] + e[1]) / width as f32, false) }
+    if success {
+        (0.0, true)
+    } else {
+        (-(e[0] + e[1]) / width as f32, false)
+    }
 }
 
 /// The trained fixation policy pi_fix: a DDPG actor on pixels.
@@ -190,7 +198,9 @@ impl FixationPolicy {
     pub fn act(&mut self, left: &GreyImage, right: &GreyImage, head: [f32; 3]) -> [f32; 3] {
         observe(left, right, &[None, None], head, self.downsample, &mut self.obs);
         let mut a = [0.0f32; 3];
-        self.agent.act(&self.obs, &mut a).expect("the policy's observation matches its config");
+        self.agent
+            .act(&self.obs, &mut a)
+            .expect("the policy's observation matches its config");
         a
     }
 }
@@ -264,7 +274,14 @@ pub fn train(
         let mut perceived = start_episode(&mut task, localiser, rng);
         noise.reset();
         let (w, h) = (task.left.width, task.left.height);
-        observe(&task.left, &task.right, &perceived, task.world.head_angles(), cfg.downsample, &mut obs);
+        observe(
+            &task.left,
+            &task.right,
+            &perceived,
+            task.world.head_angles(),
+            cfg.downsample,
+            &mut obs,
+        );
         let (mut ret, mut steps) = (0.0f32, 0);
         let success = loop {
             // --- a_t = pi(s_t) + noise, eq. (11) ---
@@ -278,7 +295,14 @@ pub fn train(
             // --- reward from the robot's own perception of s_{t+1} ---
             perceived = localiser.locate(&task.world, &task.left, &task.right);
             let (r, done) = reward(cfg, &perceived, w, h);
-            observe(&task.left, &task.right, &perceived, task.world.head_angles(), cfg.downsample, &mut next_obs);
+            observe(
+                &task.left,
+                &task.right,
+                &perceived,
+                task.world.head_angles(),
+                cfg.downsample,
+                &mut next_obs,
+            );
             // success is terminal; a time-out bootstraps
             replay.push(&obs, &a, r, &next_obs, done, timeout && !done)?;
             ret += r;

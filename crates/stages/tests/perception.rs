@@ -1,7 +1,7 @@
 //! Perception without an oracle, checked against the oracle.
 use rand::{Rng, SeedableRng};
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::{ObjectSet, SimConfig, Side, World};
+use within_reach_sim::{ObjectSet, Side, SimConfig, World};
 use within_reach_stages::perception::{FingerMotionConfig, largest_blob, locate_hand_by_finger_motion};
 
 #[test]
@@ -40,7 +40,9 @@ fn finger_motion_finds_the_hand_near_the_oracles_projection_of_the_finger() {
             continue;
         }
         let palm = oracle(&w).palm_centre();
-        let Some(head) = oracle(&w).fixation_angles(palm) else { continue };
+        let Some(head) = oracle(&w).fixation_angles(palm) else {
+            continue;
+        };
         w.set_head(&head);
         views += 1;
         let before = w.state();
@@ -54,7 +56,11 @@ fn finger_motion_finds_the_hand_near_the_oracles_projection_of_the_finger() {
             }
         }
     }
-    assert!(errors.len() >= 40, "the finger was seen in only {} of 80 views", errors.len());
+    assert!(
+        errors.len() >= 40,
+        "the finger was seen in only {} of 80 views",
+        errors.len()
+    );
     errors.sort_by(f32::total_cmp);
     let median = errors[errors.len() / 2];
     assert!(median < 3.0, "median error {median} px");
