@@ -43,6 +43,21 @@ fn main() {
         epochs: 6,
         ..Default::default()
     };
+    // quick experiments: SUCCESS_PX, SIGMA (noise per head joint), ACTOR_LR
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f32>().ok());
+    if let Some(v) = env("SUCCESS_PX") {
+        cfg.success_px = v;
+    }
+    if let Some(v) = env("SIGMA") {
+        cfg.noise.sigma = vec![v; 3];
+    }
+    if let Some(v) = env("ACTOR_LR") {
+        cfg.ddpg.actor_adam.lr = v;
+    }
+    println!(
+        "success_px {} sigma {:?} actor lr {}",
+        cfg.success_px, cfg.noise.sigma, cfg.ddpg.actor_adam.lr
+    );
     let t = Instant::now();
     let (mut loc, mse) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("localiser");
     println!("localiser: mse {mse:.5} in {:.1} s", t.elapsed().as_secs_f64());
