@@ -241,7 +241,16 @@ impl BurnDdpg {
         let a_leaf = a.clone().detach().require_grad(); // cut: the critic's graph ends here
         // Only dQ/da is needed: the critic's image features are constants here, which saves a
         // backward pass through its encoder.
-        let f = self.critic.input(s.clone()).detach(); // [N_b, features + vector]
+        let f = if self.critic.encoder.is_some() {
+            // through the plain-device critic: a tracked encoder forward that is never
+            // backpropagated would leave an orphaned autodiff graph behind at every update
+            let plain = self.device.clone().without_autodiff();
+            let s_plain = Tensor::<2>::from_data(TensorData::new(batch.s.clone(), [b, o]), &plain);
+            let f = self.critic.valid().input(s_plain);
+            Tensor::<2>::from_data(f.into_data(), &self.device)
+        } else {
+            self.critic.input(s.clone()).detach()
+        }; // [N_b, features + vector]
         let q_mean = self.critic.head.forward(Tensor::cat(vec![f, a_leaf.clone()], 1)).mean(); // [1]
         let mean_q = values(&q_mean.clone().detach())[0];
         let critic_grads = q_mean.backward();
