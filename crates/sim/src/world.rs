@@ -56,7 +56,9 @@ pub struct ArmOutcome {
     pub finger_object: bool,
 }
 
-/// The state needed to restore a world exactly (for checkpoints).
+/// The state needed to restore a world exactly (for checkpoints). It holds the object's pose:
+/// checkpointing code may save and restore it, learner code must not read it (the object's
+/// position is the evaluation's business, see [`crate::oracle`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WorldState {
     /// Every revolute joint's angle, in the robot's configuration order.
