@@ -89,6 +89,15 @@ fn main() {
         for _ in 0..100 {
             run_policy_episode(&cfg, &mut task, &mut policy, &mut loc, &mut erng);
             errs.push(mask_error(&task.world));
+            if errs.len() <= 5 {
+                // where the head ended, against the angles that fixate the object
+                let c = oracle(&task.world).object_centre().expect("placed");
+                println!(
+                    "  head at the end {:?}, fixation angles {:?}",
+                    task.world.head_angles(),
+                    oracle(&task.world).fixation_angles(c)
+                );
+            }
         }
         errs.sort_by(f32::total_cmp);
         let ok = errs.iter().filter(|&&e| e <= 2.0).count();
