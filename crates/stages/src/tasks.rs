@@ -21,6 +21,10 @@ pub struct FixationTaskConfig {
     pub initial_pan: [f32; 2],
     /// Objects drawn for training (default: the seen set).
     pub object_set: ObjectSet,
+    /// Range the tilt is kept in during episodes, radians (default [-1.1, -0.2]: the table in
+    /// view; below it the cameras look at the robot's own body, where a policy found false
+    /// anomalies to fixate). `None`: the joint's own limits.
+    pub tilt_range: Option<[f32; 2]>,
 }
 
 impl Default for FixationTaskConfig {
@@ -31,6 +35,7 @@ impl Default for FixationTaskConfig {
             initial_tilt: [-1.05, -0.35],
             initial_pan: [-0.6, 0.6],
             object_set: ObjectSet::Seen,
+            tilt_range: Some([-1.1, -0.2]),
         }
     }
 }
@@ -88,6 +93,13 @@ impl HeadTask {
         let b = self.config.action_bound;
         self.world
             .step_head(&action.map(|a| if a.is_finite() { a.clamp(-b, b) } else { 0.0 }));
+        if let Some([lo, hi]) = self.config.tilt_range {
+            let mut h = self.world.head_angles();
+            if h[0] < lo || h[0] > hi {
+                h[0] = h[0].clamp(lo, hi);
+                self.world.set_head(&h);
+            }
+        }
         self.t += 1;
         self.render();
         self.t >= self.config.max_steps

@@ -34,3 +34,29 @@ fn reward_falls_with_the_perceived_distance_and_success_is_terminal() {
     let (r_miss, done) = reward(&cfg, &[None, Some([32.0, 32.0])], 64, 64);
     assert!(!done && (r_miss + cfg.miss_px / 64.0).abs() < 1e-6 && r_miss < r_far);
 }
+
+#[test]
+fn the_head_task_keeps_the_tilt_in_its_range_and_bounds_actions() {
+    use rand::SeedableRng;
+    use within_reach_sim::{SimConfig, World};
+    use within_reach_stages::tasks::{FixationTaskConfig, HeadTask};
+    let world = World::default_robot(SimConfig::default()).expect("robot");
+    let cfg = FixationTaskConfig::default();
+    let [lo, hi] = cfg.tilt_range.expect("a default tilt range");
+    let mut task = HeadTask::new(world, cfg.clone());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    task.reset_object(&mut rng);
+    let mut done = false;
+    let mut steps = 0;
+    while !done {
+        let before = task.world.head_angles();
+        done = task.step(&[-5.0, 5.0, f32::NAN]);
+        let after = task.world.head_angles();
+        assert!(after[0] >= lo - 1e-6 && after[0] <= hi + 1e-6);
+        assert!((after[1] - before[1]).abs() <= cfg.action_bound + 1e-6);
+        assert_eq!(after[2], before[2], "a NaN action component is no move");
+        steps += 1;
+    }
+    assert_eq!(steps, cfg.max_steps);
+    assert_eq!(task.world.head_angles()[0], lo);
+}
