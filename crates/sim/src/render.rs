@@ -292,6 +292,19 @@ impl Renderer {
         }
     }
 
+    /// Traces every row of `cam` into `out` (row-major, `width` values a row) in parallel.
+    fn render_rows<T: Send>(
+        &self,
+        cam: &Camera,
+        items: &[Item<'_>],
+        out: &mut [T],
+        write: impl Fn(&mut T, [f32; 3], PixelLabel) + Sync,
+    ) {
+        out.par_chunks_mut(cam.width)
+            .enumerate()
+            .for_each(|(j, row)| self.trace(cam, items, j, row, &write));
+    }
+
     pub(crate) fn render_grey(
         &self,
         cam: &Camera,
@@ -303,11 +316,9 @@ impl Renderer {
     ) {
         let items = self.prepare(cam, robot, poses, scene, robot_camera);
         out.resize(cam.width, cam.height);
-        out.pixels.par_chunks_mut(cam.width).enumerate().for_each(|(j, row)| {
-            self.trace(cam, &items, j, row, |px: &mut u8, rgb, _| {
-                let g = 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2];
-                *px = (g.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-            });
+        self.render_rows(cam, &items, &mut out.pixels, |px: &mut u8, rgb, _| {
+            let g = 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2];
+            *px = (g.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
         });
     }
 
@@ -323,10 +334,8 @@ impl Renderer {
         let items = self.prepare(cam, robot, poses, scene, robot_camera);
         out.resize(cam.width, cam.height);
         let mut rgb = vec![[0u8; 3]; cam.width * cam.height];
-        rgb.par_chunks_mut(cam.width).enumerate().for_each(|(j, row)| {
-            self.trace(cam, &items, j, row, |px: &mut [u8; 3], c, _| {
-                *px = c.map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
-            });
+        self.render_rows(cam, &items, &mut rgb, |px: &mut [u8; 3], c, _| {
+            *px = c.map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
         });
         for (dst, src) in out.pixels.chunks_exact_mut(3).zip(&rgb) {
             dst.copy_from_slice(src);
@@ -343,9 +352,7 @@ impl Renderer {
     ) -> Vec<PixelLabel> {
         let items = self.prepare(cam, robot, poses, scene, robot_camera);
         let mut labels = vec![PixelLabel::Background; cam.width * cam.height];
-        labels.par_chunks_mut(cam.width).enumerate().for_each(|(j, row)| {
-            self.trace(cam, &items, j, row, |px: &mut PixelLabel, _, l| *px = l);
-        });
+        self.render_rows(cam, &items, &mut labels, |px: &mut PixelLabel, _, l| *px = l);
         labels
     }
 }

@@ -115,8 +115,7 @@ fn the_same_seed_gives_identical_images() {
         let mut w = world();
         let mut r = rng(seed);
         w.place_random_object(ObjectSet::Seen, &mut r);
-        let q = free_arm(&mut w, &mut r);
-        let _ = q;
+        free_arm(&mut w, &mut r);
         let lim = w.head_limits();
         w.set_head(&std::array::from_fn(|i| r.random_range(lim[i][0]..lim[i][1])));
         let (mut a, mut b) = (GreyImage::default(), GreyImage::default());
