@@ -56,10 +56,70 @@ enum Command {
         #[command(subcommand)]
         what: BenchWhat,
     },
+    /// Train one stage into a run directory.
+    Train {
+        #[command(subcommand)]
+        stage: TrainStage,
+    },
+    /// Evaluate a trained stage directory with the simulator's geometry.
+    Eval {
+        #[command(subcommand)]
+        stage: EvalStage,
+    },
     /// Validate a robot (URDF + roles) and simulator settings.
     Check {
         #[command(flatten)]
         robot: RobotArgs,
+    },
+}
+
+/// Options shared by every `train` command.
+#[derive(Debug, clap::Args)]
+struct TrainArgs {
+    /// Preset: quick (default), paper, tiny (seconds, for tests).
+    #[arg(long, default_value = "quick")]
+    preset: String,
+    /// Config file (TOML) applied over the preset; keys as in the run directory's config.toml.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override one key, e.g. `--set episodes=2000 --set reward=oracle --set ddpg.gamma=0.95`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Seed of the run's random stream.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Run directory to create (refused if it already holds a run).
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress bar (plain lines every 10% instead).
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
+enum TrainStage {
+    /// Stage 1: fixating objects from stereo pixels, reward from anomaly detection.
+    Fixation {
+        #[command(flatten)]
+        args: TrainArgs,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum EvalStage {
+    /// Stage 1: success and pixel error on held-out placements, seen and unseen objects.
+    Fixation {
+        /// A directory written by `within-reach train fixation`.
+        dir: PathBuf,
+        /// Episodes per object set.
+        #[arg(long, default_value_t = 200)]
+        episodes: usize,
+        /// Seed of the held-out placements.
+        #[arg(long, default_value_t = 1_000_003)]
+        seed: u64,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -110,6 +170,17 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench { what } => match what {
             BenchWhat::Sim { json, seconds, robot } => bench_sim(json, seconds, &robot),
             BenchWhat::Learn { json, iters, fast_only } => bench_learn(json, iters, fast_only),
+        },
+        Command::Train { stage } => match stage {
+            TrainStage::Fixation { args } => train_fixation(&args),
+        },
+        Command::Eval { stage } => match stage {
+            EvalStage::Fixation {
+                dir,
+                episodes,
+                seed,
+                json,
+            } => eval_fixation(&dir, episodes, seed, json),
         },
         Command::Check { robot } => {
             let world = load_world(&robot, None)?;
@@ -248,5 +319,113 @@ fn bench_learn(json: bool, iters: usize, fast_only: bool) -> Result<()> {
     println!("DDPG update on burn (reference):      {}", opt(r.burn_ddpg_update_ms));
     println!("conv step (batch 32, 2x48x48):        {}", opt(r.conv_step_ms));
     println!("conv DDPG update (batch 32, 2x64x64): {}", opt(r.conv_ddpg_update_ms));
+    Ok(())
+}
+
+/// A progress bar over `n` episodes (or plain lines when quiet or not a terminal).
+fn progress(n: usize, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(n as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} episodes, {msg} (eta {eta})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+fn train_fixation(args: &TrainArgs) -> Result<()> {
+    use within_reach_stages::fixation::{FixationConfig, PRESETS, RewardSource};
+    use within_reach_stages::pipeline::{FixationRun, files};
+    let base = FixationConfig::preset(&args.preset).with_context(|| {
+        format!(
+            "--preset `{}`: unknown, expected one of {}",
+            args.preset,
+            PRESETS.join(", ")
+        )
+    })?;
+    let fixation = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
+    fixation.validate()?;
+    let run = FixationRun {
+        seed: args.seed,
+        fixation,
+    };
+    let world = World::default_robot(SimConfig::default())?;
+    let n = run.fixation.episodes;
+    let bar = progress(n, args.quiet);
+    let mut recent = std::collections::VecDeque::new();
+    let mut oracle_loc = within_reach_eval::fixation::OracleLocaliser;
+    let oracle_reward: Option<&mut dyn within_reach_stages::perception::ObjectLocaliser> =
+        (run.fixation.reward == RewardSource::Oracle).then_some(&mut oracle_loc as _);
+    println!(
+        "training stage 1 (fixation) into {} ({} episodes, reward {:?})",
+        args.out.display(),
+        n,
+        run.fixation.reward
+    );
+    let outcome = within_reach_stages::pipeline::train_fixation(&args.out, &run, &world, oracle_reward, |m| {
+        recent.push_back(m.perceived_success);
+        if recent.len() > 100 {
+            recent.pop_front();
+        }
+        let rate = recent.iter().filter(|&&s| s).count() as f64 / recent.len() as f64;
+        bar.set_position(m.episode as u64 + 1);
+        bar.set_message(format!("perceived success {:.0}% (last 100)", 100.0 * rate));
+        if bar.is_hidden() && (m.episode + 1) % (n / 10).max(1) == 0 {
+            println!(
+                "episode {}/{n}: perceived success {:.0}% (last 100), {:.0} s",
+                m.episode + 1,
+                100.0 * rate,
+                m.wall_s
+            );
+        }
+    })?;
+    bar.finish_and_clear();
+    let curve = within_reach_eval::fixation::write_fixation_curves(&args.out)?;
+    println!(
+        "done in {:.0} s: perceived success {:.1}% over the last 10% of episodes; wrote {}, {}, {}, {}",
+        outcome.wall_s,
+        100.0 * outcome.perceived_success_last10,
+        files::CONFIG,
+        files::METRICS,
+        files::POLICY,
+        curve
+            .file_name()
+            .map(|f| f.to_string_lossy().to_string())
+            .unwrap_or_default()
+    );
+    println!("next: within-reach eval fixation {}", args.out.display());
+    Ok(())
+}
+
+fn eval_fixation(dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<()> {
+    if episodes == 0 {
+        bail!("--episodes 0: expected at least one episode per object set");
+    }
+    let mut art = within_reach_stages::pipeline::load_fixation(dir)?;
+    let world = World::default_robot(SimConfig::default())?;
+    let r = within_reach_eval::fixation::evaluate_fixation(&world, &mut art, episodes, seed);
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!(
+        "stage 1 (fixation) in {}: {} episodes per object set",
+        dir.display(),
+        episodes
+    );
+    println!("                 success  median px  p90 px  median steps  success (visible centroid)");
+    for (name, s) in [("seen objects", &r.seen), ("unseen objects", &r.unseen)] {
+        println!(
+            "{name:<16} {:>6.1}%  {:>9.2}  {:>6.2}  {:>12.0}  {:>6.1}%",
+            100.0 * s.success,
+            s.median_px,
+            s.p90_px,
+            s.median_steps,
+            100.0 * s.success_centroid
+        );
+    }
     Ok(())
 }

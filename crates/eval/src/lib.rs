@@ -4,6 +4,7 @@
 //! ground truth the paper estimated by hand (which table positions are within reach), and, in
 //! later issues, the metrics and figures of the paper's Section III.
 
+pub mod fixation;
 pub mod ground_truth;
 pub mod plot;
 

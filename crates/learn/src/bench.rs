@@ -164,6 +164,7 @@ pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
         encoder: Some(ConvEncoder::init(&enc, &mut rng, &device)?),
         head: BurnMlp::init(&head, &mut rng, &device)?,
         image_only: false,
+        aux: None,
     };
     let mut optim = burn::optim::AdamConfig::new().init();
     let batch = 32;

@@ -53,6 +53,14 @@ pub struct DdpgConfig {
     /// critic's vector: a conv update then costs one conv backward pass instead of three.
     /// Default false (the paper's symmetric DDPG).
     pub asymmetric: bool,
+    /// Asymmetric mode only: the actor's encoder also learns to predict the first
+    /// `actor_aux_targets` values of the critic's vector from the image (a linear head on its
+    /// features, squared error), an auxiliary loss beside eq. (4). The fixation stages use it with
+    /// the robot's own perceived object offsets: a weak, self-supervised signal that shapes the
+    /// pixel features far faster than dQ/da alone. Default 0 (none).
+    pub actor_aux_targets: usize,
+    /// Weight of the auxiliary loss against the actor's `-Q` (default 1).
+    pub actor_aux_weight: f32,
     /// Threads of the fast path's update (default 1). With 2 the batch is split in halves whose
     /// gradients are summed: still deterministic for a given thread count, but the summation
     /// order differs, so results differ in the last bits from the 1-thread run. Not an
@@ -78,6 +86,8 @@ impl Default for DdpgConfig {
             action_bounds: ActionBounds::uniform(7, -1.0, 1.0),
             encoder: None,
             asymmetric: false,
+            actor_aux_targets: 0,
+            actor_aux_weight: 1.0,
             threads: 1,
         }
     }
@@ -144,6 +154,19 @@ impl DdpgConfig {
                 "ddpg.asymmetric",
                 "needs an encoder and a vector part of the observation for the critic",
             ));
+        }
+        if self.actor_aux_targets > 0 && (!self.asymmetric || self.actor_aux_targets > self.vector_dim()) {
+            return Err(invalid(
+                "ddpg.actor_aux_targets",
+                format!(
+                    "needs asymmetric mode and at most the vector's {} values, got {}",
+                    self.vector_dim(),
+                    self.actor_aux_targets
+                ),
+            ));
+        }
+        if !(self.actor_aux_weight >= 0.0 && self.actor_aux_weight.is_finite()) {
+            return Err(invalid("ddpg.actor_aux_weight", "must be non-negative and finite"));
         }
         if self.action_dim == 0 {
             return Err(invalid("ddpg.action_dim", "must be positive"));

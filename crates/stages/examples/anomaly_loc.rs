@@ -25,8 +25,40 @@ fn main() {
         "trained on {views} views, {epochs} epochs in {:.1} s, mse {mse:.5}",
         t.elapsed().as_secs_f64()
     );
+    if let Some(f) = std::env::var("FLOOR").ok().and_then(|v| v.parse::<f32>().ok()) {
+        loc.config.calibrated_floor = Some(f);
+    }
+    println!("calibrated floor {:?}", loc.config.calibrated_floor);
+    {
+        let mut e = w.clone();
+        e.place_object(None);
+        let mut peaks = Vec::new();
+        let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+        for _ in 0..300 {
+            e.set_head(&[
+                rng.random_range(-1.3..-0.15),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ]);
+            e.render_stereo(&mut l, &mut r);
+            let m = loc.anomaly_maps(&l, &r);
+            peaks.push(m[..4096].iter().copied().fold(0.0f32, f32::max));
+            peaks.push(m[4096..].iter().copied().fold(0.0f32, f32::max));
+        }
+        peaks.sort_by(f32::total_cmp);
+        let q = |p: f32| peaks[((peaks.len() - 1) as f32 * p) as usize];
+        println!(
+            "empty-view peaks: q50 {:.4} q80 {:.4} q90 {:.4} q95 {:.4} q99 {:.4}",
+            q(0.5),
+            q(0.8),
+            q(0.9),
+            q(0.95),
+            q(0.99)
+        );
+    }
     for set in [ObjectSet::Seen, ObjectSet::Unseen] {
         let (mut errs, mut missed, mut n) = (Vec::new(), 0, 0);
+        let (mut false_pos, mut absent) = (0, 0);
         let mut signed: Vec<(f32, f32)> = Vec::new();
         let t = Instant::now();
         for _ in 0..300 {
@@ -34,8 +66,9 @@ fn main() {
             let c = oracle(&w).object_centre().expect("placed");
             let mut head = oracle(&w).fixation_angles(c).expect("fixable");
             head[0] += rng.random_range(-0.15..0.15);
-            head[1] += rng.random_range(-0.25..0.25);
-            head[2] += rng.random_range(-0.25..0.25);
+            let spread = if std::env::var("WIDE").is_ok() { 0.5 } else { 0.25 };
+            head[1] += rng.random_range(-spread..spread);
+            head[2] += rng.random_range(-spread..spread);
             w.set_head(&head);
             let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
             w.render_stereo(&mut l, &mut r);
@@ -52,6 +85,8 @@ fn main() {
                     }
                 }
                 if k < 1.0 {
+                    absent += 1;
+                    false_pos += found[side as usize].is_some() as usize;
                     continue;
                 }
                 let p = [su / k, sv / k];
@@ -82,6 +117,7 @@ fn main() {
             signed.iter().map(|s| s.0).sum::<f32>() / m,
             signed.iter().map(|s| s.1).sum::<f32>() / m
         );
+        println!("object absent from {absent} images, detected anyway in {false_pos}");
         errs.sort_by(f32::total_cmp);
         let q = |p: f32| errs[((errs.len() - 1) as f32 * p) as usize];
         println!(

@@ -16,9 +16,10 @@
 //!   perceived distance of the object from each image centre in pixels (`miss_px` when it is not
 //!   seen), `w` the image width; when both are within `success_px` the episode ends with `r = 0`
 //!   (terminal). Otherwise it is cut after `max_steps` (a time-out, which bootstraps).
-//! - **Episode start.** Random object, random head; the head is redrawn (up to 20 times) until the
-//!   robot's own localiser sees the object in at least one image, so that episodes are about
-//!   fixating, not searching.
+//! - **Episode start.** Random object, random head; the head is redrawn (up to 50 times) until the
+//!   robot's own localiser sees the object in both images, so that episodes are about fixating,
+//!   not searching (an eye that has lost the object has nothing to go by; with starts that needed
+//!   one eye only, most failures were an eye that never found the object).
 //! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
 //!   stage-3 values only).
 
@@ -33,8 +34,33 @@ use within_reach_sim::{GreyImage, World};
 use crate::perception::{AnomalyConfig, ObjectLocaliser, REST_ARM};
 use crate::tasks::{FixationTaskConfig, HeadTask};
 
+/// Head draws at most at the start of an episode, looking for the object in both images.
+pub const START_DRAWS: usize = 50;
+
 /// Width of the critic's vector: per eye (du, dv, seen), then the 3 head angles.
 pub const CRITIC_OBS: usize = 9;
+
+/// Where stage 1's reward comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RewardSource {
+    /// The robot's own anomaly localiser (the method).
+    Anomaly,
+    /// The simulator's noiseless projection of the object (the comparison of ref. [11]; built by
+    /// the evaluation crate, never by stage code).
+    Oracle,
+}
+
+/// What the actor sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActorInput {
+    /// Both camera images (the method: a conv actor from pixels).
+    Pixels,
+    /// The critic's vector: the localiser's perceived offsets and the head angles (an ablation:
+    /// the policy then needs the localiser at run time too; the fast MLP path, no encoder).
+    Perceived,
+}
 
 /// Everything stage 1 trains with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,6 +84,11 @@ pub struct FixationConfig {
     pub miss_px: f32,
     /// Downsampling of the camera images for the actor (default 2: 64x64 -> 32x32).
     pub downsample: usize,
+    /// The reward's localiser (default `anomaly`; `oracle` for the comparison of ref. [11]).
+    pub reward: RewardSource,
+    /// The actor's input (default `pixels`; `perceived` for the ablation, which also needs
+    /// `ddpg.encoder` unset and `ddpg.obs_dim = 9`: use [`FixationConfig::perceived_actor`]).
+    pub actor_input: ActorInput,
 }
 
 impl Default for FixationConfig {
@@ -84,10 +115,13 @@ impl Default for FixationConfig {
                     width: side,
                     conv_channels: vec![17, 32, 32],
                     kernels: vec![5, 3, 3],
-                    strides: vec![2, 2, 1],
+                    strides: vec![2, 1, 1],
                     features: 128,
+                    spatial_softmax: true,
                 }),
                 asymmetric: true,
+                actor_aux_targets: 6,
+                actor_aux_weight: 1.0,
                 ..DdpgConfig::default()
             },
             noise: NoiseConfig {
@@ -102,7 +136,146 @@ impl Default for FixationConfig {
             success_px: 1.5,
             miss_px: 40.0,
             downsample: 2,
+            reward: RewardSource::Anomaly,
+            actor_input: ActorInput::Pixels,
         }
+    }
+}
+
+/// The presets of `--preset`.
+pub const PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
+
+impl FixationConfig {
+    /// A named preset: `quick` (the default: fits a laptop's 10 minutes), `paper` (longer
+    /// training and a larger localiser set; the paper gives no stage-1 figures), `tiny` (seconds,
+    /// for tests).
+    pub fn preset(name: &str) -> Option<Self> {
+        let d = FixationConfig::default();
+        match name {
+            "quick" => Some(d),
+            "paper" => Some(FixationConfig {
+                episodes: 4000,
+                anomaly: AnomalyConfig {
+                    background_views: 4000,
+                    epochs: 8,
+                    ..d.anomaly.clone()
+                },
+                ..d
+            }),
+            "tiny" => {
+                let mut c = FixationConfig {
+                    episodes: 3,
+                    warmup_transitions: 8,
+                    anomaly: AnomalyConfig {
+                        background_views: 16,
+                        epochs: 1,
+                        ..d.anomaly.clone()
+                    },
+                    ..d
+                };
+                c.task.max_steps = 4;
+                c.ddpg.batch_size = 4;
+                Some(c)
+            }
+            _ => None,
+        }
+    }
+
+    /// This config with the actor on the perceived vector instead of pixels (the ablation).
+    pub fn perceived_actor(mut self) -> Self {
+        self.actor_input = ActorInput::Perceived;
+        self.ddpg.encoder = None;
+        self.ddpg.asymmetric = false;
+        self.ddpg.actor_aux_targets = 0;
+        self.ddpg.obs_dim = CRITIC_OBS;
+        self
+    }
+
+    /// Range checks; the error names the key.
+    pub fn validate(&self) -> within_reach_learn::Result<()> {
+        use within_reach_learn::LearnError;
+        let bad = |key: &str, reason: String| LearnError::InvalidConfig {
+            field: key.to_string(),
+            reason,
+        };
+        if self.episodes == 0 {
+            return Err(bad("episodes", "must be positive".into()));
+        }
+        if !(self.success_px > 0.0 && self.success_px.is_finite()) {
+            return Err(bad("success_px", format!("must be positive, got {}", self.success_px)));
+        }
+        if !(self.miss_px >= self.success_px && self.miss_px.is_finite()) {
+            return Err(bad(
+                "miss_px",
+                format!("must be at least success_px, got {}", self.miss_px),
+            ));
+        }
+        if self.downsample == 0 || 64 % self.downsample != 0 {
+            return Err(bad("downsample", format!("must divide 64, got {}", self.downsample)));
+        }
+        let t = &self.task;
+        if t.max_steps == 0 {
+            return Err(bad("task.max_steps", "must be positive".into()));
+        }
+        if !(t.action_bound > 0.0 && t.action_bound.is_finite()) {
+            return Err(bad(
+                "task.action_bound",
+                format!("must be positive, got {}", t.action_bound),
+            ));
+        }
+        for (key, [lo, hi]) in [
+            ("task.initial_tilt", t.initial_tilt),
+            ("task.initial_pan", t.initial_pan),
+        ]
+        .into_iter()
+        .chain(t.tilt_range.map(|r| ("task.tilt_range", r)))
+        {
+            if !(lo <= hi && lo.is_finite() && hi.is_finite()) {
+                return Err(bad(
+                    key,
+                    format!("must be [low, high] with low <= high, got [{lo}, {hi}]"),
+                ));
+            }
+        }
+        let a = &self.anomaly;
+        if a.background_views < 2 || a.epochs == 0 {
+            return Err(bad(
+                "anomaly.background_views",
+                "needs at least 2 views and 1 epoch".into(),
+            ));
+        }
+        if self.noise.sigma.len() != 3 {
+            return Err(bad(
+                "noise.sigma",
+                format!("needs 3 values (one per head joint), got {}", self.noise.sigma.len()),
+            ));
+        }
+        self.ddpg.validate()?;
+        if self.ddpg.action_dim != 3 {
+            return Err(bad("ddpg.action_dim", "must be 3 (tilt, pan_left, pan_right)".into()));
+        }
+        if self.actor_input == ActorInput::Perceived {
+            if self.ddpg.encoder.is_some() || self.ddpg.obs_dim != CRITIC_OBS {
+                return Err(bad(
+                    "actor_input",
+                    format!("`perceived` needs no ddpg.encoder and ddpg.obs_dim = {CRITIC_OBS}"),
+                ));
+            }
+            return Ok(());
+        }
+        let want = self.ddpg.encoder.as_ref().map(|e| (e.channels, e.height, e.width));
+        let side = 64 / self.downsample;
+        if want != Some((2, side, side)) || self.ddpg.obs_dim != 2 * side * side + CRITIC_OBS {
+            return Err(bad(
+                "ddpg.encoder",
+                format!(
+                    "must take 2 x {side} x {side} pixels (downsample {}) and obs_dim {}",
+                    self.downsample,
+                    2 * side * side + CRITIC_OBS
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -128,10 +301,16 @@ pub fn observe(
     perceived: &[Option<[f32; 2]>; 2],
     head: [f32; 3],
     downsample: usize,
+    input: ActorInput,
     out: &mut Vec<f32>,
 ) {
     out.clear();
-    for img in [left, right] {
+    let images: &[&GreyImage] = if input == ActorInput::Pixels {
+        &[left, right]
+    } else {
+        &[]
+    };
+    for img in images {
         let (w, h) = (img.width / downsample, img.height / downsample);
         let norm = 1.0 / (255.0 * (downsample * downsample) as f32);
         for j in 0..h {
@@ -177,26 +356,41 @@ pub fn reward(cfg: &FixationConfig, perceived: &[Option<[f32; 2]>; 2], width: us
     }
 }
 
-/// The trained fixation policy pi_fix: a DDPG actor on pixels.
+/// The trained fixation policy pi_fix: a DDPG actor on pixels (or, in the ablation, on the
+/// perceived vector).
 pub struct FixationPolicy {
     pub agent: Ddpg,
     pub downsample: usize,
+    pub input: ActorInput,
     obs: Vec<f32>,
 }
 
 impl FixationPolicy {
     /// Wraps a trained agent.
-    pub fn new(agent: Ddpg, downsample: usize) -> Self {
+    pub fn new(agent: Ddpg, downsample: usize, input: ActorInput) -> Self {
         FixationPolicy {
             agent,
             downsample,
+            input,
             obs: Vec::new(),
         }
     }
 
-    /// The head action for the current images (the critic's vector is not used by the actor).
-    pub fn act(&mut self, left: &GreyImage, right: &GreyImage, head: [f32; 3]) -> [f32; 3] {
-        observe(left, right, &[None, None], head, self.downsample, &mut self.obs);
+    /// The head action for the current images; `perceived` (the localiser's output) is read by
+    /// the ablation's actor only: the pixel actor ignores the critic's vector.
+    pub fn act(
+        &mut self,
+        left: &GreyImage,
+        right: &GreyImage,
+        perceived: &[Option<[f32; 2]>; 2],
+        head: [f32; 3],
+    ) -> [f32; 3] {
+        let p = if self.input == ActorInput::Pixels {
+            &[None, None]
+        } else {
+            perceived
+        };
+        observe(left, right, p, head, self.downsample, self.input, &mut self.obs);
         let mut a = [0.0f32; 3];
         self.agent
             .act(&self.obs, &mut a)
@@ -205,8 +399,9 @@ impl FixationPolicy {
     }
 }
 
-/// Starts an episode: random object, random head until the localiser sees the object in at
-/// least one image (up to 20 draws). Returns the perception of the first view.
+/// Starts an episode: random object, random head until the localiser sees the object in both
+/// images (up to [`START_DRAWS`] draws; random saccades, the search is not what stage 1 learns).
+/// Returns the perception of the first view.
 pub fn start_episode(
     task: &mut HeadTask,
     localiser: &mut dyn ObjectLocaliser,
@@ -214,8 +409,8 @@ pub fn start_episode(
 ) -> [Option<[f32; 2]>; 2] {
     task.reset_object(rng);
     let mut perceived = localiser.locate(&task.world, &task.left, &task.right);
-    for _ in 0..20 {
-        if perceived.iter().any(Option::is_some) {
+    for _ in 0..START_DRAWS {
+        if perceived.iter().all(Option::is_some) {
             break;
         }
         let head = task.random_head(rng);
@@ -235,12 +430,12 @@ pub fn run_policy_episode(
     localiser: &mut dyn ObjectLocaliser,
     rng: &mut impl Rng,
 ) -> usize {
-    start_episode(task, localiser, rng);
+    let mut perceived = start_episode(task, localiser, rng);
     let (w, h) = (task.left.width, task.left.height);
     for t in 0..task.config.max_steps {
-        let a = policy.act(&task.left, &task.right, task.world.head_angles());
+        let a = policy.act(&task.left, &task.right, &perceived, task.world.head_angles());
         let timeout = task.step(&a);
-        let perceived = localiser.locate(&task.world, &task.left, &task.right);
+        perceived = localiser.locate(&task.world, &task.left, &task.right);
         if reward(cfg, &perceived, w, h).1 || timeout {
             return t + 1;
         }
@@ -258,7 +453,7 @@ pub fn train(
     rng: &mut impl Rng,
     mut on_episode: impl FnMut(&EpisodeMetrics),
 ) -> within_reach_learn::Result<FixationPolicy> {
-    cfg.ddpg.validate()?;
+    cfg.validate()?;
     let mut world = world.clone();
     world.reset_arm(&REST_ARM);
     let mut task = HeadTask::new(world, cfg.task.clone());
@@ -280,6 +475,7 @@ pub fn train(
             &perceived,
             task.world.head_angles(),
             cfg.downsample,
+            cfg.actor_input,
             &mut obs,
         );
         let (mut ret, mut steps) = (0.0f32, 0);
@@ -301,6 +497,7 @@ pub fn train(
                 &perceived,
                 task.world.head_angles(),
                 cfg.downsample,
+                cfg.actor_input,
                 &mut next_obs,
             );
             // success is terminal; a time-out bootstraps
@@ -328,5 +525,5 @@ pub fn train(
             wall_s: start.elapsed().as_secs_f64(),
         });
     }
-    Ok(FixationPolicy::new(agent, cfg.downsample))
+    Ok(FixationPolicy::new(agent, cfg.downsample, cfg.actor_input))
 }

@@ -6,6 +6,8 @@
 //! only (joint angles, pixels, touch). It never imports `within_reach_sim::oracle`: only tests and
 //! the evaluation crate may.
 
+pub mod config;
 pub mod fixation;
 pub mod perception;
+pub mod pipeline;
 pub mod tasks;

@@ -173,6 +173,15 @@ pub struct AnomalyConfig {
     pub border: usize,
     /// The autoencoder (defaults of the learning core, sized to the camera images at training).
     pub autoencoder: AutoencoderConfig,
+    /// Extra empty views rendered after training to calibrate the detection floor (default 400).
+    pub calibration_views: usize,
+    /// The floor is this quantile of the largest smoothed error of each empty calibration view
+    /// (default 0.995): without it, the relative threshold alone turns the autoencoder's own
+    /// imperfections into detections whenever the object is out of view (false blobs that a
+    /// policy then learned to fixate).
+    pub calibration_quantile: f32,
+    /// The calibrated floor, written by training (leave unset in configs).
+    pub calibrated_floor: Option<f32>,
 }
 
 impl Default for AnomalyConfig {
@@ -187,6 +196,9 @@ impl Default for AnomalyConfig {
             min_pixels: 2,
             border: 3,
             autoencoder: AutoencoderConfig::default(),
+            calibration_views: 400,
+            calibration_quantile: 0.995,
+            calibrated_floor: None,
         }
     }
 }
@@ -244,7 +256,30 @@ impl AnomalyLocaliser {
         let mse = autoencoder.fit(&data, views, config.epochs, rng)?;
         let mut cfg = config.clone();
         cfg.autoencoder = ae_config;
-        Ok((Self::from_autoencoder(cfg, autoencoder), mse))
+        cfg.calibrated_floor = None;
+        let mut loc = Self::from_autoencoder(cfg, autoencoder);
+        // --- calibration: the largest error an empty view produces ---
+        let mut peaks = Vec::with_capacity(2 * config.calibration_views.div_ceil(2));
+        for _ in 0..config.calibration_views.div_ceil(2) {
+            let head = [
+                rng.random_range(config.tilt[0]..=config.tilt[1]),
+                rng.random_range(config.pan[0]..=config.pan[1]),
+                rng.random_range(config.pan[0]..=config.pan[1]),
+            ];
+            scene.set_head(&head);
+            scene.render_stereo(&mut l, &mut r);
+            loc.compute_maps(&l, &r);
+            let (left, right) = loc.map.split_at(w * h);
+            peaks.push(left.iter().copied().fold(0.0f32, f32::max));
+            peaks.push(right.iter().copied().fold(0.0f32, f32::max));
+        }
+        if !peaks.is_empty() {
+            peaks.sort_by(f32::total_cmp);
+            let q = config.calibration_quantile.clamp(0.0, 1.0);
+            let i = ((peaks.len() - 1) as f32 * q).round() as usize;
+            loc.config.calibrated_floor = Some(peaks[i]);
+        }
+        Ok((loc, mse))
     }
 
     /// Wraps a trained autoencoder.
@@ -302,7 +337,10 @@ impl AnomalyLocaliser {
         let n = map.len() as f32;
         let mean = map.iter().sum::<f32>() / n;
         let var = map.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / n;
-        let threshold = (mean + self.config.threshold_sigmas * var.sqrt()).max(mean + self.config.min_error);
+        let floor = self.config.calibrated_floor.unwrap_or(0.0);
+        let threshold = (mean + self.config.threshold_sigmas * var.sqrt())
+            .max(mean + self.config.min_error)
+            .max(floor);
         let shifted: Vec<f32> = map.iter().map(|v| (v - threshold).max(0.0)).collect();
         largest_blob(&shifted, w, h, 0.0)
             .filter(|b| b.pixels >= self.config.min_pixels)

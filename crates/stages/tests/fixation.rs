@@ -1,6 +1,6 @@
 //! Stage 1's observation and reward.
 use within_reach_sim::GreyImage;
-use within_reach_stages::fixation::{CRITIC_OBS, FixationConfig, observe, reward};
+use within_reach_stages::fixation::{ActorInput, CRITIC_OBS, FixationConfig, observe, reward};
 
 #[test]
 fn observation_is_downsampled_pixels_then_the_perceived_state() {
@@ -11,7 +11,15 @@ fn observation_is_downsampled_pixels_then_the_perceived_state() {
     left.pixels[64] = 255;
     left.pixels[65] = 255;
     let mut out = Vec::new();
-    observe(&left, &right, &[Some([40.0, 32.0]), None], [0.1, 0.2, 0.3], 2, &mut out);
+    observe(
+        &left,
+        &right,
+        &[Some([40.0, 32.0]), None],
+        [0.1, 0.2, 0.3],
+        2,
+        ActorInput::Pixels,
+        &mut out,
+    );
     assert_eq!(out.len(), 2 * 32 * 32 + CRITIC_OBS);
     assert_eq!(out[0], 1.0, "a 2x2 white block averages to 1");
     assert_eq!(out[1], 0.0);

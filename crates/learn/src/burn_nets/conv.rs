@@ -32,6 +32,11 @@ pub struct ConvEncoderConfig {
     pub strides: Vec<usize>,
     /// Width of the feature vector (default 200).
     pub features: usize,
+    /// Spatial soft-argmax after the last conv layer (Levine et al. 2016, "End-to-end training
+    /// of deep visuomotor policies"): each of its channels becomes the expected image position
+    /// (x, y in [-1, 1]) of its softmax over the pixels, so the linear layer reads `2 * C`
+    /// keypoint coordinates instead of the flattened map. Default false.
+    pub spatial_softmax: bool,
 }
 
 impl Default for ConvEncoderConfig {
@@ -44,6 +49,7 @@ impl Default for ConvEncoderConfig {
             kernels: vec![5, 3, 3],
             strides: vec![2, 2, 2],
             features: 200,
+            spatial_softmax: false,
         }
     }
 }
@@ -71,8 +77,15 @@ impl ConvEncoderConfig {
         out
     }
 
-    /// Width of the flattened conv output.
+    /// Width of the flattened conv output (`2 * C` keypoint coordinates with `spatial_softmax`).
     pub fn flat_size(&self) -> usize {
+        let c = self.conv_channels.last().copied().unwrap_or(self.channels);
+        if self.spatial_softmax {
+            return match self.spatial_sizes().last() {
+                Some(&(h, w)) if h * w > 0 => 2 * c,
+                _ => 0,
+            };
+        }
         let (h, w) = self
             .spatial_sizes()
             .last()
@@ -134,6 +147,23 @@ pub struct ConvEncoder {
     /// `[channels, height, width]` of the input.
     #[module(skip)]
     pub input_shape: [usize; 3],
+    /// Spatial soft-argmax after the last conv layer (see [`ConvEncoderConfig::spatial_softmax`]).
+    #[module(skip)]
+    pub spatial_softmax: bool,
+}
+
+/// Pixel-centre coordinates in [-1, 1] of an `h x w` map, row-major: (x per pixel, y per pixel).
+fn keypoint_grids(h: usize, w: usize) -> (Vec<f32>, Vec<f32>) {
+    let coord = |i: usize, n: usize| {
+        if n > 1 {
+            2.0 * i as f32 / (n - 1) as f32 - 1.0
+        } else {
+            0.0
+        }
+    };
+    let xs = (0..h * w).map(|k| coord(k % w, w)).collect();
+    let ys = (0..h * w).map(|k| coord(k / w, h)).collect();
+    (xs, ys)
 }
 
 fn uniform(n: usize, bound: f32, rng: &mut impl Rng) -> Vec<f32> {
@@ -171,18 +201,41 @@ impl ConvEncoder {
             convs,
             fc,
             input_shape: [config.channels, config.height, config.width],
+            spatial_softmax: config.spatial_softmax,
         })
     }
 
     /// `images: [batch, channels, height, width]` -> `[batch, features]`.
     pub fn forward(&self, images: Tensor<4>) -> Tensor<2> {
+        activation::relu(self.fc.forward(self.conv_features(images))) // [batch, features]
+    }
+
+    /// The conv part: `[batch, flat]`, the flattened last map or, with `spatial_softmax`, the
+    /// keypoints `[x_1..x_C, y_1..y_C]` in [-1, 1].
+    pub fn conv_features(&self, images: Tensor<4>) -> Tensor<2> {
         let batch = images.dims()[0];
+        let device = images.device();
         let mut x = images;
-        for conv in &self.convs {
-            x = activation::relu(conv.forward(x)); // [batch, c_out, h', w']
+        let last = self.convs.len() - 1;
+        for (i, conv) in self.convs.iter().enumerate() {
+            x = conv.forward(x); // [batch, c_out, h', w']
+            if i < last || !self.spatial_softmax {
+                x = activation::relu(x);
+            }
         }
-        let x: Tensor<2> = x.reshape([batch as i64, -1]); // [batch, flat]
-        activation::relu(self.fc.forward(x)) // [batch, features]
+        if self.spatial_softmax {
+            let [_, c, h, w] = x.dims();
+            // softmax over each channel's pixels, then the expected pixel position
+            let p = activation::softmax(x.reshape([batch, c, h * w]), 2); // [batch, c, h*w]
+            let (xs, ys) = keypoint_grids(h, w);
+            let xs = Tensor::<3>::from_data(TensorData::new(xs, [1, 1, h * w]), &device);
+            let ys = Tensor::<3>::from_data(TensorData::new(ys, [1, 1, h * w]), &device);
+            let kx = (p.clone() * xs).sum_dim(2); // [batch, c, 1]
+            let ky = (p * ys).sum_dim(2);
+            Tensor::cat(vec![kx, ky], 1).reshape([batch as i64, -1]) // [batch, 2c]
+        } else {
+            x.reshape([batch as i64, -1]) // [batch, flat]
+        }
     }
 
     /// Soft update (returns the new target).
@@ -204,6 +257,46 @@ impl ConvEncoder {
             convs,
             fc: soft_linear(self.fc, &online.fc, tau),
             input_shape: self.input_shape,
+            spatial_softmax: self.spatial_softmax,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One 1x1 conv with a large weight: the soft-argmax is the position of the one bright pixel.
+    #[test]
+    fn spatial_softmax_finds_the_bright_pixel() {
+        let device = Device::default();
+        let config = ConvEncoderConfig {
+            channels: 1,
+            height: 9,
+            width: 13,
+            conv_channels: vec![1],
+            kernels: vec![1],
+            strides: vec![1],
+            features: 4,
+            spatial_softmax: true,
+        };
+        assert_eq!(config.flat_size(), 2);
+        let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(3);
+        let mut enc = ConvEncoder::init(&config, &mut rng, &device).unwrap();
+        enc.convs[0].weight = Param::from_tensor(Tensor::<4>::from_data(
+            TensorData::new(vec![40.0f32], [1, 1, 1, 1]),
+            &device,
+        ));
+        for (i, j) in [(0usize, 0usize), (12, 8), (6, 4), (3, 7)] {
+            let mut img = vec![0.0f32; 9 * 13];
+            img[j * 13 + i] = 1.0;
+            let x = Tensor::<4>::from_data(TensorData::new(img, [1, 1, 9, 13]), &device);
+            let k: Vec<f32> = enc.conv_features(x).into_data().try_to_vec::<f32>().unwrap();
+            let want = [2.0 * i as f32 / 12.0 - 1.0, 2.0 * j as f32 / 8.0 - 1.0];
+            assert!(
+                (k[0] - want[0]).abs() < 1e-3 && (k[1] - want[1]).abs() < 1e-3,
+                "{k:?} vs {want:?} at ({i}, {j})"
+            );
         }
     }
 }

@@ -13,7 +13,7 @@ use rand::Rng;
 
 use super::DeviceKind;
 use super::conv::ConvEncoder;
-use super::mlp::{BurnMlp, soft_update_mlp, values};
+use super::mlp::{BurnMlp, soft_linear, soft_update_mlp, values};
 use crate::checkpoint::{SafeFile, TensorOut, save_safetensors};
 use crate::ddpg_config::DdpgConfig;
 use crate::error::{LearnError, Result, check_len};
@@ -51,20 +51,27 @@ pub struct BurnActor {
     /// Asymmetric mode: the head sees the image features only, not the vector part.
     #[module(skip)]
     pub image_only: bool,
+    /// Auxiliary head: image features -> the first `actor_aux_targets` values of the vector part
+    /// (see [`DdpgConfig::actor_aux_targets`]).
+    pub aux: Option<Linear>,
 }
 
 impl BurnActor {
-    /// `obs: [batch, obs_dim]` -> `[batch, action_dim]`.
-    pub fn forward(&self, obs: Tensor<2>) -> Tensor<2> {
-        let x = match (&self.encoder, self.image_only) {
+    /// The head's input: the image features (asymmetric) or features ++ vector.
+    pub fn input(&self, obs: Tensor<2>) -> Tensor<2> {
+        match (&self.encoder, self.image_only) {
             (Some(enc), true) => {
                 let [batch, _] = obs.dims();
                 let [c, h, w] = enc.input_shape;
                 enc.forward(obs.narrow(1, 0, c * h * w).reshape([batch, c, h, w])) // [batch, features]
             }
             _ => features(&self.encoder, obs),
-        };
-        self.head.forward(x)
+        }
+    }
+
+    /// `obs: [batch, obs_dim]` -> `[batch, action_dim]`.
+    pub fn forward(&self, obs: Tensor<2>) -> Tensor<2> {
+        self.head.forward(self.input(obs))
     }
 }
 
@@ -145,10 +152,21 @@ impl BurnDdpg {
                 .transpose()
         };
         let actor_enc = enc(rng)?;
+        let head = BurnMlp::init(&config.actor_mlp(), rng, &device)?;
+        let aux = match (&config.encoder, config.actor_aux_targets) {
+            (Some(e), n) if n > 0 => {
+                let bound = 1.0 / (e.features as f32).sqrt();
+                let w: Vec<f32> = (0..e.features * n).map(|_| rng.random_range(-bound..=bound)).collect();
+                let b: Vec<f32> = (0..n).map(|_| rng.random_range(-bound..=bound)).collect();
+                Some(super::mlp::linear_from(&w, &b, e.features, n, &device))
+            }
+            _ => None,
+        };
         let actor = BurnActor {
             encoder: actor_enc,
-            head: BurnMlp::init(&config.actor_mlp(), rng, &device)?,
+            head,
             image_only: config.asymmetric,
+            aux,
         };
         let critic_enc = if config.asymmetric { None } else { enc(rng)? };
         let vector_offset = if config.asymmetric {
@@ -237,7 +255,8 @@ impl BurnDdpg {
     fn actor_loss(&self, batch: &Batch) -> (f32, burn::tensor::Gradients) {
         let (b, o) = (batch.size, self.config.obs_dim);
         let s = self.tensor(&batch.s, b, o); // [N_b, obs]
-        let a = self.actor.forward(s.clone()); // [N_b, act], tracked
+        let x = self.actor.input(s.clone()); // [N_b, features], tracked
+        let a = self.actor.head.forward(x.clone()); // [N_b, act], tracked
         let a_leaf = a.clone().detach().require_grad(); // cut: the critic's graph ends here
         // Only dQ/da is needed: the critic's image features are constants here, which saves a
         // backward pass through its encoder.
@@ -262,6 +281,16 @@ impl BurnDdpg {
         let g = self.tensor(&g, b, self.config.action_dim); // constant
         // d(-(a * g).sum())/da = -g: ascent on Q with the inverted gradient.
         let loss = (a * g).sum().neg();
+        // --- auxiliary loss: the image features predict the robot's perceived vector ---
+        let loss = match &self.actor.aux {
+            Some(aux) => {
+                let n = self.config.actor_aux_targets;
+                let target = s.narrow(1, o - self.config.vector_dim(), n).detach(); // [N_b, n]
+                let err = (aux.forward(x) - target).powi_scalar(2).sum(); // [1]
+                loss + err.mul_scalar(self.config.actor_aux_weight / n as f32)
+            }
+            None => loss,
+        };
         (mean_q, loss.backward())
     }
 
@@ -301,11 +330,16 @@ impl BurnDdpg {
             encoder,
             head,
             image_only,
+            aux,
         } = std::mem::replace(&mut self.actor_target, self.actor.clone());
         self.actor_target = BurnActor {
             encoder: soft_update_encoder(encoder, &self.actor.encoder, tau),
             head: soft_update_mlp(head, &self.actor.head, tau),
             image_only,
+            aux: match (aux, &self.actor.aux) {
+                (Some(t), Some(o)) => Some(soft_linear(t, o, tau)),
+                (t, _) => t,
+            },
         };
         self.updates += 1;
         UpdateStats {
@@ -482,6 +516,14 @@ impl BurnDdpg {
             save_encoder(&mut saved, name, enc);
             save_head(&mut saved, name, head);
         }
+        for (name, aux) in [
+            ("actor.aux", &self.actor.aux),
+            ("actor_target.aux", &self.actor_target.aux),
+        ] {
+            if let Some(l) = aux {
+                save_linear(&mut saved, name, l);
+            }
+        }
         let optim_err = |e: String| LearnError::ConfigMismatch {
             path: path.to_path_buf(),
             reason: format!("cannot serialise the optimiser state: {e}"),
@@ -541,6 +583,7 @@ impl BurnDdpg {
             encoder: loader.encoder("actor", a.encoder)?,
             head: loader.head("actor", a.head)?,
             image_only: a.image_only,
+            aux: a.aux.map(|l| loader.linear("actor.aux", l)).transpose()?,
         };
         let c = std::mem::replace(&mut shell.critic, shell.critic_target.clone());
         shell.critic = BurnCritic {
@@ -553,6 +596,7 @@ impl BurnDdpg {
             encoder: loader.encoder("actor_target", at.encoder)?,
             head: loader.head("actor_target", at.head)?,
             image_only: at.image_only,
+            aux: at.aux.map(|l| loader.linear("actor_target.aux", l)).transpose()?,
         }
         .no_grad();
         let ct = shell.critic_target.clone();

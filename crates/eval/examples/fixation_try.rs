@@ -1,5 +1,7 @@
 //! A quick stage-1 experiment: localiser, fixation DDPG, oracle evaluation.
-//! `cargo run --release -p within-reach-stages --example fixation_try -- [episodes]`
+//! `cargo run --release -p within-reach-eval --example fixation_try -- [episodes]`
+//! Env: SUCCESS_PX, SIGMA, ACTOR_LR, AUX, PERCEIVED=1 (actor on the perceived vector),
+//! ORACLE=1 (noiseless reward), GAMMA, BATCH, MAX_STEPS.
 use rand::SeedableRng;
 use std::time::Instant;
 use within_reach_sim::oracle::{Label, oracle};
@@ -51,8 +53,23 @@ fn main() {
     if let Some(v) = env("SIGMA") {
         cfg.noise.sigma = vec![v; 3];
     }
+    if let Some(v) = env("AUX") {
+        cfg.ddpg.actor_aux_weight = v;
+    }
+    if let Some(v) = env("GAMMA") {
+        cfg.ddpg.gamma = v;
+    }
+    if let Some(v) = env("BATCH") {
+        cfg.ddpg.batch_size = v as usize;
+    }
+    if let Some(v) = env("MAX_STEPS") {
+        cfg.task.max_steps = v as usize;
+    }
     if let Some(v) = env("ACTOR_LR") {
         cfg.ddpg.actor_adam.lr = v;
+    }
+    if std::env::var("PERCEIVED").is_ok() {
+        cfg = cfg.perceived_actor();
     }
     println!(
         "success_px {} sigma {:?} actor lr {}",
@@ -61,15 +78,23 @@ fn main() {
     let t = Instant::now();
     let (mut loc, mse) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("localiser");
     println!("localiser: mse {mse:.5} in {:.1} s", t.elapsed().as_secs_f64());
-    let (mut succ, mut steps) = (0usize, 0usize);
-    let mut policy = train(&world, &cfg, &mut loc, &mut rng, |m| {
+    let (mut succ, mut steps, mut err) = (0usize, 0usize, 0.0f32);
+    let mut oracle_loc = within_reach_eval::fixation::OracleLocaliser;
+    let reward_loc: &mut dyn within_reach_stages::perception::ObjectLocaliser = if std::env::var("ORACLE").is_ok() {
+        &mut oracle_loc
+    } else {
+        &mut loc
+    };
+    let mut policy = train(&world, &cfg, reward_loc, &mut rng, |m| {
         succ += m.perceived_success as usize;
+        err += m.perceived_error_px;
         steps += m.steps;
         if (m.episode + 1) % 50 == 0 {
             println!(
-                "ep {:5} perceived success {:.2} mean steps {:.1} q {:.3} loss {:.4} t {:.0} s",
+                "ep {:5} perceived success {:.2} err {:.1} px mean steps {:.1} q {:.3} loss {:.4} t {:.0} s",
                 m.episode + 1,
                 succ as f32 / 50.0,
+                err / 50.0,
                 steps as f32 / 50.0,
                 m.mean_q,
                 m.critic_loss,
@@ -77,9 +102,34 @@ fn main() {
             );
             succ = 0;
             steps = 0;
+            err = 0.0;
         }
     })
     .expect("trains");
+    if std::env::var("DEBUG").is_ok() {
+        use within_reach_stages::perception::ObjectLocaliser;
+        let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+        task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
+        let mut erng = rand_chacha::ChaCha8Rng::seed_from_u64(1000);
+        for ep in 0..4 {
+            let mut p = within_reach_stages::fixation::start_episode(&mut task, &mut loc, &mut erng);
+            for t in 0..cfg.task.max_steps {
+                let o = oracle(&task.world);
+                let c = o.object_centre().unwrap();
+                println!(
+                    "ep {ep} t {t} head {:?} perceived {:?} oracle {:?} {:?} mask {:.1}",
+                    task.world.head_angles(),
+                    p,
+                    o.project(Side::Left, c),
+                    o.project(Side::Right, c),
+                    mask_error(&task.world)
+                );
+                let a = policy.act(&task.left, &task.right, &p, task.world.head_angles());
+                task.step(&a);
+                p = loc.locate(&task.world, &task.left, &task.right);
+            }
+        }
+    }
     for set in [ObjectSet::Seen, ObjectSet::Unseen] {
         let mut task = HeadTask::new(world.clone(), cfg.task.clone());
         task.config.object_set = set;

@@ -1,0 +1,195 @@
+//! Resolving a stage's config: defaults (or a preset), then a TOML file, then `--set key=value`
+//! overrides, then the range checks. Every error names the key (and the file) it is about, and an
+//! unknown key comes with the nearest known one.
+
+use std::path::Path;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use toml::{Table, Value};
+
+/// What was wrong with a config, naming the key and where it came from.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config `{path}`: {message}")]
+    Read { path: String, message: String },
+    #[error("{origin}: not valid TOML: {message}")]
+    Parse { origin: String, message: String },
+    #[error("{origin}: unknown key `{key}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
+    UnknownKey {
+        origin: String,
+        key: String,
+        suggestion: Option<String>,
+    },
+    #[error("{origin}: key `{key}` expects {expected}, got {got}")]
+    Type {
+        origin: String,
+        key: String,
+        expected: String,
+        got: String,
+    },
+    #[error("{origin}: `--set` expects key=value, got `{arg}`")]
+    SetSyntax { origin: String, arg: String },
+    #[error("invalid config: {0}")]
+    Invalid(String),
+}
+
+/// The config `base` with the file `file` (if any) and the `key=value` overrides `sets` applied,
+/// in that order. Keys are dotted paths (`fixation.ddpg.gamma`); values are TOML (`0.5`, `true`,
+/// `[1, 2]`, `"text"`; a bare word is read as a string).
+pub fn resolve<T: Serialize + DeserializeOwned>(
+    base: &T,
+    file: Option<&Path>,
+    sets: &[String],
+) -> Result<T, ConfigError> {
+    let mut value = Value::try_from(base).map_err(|e| ConfigError::Invalid(e.to_string()))?;
+    let mut unverified = Vec::new();
+    if let Some(path) = file {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let origin = path.display().to_string();
+        let table: Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Parse {
+            origin: origin.clone(),
+            message: e.to_string(),
+        })?;
+        merge(&mut value, Value::Table(table), "", &origin, &mut unverified)?;
+    }
+    for arg in sets {
+        let origin = format!("--set {arg}");
+        let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax {
+            origin: origin.clone(),
+            arg: arg.clone(),
+        })?;
+        let key = key.trim();
+        if key.is_empty() {
+            return Err(ConfigError::SetSyntax {
+                origin,
+                arg: arg.clone(),
+            });
+        }
+        let new = parse_value(raw.trim());
+        // build {a = {b = {c = new}}} and merge it, so that the same checks apply
+        let mut patch = new;
+        for part in key.rsplit('.') {
+            let mut t = Table::new();
+            t.insert(part.to_string(), patch);
+            patch = Value::Table(t);
+        }
+        merge(&mut value, patch, "", &origin, &mut unverified)?;
+    }
+    T::deserialize(value).map_err(|e| {
+        let message = e.to_string();
+        let unknown = unverified.into_iter().find(|u| match u {
+            ConfigError::UnknownKey { key, .. } => {
+                let leaf = key.rsplit('.').next().unwrap_or(key);
+                message.contains(&format!("unknown field `{leaf}`"))
+            }
+            _ => false,
+        });
+        unknown.unwrap_or(ConfigError::Invalid(message))
+    })
+}
+
+/// A `--set` value: TOML if it parses, else the text as a string.
+fn parse_value(raw: &str) -> Value {
+    format!("v = {raw}")
+        .parse::<Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| Value::String(raw.to_string()))
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a number",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+/// Merges `new` into `old`, key by key; keys absent from `old` are errors (with a suggestion),
+/// except below a key whose default is absent (an unset option), where serde has the last word.
+fn merge(
+    old: &mut Value,
+    new: Value,
+    prefix: &str,
+    origin: &str,
+    unverified: &mut Vec<ConfigError>,
+) -> Result<(), ConfigError> {
+    match (old, new) {
+        (Value::Table(o), Value::Table(n)) => {
+            for (k, v) in n {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                match o.get_mut(&k) {
+                    Some(slot) => merge(slot, v, &key, origin, unverified)?,
+                    None => {
+                        // an unset `Option` field serialises to nothing: let serde decide, and
+                        // report this key if it turns out to be unknown
+                        unverified.push(ConfigError::UnknownKey {
+                            origin: origin.to_string(),
+                            suggestion: nearest(&k, o.keys())
+                                .map(|s| if prefix.is_empty() { s } else { format!("{prefix}.{s}") }),
+                            key,
+                        });
+                        o.insert(k, v);
+                    }
+                }
+            }
+            Ok(())
+        }
+        (slot @ Value::Float(_), Value::Integer(i)) => {
+            *slot = Value::Float(i as f64);
+            Ok(())
+        }
+        (slot, n) => {
+            let same = std::mem::discriminant(slot) == std::mem::discriminant(&n);
+            // arrays may change length; their elements are checked by serde
+            if !same {
+                return Err(ConfigError::Type {
+                    origin: origin.to_string(),
+                    key: prefix.to_string(),
+                    expected: type_name(slot).to_string(),
+                    got: format!("{} ({})", type_name(&n), n),
+                });
+            }
+            *slot = n;
+            Ok(())
+        }
+    }
+}
+
+/// The known key nearest to `key` by edit distance, if it is close enough to be a typo.
+fn nearest<'a>(key: &str, known: impl Iterator<Item = &'a String>) -> Option<String> {
+    known
+        .map(|k| (strsim::levenshtein(key, k), k))
+        .filter(|(d, k)| *d <= 2.max(k.len() / 3))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k.clone())
+}
+
+/// The config as TOML text (what a run directory's `config.toml` holds).
+pub fn to_toml<T: Serialize>(config: &T) -> Result<String, ConfigError> {
+    toml::to_string_pretty(config).map_err(|e| ConfigError::Invalid(e.to_string()))
+}
+
+/// A config read back from a run directory's TOML (no overrides).
+pub fn from_toml_file<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        origin: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
