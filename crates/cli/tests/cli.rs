@@ -149,3 +149,90 @@ fn render_refuses_a_file_as_output_directory() {
     assert!(!o.status.success());
     assert_eq!(std::fs::read_to_string(&file).expect("still there"), "keep me");
 }
+
+#[test]
+fn train_and_eval_fixation_write_and_read_a_run_directory() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let out = dir.path().join("stage1");
+    let out_s = out.to_str().expect("utf-8 path");
+    let o = run(&[
+        "train", "fixation", "--preset", "tiny", "--seed", "3", "--quiet", "--out", out_s,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "localiser.safetensors",
+        "localiser.json",
+        "policy.safetensors",
+        "learning_curve.png",
+        "learning_curve.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f} written");
+    }
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(
+        config.contains("seed = 3") && config.contains("episodes = 3"),
+        "{config}"
+    );
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3, "a header and one row per episode:\n{csv}");
+    assert!(csv.starts_with("episode,steps,return,perceived_success"), "{csv}");
+
+    let o = run(&["eval", "fixation", out_s, "--episodes", "2", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    for k in [
+        "success_seen",
+        "success_unseen",
+        "median_px_unseen",
+        "p90_px_unseen",
+        "median_steps_seen",
+    ] {
+        let x = v[k].as_f64().unwrap_or_else(|| panic!("{k} in {v}"));
+        assert!(x.is_finite() && x >= 0.0, "{k} = {x}");
+    }
+    assert!(v["success_seen"].as_f64().unwrap() <= 1.0);
+
+    // a second run into the same directory is refused and changes nothing
+    let before = std::fs::read(out.join("policy.safetensors")).unwrap();
+    let o = run(&["train", "fixation", "--preset", "tiny", "--quiet", "--out", out_s]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("already holds a run"), "{}", stderr(&o));
+    assert_eq!(before, std::fs::read(out.join("policy.safetensors")).unwrap());
+    assert_eq!(config, std::fs::read_to_string(out.join("config.toml")).unwrap());
+}
+
+#[test]
+fn train_fixation_rejects_bad_configs_before_any_work() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let out = dir.path().join("never");
+    let out_s = out.to_str().expect("utf-8 path");
+    for (args, needle) in [
+        (vec!["--set", "episods=3"], "did you mean `episodes`"),
+        (vec!["--set", "ddpg.gamma=2"], "`ddpg.gamma`"),
+        (vec!["--set", "episodes=lots"], "`episodes`"),
+        (vec!["--preset", "huge"], "--preset `huge`"),
+        (vec!["--config", "/nonexistent/c.toml"], "/nonexistent/c.toml"),
+    ] {
+        let mut a = vec!["train", "fixation", "--quiet", "--out", out_s];
+        a.extend(args.iter().copied());
+        let o = run(&a);
+        assert!(!o.status.success(), "{args:?} must fail");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!out.exists(), "{args:?}: nothing created");
+    }
+}
+
+#[test]
+fn eval_fixation_of_a_missing_or_broken_directory_is_a_clear_error() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let d = dir.path().to_str().unwrap();
+    let o = run(&["eval", "fixation", d]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("config.toml is missing"), "{}", stderr(&o));
+    std::fs::write(dir.path().join("config.toml"), "seed = \"x\"\n").unwrap();
+    let o = run(&["eval", "fixation", d]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("config.toml"), "{}", stderr(&o));
+}

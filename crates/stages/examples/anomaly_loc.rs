@@ -42,7 +42,23 @@ fn main() {
             ]);
             e.render_stereo(&mut l, &mut r);
             let m = loc.anomaly_maps(&l, &r);
-            peaks.push(m[..4096].iter().copied().fold(0.0f32, f32::max));
+            let pk = m[..4096].iter().copied().fold(0.0f32, f32::max);
+            if std::env::var("DUMP").is_ok() && pk > 0.03 && peaks.len() < 40 {
+                let n = peaks.len();
+                l.save_png(std::path::Path::new(&format!("/tmp/dump_{n}_view.png")))
+                    .unwrap();
+                let mx = pk.max(1e-6);
+                let px: Vec<u8> = m[..4096].iter().map(|v| (255.0 * v / mx).min(255.0) as u8).collect();
+                GreyImage {
+                    width: 64,
+                    height: 64,
+                    pixels: px,
+                }
+                .save_png(std::path::Path::new(&format!("/tmp/dump_{n}_map.png")))
+                .unwrap();
+                println!("dump {n}: head {:?} peak {pk:.4}", e.head_angles());
+            }
+            peaks.push(pk);
             peaks.push(m[4096..].iter().copied().fold(0.0f32, f32::max));
         }
         peaks.sort_by(f32::total_cmp);

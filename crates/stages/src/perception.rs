@@ -156,10 +156,11 @@ pub struct AnomalyConfig {
     pub background_views: usize,
     /// Training epochs over them (default 6).
     pub epochs: usize,
-    /// Range of the head's tilt over the training views, radians (default [-1.3, -0.15]: wider
-    /// than the fixation task's initial range, which the head leaves while it moves).
+    /// Range of the head's tilt over the training views, radians (default [-1.15, -0.15]: the
+    /// fixation task's tilt range with a margin; steeper, the cameras see the robot's own torso,
+    /// whose sharp shading edges the autoencoder reconstructs worst).
     pub tilt: [f32; 2],
-    /// Range of the pans over the training views, radians (default [-1.0, 1.0]).
+    /// Range of the pans over the training views, radians (default [-0.9, 0.9]).
     pub pan: [f32; 2],
     /// A pixel is anomalous when its (3x3-smoothed) reconstruction error exceeds the image's mean
     /// error by this many standard deviations (default 4).
@@ -173,7 +174,13 @@ pub struct AnomalyConfig {
     pub border: usize,
     /// The autoencoder (defaults of the learning core, sized to the camera images at training).
     pub autoencoder: AutoencoderConfig,
-    /// Extra empty views rendered after training to calibrate the detection floor (default 400).
+    /// Extra empty views rendered after training to calibrate a detection floor (default 0: off).
+    /// Measured with the `anomaly_loc` example (2000 views, 6 epochs, heads within 0.5 rad of
+    /// fixation): without a floor, 72 of 79 images without the object still give a detection
+    /// and p90 error is 40 px; with the 0.995-quantile floor (0.045) none do, but 77% of the
+    /// images with the object are missed. The autoencoder's worst reconstructions (shading edges
+    /// of the torso and the table's far edge) are as strong as the objects: the floor is a
+    /// trade-off, not a fix.
     pub calibration_views: usize,
     /// The floor is this quantile of the largest smoothed error of each empty calibration view
     /// (default 0.995): without it, the relative threshold alone turns the autoencoder's own
@@ -189,24 +196,27 @@ impl Default for AnomalyConfig {
         AnomalyConfig {
             background_views: 3000,
             epochs: 6,
-            tilt: [-1.3, -0.15],
-            pan: [-1.0, 1.0],
+            tilt: [-1.15, -0.15],
+            pan: [-0.9, 0.9],
             threshold_sigmas: 4.0,
             min_error: 0.002,
             min_pixels: 2,
             border: 3,
             autoencoder: AutoencoderConfig::default(),
-            calibration_views: 400,
+            calibration_views: 0,
             calibration_quantile: 0.995,
             calibrated_floor: None,
         }
     }
 }
 
-/// The arm's rest configuration while the cameras learn about objects: raised and folded beside
-/// the body, out of the views of the table (chosen once by looking; a joint-space command, no
-/// kinematic model).
-pub const REST_ARM: [f32; 7] = [1.4, 0.6, 1.5, -2.2, 0.0, 0.0, 0.0];
+/// The arm's rest configuration while the cameras learn about objects: raised, turned outwards
+/// and folded behind the shoulder, out of the views of the cameras (a joint-space command, no
+/// kinematic model for the learner). Chosen at design time with the evaluation crate's
+/// `rest_arm_search` example: over 1200 random views in the anomaly localiser's range it leaves
+/// 3.1 k arm pixels (2.6 per image), against 59.7 k for the earlier pose, whose visible arm the
+/// autoencoder reconstructed worst of anything: false anomalies.
+pub const REST_ARM: [f32; 7] = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26];
 
 /// Object localisation by anomaly detection: a convolutional autoencoder trained on views
 /// without the object; the per-pixel reconstruction error is the anomaly map and the object's

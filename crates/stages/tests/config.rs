@@ -1,0 +1,98 @@
+//! Config resolution: defaults, file, `--set`; every error names the key.
+use within_reach_stages::config::{ConfigError, resolve};
+use within_reach_stages::fixation::{FixationConfig, RewardSource};
+
+fn set(args: &[&str]) -> Result<FixationConfig, ConfigError> {
+    let sets: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+    resolve(&FixationConfig::default(), None, &sets)
+}
+
+#[test]
+fn sets_apply_at_any_depth_and_integers_become_floats() {
+    let c = set(&[
+        "episodes=7",
+        "ddpg.gamma=1",
+        "reward=oracle",
+        "task.initial_pan=[-0.1, 0.2]",
+    ])
+    .unwrap();
+    assert_eq!(c.episodes, 7);
+    assert_eq!(c.ddpg.gamma, 1.0);
+    assert_eq!(c.reward, RewardSource::Oracle);
+    assert_eq!(c.task.initial_pan, [-0.1, 0.2]);
+    // the rest is untouched
+    let d = FixationConfig::default();
+    assert_eq!(c.task.max_steps, d.task.max_steps);
+    assert_eq!(c.ddpg.tau, d.ddpg.tau);
+}
+
+#[test]
+fn unknown_keys_are_named_with_a_suggestion() {
+    let e = set(&["episods=3"]).unwrap_err().to_string();
+    assert!(e.contains("`episods`") && e.contains("did you mean `episodes`"), "{e}");
+    let e = set(&["ddpg.gamm=0.5"]).unwrap_err().to_string();
+    assert!(e.contains("`ddpg.gamm`") && e.contains("`ddpg.gamma`"), "{e}");
+    let e = set(&["task.nonsense=1"]).unwrap_err().to_string();
+    assert!(e.contains("`task.nonsense`"), "{e}");
+}
+
+#[test]
+fn wrong_types_and_bad_syntax_name_the_key() {
+    let e = set(&["episodes=many"]).unwrap_err().to_string();
+    assert!(e.contains("`episodes`") && e.contains("integer"), "{e}");
+    let e = set(&["ddpg.gamma=true"]).unwrap_err().to_string();
+    assert!(e.contains("`ddpg.gamma`"), "{e}");
+    let e = set(&["reward=sometimes"]).unwrap_err().to_string();
+    assert!(e.contains("sometimes"), "{e}");
+    assert!(matches!(set(&["episodes"]), Err(ConfigError::SetSyntax { .. })));
+}
+
+#[test]
+fn unset_options_can_be_set_and_files_apply_before_sets() {
+    let c = set(&["task.tilt_range=[-0.9, -0.3]"]).unwrap();
+    assert_eq!(c.task.tilt_range, Some([-0.9, -0.3]));
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("c.toml");
+    std::fs::write(&f, "episodes = 11\nsuccess_px = 2.5\n[task]\nmax_steps = 9\n").unwrap();
+    let c = resolve(&FixationConfig::default(), Some(&f), &["episodes=12".to_string()]).unwrap();
+    assert_eq!((c.episodes, c.success_px, c.task.max_steps), (12, 2.5, 9));
+    std::fs::write(&f, "episodes = [\n").unwrap();
+    let e = resolve(&FixationConfig::default(), Some(&f), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("c.toml"), "{e}");
+    std::fs::write(&f, "[task]\nmax_stesp = 3\n").unwrap();
+    let e = resolve(&FixationConfig::default(), Some(&f), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("c.toml") && e.contains("`task.max_stesp`") && e.contains("`task.max_steps`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn range_checks_name_the_key() {
+    for (arg, key) in [
+        ("episodes=0", "episodes"),
+        ("success_px=-1", "success_px"),
+        ("downsample=3", "downsample"),
+        ("task.initial_tilt=[0.5, -0.5]", "task.initial_tilt"),
+        ("ddpg.gamma=1.5", "ddpg.gamma"),
+        ("noise.sigma=[0.1]", "noise.sigma"),
+    ] {
+        let c = set(&[arg]).unwrap();
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains(&format!("`{key}`")), "{arg}: {e}");
+    }
+    for p in within_reach_stages::fixation::PRESETS {
+        FixationConfig::preset(p).unwrap().validate().unwrap();
+    }
+    FixationConfig::default().perceived_actor().validate().unwrap();
+}
+
+#[test]
+fn a_bad_enum_value_names_its_key() {
+    let e = set(&["reward=sometimes"]).unwrap_err().to_string();
+    assert!(e.contains("reward") && e.contains("oracle"), "{e}");
+}
