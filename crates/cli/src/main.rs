@@ -404,8 +404,8 @@ fn eval_fixation(dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<(
     if episodes == 0 {
         bail!("--episodes 0: expected at least one episode per object set");
     }
-    let mut art = within_reach_stages::pipeline::load_fixation(dir)?;
     let world = World::default_robot(SimConfig::default())?;
+    let mut art = within_reach_stages::pipeline::load_fixation(dir, &world)?;
     let r = within_reach_eval::fixation::evaluate_fixation(&world, &mut art, episodes, seed);
     if json {
         println!("{}", serde_json::to_string(&r)?);

@@ -56,6 +56,9 @@ fn main() {
     if let Some(v) = env("AUX") {
         cfg.ddpg.actor_aux_weight = v;
     }
+    if let Some(v) = env("SUCCESS_R") {
+        cfg.success_reward = v;
+    }
     if let Some(v) = env("GAMMA") {
         cfg.ddpg.gamma = v;
     }
@@ -136,9 +139,15 @@ fn main() {
         task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
         let mut errs = Vec::new();
         let mut erng = rand_chacha::ChaCha8Rng::seed_from_u64(1000);
+        let (mut proj, mut perc) = (Vec::new(), Vec::new());
         for _ in 0..100 {
             run_policy_episode(&cfg, &mut task, &mut policy, &mut loc, &mut erng);
             errs.push(mask_error(&task.world));
+            proj.push(within_reach_eval::fixation::fixation_error(&task.world).0);
+            use within_reach_stages::perception::ObjectLocaliser;
+            let p = loc.locate(&task.world, &task.left, &task.right);
+            let e = within_reach_stages::fixation::perceived_errors(&p, 64, 64, 99.0);
+            perc.push(e[0].max(e[1]));
             if errs.len() <= 5 {
                 // where the head ended, against the angles that fixate the object
                 let c = oracle(&task.world).object_centre().expect("placed");
@@ -150,6 +159,13 @@ fn main() {
             }
         }
         errs.sort_by(f32::total_cmp);
+        proj.sort_by(f32::total_cmp);
+        perc.sort_by(f32::total_cmp);
+        println!(
+            "{set:?}: projection success {}/100 median {:.2} p90 {:.2}; perceived (worse eye) <= 1.5 px {}/100, median {:.2} p90 {:.2}",
+            proj.iter().filter(|&&e| e <= 2.0).count(), proj[50], proj[90],
+            perc.iter().filter(|&&e| e <= 1.5).count(), perc[50], perc[90]
+        );
         let ok = errs.iter().filter(|&&e| e <= 2.0).count();
         println!(
             "{set:?}: success {ok}/100, median {:.2} px, p90 {:.2} px",

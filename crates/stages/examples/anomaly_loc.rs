@@ -14,17 +14,36 @@ fn main() {
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     w.reset_arm(&REST_ARM);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let cfg = AnomalyConfig {
+    let mut cfg = AnomalyConfig {
         background_views: views,
         epochs,
         ..Default::default()
     };
+    if std::env::var("AE").is_ok() {
+        cfg.model = within_reach_stages::perception::BackgroundModel::Autoencoder;
+    }
+    if let Ok(ch) = std::env::var("AE_CH") {
+        cfg.autoencoder.conv_channels = ch.split(',').map(|c| c.parse().expect("channels")).collect();
+    }
     let t = Instant::now();
     let (mut loc, mse) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("trains");
     println!(
         "trained on {views} views, {epochs} epochs in {:.1} s, mse {mse:.5}",
         t.elapsed().as_secs_f64()
     );
+    let envf = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f32>().ok());
+    if let Some(v) = envf("SIGMAS") {
+        loc.config.threshold_sigmas = v;
+    }
+    if let Some(v) = envf("MINERR") {
+        loc.config.min_error = v;
+    }
+    if std::env::var("WEIGHTED").is_ok() {
+        loc.config.uniform_centroid = false;
+    }
+    if std::env::var("NOERODE").is_ok() {
+        loc.config.erode = false;
+    }
     if let Some(f) = std::env::var("FLOOR").ok().and_then(|v| v.parse::<f32>().ok()) {
         loc.config.calibrated_floor = Some(f);
     }
@@ -41,7 +60,7 @@ fn main() {
                 rng.random_range(-1.0..1.0),
             ]);
             e.render_stereo(&mut l, &mut r);
-            let m = loc.anomaly_maps(&l, &r);
+            let m = loc.anomaly_maps(e.head_angles(), &l, &r);
             let pk = m[..4096].iter().copied().fold(0.0f32, f32::max);
             if std::env::var("DUMP").is_ok() && pk > 0.03 && peaks.len() < 40 {
                 let n = peaks.len();
@@ -123,7 +142,22 @@ fn main() {
                         }
                         errs.push(e)
                     }
-                    None => missed += 1,
+                    None => {
+                        missed += 1;
+                        if std::env::var("MISS").is_ok() && missed < 25 {
+                            let m = loc.anomaly_maps(w.head_angles(), &l, &r);
+                            let map = &m[side as usize * 4096..(side as usize + 1) * 4096];
+                            let inside = labels
+                                .iter()
+                                .zip(map)
+                                .filter(|(l, _)| **l == within_reach_sim::oracle::Label::Object)
+                                .map(|(_, v)| *v)
+                                .fold(0.0f32, f32::max);
+                            let all = map.iter().copied().fold(0.0f32, f32::max);
+                            let mean = map.iter().sum::<f32>() / 4096.0;
+                            println!("  missed: {k} object px at {p:?}, max map on object {inside:.4}, max map {all:.4}, mean {mean:.4}, {:?}", oracle(&w).object().map(|o| o.kind));
+                        }
+                    }
                 }
             }
         }

@@ -14,8 +14,9 @@
 //!   raw pixels to actions, learned by DDPG.
 //! - **Reward and termination** (not given in the paper): `r = -(e_L + e_R) / w`, `e` the
 //!   perceived distance of the object from each image centre in pixels (`miss_px` when it is not
-//!   seen), `w` the image width; when both are within `success_px` the episode ends with `r = 0`
-//!   (terminal). Otherwise it is cut after `max_steps` (a time-out, which bootstraps).
+//!   seen), `w` the image width; when both are within `success_px` the episode ends with
+//!   `r = success_reward` (terminal). Otherwise it is cut after `max_steps` (a time-out, which
+//!   bootstraps).
 //! - **Episode start.** Random object, random head; the head is redrawn (up to 50 times) until the
 //!   robot's own localiser sees the object in both images, so that episodes are about fixating,
 //!   not searching (an eye that has lost the object has nothing to go by; with starts that needed
@@ -82,6 +83,9 @@ pub struct FixationConfig {
     pub success_px: f32,
     /// Perceived distance charged for an eye that does not see the object (default 40).
     pub miss_px: f32,
+    /// Reward of the terminal success step (default 0; 1 was tried with the perceived-vector
+    /// actor, 1500 episodes: 45% / 49% oracle success against 57% / 47% with 0, no gain).
+    pub success_reward: f32,
     /// Downsampling of the camera images for the actor (default 2: 64x64 -> 32x32).
     pub downsample: usize,
     /// The reward's localiser (default `anomaly`; `oracle` for the comparison of ref. [11]).
@@ -135,6 +139,7 @@ impl Default for FixationConfig {
             warmup_transitions: 500,
             success_px: 1.5,
             miss_px: 40.0,
+            success_reward: 0.0,
             downsample: 2,
             reward: RewardSource::Anomaly,
             actor_input: ActorInput::Pixels,
@@ -350,7 +355,7 @@ pub fn reward(cfg: &FixationConfig, perceived: &[Option<[f32; 2]>; 2], width: us
     let e = perceived_errors(perceived, width, height, cfg.miss_px);
     let success = perceived.iter().all(Option::is_some) && e.iter().all(|&e| e < cfg.success_px);
     if success {
-        (0.0, true)
+        (cfg.success_reward, true)
     } else {
         (-(e[0] + e[1]) / width as f32, false)
     }

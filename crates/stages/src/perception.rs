@@ -148,6 +148,98 @@ pub trait ObjectLocaliser {
     fn locate(&mut self, world: &World, left: &GreyImage, right: &GreyImage) -> [Option<[f32; 2]>; 2];
 }
 
+/// What predicts the empty scene for the anomaly map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackgroundModel {
+    /// A convolutional autoencoder trained on views without the object (ref. [11]): the view is
+    /// reconstructed, the object should not be.
+    Autoencoder,
+    /// A memory of the empty scene indexed by the robot's own head angles: each eye's view
+    /// depends only on the common tilt and its own pan, so the robot looks around once without
+    /// an object on a grid of angles and later interpolates what it should see (background
+    /// subtraction; no kinematic model, the head angles are proprioception).
+    Memory,
+}
+
+/// The empty views of each eye on a grid of (tilt, pan) (see [`BackgroundModel::Memory`]).
+#[derive(Debug, Clone)]
+pub struct BackgroundMemory {
+    tilt0: f32,
+    pan0: f32,
+    step: f32,
+    nt: usize,
+    np: usize,
+    px: usize,
+    /// `[eye][tilt][pan][pixel]`, grey bytes.
+    views: Vec<u8>,
+}
+
+impl BackgroundMemory {
+    /// Looks around `world` (object removed, arm at rest) on the grid of `config`.
+    pub fn record(world: &World, config: &AnomalyConfig) -> Self {
+        let mut scene = world.clone();
+        scene.place_object(None);
+        scene.reset_arm(&REST_ARM);
+        let step = config.memory_step;
+        let count = |r: [f32; 2]| ((r[1] - r[0]) / step).ceil() as usize + 1;
+        let (nt, np) = (count(config.tilt), count(config.pan));
+        let px = world.config().image_width * world.config().image_height;
+        let mut views = vec![0u8; 2 * nt * np * px];
+        let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+        for ti in 0..nt {
+            for pj in 0..np {
+                let (t, p) = (config.tilt[0] + ti as f32 * step, config.pan[0] + pj as f32 * step);
+                scene.set_head(&[t, p, p]); // one render gives both eyes at (t, p)
+                scene.render_stereo(&mut l, &mut r);
+                let k = ti * np + pj;
+                views[k * px..(k + 1) * px].copy_from_slice(&l.pixels);
+                let k = nt * np + k;
+                views[k * px..(k + 1) * px].copy_from_slice(&r.pixels);
+            }
+        }
+        BackgroundMemory {
+            tilt0: config.tilt[0],
+            pan0: config.pan[0],
+            step,
+            nt,
+            np,
+            px,
+            views,
+        }
+    }
+
+    /// What eye `side` should see at `tilt`, `pan` without the object, in [0, 1]: bilinear
+    /// interpolation of the 4 nearest remembered views (angles outside the grid are clamped).
+    pub fn expected(&self, side: Side, tilt: f32, pan: f32, out: &mut [f32]) {
+        let ft = ((tilt - self.tilt0) / self.step).clamp(0.0, (self.nt - 1) as f32);
+        let fp = ((pan - self.pan0) / self.step).clamp(0.0, (self.np - 1) as f32);
+        let (t0, p0) = (ft.floor() as usize, fp.floor() as usize);
+        let (t1, p1) = ((t0 + 1).min(self.nt - 1), (p0 + 1).min(self.np - 1));
+        let (a, b) = (ft - t0 as f32, fp - p0 as f32);
+        let eye = side as usize * self.nt * self.np;
+        let view = |t: usize, p: usize| {
+            let k = eye + t * self.np + p;
+            &self.views[k * self.px..(k + 1) * self.px]
+        };
+        let (v00, v01, v10, v11) = (view(t0, p0), view(t0, p1), view(t1, p0), view(t1, p1));
+        let w = [(1.0 - a) * (1.0 - b), (1.0 - a) * b, a * (1.0 - b), a * b].map(|w| w / 255.0);
+        for (i, o) in out.iter_mut().enumerate().take(self.px) {
+            *o = w[0] * v00[i] as f32 + w[1] * v01[i] as f32 + w[2] * v10[i] as f32 + w[3] * v11[i] as f32;
+        }
+    }
+
+    /// Remembered views (both eyes).
+    pub fn len(&self) -> usize {
+        2 * self.nt * self.np
+    }
+
+    /// Whether nothing is remembered.
+    pub fn is_empty(&self) -> bool {
+        self.views.is_empty()
+    }
+}
+
 /// Settings of the anomaly localiser.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -160,20 +252,38 @@ pub struct AnomalyConfig {
     /// fixation task's tilt range with a margin; steeper, the cameras see the robot's own torso,
     /// whose sharp shading edges the autoencoder reconstructs worst).
     pub tilt: [f32; 2],
-    /// Range of the pans over the training views, radians (default [-0.9, 0.9]).
+    /// Range of the pans over the training views, radians (default [-1.0, 1.0]).
     pub pan: [f32; 2],
-    /// A pixel is anomalous when its (3x3-smoothed) reconstruction error exceeds the image's mean
-    /// error by this many standard deviations (default 4).
+    /// A pixel is anomalous when its (smoothed) error exceeds the image's mean error by this many
+    /// standard deviations (default 0: the memory's errors on the empty scene are so small that
+    /// the absolute `min_error` alone separates the object; a relative threshold kept only the
+    /// object's highest-contrast part and biased the centroid; about 4 suits the autoencoder).
     pub threshold_sigmas: f32,
-    /// And by at least this much absolute squared error (default 0.002: about 11 grey levels).
+    /// And by at least this much absolute squared error (default 0.0003: about 4.4 grey levels,
+    /// for the memory, whose errors on the empty scene are nearly nil; the autoencoder's are
+    /// larger and want about 0.002).
     pub min_error: f32,
+    /// The detection is the plain centroid of the blob's pixels (default true), not weighted by
+    /// their error: the weighting pulled it towards an object's highest-contrast side.
+    pub uniform_centroid: bool,
     /// Fewest anomalous pixels for a detection (default 2).
     pub min_pixels: usize,
     /// Pixels at the image border ignored (default 3): a convolutional autoencoder reconstructs
     /// its borders worst, and they would pass for objects.
     pub border: usize,
-    /// The autoencoder (defaults of the learning core, sized to the camera images at training).
+    /// The model of the empty scene whose prediction error is the anomaly map (default
+    /// `memory`; `autoencoder` is the paper's, ref. [11]).
+    pub model: BackgroundModel,
+    /// `memory`: spacing of the grid of head angles it remembers, radians (default 0.02, about
+    /// 1.6 px of a 64 px, 45 degree image; views in between are interpolated).
+    pub memory_step: f32,
+    /// `autoencoder`: the network (defaults of the learning core, sized to the camera images at
+    /// training).
     pub autoencoder: AutoencoderConfig,
+    /// Erode the error map (3x3 minimum) before smoothing (default true): the autoencoder's
+    /// errors on the background are thin lines along sharp edges, an object's error is a solid
+    /// area, and erosion removes the first and keeps the second.
+    pub erode: bool,
     /// Extra empty views rendered after training to calibrate a detection floor (default 0: off).
     /// Measured with the `anomaly_loc` example (2000 views, 6 epochs, heads within 0.5 rad of
     /// fixation): without a floor, 72 of 79 images without the object still give a detection
@@ -197,12 +307,16 @@ impl Default for AnomalyConfig {
             background_views: 3000,
             epochs: 6,
             tilt: [-1.15, -0.15],
-            pan: [-0.9, 0.9],
-            threshold_sigmas: 4.0,
-            min_error: 0.002,
+            pan: [-1.0, 1.0],
+            threshold_sigmas: 0.0,
+            min_error: 0.0003,
             min_pixels: 2,
             border: 3,
+            model: BackgroundModel::Memory,
+            memory_step: 0.02,
             autoencoder: AutoencoderConfig::default(),
+            erode: true,
+            uniform_centroid: true,
             calibration_views: 0,
             calibration_quantile: 0.995,
             calibrated_floor: None,
@@ -223,9 +337,16 @@ pub const REST_ARM: [f32; 7] = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26];
 /// position is the error-weighted centroid of its largest above-threshold blob.
 pub struct AnomalyLocaliser {
     pub config: AnomalyConfig,
-    pub autoencoder: ConvAutoencoder,
+    /// The model of the empty scene.
+    pub background: Background,
     input: Vec<f32>,
     map: Vec<f32>,
+}
+
+/// The trained model of the empty scene.
+pub enum Background {
+    Autoencoder(ConvAutoencoder),
+    Memory(BackgroundMemory),
 }
 
 /// Grey bytes to [0, 1] floats.
@@ -244,6 +365,12 @@ impl AnomalyLocaliser {
         ae_config.height = h;
         ae_config.width = w;
         ae_config.channels = 1;
+        if config.model == BackgroundModel::Memory {
+            let mut cfg = config.clone();
+            cfg.autoencoder = ae_config;
+            let memory = BackgroundMemory::record(world, &cfg);
+            return Ok((Self::with_background(cfg, Background::Memory(memory)), 0.0));
+        }
         let mut scene = world.clone();
         scene.place_object(None);
         scene.reset_arm(&REST_ARM);
@@ -267,7 +394,7 @@ impl AnomalyLocaliser {
         let mut cfg = config.clone();
         cfg.autoencoder = ae_config;
         cfg.calibrated_floor = None;
-        let mut loc = Self::from_autoencoder(cfg, autoencoder);
+        let mut loc = Self::with_background(cfg, Background::Autoencoder(autoencoder));
         // --- calibration: the largest error an empty view produces ---
         let mut peaks = Vec::with_capacity(2 * config.calibration_views.div_ceil(2));
         for _ in 0..config.calibration_views.div_ceil(2) {
@@ -278,7 +405,7 @@ impl AnomalyLocaliser {
             ];
             scene.set_head(&head);
             scene.render_stereo(&mut l, &mut r);
-            loc.compute_maps(&l, &r);
+            loc.compute_maps(head, &l, &r);
             let (left, right) = loc.map.split_at(w * h);
             peaks.push(left.iter().copied().fold(0.0f32, f32::max));
             peaks.push(right.iter().copied().fold(0.0f32, f32::max));
@@ -292,46 +419,76 @@ impl AnomalyLocaliser {
         Ok((loc, mse))
     }
 
-    /// Wraps a trained autoencoder.
-    pub fn from_autoencoder(config: AnomalyConfig, autoencoder: ConvAutoencoder) -> Self {
+    /// Wraps a trained model of the empty scene.
+    pub fn with_background(config: AnomalyConfig, background: Background) -> Self {
         let px = config.autoencoder.height * config.autoencoder.width;
         AnomalyLocaliser {
             config,
-            autoencoder,
+            background,
             input: vec![0.0; 2 * px],
             map: vec![0.0; 2 * px],
         }
     }
 
-    /// Saves the autoencoder (safetensors) at `path`.
+    /// Saves the autoencoder (safetensors) at `path`; a memory is not saved (it is recorded
+    /// again, identically, by [`AnomalyLocaliser::load`]).
     pub fn save(&self, path: &Path) -> within_reach_learn::Result<()> {
-        self.autoencoder.save(path)
+        match &self.background {
+            Background::Autoencoder(ae) => ae.save(path),
+            Background::Memory(_) => Ok(()),
+        }
     }
 
-    /// Loads what [`AnomalyLocaliser::save`] wrote, for `config` (as resolved at training).
-    pub fn load(path: &Path, config: &AnomalyConfig) -> within_reach_learn::Result<Self> {
-        let ae = ConvAutoencoder::load(path, &config.autoencoder, DeviceKind::Flex)?;
-        Ok(Self::from_autoencoder(config.clone(), ae))
+    /// Loads what [`AnomalyLocaliser::save`] wrote, for `config` (as resolved at training); a
+    /// memory is recorded again from `world`.
+    pub fn load(path: &Path, config: &AnomalyConfig, world: &World) -> within_reach_learn::Result<Self> {
+        let background = match config.model {
+            BackgroundModel::Autoencoder => {
+                Background::Autoencoder(ConvAutoencoder::load(path, &config.autoencoder, DeviceKind::Flex)?)
+            }
+            BackgroundModel::Memory => Background::Memory(BackgroundMemory::record(world, config)),
+        };
+        Ok(Self::with_background(config.clone(), background))
     }
 
-    /// The anomaly maps of both images (`[2, h, w]`, smoothed), for figures and tests.
-    pub fn anomaly_maps(&mut self, left: &GreyImage, right: &GreyImage) -> Vec<f32> {
-        self.compute_maps(left, right);
+    /// The anomaly maps of both images (`[2, h, w]`, smoothed) with the head at `head`, for
+    /// figures and tests.
+    pub fn anomaly_maps(&mut self, head: [f32; 3], left: &GreyImage, right: &GreyImage) -> Vec<f32> {
+        self.compute_maps(head, left, right);
         self.map.clone()
     }
 
-    fn compute_maps(&mut self, left: &GreyImage, right: &GreyImage) {
+    fn compute_maps(&mut self, head: [f32; 3], left: &GreyImage, right: &GreyImage) {
         let (w, h) = (self.config.autoencoder.width, self.config.autoencoder.height);
         to_unit(left, &mut self.input[..w * h]);
         to_unit(right, &mut self.input[w * h..]);
         let mut raw = vec![0.0f32; 2 * w * h];
-        self.autoencoder
-            .error_map(&self.input, 2, &mut raw)
-            .expect("the localiser's buffers match its autoencoder");
+        match &mut self.background {
+            Background::Autoencoder(ae) => ae
+                .error_map(&self.input, 2, &mut raw)
+                .expect("the localiser's buffers match its autoencoder"),
+            Background::Memory(m) => {
+                for (side, pan) in [(Side::Left, head[1]), (Side::Right, head[2])] {
+                    let s = side as usize;
+                    let out = &mut raw[s * w * h..(s + 1) * w * h];
+                    m.expected(side, head[0], pan, out);
+                    for (o, x) in out.iter_mut().zip(&self.input[s * w * h..(s + 1) * w * h]) {
+                        *o = (x - *o).powi(2);
+                    }
+                }
+            }
+        }
         let b = self.config.border;
+        let mut eroded = vec![0.0f32; w * h];
         for s in 0..2 {
             let map = &mut self.map[s * w * h..(s + 1) * w * h];
-            box_blur3(&raw[s * w * h..(s + 1) * w * h], map, w, h);
+            let raw = &raw[s * w * h..(s + 1) * w * h];
+            if self.config.erode {
+                min_filter3(raw, &mut eroded, w, h);
+                box_blur3(&eroded, map, w, h);
+            } else {
+                box_blur3(raw, map, w, h);
+            }
             for j in 0..h {
                 for i in 0..w {
                     if i < b || j < b || i + b >= w || j + b >= h {
@@ -351,7 +508,11 @@ impl AnomalyLocaliser {
         let threshold = (mean + self.config.threshold_sigmas * var.sqrt())
             .max(mean + self.config.min_error)
             .max(floor);
-        let shifted: Vec<f32> = map.iter().map(|v| (v - threshold).max(0.0)).collect();
+        let shifted: Vec<f32> = if self.config.uniform_centroid {
+            map.iter().map(|&v| if v > threshold { 1.0 } else { 0.0 }).collect()
+        } else {
+            map.iter().map(|v| (v - threshold).max(0.0)).collect()
+        };
         largest_blob(&shifted, w, h, 0.0)
             .filter(|b| b.pixels >= self.config.min_pixels)
             .map(|b| b.centroid)
@@ -359,13 +520,28 @@ impl AnomalyLocaliser {
 }
 
 impl ObjectLocaliser for AnomalyLocaliser {
-    fn locate(&mut self, _world: &World, left: &GreyImage, right: &GreyImage) -> [Option<[f32; 2]>; 2] {
-        self.compute_maps(left, right);
+    fn locate(&mut self, world: &World, left: &GreyImage, right: &GreyImage) -> [Option<[f32; 2]>; 2] {
+        self.compute_maps(world.head_angles(), left, right);
         let (w, h) = (self.config.autoencoder.width, self.config.autoencoder.height);
         [
             self.locate_in(&self.map[..w * h], w, h),
             self.locate_in(&self.map[w * h..], w, h),
         ]
+    }
+}
+
+/// 3x3 minimum filter (grey erosion) with clamped borders.
+fn min_filter3(src: &[f32], dst: &mut [f32], w: usize, h: usize) {
+    for j in 0..h {
+        for i in 0..w {
+            let mut m = f32::INFINITY;
+            for y in j.saturating_sub(1)..(j + 2).min(h) {
+                for x in i.saturating_sub(1)..(i + 2).min(w) {
+                    m = m.min(src[y * w + x]);
+                }
+            }
+            dst[j * w + i] = m;
+        }
     }
 }
 

@@ -7,7 +7,7 @@
 //! |---|---|
 //! | `config.toml` | the seed and the resolved [`FixationConfig`], written first |
 //! | `metrics.csv` | one row per training episode ([`EpisodeMetrics`]), flushed as it goes |
-//! | `localiser.safetensors`, `localiser.json` | the anomaly localiser's autoencoder and settings |
+//! | `localiser.json`, `localiser.safetensors` | the anomaly localiser's settings and autoencoder (a background memory is recorded again at load) |
 //! | `policy.safetensors` | pi_fix: the DDPG actor, critic, targets and Adam states |
 //! | `learning_curve.png/.svg` | written by the evaluation crate from `metrics.csv` |
 
@@ -24,7 +24,7 @@ use within_reach_sim::World;
 
 use crate::config::{ConfigError, from_toml_file, to_toml};
 use crate::fixation::{EpisodeMetrics, FixationConfig, FixationPolicy, RewardSource, train};
-use crate::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser};
+use crate::perception::{AnomalyConfig, AnomalyLocaliser, BackgroundModel, ObjectLocaliser};
 
 /// File names inside a stage directory.
 pub mod files {
@@ -231,13 +231,17 @@ fn require(dir: &Path, file: &str, stage: &str) -> Result<PathBuf, PipelineError
     }
 }
 
-/// Loads what [`train_fixation`] wrote.
-pub fn load_fixation(dir: &Path) -> Result<FixationArtifacts, PipelineError> {
+/// Loads what [`train_fixation`] wrote (a background memory is recorded again from `world`).
+pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, PipelineError> {
     let stage = "stage-1 (fixation)";
     let run: FixationRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
     run.fixation.validate()?;
     let loc_cfg: AnomalyConfig = load_json(&require(dir, files::LOCALISER_CONFIG, stage)?)?;
-    let localiser = AnomalyLocaliser::load(&require(dir, files::LOCALISER, stage)?, &loc_cfg)?;
+    let loc_path = match loc_cfg.model {
+        BackgroundModel::Autoencoder => require(dir, files::LOCALISER, stage)?,
+        BackgroundModel::Memory => dir.join(files::LOCALISER),
+    };
+    let localiser = AnomalyLocaliser::load(&loc_path, &loc_cfg, world)?;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.fixation.ddpg)?;
     Ok(FixationArtifacts {
         policy: FixationPolicy::new(agent, run.fixation.downsample, run.fixation.actor_input),
