@@ -229,6 +229,31 @@ impl BackgroundMemory {
         }
     }
 
+    /// The squared error of `image` (in [0, 1]) against the memory at `tilt`, `pan`: per pixel,
+    /// the smallest over the 4 nearest remembered views and their interpolation. An edge that
+    /// lies between two remembered positions matches one of them on either side, where a blend
+    /// alone would leave a ghost edge; an object matches none.
+    pub fn error_map(&self, side: Side, tilt: f32, pan: f32, image: &[f32], out: &mut [f32]) {
+        self.expected(side, tilt, pan, out);
+        let ft = ((tilt - self.tilt0) / self.step).clamp(0.0, (self.nt - 1) as f32);
+        let fp = ((pan - self.pan0) / self.step).clamp(0.0, (self.np - 1) as f32);
+        let (t0, p0) = (ft.floor() as usize, fp.floor() as usize);
+        let (t1, p1) = ((t0 + 1).min(self.nt - 1), (p0 + 1).min(self.np - 1));
+        let eye = side as usize * self.nt * self.np;
+        let view = |t: usize, p: usize| {
+            let k = eye + t * self.np + p;
+            &self.views[k * self.px..(k + 1) * self.px]
+        };
+        let vs = [view(t0, p0), view(t0, p1), view(t1, p0), view(t1, p1)];
+        for (i, (o, &x)) in out.iter_mut().zip(image).enumerate().take(self.px) {
+            let mut e = (x - *o).powi(2);
+            for v in &vs {
+                e = e.min((x - v[i] as f32 / 255.0).powi(2));
+            }
+            *o = e;
+        }
+    }
+
     /// Remembered views (both eyes).
     pub fn len(&self) -> usize {
         2 * self.nt * self.np
@@ -252,7 +277,8 @@ pub struct AnomalyConfig {
     /// fixation task's tilt range with a margin; steeper, the cameras see the robot's own torso,
     /// whose sharp shading edges the autoencoder reconstructs worst).
     pub tilt: [f32; 2],
-    /// Range of the pans over the training views, radians (default [-1.0, 1.0]).
+    /// Range of the pans over the training views, radians (default [-1.2, 1.2]: the joints'
+    /// limits; outside the memory's grid the views no longer match).
     pub pan: [f32; 2],
     /// A pixel is anomalous when its (smoothed) error exceeds the image's mean error by this many
     /// standard deviations (default 0: the memory's errors on the empty scene are so small that
@@ -307,7 +333,7 @@ impl Default for AnomalyConfig {
             background_views: 3000,
             epochs: 6,
             tilt: [-1.15, -0.15],
-            pan: [-1.0, 1.0],
+            pan: [-1.2, 1.2],
             threshold_sigmas: 0.0,
             min_error: 0.0003,
             min_pixels: 2,
@@ -471,10 +497,7 @@ impl AnomalyLocaliser {
                 for (side, pan) in [(Side::Left, head[1]), (Side::Right, head[2])] {
                     let s = side as usize;
                     let out = &mut raw[s * w * h..(s + 1) * w * h];
-                    m.expected(side, head[0], pan, out);
-                    for (o, x) in out.iter_mut().zip(&self.input[s * w * h..(s + 1) * w * h]) {
-                        *o = (x - *o).powi(2);
-                    }
+                    m.error_map(side, head[0], pan, &self.input[s * w * h..(s + 1) * w * h], out);
                 }
             }
         }

@@ -1,7 +1,7 @@
 //! Perception without an oracle, checked against the oracle.
 use rand::{Rng, SeedableRng};
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::{ObjectSet, Side, SimConfig, World};
+use within_reach_sim::{GreyImage, ObjectSet, Side, SimConfig, World};
 use within_reach_stages::perception::{FingerMotionConfig, largest_blob, locate_hand_by_finger_motion};
 
 #[test]
@@ -64,4 +64,74 @@ fn finger_motion_finds_the_hand_near_the_oracles_projection_of_the_finger() {
     errors.sort_by(f32::total_cmp);
     let median = errors[errors.len() / 2];
     assert!(median < 3.0, "median error {median} px");
+}
+
+/// The visible-pixel centroid of the object in `side`'s image, if any pixel shows it.
+fn visible_centroid(w: &World, side: Side) -> Option<[f32; 2]> {
+    let labels = oracle(w).labels(side);
+    let (mut k, mut su, mut sv) = (0.0f32, 0.0f32, 0.0f32);
+    for (idx, l) in labels.iter().enumerate() {
+        if *l == within_reach_sim::oracle::Label::Object {
+            k += 1.0;
+            su += (idx % 64) as f32 + 0.5;
+            sv += (idx / 64) as f32 + 0.5;
+        }
+    }
+    (k >= 12.0).then(|| [su / k, sv / k])
+}
+
+#[test]
+fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+    let mut w = World::default_robot(SimConfig::default()).expect("robot");
+    w.reset_arm(&REST_ARM);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let cfg = AnomalyConfig {
+        memory_step: 0.03,
+        tilt: [-1.1, -0.3],
+        pan: [-0.8, 0.8],
+        ..Default::default()
+    };
+    let (mut loc, _) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("records");
+    let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+    let (mut errors, mut shown, mut found) = (Vec::new(), 0, 0);
+    for set in [ObjectSet::Seen, ObjectSet::Unseen] {
+        for _ in 0..60 {
+            w.place_random_object(set, &mut rng);
+            let c = oracle(&w).object_centre().expect("placed");
+            let Some(mut head) = oracle(&w).fixation_angles(c) else { continue };
+            for (h, s) in head.iter_mut().zip([0.1, 0.2, 0.2]) {
+                *h += rng.random_range(-s..s);
+            }
+            head[0] = head[0].clamp(-1.1, -0.3);
+            w.set_head(&head);
+            w.render_stereo(&mut l, &mut r);
+            let got = loc.locate(&w, &l, &r);
+            for side in Side::BOTH {
+                if let Some(p) = visible_centroid(&w, side) {
+                    shown += 1;
+                    if let Some(g) = got[side as usize] {
+                        found += 1;
+                        errors.push(((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)).sqrt());
+                    }
+                }
+            }
+        }
+    }
+    errors.sort_by(f32::total_cmp);
+    let median = errors[errors.len() / 2];
+    let p90 = errors[errors.len() * 9 / 10];
+    assert!(found as f32 >= 0.85 * shown as f32, "found {found} of {shown}");
+    assert!(median < 1.2, "median {median} px");
+    assert!(p90 < 4.0, "p90 {p90} px");
+    // the empty scene: (almost) never a detection
+    w.place_object(None);
+    let mut false_detections = 0;
+    for _ in 0..100 {
+        let head = [rng.random_range(-1.1..-0.3), rng.random_range(-0.8..0.8), rng.random_range(-0.8..0.8)];
+        w.set_head(&head);
+        w.render_stereo(&mut l, &mut r);
+        false_detections += loc.locate(&w, &l, &r).iter().filter(|p| p.is_some()).count();
+    }
+    assert!(false_detections <= 5, "{false_detections} detections in 200 empty images");
 }
