@@ -114,7 +114,19 @@ fn main() {
         let mut task = HeadTask::new(world.clone(), cfg.task.clone());
         task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
         let mut erng = rand_chacha::ChaCha8Rng::seed_from_u64(1000);
-        for ep in 0..4 {
+        let mut shown = 0;
+        for ep in 0..60 {
+            let saved = (task.world.state(), erng.clone());
+            let steps = within_reach_stages::fixation::run_policy_episode(&cfg, &mut task, &mut policy, &mut loc, &mut erng);
+            let (proj, _) = within_reach_eval::fixation::fixation_error(&task.world);
+            if proj <= 2.0 || shown >= 5 {
+                continue;
+            }
+            shown += 1;
+            println!("failed episode {ep}: {steps} steps, final projection error {proj:.1}");
+            // replay it step by step
+            task.world.restore(&saved.0).unwrap();
+            erng = saved.1;
             let mut p = within_reach_stages::fixation::start_episode(&mut task, &mut loc, &mut erng);
             for t in 0..cfg.task.max_steps {
                 let o = oracle(&task.world);

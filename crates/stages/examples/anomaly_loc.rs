@@ -19,6 +19,9 @@ fn main() {
         epochs,
         ..Default::default()
     };
+    if let Some(v) = std::env::var("MSTEP").ok().and_then(|v| v.parse::<f32>().ok()) {
+        cfg.memory_step = v;
+    }
     if std::env::var("AE").is_ok() {
         cfg.model = within_reach_stages::perception::BackgroundModel::Autoencoder;
     }
@@ -41,8 +44,8 @@ fn main() {
     if std::env::var("WEIGHTED").is_ok() {
         loc.config.uniform_centroid = false;
     }
-    if std::env::var("NOERODE").is_ok() {
-        loc.config.erode = false;
+    if let Some(v) = envf("ERODE") {
+        loc.config.erode = v as usize;
     }
     if let Some(f) = std::env::var("FLOOR").ok().and_then(|v| v.parse::<f32>().ok()) {
         loc.config.calibrated_floor = Some(f);
@@ -55,7 +58,7 @@ fn main() {
         let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
         for _ in 0..300 {
             e.set_head(&[
-                rng.random_range(-1.3..-0.15),
+                rng.random_range(-1.1..-0.2),
                 rng.random_range(-1.0..1.0),
                 rng.random_range(-1.0..1.0),
             ]);
@@ -104,6 +107,7 @@ fn main() {
             let spread = if std::env::var("WIDE").is_ok() { 0.5 } else { 0.25 };
             head[1] += rng.random_range(-spread..spread);
             head[2] += rng.random_range(-spread..spread);
+            head[0] = head[0].clamp(-1.1, -0.2); // the fixation task's tilt range
             w.set_head(&head);
             let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
             w.render_stereo(&mut l, &mut r);
@@ -155,6 +159,21 @@ fn main() {
                                 .fold(0.0f32, f32::max);
                             let all = map.iter().copied().fold(0.0f32, f32::max);
                             let mean = map.iter().sum::<f32>() / 4096.0;
+                            if missed < 3 {
+                                let mut e2 = w.clone();
+                                e2.place_object(None);
+                                let (mut l2, mut r2) = (GreyImage::default(), GreyImage::default());
+                                e2.render_stereo(&mut l2, &mut r2);
+                                let (img, bg) = if side as usize == 0 { (&l, &l2) } else { (&r, &r2) };
+                                let vals: Vec<(u8, u8)> = labels
+                                    .iter()
+                                    .enumerate()
+                                    .filter(|(_, l)| **l == within_reach_sim::oracle::Label::Object)
+                                    .map(|(i, _)| (img.pixels[i], bg.pixels[i]))
+                                    .take(12)
+                                    .collect();
+                                println!("  object vs empty grey values: {vals:?}");
+                            }
                             println!("  missed: {k} object px at {p:?}, max map on object {inside:.4}, max map {all:.4}, mean {mean:.4}, {:?}", oracle(&w).object().map(|o| o.kind));
                         }
                     }

@@ -21,6 +21,21 @@
 //!   robot's own localiser sees the object in both images, so that episodes are about fixating,
 //!   not searching (an eye that has lost the object has nothing to go by; with starts that needed
 //!   one eye only, most failures were an eye that never found the object).
+//! - **The actor's encoder** ends in a spatial soft-argmax (Levine et al. 2016): each conv
+//!   channel becomes an image position, the natural currency of a fixation policy. It also
+//!   learns, through an auxiliary squared-error head, to predict the critic's perceived offsets
+//!   from the pixels (`ddpg.actor_aux_targets = 6`): the weak supervision that makes the reward
+//!   shapes the features too, instead of only dQ/da reaching them.
+//! - **The localiser** is by default a memory of the empty scene indexed by the head angles, not
+//!   the paper's convolutional autoencoder (still available: `anomaly.model = "autoencoder"`).
+//!   Measured on held-out views (`anomaly_loc` example): the autoencoder, which reconstructs
+//!   low-contrast objects it never saw and fails on the torso's and the table's sharp edges,
+//!   still reported a blob in 72 of 79 images without the object and had a p90 error of 40 px;
+//!   the memory reports 4 of 77, median 0.6 px, p90 2.0 px (seen objects). Policies trained on
+//!   the autoencoder's reward learned to fixate its false blobs. See
+//!   [`crate::perception::BackgroundModel`].
+//! - **Ablation** `actor_input = "perceived"`: the actor reads the critic's vector instead of the
+//!   pixels (the fast MLP path): a check of the RL part independent of the pixels.
 //! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
 //!   stage-3 values only).
 
@@ -106,7 +121,10 @@ impl Default for FixationConfig {
                 action_dim: 3,
                 actor_hidden: vec![128],
                 critic_hidden: vec![128, 128],
-                gamma: 0.9,
+                // nearly myopic: the greedy move is the right one here; measured with the
+                // perceived-vector actor, 1500 episodes: 0.9 -> 57% / 47% oracle success (seen /
+                // unseen), 0.7 -> 61 / 52, 0.5 -> 73 / 67, 0.3 -> 78 / 71
+                gamma: 0.5,
                 tau: 0.005,
                 batch_size: 32,
                 replay_capacity: 30_000,
@@ -135,7 +153,7 @@ impl Default for FixationConfig {
             },
             task,
             anomaly: AnomalyConfig::default(),
-            episodes: 1500,
+            episodes: 2000,
             warmup_transitions: 500,
             success_px: 1.5,
             miss_px: 40.0,
@@ -152,28 +170,18 @@ pub const PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
 
 impl FixationConfig {
     /// A named preset: `quick` (the default: fits a laptop's 10 minutes), `paper` (longer
-    /// training and a larger localiser set; the paper gives no stage-1 figures), `tiny` (seconds,
-    /// for tests).
+    /// training; the paper gives no stage-1 settings), `tiny` (seconds, for tests).
     pub fn preset(name: &str) -> Option<Self> {
         let d = FixationConfig::default();
         match name {
             "quick" => Some(d),
-            "paper" => Some(FixationConfig {
-                episodes: 4000,
-                anomaly: AnomalyConfig {
-                    background_views: 4000,
-                    epochs: 8,
-                    ..d.anomaly.clone()
-                },
-                ..d
-            }),
+            "paper" => Some(FixationConfig { episodes: 8000, ..d }),
             "tiny" => {
                 let mut c = FixationConfig {
                     episodes: 3,
                     warmup_transitions: 8,
                     anomaly: AnomalyConfig {
-                        background_views: 16,
-                        epochs: 1,
+                        memory_step: 0.1,
                         ..d.anomaly.clone()
                     },
                     ..d

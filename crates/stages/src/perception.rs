@@ -306,10 +306,12 @@ pub struct AnomalyConfig {
     /// `autoencoder`: the network (defaults of the learning core, sized to the camera images at
     /// training).
     pub autoencoder: AutoencoderConfig,
-    /// Erode the error map (3x3 minimum) before smoothing (default true): the autoencoder's
-    /// errors on the background are thin lines along sharp edges, an object's error is a solid
-    /// area, and erosion removes the first and keeps the second.
-    pub erode: bool,
+    /// Erode the error map with a `erode x erode` minimum filter before smoothing (0 or 1: no;
+    /// default 2). The background's residual errors are thin lines along sharp edges and aliased
+    /// texture, an object's error is an area, and erosion removes the first. 3x3 was too much: a
+    /// shaded object whose grey crosses the table's has, in almost every 3x3 window, a pixel that
+    /// matches the background, and whole objects vanished.
+    pub erode: usize,
     /// Extra empty views rendered after training to calibrate a detection floor (default 0: off).
     /// Measured with the `anomaly_loc` example (2000 views, 6 epochs, heads within 0.5 rad of
     /// fixation): without a floor, 72 of 79 images without the object still give a detection
@@ -341,7 +343,7 @@ impl Default for AnomalyConfig {
             model: BackgroundModel::Memory,
             memory_step: 0.02,
             autoencoder: AutoencoderConfig::default(),
-            erode: true,
+            erode: 2,
             uniform_centroid: true,
             calibration_views: 0,
             calibration_quantile: 0.995,
@@ -506,11 +508,16 @@ impl AnomalyLocaliser {
         for s in 0..2 {
             let map = &mut self.map[s * w * h..(s + 1) * w * h];
             let raw = &raw[s * w * h..(s + 1) * w * h];
-            if self.config.erode {
-                min_filter3(raw, &mut eroded, w, h);
-                box_blur3(&eroded, map, w, h);
-            } else {
-                box_blur3(raw, map, w, h);
+            match self.config.erode {
+                0 | 1 => box_blur3(raw, map, w, h),
+                2 => {
+                    min_filter2(raw, &mut eroded, w, h);
+                    box_blur3(&eroded, map, w, h);
+                }
+                _ => {
+                    min_filter3(raw, &mut eroded, w, h);
+                    box_blur3(&eroded, map, w, h);
+                }
             }
             for j in 0..h {
                 for i in 0..w {
@@ -536,9 +543,11 @@ impl AnomalyLocaliser {
         } else {
             map.iter().map(|v| (v - threshold).max(0.0)).collect()
         };
+        // the 2x2 minimum filter assigns each window to its top-left pixel: half a pixel back
+        let shift = if self.config.erode == 2 { 0.5 } else { 0.0 };
         largest_blob(&shifted, w, h, 0.0)
             .filter(|b| b.pixels >= self.config.min_pixels)
-            .map(|b| b.centroid)
+            .map(|b| [b.centroid[0] + shift, b.centroid[1] + shift])
     }
 }
 
@@ -550,6 +559,16 @@ impl ObjectLocaliser for AnomalyLocaliser {
             self.locate_in(&self.map[..w * h], w, h),
             self.locate_in(&self.map[w * h..], w, h),
         ]
+    }
+}
+
+/// 2x2 minimum filter (the pixel, its right, lower and lower-right neighbours), clamped borders.
+fn min_filter2(src: &[f32], dst: &mut [f32], w: usize, h: usize) {
+    for j in 0..h {
+        for i in 0..w {
+            let (i1, j1) = ((i + 1).min(w - 1), (j + 1).min(h - 1));
+            dst[j * w + i] = src[j * w + i].min(src[j * w + i1]).min(src[j1 * w + i]).min(src[j1 * w + i1]);
+        }
     }
 }
 
