@@ -71,6 +71,9 @@ fn main() {
     if let Some(v) = env("ACTOR_LR") {
         cfg.ddpg.actor_adam.lr = v;
     }
+    if std::env::var("BOTTLENECK").is_ok() {
+        cfg.ddpg.actor_aux_bottleneck = true;
+    }
     if std::env::var("PERCEIVED").is_ok() {
         cfg = cfg.perceived_actor();
     }
@@ -117,7 +120,8 @@ fn main() {
         let mut shown = 0;
         for ep in 0..60 {
             let saved = (task.world.state(), erng.clone());
-            let steps = within_reach_stages::fixation::run_policy_episode(&cfg, &mut task, &mut policy, &mut loc, &mut erng);
+            let steps =
+                within_reach_stages::fixation::run_policy_episode(&cfg, &mut task, &mut policy, &mut loc, &mut erng);
             let (proj, _) = within_reach_eval::fixation::fixation_error(&task.world);
             if proj <= 2.0 || shown >= 5 {
                 continue;
@@ -175,8 +179,12 @@ fn main() {
         perc.sort_by(f32::total_cmp);
         println!(
             "{set:?}: projection success {}/100 median {:.2} p90 {:.2}; perceived (worse eye) <= 1.5 px {}/100, median {:.2} p90 {:.2}",
-            proj.iter().filter(|&&e| e <= 2.0).count(), proj[50], proj[90],
-            perc.iter().filter(|&&e| e <= 1.5).count(), perc[50], perc[90]
+            proj.iter().filter(|&&e| e <= 2.0).count(),
+            proj[50],
+            proj[90],
+            perc.iter().filter(|&&e| e <= 1.5).count(),
+            perc[50],
+            perc[90]
         );
         let ok = errs.iter().filter(|&&e| e <= 2.0).count();
         println!(

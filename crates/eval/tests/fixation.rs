@@ -22,14 +22,20 @@ fn fixation_ddpg_learns_to_fixate_with_the_oracle_reward() {
     let (localiser, _) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("memory");
     let untrained = within_reach_learn::Ddpg::new(&cfg.ddpg, &mut rng).expect("agent");
     let mut art = FixationArtifacts {
-        run: FixationRun { seed: 0, fixation: cfg.clone() },
+        run: FixationRun {
+            seed: 0,
+            fixation: cfg.clone(),
+        },
         localiser,
         policy: within_reach_stages::fixation::FixationPolicy::new(untrained, cfg.downsample, cfg.actor_input),
     };
     let before = evaluate_set(&world, &mut art, ObjectSet::Unseen, 40, 77);
     let mut oracle = OracleLocaliser;
     let mut successes = Vec::new();
-    art.policy = train(&world, &cfg, &mut oracle, &mut rng, |m| successes.push(m.perceived_success)).expect("trains");
+    art.policy = train(&world, &cfg, &mut oracle, &mut rng, |m| {
+        successes.push(m.perceived_success)
+    })
+    .expect("trains");
     assert_eq!(successes.len(), 500);
     let after = evaluate_set(&world, &mut art, ObjectSet::Unseen, 40, 77);
     eprintln!("untrained {before:?}\ntrained {after:?}");
@@ -48,7 +54,9 @@ fn fixation_error_is_zero_at_the_oracles_fixation_angles() {
     for _ in 0..20 {
         world.place_random_object(ObjectSet::Seen, &mut rng);
         let c = oracle(&world).object_centre().unwrap();
-        let Some(angles) = oracle(&world).fixation_angles(c) else { continue };
+        let Some(angles) = oracle(&world).fixation_angles(c) else {
+            continue;
+        };
         world.set_head(&angles);
         let (proj, centroid) = fixation_error(&world);
         assert!(proj < 0.05, "projection error {proj} px at the fixation angles");

@@ -165,6 +165,7 @@ pub fn conv_step_ms(opts: &BenchOptions) -> Result<f64> {
         head: BurnMlp::init(&head, &mut rng, &device)?,
         image_only: false,
         aux: None,
+        aux_bottleneck: false,
     };
     let mut optim = burn::optim::AdamConfig::new().init();
     let batch = 32;

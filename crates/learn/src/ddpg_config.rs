@@ -61,6 +61,11 @@ pub struct DdpgConfig {
     pub actor_aux_targets: usize,
     /// Weight of the auxiliary loss against the actor's `-Q` (default 1).
     pub actor_aux_weight: f32,
+    /// With `actor_aux_targets > 0`: the actor's MLP head reads the auxiliary head's predictions
+    /// instead of the image features (default false). The policy is then "pixels -> predicted
+    /// offsets -> action", trained end to end by eq. (4) and the auxiliary loss, and the MLP
+    /// part learns as fast as on the vector itself.
+    pub actor_aux_bottleneck: bool,
     /// Threads of the fast path's update (default 1). With 2 the batch is split in halves whose
     /// gradients are summed: still deterministic for a given thread count, but the summation
     /// order differs, so results differ in the last bits from the 1-thread run. Not an
@@ -88,6 +93,7 @@ impl Default for DdpgConfig {
             asymmetric: false,
             actor_aux_targets: 0,
             actor_aux_weight: 1.0,
+            actor_aux_bottleneck: false,
             threads: 1,
         }
     }
@@ -112,6 +118,7 @@ impl DdpgConfig {
     /// The actor's MLP: features -> hidden -> action, linear output.
     pub fn actor_mlp(&self) -> MlpConfig {
         let input = match (&self.encoder, self.asymmetric) {
+            (Some(_), true) if self.actor_aux_bottleneck && self.actor_aux_targets > 0 => self.actor_aux_targets,
             (Some(e), true) => e.features,
             _ => self.feature_dim(),
         };
@@ -164,6 +171,9 @@ impl DdpgConfig {
                     self.actor_aux_targets
                 ),
             ));
+        }
+        if self.actor_aux_bottleneck && self.actor_aux_targets == 0 {
+            return Err(invalid("ddpg.actor_aux_bottleneck", "needs actor_aux_targets > 0"));
         }
         if !(self.actor_aux_weight >= 0.0 && self.actor_aux_weight.is_finite()) {
             return Err(invalid("ddpg.actor_aux_weight", "must be non-negative and finite"));

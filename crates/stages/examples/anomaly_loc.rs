@@ -174,7 +174,10 @@ fn main() {
                                     .collect();
                                 println!("  object vs empty grey values: {vals:?}");
                             }
-                            println!("  missed: {k} object px at {p:?}, max map on object {inside:.4}, max map {all:.4}, mean {mean:.4}, {:?}", oracle(&w).object().map(|o| o.kind));
+                            println!(
+                                "  missed: {k} object px at {p:?}, max map on object {inside:.4}, max map {all:.4}, mean {mean:.4}, {:?}",
+                                oracle(&w).object().map(|o| o.kind)
+                            );
                         }
                     }
                 }

@@ -200,6 +200,7 @@ impl FixationConfig {
         self.ddpg.encoder = None;
         self.ddpg.asymmetric = false;
         self.ddpg.actor_aux_targets = 0;
+        self.ddpg.actor_aux_bottleneck = false;
         self.ddpg.obs_dim = CRITIC_OBS;
         self
     }

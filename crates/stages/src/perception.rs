@@ -567,7 +567,10 @@ fn min_filter2(src: &[f32], dst: &mut [f32], w: usize, h: usize) {
     for j in 0..h {
         for i in 0..w {
             let (i1, j1) = ((i + 1).min(w - 1), (j + 1).min(h - 1));
-            dst[j * w + i] = src[j * w + i].min(src[j * w + i1]).min(src[j1 * w + i]).min(src[j1 * w + i1]);
+            dst[j * w + i] = src[j * w + i]
+                .min(src[j * w + i1])
+                .min(src[j1 * w + i])
+                .min(src[j1 * w + i1]);
         }
     }
 }

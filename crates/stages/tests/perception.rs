@@ -99,7 +99,9 @@ fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
         for _ in 0..60 {
             w.place_random_object(set, &mut rng);
             let c = oracle(&w).object_centre().expect("placed");
-            let Some(mut head) = oracle(&w).fixation_angles(c) else { continue };
+            let Some(mut head) = oracle(&w).fixation_angles(c) else {
+                continue;
+            };
             for (h, s) in head.iter_mut().zip([0.1, 0.2, 0.2]) {
                 *h += rng.random_range(-s..s);
             }
@@ -128,10 +130,17 @@ fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
     w.place_object(None);
     let mut false_detections = 0;
     for _ in 0..100 {
-        let head = [rng.random_range(-1.1..-0.3), rng.random_range(-0.8..0.8), rng.random_range(-0.8..0.8)];
+        let head = [
+            rng.random_range(-1.1..-0.3),
+            rng.random_range(-0.8..0.8),
+            rng.random_range(-0.8..0.8),
+        ];
         w.set_head(&head);
         w.render_stereo(&mut l, &mut r);
         false_detections += loc.locate(&w, &l, &r).iter().filter(|p| p.is_some()).count();
     }
-    assert!(false_detections <= 5, "{false_detections} detections in 200 empty images");
+    assert!(
+        false_detections <= 5,
+        "{false_detections} detections in 200 empty images"
+    );
 }

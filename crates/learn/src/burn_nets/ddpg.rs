@@ -54,6 +54,9 @@ pub struct BurnActor {
     /// Auxiliary head: image features -> the first `actor_aux_targets` values of the vector part
     /// (see [`DdpgConfig::actor_aux_targets`]).
     pub aux: Option<Linear>,
+    /// The head reads the auxiliary predictions instead of the features.
+    #[module(skip)]
+    pub aux_bottleneck: bool,
 }
 
 impl BurnActor {
@@ -69,9 +72,17 @@ impl BurnActor {
         }
     }
 
+    /// The head's input for features `x`: `x`, or the auxiliary predictions in bottleneck mode.
+    pub fn head_input(&self, x: Tensor<2>) -> Tensor<2> {
+        match (&self.aux, self.aux_bottleneck) {
+            (Some(aux), true) => aux.forward(x),
+            _ => x,
+        }
+    }
+
     /// `obs: [batch, obs_dim]` -> `[batch, action_dim]`.
     pub fn forward(&self, obs: Tensor<2>) -> Tensor<2> {
-        self.head.forward(self.input(obs))
+        self.head.forward(self.head_input(self.input(obs)))
     }
 }
 
@@ -167,6 +178,7 @@ impl BurnDdpg {
             head,
             image_only: config.asymmetric,
             aux,
+            aux_bottleneck: config.actor_aux_bottleneck,
         };
         let critic_enc = if config.asymmetric { None } else { enc(rng)? };
         let vector_offset = if config.asymmetric {
@@ -256,7 +268,7 @@ impl BurnDdpg {
         let (b, o) = (batch.size, self.config.obs_dim);
         let s = self.tensor(&batch.s, b, o); // [N_b, obs]
         let x = self.actor.input(s.clone()); // [N_b, features], tracked
-        let a = self.actor.head.forward(x.clone()); // [N_b, act], tracked
+        let a = self.actor.head.forward(self.actor.head_input(x.clone())); // [N_b, act], tracked
         let a_leaf = a.clone().detach().require_grad(); // cut: the critic's graph ends here
         // Only dQ/da is needed: the critic's image features are constants here, which saves a
         // backward pass through its encoder.
@@ -331,6 +343,7 @@ impl BurnDdpg {
             head,
             image_only,
             aux,
+            aux_bottleneck,
         } = std::mem::replace(&mut self.actor_target, self.actor.clone());
         self.actor_target = BurnActor {
             encoder: soft_update_encoder(encoder, &self.actor.encoder, tau),
@@ -340,6 +353,7 @@ impl BurnDdpg {
                 (Some(t), Some(o)) => Some(soft_linear(t, o, tau)),
                 (t, _) => t,
             },
+            aux_bottleneck,
         };
         self.updates += 1;
         UpdateStats {
@@ -584,6 +598,7 @@ impl BurnDdpg {
             head: loader.head("actor", a.head)?,
             image_only: a.image_only,
             aux: a.aux.map(|l| loader.linear("actor.aux", l)).transpose()?,
+            aux_bottleneck: a.aux_bottleneck,
         };
         let c = std::mem::replace(&mut shell.critic, shell.critic_target.clone());
         shell.critic = BurnCritic {
@@ -597,6 +612,7 @@ impl BurnDdpg {
             head: loader.head("actor_target", at.head)?,
             image_only: at.image_only,
             aux: at.aux.map(|l| loader.linear("actor_target.aux", l)).transpose()?,
+            aux_bottleneck: at.aux_bottleneck,
         }
         .no_grad();
         let ct = shell.critic_target.clone();
