@@ -162,7 +162,6 @@ fn train_and_eval_fixation_write_and_read_a_run_directory() {
     for f in [
         "config.toml",
         "metrics.csv",
-        "localiser.safetensors",
         "localiser.json",
         "policy.safetensors",
         "learning_curve.png",
@@ -193,6 +192,37 @@ fn train_and_eval_fixation_write_and_read_a_run_directory() {
         assert!(x.is_finite() && x >= 0.0, "{k} = {x}");
     }
     assert!(v["success_seen"].as_f64().unwrap() <= 1.0);
+
+    // the paper's autoencoder localiser: its weights are saved and read back
+    let ae = dir.path().join("stage1-ae");
+    let ae_s = ae.to_str().unwrap();
+    let o = run(&[
+        "train",
+        "fixation",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--out",
+        ae_s,
+        "--set",
+        "anomaly.model=autoencoder",
+        "--set",
+        "anomaly.background_views=8",
+        "--set",
+        "anomaly.epochs=1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(ae.join("localiser.safetensors").exists());
+    let o = run(&["eval", "fixation", ae_s, "--episodes", "1", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::remove_file(ae.join("localiser.safetensors")).unwrap();
+    let o = run(&["eval", "fixation", ae_s, "--episodes", "1"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("localiser.safetensors is missing"),
+        "{}",
+        stderr(&o)
+    );
 
     // a second run into the same directory is refused and changes nothing
     let before = std::fs::read(out.join("policy.safetensors")).unwrap();

@@ -352,6 +352,17 @@ impl Default for AnomalyConfig {
     }
 }
 
+impl AnomalyConfig {
+    /// Random head angles within the training ranges (tilt, pan_left, pan_right).
+    pub fn random_head(&self, rng: &mut impl Rng) -> [f32; 3] {
+        [
+            rng.random_range(self.tilt[0]..=self.tilt[1]),
+            rng.random_range(self.pan[0]..=self.pan[1]),
+            rng.random_range(self.pan[0]..=self.pan[1]),
+        ]
+    }
+}
+
 /// The arm's rest configuration while the cameras learn about objects: raised, turned outwards
 /// and folded behind the shoulder, out of the views of the cameras (a joint-space command, no
 /// kinematic model for the learner). Chosen at design time with the evaluation crate's
@@ -406,11 +417,7 @@ impl AnomalyLocaliser {
         let mut data = vec![0.0f32; 2 * n.div_ceil(2) * w * h];
         let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
         for k in 0..n.div_ceil(2) {
-            let head = [
-                rng.random_range(config.tilt[0]..=config.tilt[1]),
-                rng.random_range(config.pan[0]..=config.pan[1]),
-                rng.random_range(config.pan[0]..=config.pan[1]),
-            ];
+            let head = config.random_head(rng);
             scene.set_head(&head);
             scene.render_stereo(&mut l, &mut r);
             to_unit(&l, &mut data[(2 * k) * w * h..(2 * k + 1) * w * h]);
@@ -426,11 +433,7 @@ impl AnomalyLocaliser {
         // --- calibration: the largest error an empty view produces ---
         let mut peaks = Vec::with_capacity(2 * config.calibration_views.div_ceil(2));
         for _ in 0..config.calibration_views.div_ceil(2) {
-            let head = [
-                rng.random_range(config.tilt[0]..=config.tilt[1]),
-                rng.random_range(config.pan[0]..=config.pan[1]),
-                rng.random_range(config.pan[0]..=config.pan[1]),
-            ];
+            let head = config.random_head(rng);
             scene.set_head(&head);
             scene.render_stereo(&mut l, &mut r);
             loc.compute_maps(head, &l, &r);
