@@ -1,0 +1,49 @@
+//! Where a stage-1 training step's time goes: render, localise, act, update (medians of timed
+//! repetitions at the default config). `cargo run --release -p within-reach-eval --example fixation_step_cost`
+use std::time::Instant;
+
+use rand::SeedableRng;
+use within_reach_learn::{Ddpg, ReplayBuffer};
+use within_reach_sim::{GreyImage, ObjectSet, SimConfig, World};
+use within_reach_stages::fixation::{FixationConfig, observe};
+use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+
+fn median_ms(mut f: impl FnMut(), n: usize) -> f64 {
+    let mut t: Vec<f64> = (0..n)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64() * 1000.0
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[n / 2]
+}
+
+fn main() {
+    let cfg = FixationConfig::default();
+    let mut world = World::default_robot(SimConfig::default()).expect("robot");
+    world.reset_arm(&REST_ARM);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let t = Instant::now();
+    let (mut loc, _) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("memory");
+    println!("record the memory: {:.2} s", t.elapsed().as_secs_f64());
+    world.place_random_object(ObjectSet::Seen, &mut rng);
+    world.set_head(&[-0.6, 0.0, 0.0]);
+    let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+    let render = median_ms(|| world.render_stereo(&mut l, &mut r), 200);
+    let mut p = [None, None];
+    let locate = median_ms(|| p = loc.locate(&world, &l, &r), 200);
+    let mut obs = Vec::new();
+    let observe_ms = median_ms(|| observe(&l, &r, &p, world.head_angles(), cfg.downsample, cfg.actor_input, &mut obs), 200);
+    let mut agent = Ddpg::new(&cfg.ddpg, &mut rng).expect("agent");
+    let mut a = [0.0f32; 3];
+    let act = median_ms(|| agent.act(&obs, &mut a).expect("act"), 200);
+    let mut replay = ReplayBuffer::for_config(&cfg.ddpg).expect("replay");
+    for _ in 0..500 {
+        replay.push(&obs, &a, -0.1, &obs, false, false).expect("push");
+    }
+    let update = median_ms(|| drop(agent.update(&replay, &mut rng).expect("update")), 100);
+    let total = render + locate + observe_ms + act + update;
+    println!("per step (median ms): render {render:.2}, localise {locate:.2}, observe {observe_ms:.2}, act {act:.2}, update {update:.2}; sum {total:.1}");
+}
