@@ -128,7 +128,9 @@ impl Default for FixationConfig {
                 tau: 0.005,
                 batch_size: 32,
                 replay_capacity: 30_000,
-                actor_adam: AdamConfig::with_lr(3e-4),
+                // 1e-3 with auxiliary weight 10 (quick preset, seed 1): 84.5% / 67.5% oracle success
+                // (seen / unseen) against 73.0% / 55.5% with 3e-4 and weight 1
+                actor_adam: AdamConfig::with_lr(1e-3),
                 critic_adam: AdamConfig::with_lr(1e-3),
                 action_bounds: ActionBounds::uniform(3, -b, b),
                 encoder: Some(ConvEncoderConfig {
@@ -143,7 +145,7 @@ impl Default for FixationConfig {
                 }),
                 asymmetric: true,
                 actor_aux_targets: 6,
-                actor_aux_weight: 1.0,
+                actor_aux_weight: 10.0,
                 ..DdpgConfig::default()
             },
             noise: NoiseConfig {
