@@ -35,7 +35,20 @@ fn main() {
     let mut p = [None, None];
     let locate = median_ms(|| p = loc.locate(&world, &l, &r), 200);
     let mut obs = Vec::new();
-    let observe_ms = median_ms(|| observe(&l, &r, &p, world.head_angles(), cfg.downsample, cfg.actor_input, &mut obs), 200);
+    let observe_ms = median_ms(
+        || {
+            observe(
+                &l,
+                &r,
+                &p,
+                world.head_angles(),
+                cfg.downsample,
+                cfg.actor_input,
+                &mut obs,
+            )
+        },
+        200,
+    );
     let mut agent = Ddpg::new(&cfg.ddpg, &mut rng).expect("agent");
     let mut a = [0.0f32; 3];
     let act = median_ms(|| agent.act(&obs, &mut a).expect("act"), 200);
@@ -45,5 +58,7 @@ fn main() {
     }
     let update = median_ms(|| drop(agent.update(&replay, &mut rng).expect("update")), 100);
     let total = render + locate + observe_ms + act + update;
-    println!("per step (median ms): render {render:.2}, localise {locate:.2}, observe {observe_ms:.2}, act {act:.2}, update {update:.2}; sum {total:.1}");
+    println!(
+        "per step (median ms): render {render:.2}, localise {locate:.2}, observe {observe_ms:.2}, act {act:.2}, update {update:.2}; sum {total:.1}"
+    );
 }

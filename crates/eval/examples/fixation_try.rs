@@ -4,32 +4,15 @@
 //! ORACLE=1 (noiseless reward), GAMMA, BATCH, MAX_STEPS.
 use rand::SeedableRng;
 use std::time::Instant;
-use within_reach_sim::oracle::{Label, oracle};
+use within_reach_sim::oracle::oracle;
 use within_reach_sim::{ObjectSet, Side, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, run_policy_episode, train};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::tasks::HeadTask;
 
+/// Worse eye's distance of the object's visible-pixel centroid from the image centre.
 fn mask_error(w: &World) -> f32 {
-    let mut worst: f32 = 0.0;
-    for side in Side::BOTH {
-        let labels = oracle(w).labels(side);
-        let (mut k, mut su, mut sv) = (0.0f32, 0.0f32, 0.0f32);
-        for (idx, l) in labels.iter().enumerate() {
-            if *l == Label::Object {
-                k += 1.0;
-                su += (idx % 64) as f32 + 0.5;
-                sv += (idx / 64) as f32 + 0.5;
-            }
-        }
-        let e = if k < 1.0 {
-            99.0
-        } else {
-            ((su / k - 32.0).powi(2) + (sv / k - 32.0).powi(2)).sqrt()
-        };
-        worst = worst.max(e);
-    }
-    worst
+    within_reach_eval::fixation::fixation_error(w).1
 }
 
 fn main() {
