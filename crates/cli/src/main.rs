@@ -79,7 +79,7 @@ struct TrainArgs {
     /// Preset: quick (default), paper, tiny (seconds, for tests).
     #[arg(long, default_value = "quick")]
     preset: String,
-    /// Config file (TOML) applied over the preset; keys as in the run directory's config.toml.
+    /// Config file (TOML) applied over the preset: the keys of FixationConfig, or a run directory's config.toml as it is (its seed is ignored: use --seed).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Override one key, e.g. `--set episodes=2000 --set reward=oracle --set ddpg.gamma=0.95`.

@@ -50,10 +50,17 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
             message: e.to_string(),
         })?;
         let origin = path.display().to_string();
-        let table: Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Parse {
+        let mut table: Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Parse {
             origin: origin.clone(),
             message: e.to_string(),
         })?;
+        // a run directory's config.toml (`seed = ...` and one stage table) is accepted as it is:
+        // its stage table is the config, its seed is the command line's business
+        if let Some(section) = run_file_section(&table) {
+            if let Some(Value::Table(t)) = table.remove(&section) {
+                table = t;
+            }
+        }
         merge(&mut value, Value::Table(table), "", &origin, &mut unverified)?;
     }
     for arg in sets {
@@ -90,6 +97,23 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
         });
         unknown.unwrap_or(ConfigError::Invalid(message))
     })
+}
+
+/// The stage tables a run directory's `config.toml` holds beside its `seed`.
+pub const RUN_FILE_SECTIONS: [&str; 3] = ["fixation", "hand_eye", "reach"];
+
+/// If `table` is a run file (only `seed` and one of [`RUN_FILE_SECTIONS`] as a table), that
+/// section's name.
+fn run_file_section(table: &Table) -> Option<String> {
+    let sections: Vec<&String> = table
+        .iter()
+        .filter(|(k, v)| RUN_FILE_SECTIONS.contains(&k.as_str()) && v.is_table())
+        .map(|(k, _)| k)
+        .collect();
+    let only_seed_besides = table
+        .keys()
+        .all(|k| k == "seed" || RUN_FILE_SECTIONS.contains(&k.as_str()));
+    (sections.len() == 1 && only_seed_besides).then(|| sections[0].clone())
 }
 
 /// A `--set` value: TOML if it parses, else the text as a string.

@@ -96,3 +96,25 @@ fn a_bad_enum_value_names_its_key() {
     let e = set(&["reward=sometimes"]).unwrap_err().to_string();
     assert!(e.contains("reward") && e.contains("oracle"), "{e}");
 }
+
+#[test]
+fn a_run_directorys_config_file_is_accepted_as_a_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("config.toml");
+    let run = within_reach_stages::pipeline::FixationRun {
+        seed: 9,
+        fixation: FixationConfig {
+            episodes: 123,
+            ..Default::default()
+        },
+    };
+    std::fs::write(&f, within_reach_stages::config::to_toml(&run).unwrap()).unwrap();
+    let c = resolve(&FixationConfig::default(), Some(&f), &[]).unwrap();
+    assert_eq!(c, run.fixation);
+    // anything else beside the stage table is still an unknown key
+    std::fs::write(&f, "seed = 1\nextra = 2\n[fixation]\nepisodes = 5\n").unwrap();
+    let e = resolve(&FixationConfig::default(), Some(&f), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`seed`") || e.contains("`extra`"), "{e}");
+}
