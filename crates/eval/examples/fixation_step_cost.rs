@@ -56,7 +56,12 @@ fn main() {
     for _ in 0..500 {
         replay.push(&obs, &a, -0.1, &obs, false, false).expect("push");
     }
-    let update = median_ms(|| drop(agent.update(&replay, &mut rng).expect("update")), 100);
+    let update = median_ms(
+        || {
+            agent.update(&replay, &mut rng).expect("update");
+        },
+        100,
+    );
     let total = render + locate + observe_ms + act + update;
     println!(
         "per step (median ms): render {render:.2}, localise {locate:.2}, observe {observe_ms:.2}, act {act:.2}, update {update:.2}; sum {total:.1}"
