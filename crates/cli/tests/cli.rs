@@ -224,6 +224,19 @@ fn train_and_eval_fixation_write_and_read_a_run_directory() {
         stderr(&o)
     );
 
+    // a truncated policy is a clear error naming the file
+    let broken = dir.path().join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    for f in ["config.toml", "localiser.json", "metrics.csv"] {
+        std::fs::copy(out.join(f), broken.join(f)).unwrap();
+    }
+    let policy = std::fs::read(out.join("policy.safetensors")).unwrap();
+    std::fs::write(broken.join("policy.safetensors"), &policy[..policy.len() / 2]).unwrap();
+    let o = run(&["eval", "fixation", broken.to_str().unwrap(), "--episodes", "1"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("policy.safetensors"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+
     // a second run into the same directory is refused and changes nothing
     let before = std::fs::read(out.join("policy.safetensors")).unwrap();
     let o = run(&["train", "fixation", "--preset", "tiny", "--quiet", "--out", out_s]);
