@@ -28,11 +28,12 @@
 //!   shapes the features too, instead of only dQ/da reaching them.
 //! - **The localiser** is by default a memory of the empty scene indexed by the head angles, not
 //!   the paper's convolutional autoencoder (still available: `anomaly.model = "autoencoder"`).
-//!   Measured on held-out views (`anomaly_loc` example): the autoencoder, which reconstructs
-//!   low-contrast objects it never saw and fails on the torso's and the table's sharp edges,
-//!   still reported a blob in 72 of 79 images without the object and had a p90 error of 40 px;
-//!   the memory reports 4 of 77, median 0.6 px, p90 2.0 px (seen objects). Policies trained on
-//!   the autoencoder's reward learned to fixate its false blobs. See
+//!   Measured on held-out views, heads within 0.5 rad of fixation (`AE=1 SIGMAS=4 MINERR=0.002
+//!   ERODE=0 WEIGHTED=1 WIDE=1 cargo run --release -p within-reach-stages --example anomaly_loc --
+//!   2000 6`, the autoencoder with the thresholds it was tuned with): it reported a blob in 74 of
+//!   75 images without the object and had a p90 error of 39 px (seen objects); the memory
+//!   (`WIDE=1 ... anomaly_loc -- 2000 6`, defaults) in 7 of 77, median 0.53 px, p90 2.05 px.
+//!   Policies trained on the autoencoder's reward learned to fixate its false blobs. See
 //!   [`crate::perception::BackgroundModel`].
 //! - **Ablation** `actor_input = "perceived"`: the actor reads the critic's vector instead of the
 //!   pixels (the fast MLP path): a check of the RL part independent of the pixels.
