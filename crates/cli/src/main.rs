@@ -103,6 +103,22 @@ enum TrainStage {
         #[command(flatten)]
         args: TrainArgs,
     },
+    /// Stage 2: fixating the own hand (finger-motion reward) and the hand-eye map f_eta.
+    HandEye {
+        /// The stage-1 directory to start from (`within-reach train fixation --out ...`).
+        #[arg(long)]
+        from: PathBuf,
+        #[command(flatten)]
+        args: TrainArgs,
+    },
+    /// Stage 3: touching objects and predicting reachability (Algorithm 1).
+    Reach {
+        /// The stage-2 directory to start from (`within-reach train hand-eye --out ...`).
+        #[arg(long)]
+        from: PathBuf,
+        #[command(flatten)]
+        args: TrainArgs,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -115,6 +131,23 @@ enum EvalStage {
         #[arg(long, default_value_t = 200)]
         episodes: usize,
         /// Seed of the held-out placements.
+        #[arg(long, default_value_t = 1_000_003)]
+        seed: u64,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Stage 2: f_eta's error against the true fixation angles of the hand, fixation success.
+    HandEye {
+        /// A directory written by `within-reach train hand-eye`.
+        dir: PathBuf,
+        /// Held-out hand-fixation episodes.
+        #[arg(long, default_value_t = 200)]
+        episodes: usize,
+        /// Held-out arm poses for f_eta, inside the domain and as many outside.
+        #[arg(long, default_value_t = 1000)]
+        poses: usize,
+        /// Seed of the held-out poses and episodes.
         #[arg(long, default_value_t = 1_000_003)]
         seed: u64,
         /// Print one JSON object instead of a table.
@@ -173,6 +206,8 @@ fn run(cli: Cli) -> Result<()> {
         },
         Command::Train { stage } => match stage {
             TrainStage::Fixation { args } => train_fixation(&args),
+            TrainStage::HandEye { from, args } => train_hand_eye(&from, &args),
+            TrainStage::Reach { from, args } => train_reach(&from, &args),
         },
         Command::Eval { stage } => match stage {
             EvalStage::Fixation {
@@ -181,6 +216,13 @@ fn run(cli: Cli) -> Result<()> {
                 seed,
                 json,
             } => eval_fixation(&dir, episodes, seed, json),
+            EvalStage::HandEye {
+                dir,
+                episodes,
+                poses,
+                seed,
+                json,
+            } => eval_hand_eye(&dir, episodes, poses, seed, json),
         },
         Command::Check { robot } => {
             let world = load_world(&robot, None)?;
@@ -427,5 +469,214 @@ fn eval_fixation(dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<(
             100.0 * s.success_centroid
         );
     }
+    Ok(())
+}
+
+fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
+    use within_reach_stages::hand_eye::{HandEyeConfig, PRESETS};
+    use within_reach_stages::pipeline::{HandEyeRun, files, hand_eye_files};
+    let base = HandEyeConfig::preset(&args.preset).with_context(|| {
+        format!(
+            "--preset `{}`: unknown, expected one of {}",
+            args.preset,
+            PRESETS.join(", ")
+        )
+    })?;
+    let hand_eye = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
+    hand_eye.validate()?;
+    if !from.join(files::CONFIG).exists() {
+        bail!(
+            "--from {}: not a stage-1 directory (no {}); train one with `within-reach train fixation --out DIR`",
+            from.display(),
+            files::CONFIG
+        );
+    }
+    let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
+    let run = HandEyeRun {
+        seed: args.seed,
+        from: from_abs.display().to_string(),
+        hand_eye,
+    };
+    let world = World::default_robot(SimConfig::default())?;
+    let n = run.hand_eye.episodes;
+    let bar = progress(n, args.quiet);
+    let mut recent = std::collections::VecDeque::new();
+    println!(
+        "training stage 2 (hand-eye) into {} from {} ({} episodes, policy from {:?})",
+        args.out.display(),
+        from.display(),
+        n,
+        run.hand_eye.init
+    );
+    let outcome = within_reach_stages::pipeline::train_hand_eye(&args.out, &run, &world, |e| {
+        let m = &e.policy;
+        recent.push_back(m.perceived_success);
+        if recent.len() > 100 {
+            recent.pop_front();
+        }
+        let rate = recent.iter().filter(|&&s| s).count() as f64 / recent.len() as f64;
+        bar.set_position(m.episode as u64 + 1);
+        bar.set_message(format!(
+            "perceived success {:.0}% (last 100), {} pairs",
+            100.0 * rate,
+            e.pairs
+        ));
+        if bar.is_hidden() && (m.episode + 1) % (n / 10).max(1) == 0 {
+            println!(
+                "episode {}/{n}: perceived success {:.0}% (last 100), {} pairs, {:.0} s",
+                m.episode + 1,
+                100.0 * rate,
+                e.pairs,
+                m.wall_s
+            );
+        }
+    })?;
+    bar.finish_and_clear();
+    let curve = within_reach_eval::fixation::write_policy_curves(
+        &args.out,
+        "Stage 2: hand fixation while learning (the robot's own perception)",
+    )?;
+    println!(
+        "done in {:.0} s: perceived success {:.1}% over the last 10% of episodes, {} pairs, f_eta held-out rmse {:.2} deg (own pairs); wrote {}, {}, {}, {}, {}, {}",
+        outcome.wall_s,
+        100.0 * outcome.perceived_success_last10,
+        outcome.pairs,
+        outcome.f_eta_holdout_rmse_deg,
+        files::CONFIG,
+        files::METRICS,
+        files::POLICY,
+        hand_eye_files::F_ETA,
+        hand_eye_files::PAIRS,
+        curve
+            .file_name()
+            .map(|f| f.to_string_lossy().to_string())
+            .unwrap_or_default()
+    );
+    println!("next: within-reach eval hand-eye {}", args.out.display());
+    Ok(())
+}
+
+fn eval_hand_eye(dir: &Path, episodes: usize, poses: usize, seed: u64, json: bool) -> Result<()> {
+    if episodes == 0 || poses == 0 {
+        bail!("--episodes and --poses must be at least 1");
+    }
+    let world = World::default_robot(SimConfig::default())?;
+    let mut art = within_reach_stages::pipeline::load_hand_eye(dir)?;
+    let r = within_reach_eval::hand_eye::evaluate_hand_eye(&world, &mut art, episodes, poses, seed);
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!("stage 2 (hand-eye) in {}: {} pairs", dir.display(), r.pairs);
+    println!("f_eta, degrees            poses  median    p90  (palm centre: median, p90)");
+    for (name, m) in [("inside the arm domain", &r.inside), ("outside it", &r.outside)] {
+        println!(
+            "{name:<24} {:>6} {:>7.2} {:>6.2}  ({:.2}, {:.2})",
+            m.poses, m.median_deg, m.p90_deg, m.palm_median_deg, m.palm_p90_deg
+        );
+    }
+    println!(
+        "hand fixation: {:.1}% within 2 px of both centres over {} episodes, median {:.2} px, p90 {:.2} px",
+        100.0 * r.fixation_success,
+        r.episodes,
+        r.fixation_median_px,
+        r.fixation_p90_px
+    );
+    Ok(())
+}
+
+fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
+    use within_reach_stages::pipeline::{ReachRun, files, reach_files};
+    use within_reach_stages::reach::{PRESETS, ReachConfig};
+    let base = ReachConfig::preset(&args.preset).with_context(|| {
+        format!(
+            "--preset `{}`: unknown, expected one of {}",
+            args.preset,
+            PRESETS.join(", ")
+        )
+    })?;
+    let reach = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
+    reach.validate()?;
+    if !from.join(within_reach_stages::pipeline::hand_eye_files::F_ETA).exists() {
+        bail!(
+            "--from {}: not a finished stage-2 directory (no {}); train one with `within-reach train hand-eye --from STAGE1 --out DIR`",
+            from.display(),
+            within_reach_stages::pipeline::hand_eye_files::F_ETA
+        );
+    }
+    let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
+    let run = ReachRun {
+        seed: args.seed,
+        from: from_abs.display().to_string(),
+        reach,
+    };
+    let world = World::default_robot(SimConfig::default())?;
+    let n = run.reach.episodes;
+    println!(
+        "training stage 3 (reach) into {} from {} ({} episodes of at most {} steps)",
+        args.out.display(),
+        from.display(),
+        n,
+        run.reach.max_steps
+    );
+    // the ground truth goes into metrics.csv beside the robot's own figures; it never reaches the learner
+    let mut labeller = within_reach_eval::reach::Labeller::new(&world, args.seed ^ 0x6774);
+    let mut label = |w: &World| labeller.label(w);
+    let bar = progress(n, args.quiet);
+    let mut recent: std::collections::VecDeque<(bool, Option<bool>, f32)> = std::collections::VecDeque::new();
+    let outcome = within_reach_stages::pipeline::train_reach(&args.out, &run, &world, Some(&mut label), |m| {
+        recent.push_back((m.success, m.reachable, m.predicted));
+        if recent.len() > 200 {
+            recent.pop_front();
+        }
+        let (mut reach, mut touched, mut wrong, mut labelled) = (0, 0, 0, 0);
+        for &(s, r, p) in &recent {
+            if let Some(r) = r {
+                labelled += 1;
+                reach += r as usize;
+                touched += (r && s) as usize;
+                wrong += ((p > 0.5) != r) as usize;
+            }
+        }
+        let perf = 100.0 * touched as f64 / reach.max(1) as f64;
+        let err = 100.0 * wrong as f64 / labelled.max(1) as f64;
+        bar.set_position(m.episode as u64 + 1);
+        bar.set_message(format!(
+            "reaching {perf:.0}%, prediction error {err:.0}% (last 200), |D| {}",
+            m.d_size
+        ));
+        if bar.is_hidden() && (m.episode + 1) % (n / 10).max(1) == 0 {
+            println!(
+                "episode {}/{n}: reaching performance {perf:.1}%, prediction error {err:.1}% (last 200), |D| {}, {:.0} s",
+                m.episode + 1,
+                m.d_size,
+                m.wall_s
+            );
+        }
+    })?;
+    bar.finish_and_clear();
+    let fig = within_reach_eval::reach::write_reach_curves(&args.out)?;
+    let log = within_reach_eval::reach::read_reach_log(&args.out)?;
+    let f = log.last10();
+    println!(
+        "done in {:.0} s ({} steps, {:.0} steps/s): over the last 10% of episodes, reaching performance {:.1}% ({} reachable), prediction error {:.1}%",
+        outcome.wall_s,
+        outcome.steps,
+        outcome.steps_per_s,
+        100.0 * f.reaching_performance,
+        f.reachable,
+        100.0 * f.prediction_error
+    );
+    println!(
+        "wrote {}, {}, {}, {}, {}, {}",
+        files::CONFIG,
+        files::METRICS,
+        files::POLICY,
+        reach_files::RE_ALPHA,
+        reach_files::DATABASE,
+        fig.file_name()
+            .map(|f| f.to_string_lossy().to_string())
+            .unwrap_or_default()
+    );
     Ok(())
 }

@@ -279,3 +279,81 @@ fn eval_fixation_of_a_missing_or_broken_directory_is_a_clear_error() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("config.toml"), "{}", stderr(&o));
 }
+
+#[test]
+fn train_and_eval_hand_eye_from_a_stage1_directory() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let s1 = dir.path().join("fixation");
+    let s1_s = s1.to_str().unwrap();
+    let o = run(&["train", "fixation", "--preset", "tiny", "--quiet", "--out", s1_s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s2 = dir.path().join("hand_eye");
+    let s2_s = s2.to_str().unwrap();
+
+    // bad input first: nothing is created
+    for (args, needle) in [
+        (vec!["--from", "/nonexistent/stage1"], "/nonexistent/stage1"),
+        (vec!["--from", s1_s, "--set", "f_eta.sizes=[7, 5, 2]"], "f_eta.sizes"),
+        (vec!["--from", s1_s, "--set", "arm_domain=[[0.0, 1.0]]"], "arm_domain"),
+        (
+            vec!["--from", s1_s, "--set", "arm_half_widht=0.3"],
+            "did you mean `arm_half_width`",
+        ),
+    ] {
+        let mut a = vec!["train", "hand-eye", "--preset", "tiny", "--quiet", "--out", s2_s];
+        a.extend(args.iter().copied());
+        let o = run(&a);
+        assert!(!o.status.success(), "{args:?} must fail");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+        assert!(!s2.exists(), "{args:?}: nothing created");
+    }
+
+    let o = run(&[
+        "train", "hand-eye", "--from", s1_s, "--preset", "tiny", "--seed", "4", "--quiet", "--out", s2_s,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "policy.safetensors",
+        "f_eta.safetensors",
+        "pairs.csv",
+        "summary.json",
+        "learning_curve.png",
+    ] {
+        assert!(s2.join(f).exists(), "{f} written");
+    }
+    let csv = std::fs::read_to_string(s2.join("metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4, "a header and one row per episode:\n{csv}");
+    assert!(csv.lines().next().unwrap().ends_with(",pairs"), "{csv}");
+    let config = std::fs::read_to_string(s2.join("config.toml")).unwrap();
+    assert!(config.contains("seed = 4") && config.contains("from = "), "{config}");
+
+    let o = run(&["eval", "hand-eye", s2_s, "--episodes", "2", "--poses", "20", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    for k in [
+        "f_eta_median_deg",
+        "f_eta_p90_deg",
+        "f_eta_outside_median_deg",
+        "fixation_success",
+    ] {
+        let x = v[k].as_f64().unwrap_or_else(|| panic!("{k} in {v}"));
+        assert!(x.is_finite() && x >= 0.0, "{k} = {x}");
+    }
+
+    // a truncated f_eta is a clear error naming the file; a second run is refused
+    let f_eta = std::fs::read(s2.join("f_eta.safetensors")).unwrap();
+    std::fs::write(s2.join("f_eta.safetensors"), &f_eta[..f_eta.len() / 2]).unwrap();
+    let o = run(&["eval", "hand-eye", s2_s, "--episodes", "1", "--poses", "1"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("f_eta.safetensors"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    let o = run(&[
+        "train", "hand-eye", "--from", s1_s, "--preset", "tiny", "--quiet", "--out", s2_s,
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("already holds a run"), "{}", stderr(&o));
+    assert_eq!(config, std::fs::read_to_string(s2.join("config.toml")).unwrap());
+}

@@ -187,6 +187,15 @@ pub fn moving_average(values: &[f64], window: usize) -> Vec<f64> {
 /// Stage 1's learning curves from `dir/metrics.csv`: `learning_curve.png/.svg` (the robot's own
 /// success rate and final perceived error, moving averages). Returns the PNG's path.
 pub fn write_fixation_curves(dir: &Path) -> Result<PathBuf, EvalError> {
+    write_policy_curves(
+        dir,
+        "Stage 1: object fixation while learning (the robot's own perception)",
+    )
+}
+
+/// The learning curves of a head-fixation stage's `dir/metrics.csv` (stages 1 and 2), titled
+/// `title`.
+pub fn write_policy_curves(dir: &Path, title: &str) -> Result<PathBuf, EvalError> {
     let path = dir.join(files::METRICS);
     let (header, rows) = read_csv(&path)?;
     let col = |name: &str| {
@@ -204,7 +213,7 @@ pub fn write_fixation_curves(dir: &Path) -> Result<PathBuf, EvalError> {
     write_line_plot(
         &stem,
         &LinePlot {
-            title: "Stage 1: object fixation while learning (the robot's own perception)",
+            title,
             x_label: "episode",
             y_label: "% or px",
             series: vec![

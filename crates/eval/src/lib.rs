@@ -6,6 +6,8 @@
 
 pub mod fixation;
 pub mod ground_truth;
+pub mod hand_eye;
 pub mod plot;
+pub mod reach;
 
 pub use ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};

@@ -30,7 +30,23 @@ fn main() {
         w.set_head(&head);
         n += 1;
         let found = locate_hand_by_finger_motion(&mut w, &FingerMotionConfig::default());
-        let finger = oracle(&w).link_pose("index_medial").expect("index").translation;
+        let finger = match std::env::var("POINT").as_deref() {
+            Ok("sweep") => {
+                // mean of the medial and distal links' origins over the motion's angles
+                let start = w.finger_angle();
+                let mut acc = within_reach_sim::math::Vec3::ZERO;
+                let angles = [start, -1.1, 0.3];
+                for a in angles {
+                    w.set_finger(a);
+                    acc += oracle(&w).link_pose("index_medial").unwrap().translation;
+                    acc += oracle(&w).link_pose("index_distal").unwrap().translation;
+                }
+                w.set_finger(start);
+                acc / (2.0 * angles.len() as f32)
+            }
+            Ok("distal") => oracle(&w).link_pose("index_distal").expect("index").translation,
+            _ => oracle(&w).link_pose("index_medial").expect("index").translation,
+        };
         for side in Side::BOTH {
             let s = side as usize;
             match (

@@ -56,10 +56,10 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
         })?;
         // a run directory's config.toml (`seed = ...` and one stage table) is accepted as it is:
         // its stage table is the config, its seed is the command line's business
-        if let Some(section) = run_file_section(&table) {
-            if let Some(Value::Table(t)) = table.remove(&section) {
-                table = t;
-            }
+        if let Some(section) = run_file_section(&table)
+            && let Some(Value::Table(t)) = table.remove(&section)
+        {
+            table = t;
         }
         merge(&mut value, Value::Table(table), "", &origin, &mut unverified)?;
     }
@@ -102,7 +102,7 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
 /// The stage tables a run directory's `config.toml` holds beside its `seed`.
 pub const RUN_FILE_SECTIONS: [&str; 3] = ["fixation", "hand_eye", "reach"];
 
-/// If `table` is a run file (only `seed` and one of [`RUN_FILE_SECTIONS`] as a table), that
+/// If `table` is a run file (only `seed`, `from` and one of [`RUN_FILE_SECTIONS`] as a table), that
 /// section's name.
 fn run_file_section(table: &Table) -> Option<String> {
     let sections: Vec<&String> = table
@@ -112,7 +112,7 @@ fn run_file_section(table: &Table) -> Option<String> {
         .collect();
     let only_seed_besides = table
         .keys()
-        .all(|k| k == "seed" || RUN_FILE_SECTIONS.contains(&k.as_str()));
+        .all(|k| k == "seed" || k == "from" || RUN_FILE_SECTIONS.contains(&k.as_str()));
     (sections.len() == 1 && only_seed_besides).then(|| sections[0].clone())
 }
 

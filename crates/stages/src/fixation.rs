@@ -197,6 +197,27 @@ impl FixationConfig {
         }
     }
 
+    /// The reward and success rule.
+    pub fn reward_rule(&self) -> FixationReward {
+        FixationReward {
+            success_px: self.success_px,
+            miss_px: self.miss_px,
+            success_reward: self.success_reward,
+        }
+    }
+
+    /// The training loop's settings.
+    pub fn policy_loop(&self) -> PolicyLoop {
+        PolicyLoop {
+            episodes: self.episodes,
+            warmup_transitions: self.warmup_transitions,
+            noise: self.noise.clone(),
+            rule: self.reward_rule(),
+            downsample: self.downsample,
+            input: self.actor_input,
+        }
+    }
+
     /// This config with the actor on the perceived vector instead of pixels (the ablation).
     pub fn perceived_actor(mut self) -> Self {
         self.actor_input = ActorInput::Perceived;
@@ -306,6 +327,8 @@ pub struct EpisodeMetrics {
     pub perceived_success: bool,
     /// Perceived error at the end (mean of both eyes, pixels).
     pub perceived_error_px: f32,
+    /// Perceived error at the end in each eye (left, right), pixels.
+    pub perceived_errors_px: [f32; 2],
     pub critic_loss: f32,
     pub mean_q: f32,
     pub wall_s: f64,
@@ -315,7 +338,7 @@ pub struct EpisodeMetrics {
 pub fn observe(
     left: &GreyImage,
     right: &GreyImage,
-    perceived: &[Option<[f32; 2]>; 2],
+    perceived: &Perceived,
     head: [f32; 3],
     downsample: usize,
     input: ActorInput,
@@ -352,8 +375,39 @@ pub fn observe(
     out.extend(head);
 }
 
+/// When a head fixation is done and what each step is worth (stages 1 and 2 share it): the
+/// reward is `-(e_L + e_R) / w` with `e` each eye's perceived distance from the image centre
+/// (`miss_px` when unseen) and `w` the image width, `success_reward` on the terminal success.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixationReward {
+    pub success_px: f32,
+    pub miss_px: f32,
+    pub success_reward: f32,
+}
+
+impl FixationReward {
+    /// Each eye's perceived distance from its image centre.
+    pub fn errors(&self, perceived: &Perceived, width: usize, height: usize) -> [f32; 2] {
+        perceived_errors(perceived, width, height, self.miss_px)
+    }
+
+    /// The reward of reaching `perceived`, and whether it is the terminal success.
+    pub fn reward(&self, perceived: &Perceived, width: usize, height: usize) -> (f32, bool) {
+        let e = self.errors(perceived, width, height);
+        let success = perceived.iter().all(Option::is_some) && e.iter().all(|&e| e < self.success_px);
+        if success {
+            (self.success_reward, true)
+        } else {
+            (-(e[0] + e[1]) / width as f32, false)
+        }
+    }
+}
+
+/// A target's pixel position in (left, right) images, `None` where it is not seen.
+pub type Perceived = [Option<[f32; 2]>; 2];
+
 /// Perceived distance of each eye's detection from its image centre (`miss` when unseen).
-pub fn perceived_errors(perceived: &[Option<[f32; 2]>; 2], width: usize, height: usize, miss: f32) -> [f32; 2] {
+pub fn perceived_errors(perceived: &Perceived, width: usize, height: usize, miss: f32) -> [f32; 2] {
     let c = [width as f32 / 2.0, height as f32 / 2.0];
     perceived.map(|p| {
         p.map_or(miss, |[u, v]| {
@@ -363,14 +417,8 @@ pub fn perceived_errors(perceived: &[Option<[f32; 2]>; 2], width: usize, height:
 }
 
 /// The reward of reaching `perceived`, and whether it is the terminal success.
-pub fn reward(cfg: &FixationConfig, perceived: &[Option<[f32; 2]>; 2], width: usize, height: usize) -> (f32, bool) {
-    let e = perceived_errors(perceived, width, height, cfg.miss_px);
-    let success = perceived.iter().all(Option::is_some) && e.iter().all(|&e| e < cfg.success_px);
-    if success {
-        (cfg.success_reward, true)
-    } else {
-        (-(e[0] + e[1]) / width as f32, false)
-    }
+pub fn reward(cfg: &FixationConfig, perceived: &Perceived, width: usize, height: usize) -> (f32, bool) {
+    cfg.reward_rule().reward(perceived, width, height)
 }
 
 /// The trained fixation policy pi_fix: a DDPG actor on pixels (or, in the ablation, on the
@@ -395,13 +443,7 @@ impl FixationPolicy {
 
     /// The head action for the current images; `perceived` (the localiser's output) is read by
     /// the ablation's actor only: the pixel actor ignores the critic's vector.
-    pub fn act(
-        &mut self,
-        left: &GreyImage,
-        right: &GreyImage,
-        perceived: &[Option<[f32; 2]>; 2],
-        head: [f32; 3],
-    ) -> [f32; 3] {
+    pub fn act(&mut self, left: &GreyImage, right: &GreyImage, perceived: &Perceived, head: [f32; 3]) -> [f32; 3] {
         let p = if self.input == ActorInput::Pixels {
             &[None, None]
         } else {
@@ -416,14 +458,35 @@ impl FixationPolicy {
     }
 }
 
+/// What a head-fixation episode looks at: how an episode starts and how the robot perceives its
+/// target. Stage 1's is the object through the anomaly localiser ([`ObjectTarget`]), stage 2's
+/// the hand through the finger motion (`crate::hand_eye::HandTarget`).
+pub trait FixationTarget {
+    /// Sets up an episode (the object or the arm, the head) and returns the first perception.
+    fn start<R: Rng>(&mut self, task: &mut HeadTask, rng: &mut R) -> Perceived;
+    /// Where the target is in the current images of `task`.
+    fn perceive(&mut self, task: &mut HeadTask) -> Perceived;
+}
+
+/// Stage 1's target: a random object, found by an object localiser.
+pub struct ObjectTarget<'a> {
+    pub localiser: &'a mut dyn ObjectLocaliser,
+}
+
+impl FixationTarget for ObjectTarget<'_> {
+    fn start<R: Rng>(&mut self, task: &mut HeadTask, rng: &mut R) -> Perceived {
+        start_episode(task, self.localiser, rng)
+    }
+
+    fn perceive(&mut self, task: &mut HeadTask) -> Perceived {
+        self.localiser.locate(&task.world, &task.left, &task.right)
+    }
+}
+
 /// Starts an episode: random object, random head until the localiser sees the object in both
 /// images (up to [`START_DRAWS`] draws; random saccades, the search is not what stage 1 learns).
 /// Returns the perception of the first view.
-pub fn start_episode(
-    task: &mut HeadTask,
-    localiser: &mut dyn ObjectLocaliser,
-    rng: &mut impl Rng,
-) -> [Option<[f32; 2]>; 2] {
+pub fn start_episode(task: &mut HeadTask, localiser: &mut dyn ObjectLocaliser, rng: &mut impl Rng) -> Perceived {
     task.reset_object(rng);
     let mut perceived = localiser.locate(&task.world, &task.left, &task.right);
     for _ in 0..START_DRAWS {
@@ -438,8 +501,29 @@ pub fn start_episode(
     perceived
 }
 
-/// Runs one episode of `policy` (no noise) with the robot's own termination rule; returns the
-/// number of steps.
+/// Runs one episode of `policy` (no noise) on `target` with the robot's own termination rule;
+/// returns the number of steps.
+pub fn run_target_episode<T: FixationTarget>(
+    rule: &FixationReward,
+    task: &mut HeadTask,
+    policy: &mut FixationPolicy,
+    target: &mut T,
+    rng: &mut impl Rng,
+) -> usize {
+    let mut perceived = target.start(task, rng);
+    let (w, h) = (task.left.width, task.left.height);
+    for t in 0..task.config.max_steps {
+        let a = policy.act(&task.left, &task.right, &perceived, task.world.head_angles());
+        let timeout = task.step(&a);
+        perceived = target.perceive(task);
+        if rule.reward(&perceived, w, h).1 || timeout {
+            return t + 1;
+        }
+    }
+    task.config.max_steps
+}
+
+/// [`run_target_episode`] on stage 1's target.
 pub fn run_policy_episode(
     cfg: &FixationConfig,
     task: &mut HeadTask,
@@ -447,17 +531,91 @@ pub fn run_policy_episode(
     localiser: &mut dyn ObjectLocaliser,
     rng: &mut impl Rng,
 ) -> usize {
-    let mut perceived = start_episode(task, localiser, rng);
-    let (w, h) = (task.left.width, task.left.height);
-    for t in 0..task.config.max_steps {
-        let a = policy.act(&task.left, &task.right, &perceived, task.world.head_angles());
-        let timeout = task.step(&a);
-        perceived = localiser.locate(&task.world, &task.left, &task.right);
-        if reward(cfg, &perceived, w, h).1 || timeout {
-            return t + 1;
-        }
+    run_target_episode(&cfg.reward_rule(), task, policy, &mut ObjectTarget { localiser }, rng)
+}
+
+/// The settings of the DDPG loop shared by stages 1 and 2.
+#[derive(Debug, Clone)]
+pub struct PolicyLoop {
+    pub episodes: usize,
+    pub warmup_transitions: usize,
+    pub noise: NoiseConfig,
+    pub rule: FixationReward,
+    pub downsample: usize,
+    pub input: ActorInput,
+}
+
+/// The DDPG loop of a head-fixation policy: `settings.episodes` episodes of `target`, one update
+/// per step once the replay holds `warmup_transitions`. `on_episode` sees each episode's metrics
+/// and the task as the episode ended (stage 2 reads the arm and head angles there).
+pub fn train_policy<T: FixationTarget, R: Rng>(
+    task: &mut HeadTask,
+    agent: &mut Ddpg,
+    replay: &mut ReplayBuffer,
+    settings: &PolicyLoop,
+    target: &mut T,
+    rng: &mut R,
+    mut on_episode: impl FnMut(&EpisodeMetrics, &HeadTask),
+) -> within_reach_learn::Result<()> {
+    let s = settings;
+    let mut noise = PaperNoise::new(s.noise.clone());
+    let b = task.config.action_bound;
+    let batch = agent.config().batch_size;
+    let (mut obs, mut next_obs) = (Vec::new(), Vec::new());
+    let start = Instant::now();
+    let (mut critic_loss, mut mean_q) = (f32::NAN, f32::NAN);
+    for episode in 0..s.episodes {
+        // --- reset: the target and the head, noise back to mu ---
+        let mut perceived = target.start(task, rng);
+        noise.reset();
+        let (w, h) = (task.left.width, task.left.height);
+        let observe_task = |task: &HeadTask, perceived: &Perceived, out: &mut Vec<f32>| {
+            let head = task.world.head_angles();
+            observe(&task.left, &task.right, perceived, head, s.downsample, s.input, out)
+        };
+        observe_task(task, &perceived, &mut obs);
+        let (mut ret, mut steps) = (0.0f32, 0);
+        let success = loop {
+            // --- a_t = pi(s_t) + noise, eq. (11) ---
+            let mut a = [0.0f32; 3];
+            agent.act(&obs, &mut a)?;
+            for (ai, j) in a.iter_mut().zip(noise.sample(rng)) {
+                *ai = (*ai + j).clamp(-b, b);
+            }
+            let timeout = task.step(&a);
+            steps += 1;
+            // --- reward from the robot's own perception of s_{t+1} ---
+            perceived = target.perceive(task);
+            let (r, done) = s.rule.reward(&perceived, w, h);
+            observe_task(task, &perceived, &mut next_obs);
+            // success is terminal; a time-out bootstraps
+            replay.push(&obs, &a, r, &next_obs, done, timeout && !done)?;
+            ret += r;
+            if replay.len() >= s.warmup_transitions.max(batch) {
+                let stats = agent.update(replay, rng)?;
+                critic_loss = stats.critic_loss;
+                mean_q = stats.mean_q;
+            }
+            std::mem::swap(&mut obs, &mut next_obs);
+            if done || timeout {
+                break done;
+            }
+        };
+        let e = s.rule.errors(&perceived, w, h);
+        let m = EpisodeMetrics {
+            episode,
+            steps,
+            episode_return: ret,
+            perceived_success: success,
+            perceived_error_px: (e[0] + e[1]) / 2.0,
+            perceived_errors_px: e,
+            critic_loss,
+            mean_q,
+            wall_s: start.elapsed().as_secs_f64(),
+        };
+        on_episode(&m, task);
     }
-    task.config.max_steps
+    Ok(())
 }
 
 /// Stage 1's training loop. `localiser` gives the reward (the anomaly localiser; the evaluation
@@ -476,71 +634,15 @@ pub fn train(
     let mut task = HeadTask::new(world, cfg.task.clone());
     let mut agent = Ddpg::new(&cfg.ddpg, rng)?;
     let mut replay = ReplayBuffer::for_config(&cfg.ddpg)?;
-    let mut noise = PaperNoise::new(cfg.noise.clone());
-    let b = cfg.task.action_bound;
-    let (mut obs, mut next_obs) = (Vec::new(), Vec::new());
-    let start = Instant::now();
-    let (mut critic_loss, mut mean_q) = (f32::NAN, f32::NAN);
-    for episode in 0..cfg.episodes {
-        // --- reset: random object and head, noise back to mu ---
-        let mut perceived = start_episode(&mut task, localiser, rng);
-        noise.reset();
-        let (w, h) = (task.left.width, task.left.height);
-        observe(
-            &task.left,
-            &task.right,
-            &perceived,
-            task.world.head_angles(),
-            cfg.downsample,
-            cfg.actor_input,
-            &mut obs,
-        );
-        let (mut ret, mut steps) = (0.0f32, 0);
-        let success = loop {
-            // --- a_t = pi(s_t) + noise, eq. (11) ---
-            let mut a = [0.0f32; 3];
-            agent.act(&obs, &mut a)?;
-            for (ai, j) in a.iter_mut().zip(noise.sample(rng)) {
-                *ai = (*ai + j).clamp(-b, b);
-            }
-            let timeout = task.step(&a);
-            steps += 1;
-            // --- reward from the robot's own perception of s_{t+1} ---
-            perceived = localiser.locate(&task.world, &task.left, &task.right);
-            let (r, done) = reward(cfg, &perceived, w, h);
-            observe(
-                &task.left,
-                &task.right,
-                &perceived,
-                task.world.head_angles(),
-                cfg.downsample,
-                cfg.actor_input,
-                &mut next_obs,
-            );
-            // success is terminal; a time-out bootstraps
-            replay.push(&obs, &a, r, &next_obs, done, timeout && !done)?;
-            ret += r;
-            if replay.len() >= cfg.warmup_transitions.max(cfg.ddpg.batch_size) {
-                let stats = agent.update(&replay, rng)?;
-                critic_loss = stats.critic_loss;
-                mean_q = stats.mean_q;
-            }
-            std::mem::swap(&mut obs, &mut next_obs);
-            if done || timeout {
-                break done;
-            }
-        };
-        let e = perceived_errors(&perceived, w, h, cfg.miss_px);
-        on_episode(&EpisodeMetrics {
-            episode,
-            steps,
-            episode_return: ret,
-            perceived_success: success,
-            perceived_error_px: (e[0] + e[1]) / 2.0,
-            critic_loss,
-            mean_q,
-            wall_s: start.elapsed().as_secs_f64(),
-        });
-    }
+    let mut target = ObjectTarget { localiser };
+    train_policy(
+        &mut task,
+        &mut agent,
+        &mut replay,
+        &cfg.policy_loop(),
+        &mut target,
+        rng,
+        |m, _| on_episode(m),
+    )?;
     Ok(FixationPolicy::new(agent, cfg.downsample, cfg.actor_input))
 }

@@ -8,6 +8,8 @@
 
 pub mod config;
 pub mod fixation;
+pub mod hand_eye;
 pub mod perception;
 pub mod pipeline;
+pub mod reach;
 pub mod tasks;

@@ -70,6 +70,24 @@ pub fn largest_blob(map: &[f32], width: usize, height: usize, threshold: f32) ->
     best
 }
 
+/// All the pixels of `map` above `threshold` as one blob, with its value-weighted centroid.
+pub fn weighted_centroid(map: &[f32], width: usize, threshold: f32) -> Option<Blob> {
+    let (mut n, mut mass, mut su, mut sv) = (0usize, 0.0f32, 0.0f32, 0.0f32);
+    for (k, &v) in map.iter().enumerate() {
+        if v > threshold {
+            n += 1;
+            mass += v;
+            su += v * ((k % width) as f32 + 0.5);
+            sv += v * ((k / width) as f32 + 0.5);
+        }
+    }
+    (n > 0).then(|| Blob {
+        centroid: [su / mass, sv / mass],
+        pixels: n,
+        mass,
+    })
+}
+
 /// Settings of the finger-motion localiser.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -82,6 +100,11 @@ pub struct FingerMotionConfig {
     pub threshold: f32,
     /// Fewest changed pixels for a detection (default 3).
     pub min_pixels: usize,
+    /// Keep only the largest blob of changed pixels (default false: the weighted centroid of all
+    /// of them. Nothing else moves during the motion, and with the finger 1-2 px wide its sweep
+    /// often splits into blobs; picking one made the answer jump by pixels between neighbouring
+    /// head angles).
+    pub largest_blob_only: bool,
 }
 
 impl Default for FingerMotionConfig {
@@ -90,6 +113,7 @@ impl Default for FingerMotionConfig {
             angles: vec![-1.1, 0.3, -1.1],
             threshold: 12.0,
             min_pixels: 3,
+            largest_blob_only: false,
         }
     }
 }
@@ -123,9 +147,12 @@ pub fn locate_hand_by_finger_motion(world: &mut World, cfg: &FingerMotionConfig)
                 map[k] = map[k].max((a[k] as f32 - b[k] as f32).abs());
             }
         }
-        out[s] = largest_blob(&map, w, h, cfg.threshold)
-            .filter(|b| b.pixels >= cfg.min_pixels)
-            .map(|b| b.centroid);
+        let blob = if cfg.largest_blob_only {
+            largest_blob(&map, w, h, cfg.threshold)
+        } else {
+            weighted_centroid(&map, w, cfg.threshold)
+        };
+        out[s] = blob.filter(|b| b.pixels >= cfg.min_pixels).map(|b| b.centroid);
     }
     out
 }

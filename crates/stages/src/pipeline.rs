@@ -266,3 +266,379 @@ pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), PipelineErr
         .collect();
     Ok((header, rows))
 }
+
+// ------------------------------------------------------------------------------------------
+// Stage 2: hand-eye
+// ------------------------------------------------------------------------------------------
+//
+// A stage-2 directory (`within-reach train hand-eye --from STAGE1_DIR --out DIR`):
+//
+// | file | what |
+// |---|---|
+// | `config.toml` | the seed, the stage-1 directory it starts from, the resolved [`HandEyeConfig`] |
+// | `metrics.csv` | one row per episode: the policy's figures and the pairs kept so far |
+// | `policy.safetensors` | the hand-fixation policy (DDPG agent) |
+// | `f_eta.safetensors` | f_eta(q_robot) -> q_cam_virt |
+// | `pairs.csv` | the pairs (q_robot, q_cam) f_eta was fitted on, in the order they came |
+// | `summary.json` | episodes, pairs, f_eta's held-out error in the robot's own terms, wall time |
+
+use crate::hand_eye::{HandEye, HandEyeConfig, HandEyeEpisode, HandEyePair, PolicyInit};
+use within_reach_learn::Regressor;
+
+/// Files of a stage-2 directory (besides [`files::CONFIG`], [`files::METRICS`], [`files::POLICY`]).
+pub mod hand_eye_files {
+    pub const F_ETA: &str = "f_eta.safetensors";
+    pub const PAIRS: &str = "pairs.csv";
+    pub const SUMMARY: &str = "summary.json";
+}
+
+/// A stage-2 run: its seed, where stage 1 is, its config (what `config.toml` holds).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandEyeRun {
+    /// Seed of the run's random stream (arm poses, heads, noise, f_eta's weights).
+    pub seed: u64,
+    /// The stage-1 directory (pi_fix and, with `init = "stage1"`, the starting weights).
+    pub from: String,
+    /// The stage's config.
+    pub hand_eye: HandEyeConfig,
+}
+
+/// The columns of stage 2's `metrics.csv`.
+pub const HAND_EYE_COLUMNS: [&str; 9] = [
+    "episode",
+    "steps",
+    "return",
+    "perceived_success",
+    "perceived_error_px",
+    "critic_loss",
+    "mean_q",
+    "wall_s",
+    "pairs",
+];
+
+/// What a finished stage-2 run reports (`summary.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct HandEyeOutcome {
+    pub episodes: usize,
+    pub pairs: usize,
+    /// The robot's own success rate over the last 10% of episodes.
+    pub perceived_success_last10: f64,
+    /// f_eta's rmse on the held-out pairs, degrees (the robot's own measure: no oracle).
+    pub f_eta_holdout_rmse_deg: f32,
+    pub f_eta_train_mse: f32,
+    pub wall_s: f64,
+}
+
+/// Resolves a run's `from` against the directory that holds it: absolute paths as they are,
+/// relative ones from `dir`'s parent (how the pipeline writes them) or the working directory.
+pub fn resolve_from(dir: &Path, from: &str) -> PathBuf {
+    let p = Path::new(from);
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    match dir.parent().map(|parent| parent.join(p)) {
+        Some(q) if q.exists() => q,
+        _ => p.to_path_buf(),
+    }
+}
+
+/// Trains stage 2 into `dir` from the stage-1 directory `run.from`.
+pub fn train_hand_eye(
+    dir: &Path,
+    run: &HandEyeRun,
+    world: &World,
+    mut on_episode: impl FnMut(&HandEyeEpisode),
+) -> Result<HandEyeOutcome, PipelineError> {
+    run.hand_eye.validate()?;
+    let stage1_dir = resolve_from(dir, &run.from);
+    let stage1 = load_fixation(&stage1_dir, world)?;
+    create_run_dir(dir)?;
+    atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
+    let start = std::time::Instant::now();
+    let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
+    let init = match run.hand_eye.init {
+        PolicyInit::Stage1 => Some(
+            Ddpg::load(&stage1_dir.join(files::POLICY), &run.hand_eye.policy_ddpg()).map_err(|e| {
+                PipelineError::Io {
+                    path: stage1_dir.join(files::POLICY).display().to_string(),
+                    message: format!("cannot start stage 2 from this stage-1 policy (init = \"stage1\"): {e}"),
+                }
+            })?,
+        ),
+        PolicyInit::Scratch => None,
+    };
+    drop(stage1);
+    let mut log = CsvLog::create(&dir.join(files::METRICS), &HAND_EYE_COLUMNS)?;
+    let mut log_err = None;
+    let mut successes = Vec::new();
+    let out: HandEye = crate::hand_eye::train(world, &run.hand_eye, init, &mut rng, |e| {
+        let mut row = fixation_row(&e.policy);
+        row.push(e.pairs.to_string());
+        if log_err.is_none()
+            && let Err(err) = log.row(row)
+        {
+            log_err = Some(err);
+        }
+        successes.push(e.policy.perceived_success);
+        on_episode(e);
+    })?;
+    if let Some(e) = log_err {
+        return Err(e);
+    }
+    out.policy.agent.save(&dir.join(files::POLICY))?;
+    out.f_eta.save(&dir.join(hand_eye_files::F_ETA))?;
+    write_pairs(&dir.join(hand_eye_files::PAIRS), &out.pairs)?;
+    let tail = successes.len().div_ceil(10).max(1);
+    let last = &successes[successes.len().saturating_sub(tail)..];
+    let outcome = HandEyeOutcome {
+        episodes: successes.len(),
+        pairs: out.pairs.len(),
+        perceived_success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
+        f_eta_holdout_rmse_deg: out.holdout_rmse_deg,
+        f_eta_train_mse: out.train_mse,
+        wall_s: start.elapsed().as_secs_f64(),
+    };
+    save_json(&dir.join(hand_eye_files::SUMMARY), &outcome)?;
+    Ok(outcome)
+}
+
+fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), PipelineError> {
+    let mut text = String::from("q0,q1,q2,q3,q4,q5,q6,tilt,pan_left,pan_right\n");
+    for p in pairs {
+        let cells: Vec<String> = p.q_robot.iter().chain(&p.q_cam).map(|v| format!("{v:.6}")).collect();
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    atomic_write(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Reads `pairs.csv` back.
+pub fn read_pairs(path: &Path) -> Result<Vec<HandEyePair>, PipelineError> {
+    let (header, rows) = read_csv(path)?;
+    if header.len() != 10 {
+        return Err(io_err(path, format!("expected 10 columns, found {}", header.len())));
+    }
+    rows.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            if r.len() != 10 || r.iter().any(|v| !v.is_finite()) {
+                return Err(io_err(path, format!("row {}: expected 10 numbers", i + 2)));
+            }
+            Ok(HandEyePair {
+                q_robot: std::array::from_fn(|k| r[k] as f32),
+                q_cam: std::array::from_fn(|k| r[7 + k] as f32),
+            })
+        })
+        .collect()
+}
+
+/// A finished stage-2 directory, loaded (with the stage-1 run it started from).
+pub struct HandEyeArtifacts {
+    pub run: HandEyeRun,
+    pub stage1_dir: PathBuf,
+    pub policy: FixationPolicy,
+    pub f_eta: Regressor,
+    pub pairs: Vec<HandEyePair>,
+}
+
+/// Loads what [`train_hand_eye`] wrote.
+pub fn load_hand_eye(dir: &Path) -> Result<HandEyeArtifacts, PipelineError> {
+    let stage = "stage-2 (hand-eye)";
+    let run: HandEyeRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    run.hand_eye.validate()?;
+    let cfg = &run.hand_eye;
+    let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &cfg.policy_ddpg())?;
+    let f_eta = Regressor::load(&require(dir, hand_eye_files::F_ETA, stage)?, &cfg.f_eta)?;
+    let pairs = read_pairs(&require(dir, hand_eye_files::PAIRS, stage)?)?;
+    Ok(HandEyeArtifacts {
+        stage1_dir: resolve_from(dir, &run.from),
+        policy: FixationPolicy::new(agent, cfg.downsample, cfg.actor_input),
+        f_eta,
+        pairs,
+        run,
+    })
+}
+
+// ------------------------------------------------------------------------------------------
+// Stage 3: reach
+// ------------------------------------------------------------------------------------------
+//
+// A stage-3 directory (`within-reach train reach --from STAGE2_DIR --out DIR`):
+//
+// | file | what |
+// |---|---|
+// | `config.toml` | the seed, the stage-2 directory it starts from, the resolved [`ReachConfig`] |
+// | `metrics.csv` | one row per episode ([`ReachEpisode`]; `reachable` is the evaluation's label) |
+// | `policy.safetensors` | the reaching DDPG agent |
+// | `re_alpha.safetensors` | Re_alpha(q_cam) -> P |
+// | `database.csv` | D at the end: (tilt, pan_left, pan_right, success) |
+// | `summary.json` | episodes, steps, wall time, the robot's own success rate |
+
+use crate::reach::{Fixator, Reach, ReachConfig, ReachEpisode};
+use within_reach_learn::BinaryClassifier;
+
+/// Files of a stage-3 directory (besides [`files::CONFIG`], [`files::METRICS`], [`files::POLICY`]).
+pub mod reach_files {
+    pub const RE_ALPHA: &str = "re_alpha.safetensors";
+    pub const DATABASE: &str = "database.csv";
+    pub const SUMMARY: &str = "summary.json";
+}
+
+/// A stage-3 run: its seed, where stage 2 is, its config (what `config.toml` holds).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachRun {
+    /// Seed of the run's random stream (placements, fixations, weights, noise, batches).
+    pub seed: u64,
+    /// The stage-2 directory (f_eta; through it, stage 1's pi_fix and localiser).
+    pub from: String,
+    /// The stage's config.
+    pub reach: ReachConfig,
+}
+
+/// The columns of stage 3's `metrics.csv`.
+pub const REACH_COLUMNS: [&str; 15] = [
+    "episode",
+    "steps",
+    "success",
+    "reachable",
+    "predicted",
+    "return",
+    "critic_loss",
+    "mean_q",
+    "re_alpha_loss",
+    "d_size",
+    "backward",
+    "tilt",
+    "pan_left",
+    "pan_right",
+    "wall_s",
+];
+
+fn reach_row(m: &ReachEpisode) -> Vec<String> {
+    vec![
+        m.episode.to_string(),
+        m.steps.to_string(),
+        (m.success as u8).to_string(),
+        m.reachable.map_or(String::new(), |r| (r as u8).to_string()),
+        format!("{:.4}", m.predicted),
+        format!("{:.4}", m.episode_return),
+        format!("{:.6}", m.critic_loss),
+        format!("{:.4}", m.mean_q),
+        format!("{:.5}", m.re_alpha_loss),
+        m.d_size.to_string(),
+        m.backward.to_string(),
+        format!("{:.5}", m.q_cam_fix[0]),
+        format!("{:.5}", m.q_cam_fix[1]),
+        format!("{:.5}", m.q_cam_fix[2]),
+        format!("{:.3}", m.wall_s),
+    ]
+}
+
+/// What a finished stage-3 run reports (`summary.json`; the ground-truth figures are the
+/// evaluation's, from `metrics.csv`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ReachOutcome {
+    pub episodes: usize,
+    pub steps: usize,
+    /// The robot's own success rate (palm touches) over the last 10% of episodes, reachable or not.
+    pub success_last10: f64,
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+}
+
+/// Trains stage 3 into `dir` from the stage-2 directory `run.from`. `label` (the evaluation
+/// crate's ground truth) only goes into `metrics.csv`.
+pub fn train_reach(
+    dir: &Path,
+    run: &ReachRun,
+    world: &World,
+    label: Option<&mut dyn FnMut(&World) -> bool>,
+    mut on_episode: impl FnMut(&ReachEpisode),
+) -> Result<ReachOutcome, PipelineError> {
+    run.reach.validate()?;
+    let stage2_dir = resolve_from(dir, &run.from);
+    let mut stage2 = load_hand_eye(&stage2_dir)?;
+    let mut stage1 = load_fixation(&stage2.stage1_dir, world)?;
+    create_run_dir(dir)?;
+    atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
+    let start = std::time::Instant::now();
+    let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
+    let mut log = CsvLog::create(&dir.join(files::METRICS), &REACH_COLUMNS)?;
+    let mut log_err = None;
+    let (mut successes, mut steps) = (Vec::new(), 0usize);
+    let mut fixator = Fixator {
+        config: &stage1.run.fixation,
+        policy: &mut stage1.policy,
+        localiser: &mut stage1.localiser,
+    };
+    let out: Reach = crate::reach::train(
+        world,
+        &run.reach,
+        &mut fixator,
+        &mut stage2.f_eta,
+        &mut rng,
+        label,
+        |m| {
+            if log_err.is_none()
+                && let Err(e) = log.row(reach_row(m))
+            {
+                log_err = Some(e);
+            }
+            successes.push(m.success);
+            steps += m.steps;
+            on_episode(m);
+        },
+    )?;
+    if let Some(e) = log_err {
+        return Err(e);
+    }
+    out.agent.save(&dir.join(files::POLICY))?;
+    out.re_alpha.save(&dir.join(reach_files::RE_ALPHA))?;
+    let mut text = String::from("tilt,pan_left,pan_right,success\n");
+    for (q, s) in &out.database {
+        text.push_str(&format!("{:.6},{:.6},{:.6},{}\n", q[0], q[1], q[2], *s as u8));
+    }
+    atomic_write(&dir.join(reach_files::DATABASE), text.as_bytes())?;
+    let tail = successes.len().div_ceil(10).max(1);
+    let last = &successes[successes.len().saturating_sub(tail)..];
+    let wall_s = start.elapsed().as_secs_f64();
+    let outcome = ReachOutcome {
+        episodes: successes.len(),
+        steps,
+        success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
+        wall_s,
+        steps_per_s: steps as f64 / wall_s.max(1e-9),
+    };
+    save_json(&dir.join(reach_files::SUMMARY), &outcome)?;
+    Ok(outcome)
+}
+
+/// A finished stage-3 directory, loaded (with the stages it started from).
+pub struct ReachArtifacts {
+    pub run: ReachRun,
+    pub stage2: HandEyeArtifacts,
+    pub stage1: FixationArtifacts,
+    pub agent: Ddpg,
+    pub re_alpha: BinaryClassifier,
+}
+
+/// Loads what [`train_reach`] wrote, and the stage-2 and stage-1 directories behind it.
+pub fn load_reach(dir: &Path, world: &World) -> Result<ReachArtifacts, PipelineError> {
+    let stage = "stage-3 (reach)";
+    let run: ReachRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    run.reach.validate()?;
+    let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.reach.ddpg)?;
+    let re_alpha = BinaryClassifier::load(&require(dir, reach_files::RE_ALPHA, stage)?, &run.reach.re_alpha)?;
+    let stage2 = load_hand_eye(&resolve_from(dir, &run.from))?;
+    let stage1 = load_fixation(&stage2.stage1_dir, world)?;
+    Ok(ReachArtifacts {
+        run,
+        stage2,
+        stage1,
+        agent,
+        re_alpha,
+    })
+}

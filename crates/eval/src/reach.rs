@@ -1,0 +1,292 @@
+//! Stage 3 measured with the simulator's geometry: the ground-truth label of each episode, the
+//! paper's reaching performance and reachability prediction error (Fig. 4), and the reachability
+//! map of the table (Fig. 5).
+
+use std::path::{Path, PathBuf};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use within_reach_sim::World;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::scene::{Colour, ObjectKind, ObjectShape, TABLE_X, TABLE_Y};
+use within_reach_stages::pipeline::{ReachArtifacts, files, read_csv};
+use within_reach_stages::reach::{Fixator, predict_reachable};
+use within_reach_stages::tasks::HeadTask;
+
+use crate::fixation::EvalError;
+use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
+use crate::plot::{HeatMap, LinePlot, Series, convex_hull, write_heat_map, write_line_plot};
+
+/// The ground-truth labeller of stage-3 episodes: whether the palm can touch the object now on
+/// the table, by the simulator's own kinematics ([`GroundTruth`]). Deterministic given its seed.
+pub struct Labeller {
+    pub gt: GroundTruth,
+    rng: ChaCha8Rng,
+}
+
+impl Labeller {
+    /// Builds the configuration library for `world`'s robot (about a second).
+    pub fn new(world: &World, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let gt = GroundTruth::build(world, &GroundTruthConfig::default(), &mut rng);
+        Labeller { gt, rng }
+    }
+
+    /// Whether the object on the table of `world` is within reach (`false` without an object).
+    pub fn label(&mut self, world: &World) -> bool {
+        match oracle(world).object() {
+            Some(o) => {
+                let mut w = world.clone();
+                w.place_object(None);
+                self.gt.witness(&w, o, &mut self.rng).is_some()
+            }
+            None => false,
+        }
+    }
+}
+
+/// Per-episode columns of a stage-3 `metrics.csv` needed for Fig. 4.
+#[derive(Debug, Clone, Default)]
+pub struct ReachLog {
+    pub success: Vec<bool>,
+    pub reachable: Vec<Option<bool>>,
+    pub predicted: Vec<f64>,
+    pub d_size: Vec<usize>,
+    pub wall_s: Vec<f64>,
+}
+
+/// Reads the columns of `dir/metrics.csv` that Fig. 4 needs.
+pub fn read_reach_log(dir: &Path) -> Result<ReachLog, EvalError> {
+    let path = dir.join(files::METRICS);
+    let (header, rows) = read_csv(&path)?;
+    let col = |name: &str| {
+        header.iter().position(|h| h == name).ok_or_else(|| EvalError::Data {
+            path: path.display().to_string(),
+            message: format!("no `{name}` column"),
+        })
+    };
+    let (s, r, p, d, w) = (
+        col("success")?,
+        col("reachable")?,
+        col("predicted")?,
+        col("d_size")?,
+        col("wall_s")?,
+    );
+    let mut log = ReachLog::default();
+    for row in &rows {
+        let get = |i: usize| row.get(i).copied().unwrap_or(f64::NAN);
+        log.success.push(get(s) > 0.5);
+        log.reachable.push(get(r).is_finite().then(|| get(r) > 0.5));
+        log.predicted.push(get(p));
+        log.d_size.push(get(d).max(0.0) as usize);
+        log.wall_s.push(get(w));
+    }
+    Ok(log)
+}
+
+/// The paper's two figures over a span of episodes.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ReachFigures {
+    /// Share of ground-truth-reachable objects touched.
+    pub reaching_performance: f64,
+    /// Share of episodes where Re_alpha's prediction (P > 1/2) disagrees with ground truth.
+    pub prediction_error: f64,
+    /// Episodes in the span with a label.
+    pub labelled: usize,
+    pub reachable: usize,
+}
+
+impl ReachLog {
+    /// The figures over episodes `range`.
+    pub fn figures(&self, range: std::ops::Range<usize>) -> ReachFigures {
+        let (mut reach, mut touched, mut wrong, mut labelled) = (0, 0, 0, 0);
+        for i in range {
+            let Some(r) = self.reachable[i] else { continue };
+            labelled += 1;
+            if r {
+                reach += 1;
+                touched += self.success[i] as usize;
+            }
+            wrong += ((self.predicted[i] > 0.5) != r) as usize;
+        }
+        ReachFigures {
+            reaching_performance: touched as f64 / reach.max(1) as f64,
+            prediction_error: wrong as f64 / labelled.max(1) as f64,
+            labelled,
+            reachable: reach,
+        }
+    }
+
+    /// The figures over the last 10% of the episodes (how the paper's Fig. 4 ends).
+    pub fn last10(&self) -> ReachFigures {
+        let n = self.success.len();
+        self.figures(n - n.div_ceil(10).min(n)..n)
+    }
+
+    /// Fig. 4's curves: reaching performance and prediction error (percent) in consecutive
+    /// windows of `window` episodes, at the windows' last episode.
+    pub fn curves(&self, window: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (mut x, mut perf, mut err) = (Vec::new(), Vec::new(), Vec::new());
+        let n = self.success.len();
+        let w = window.max(1);
+        let mut start = 0;
+        while start < n {
+            let end = (start + w).min(n);
+            let f = self.figures(start..end);
+            x.push(end as f64);
+            perf.push(100.0 * f.reaching_performance);
+            err.push(100.0 * f.prediction_error);
+            start = end;
+        }
+        (x, perf, err)
+    }
+}
+
+/// Fig. 4 of one run: `fig4.png/.svg` and `fig4.csv` in `dir`, from `dir/metrics.csv`.
+pub fn write_reach_curves(dir: &Path) -> Result<PathBuf, EvalError> {
+    let log = read_reach_log(dir)?;
+    let window = (log.success.len() / 40).max(10);
+    let (x, perf, err) = log.curves(window);
+    let mut csv = String::from("episode,reaching_performance_pct,prediction_error_pct\n");
+    for i in 0..x.len() {
+        csv.push_str(&format!("{},{:.3},{:.3}\n", x[i], perf[i], err[i]));
+    }
+    within_reach_learn::checkpoint::atomic_write(&dir.join("fig4.csv"), csv.as_bytes()).map_err(|e| {
+        EvalError::Data {
+            path: dir.join("fig4.csv").display().to_string(),
+            message: e.to_string(),
+        }
+    })?;
+    let stem = dir.join("fig4");
+    write_line_plot(
+        &stem,
+        &LinePlot {
+            title: "Reaching performance and reachability prediction error",
+            x_label: "episode",
+            y_label: "%",
+            series: vec![
+                Series {
+                    label: format!("reaching performance (windows of {window})"),
+                    x: x.clone(),
+                    y: perf,
+                    band: None,
+                },
+                Series {
+                    label: format!("prediction error (windows of {window})"),
+                    x,
+                    y: err,
+                    band: None,
+                },
+            ],
+            y_range: Some((0.0, 100.0)),
+        },
+    )?;
+    Ok(stem.with_extension("png"))
+}
+
+/// Fig. 5's numbers: Re_alpha's probability over a grid of table positions after fixating an
+/// object there with pi_fix, the ground truth on the same grid, and their agreement.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReachMap {
+    pub nx: usize,
+    pub ny: usize,
+    pub cell: f32,
+    pub probability: Vec<f32>,
+    pub reachable: Vec<bool>,
+    /// Intersection over union of the predicted (P > 1/2) and true reachable cells.
+    pub iou: f64,
+    /// Share of cells where prediction and truth disagree.
+    pub error: f64,
+}
+
+/// The object Fig. 5 is drawn for: a 6 cm red cube (a seen colour and shape).
+pub fn map_object() -> (ObjectKind, [f32; 3]) {
+    (
+        ObjectKind {
+            shape: ObjectShape::Box,
+            colour: Colour::Red,
+        },
+        [0.03, 0.03, 0.03],
+    )
+}
+
+/// Computes Fig. 5's map on a grid of `cell` metres over the table.
+pub fn reach_map(world: &World, art: &mut ReachArtifacts, labeller: &Labeller, cell: f32, seed: u64) -> ReachMap {
+    let (kind, size) = map_object();
+    let truth = ReachabilityGrid::compute(&labeller.gt, world, kind, size, cell, seed);
+    let (nx, ny) = (truth.nx, truth.ny);
+    let fix_cfg = art.stage1.run.fixation.clone();
+    let mut task = HeadTask::new(world.clone(), fix_cfg.task.clone());
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut probability = Vec::with_capacity(nx * ny);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let (x, y) = truth.centre(ix, iy);
+            let object = within_reach_sim::scene::Object::on_table(kind, size, x, y, 0.0);
+            let mut fixator = Fixator {
+                config: &fix_cfg,
+                policy: &mut art.stage1.policy,
+                localiser: &mut art.stage1.localiser,
+            };
+            let q_cam = fixator.fixate_object(&mut task, object, &mut rng);
+            probability.push(predict_reachable(&mut art.re_alpha, &q_cam));
+        }
+    }
+    let (mut inter, mut union, mut wrong) = (0usize, 0usize, 0usize);
+    for (p, &r) in probability.iter().zip(&truth.reachable) {
+        let pr = *p > 0.5;
+        inter += (pr && r) as usize;
+        union += (pr || r) as usize;
+        wrong += (pr != r) as usize;
+    }
+    ReachMap {
+        nx,
+        ny,
+        cell,
+        probability,
+        reachable: truth.reachable.clone(),
+        iou: if union == 0 { 1.0 } else { inter as f64 / union as f64 },
+        error: wrong as f64 / (nx * ny).max(1) as f64,
+    }
+}
+
+/// Fig. 5: `fig5.png/.svg` and `fig5.csv` in `dir`, with the hull of `hand_xy` (the hand's
+/// positions seen in stage 2, on the table plane).
+pub fn write_reach_map(dir: &Path, map: &ReachMap, hand_xy: &[(f64, f64)]) -> Result<PathBuf, EvalError> {
+    let mut csv = String::from("x,y,probability,reachable\n");
+    for iy in 0..map.ny {
+        for ix in 0..map.nx {
+            let k = iy * map.nx + ix;
+            let x = TABLE_X[0] + (ix as f32 + 0.5) * map.cell;
+            let y = TABLE_Y[0] + (iy as f32 + 0.5) * map.cell;
+            csv.push_str(&format!(
+                "{x:.3},{y:.3},{:.4},{}\n",
+                map.probability[k], map.reachable[k] as u8
+            ));
+        }
+    }
+    within_reach_learn::checkpoint::atomic_write(&dir.join("fig5.csv"), csv.as_bytes()).map_err(|e| {
+        EvalError::Data {
+            path: dir.join("fig5.csv").display().to_string(),
+            message: e.to_string(),
+        }
+    })?;
+    let stem = dir.join("fig5");
+    let title = format!("Predicted reachability (IoU with ground truth {:.2})", map.iou);
+    write_heat_map(
+        &stem,
+        &HeatMap {
+            title: &title,
+            x_range: (TABLE_X[0] as f64, TABLE_X[1] as f64),
+            y_range: (TABLE_Y[0] as f64, TABLE_Y[1] as f64),
+            nx: map.nx,
+            ny: map.ny,
+            values: map.probability.iter().map(|&p| p as f64).collect(),
+            region: Some(map.reachable.clone()),
+            polygon: (!hand_xy.is_empty()).then(|| convex_hull(hand_xy)),
+            value_label: "P(reachable)",
+        },
+    )?;
+    Ok(stem.with_extension("png"))
+}

@@ -1,0 +1,487 @@
+//! # Stage 2: hand-eye coordination: fixating the own hand, and the map f_eta
+//!
+//! The paper's Section II.D and its ref. [6]. Each episode puts the arm in a random configuration
+//! of a domain of joint angles and the head at random angles; the robot moves its 3 camera joints
+//! until its hand is at the centre of both images. Where the hand is comes from a pre-defined
+//! finger motion ([`crate::perception::locate_hand_by_finger_motion`]: the index flexes and
+//! extends, the changed pixels are the hand), never from the simulator's geometry. The pairs
+//! `(q_robot, q_cam)` of the fixations the robot judges done train the hand-eye map
+//! `f_eta(q_robot) -> q_cam_virt` (eq. 6; 7 -> 10 -> 5 -> 3): the camera angles that would fixate
+//! the hand, which stands in for forward kinematics in stage 3's shaping reward (eq. 10).
+//!
+//! ## Deviations from the paper (and from ref. [6])
+//! - **The policy** is stage 1's DDPG setup (asymmetric: pixel actor, critic on the perceived
+//!   offsets and head angles; see [`crate::fixation`]) on the same observation layout, and by
+//!   default starts from stage 1's trained weights (`init = "stage1"`; `"scratch"` for fresh
+//!   ones). The replay buffer starts empty.
+//! - **The hand's point** is what the finger motion localises: the moving index finger, ~9 cm
+//!   beyond the palm centre (measured by `cargo run --release -p within-reach-stages --example
+//!   finger_loc`: 1.5 px median from the index's medial link, 6.3 px from the palm centre). f_eta
+//!   therefore maps to the angles that fixate the finger, not the palm; the evaluation reports
+//!   both.
+//! - **Which pairs train f_eta** (the paper: "collected while it learns"): the final
+//!   `(q_robot, q_cam)` of every episode the robot itself judges a success (both perceived
+//!   offsets within `success_px`) and whose offsets are within `pair_px`, from the moment its running success rate over the last 100
+//!   episodes reaches `collect_from_success`. f_eta is fitted on them after the policy's last
+//!   episode (`f_eta_epochs` passes, a held-out `f_eta_holdout` share of the pairs for a
+//!   validation error in the robot's own terms).
+//! - **The arm's domain**: each joint uniform within `arm_half_width` of [`ARM_CENTRE`], or the
+//!   explicit `arm_domain`; a draw is kept if the arm touches nothing, and
+//!   the head is redrawn (up to [`START_DRAWS`] times, the arm too) until the finger motion shows
+//!   the hand in both images. No object on the table (`with_object = true` puts one there, which
+//!   the finger motion ignores).
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use within_reach_learn::{Ddpg, DdpgConfig, NoiseConfig, Regressor, RegressorConfig, ReplayBuffer};
+use within_reach_sim::World;
+use within_reach_sim::roles::ARM_DOF;
+
+use crate::fixation::{
+    ActorInput, EpisodeMetrics, FixationConfig, FixationPolicy, FixationReward, FixationTarget, Perceived, PolicyLoop,
+    START_DRAWS, train_policy,
+};
+use crate::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
+use crate::tasks::{FixationTaskConfig, HeadTask};
+
+/// The centre of stage 2's arm domain and stage 3's `q0`: the palm above the middle of the table
+/// (about (-0.1, 0.68, 0.2) m), facing down, the hand seen by the finger motion. Found at design
+/// time with the oracle, as a person would pose the robot:
+/// `cargo run --release -p within-reach-eval --example arm_centre_search`.
+pub const ARM_CENTRE: [f32; ARM_DOF] = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25];
+
+/// Where the hand-fixation policy's weights start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyInit {
+    /// Stage 1's trained pi_fix (actor, critic, targets, Adam states).
+    Stage1,
+    /// Fresh random weights.
+    Scratch,
+}
+
+/// Everything stage 2 trains with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HandEyeConfig {
+    /// The head task: episode length, action bound, initial head range (`object_set` is used
+    /// only with `with_object`).
+    pub task: FixationTaskConfig,
+    /// The finger motion that localises the hand.
+    pub finger: FingerMotionConfig,
+    /// Centre of the arm poses drawn, radians (default [`ARM_CENTRE`]: the hand above the middle
+    /// of the table).
+    pub arm_centre: [f32; ARM_DOF],
+    /// Half-width of each joint's range around `arm_centre`, radians (clamped to
+    /// the limits; default 0.5: f_eta fitted on 1500 oracle-labelled pairs of this domain has a
+    /// median error of 0.41 degrees, `feta_fit` example). Ignored when `arm_domain` is given.
+    pub arm_half_width: f32,
+    /// Explicit per-joint ranges `[[low, high]; 7]` of the arm poses, radians.
+    pub arm_domain: Option<Vec<[f32; 2]>>,
+    /// Puts a random object on the table each episode (default false).
+    pub with_object: bool,
+    /// DDPG, as stage 1's (its networks must match stage 1's to start from them).
+    pub ddpg: DdpgConfig,
+    /// Exploration noise, eq. (11), one sigma per head joint.
+    pub noise: NoiseConfig,
+    /// Where the policy starts (default `stage1`).
+    pub init: PolicyInit,
+    /// What the actor reads (default `pixels`, the method; `perceived`: the finger localiser's
+    /// offsets and the head angles, the fast MLP path, which then needs `init = "scratch"` or a
+    /// stage-1 run of the same ablation). With `perceived` the DDPG networks are derived from
+    /// `ddpg` by [`HandEyeConfig::policy_ddpg`] (no encoder, a 9-value observation).
+    pub actor_input: ActorInput,
+    /// Training episodes of the hand-fixation policy.
+    pub episodes: usize,
+    /// Transitions collected before the first update (default 300).
+    pub warmup_transitions: usize,
+    /// Perceived distance in pixels under which both eyes count as fixating (default 2.0: the
+    /// finger-motion localiser jitters by about 0.5 px between neighbouring head angles; with
+    /// the perceived-vector actor, 800 episodes, 1.5 gave 55% perceived success, 297 pairs, f_eta
+    /// median 1.33 deg; 2.0 gave 69%, 496 pairs, 1.29 deg).
+    pub success_px: f32,
+    /// Perceived distance charged for an eye that does not see the hand (default 40).
+    pub miss_px: f32,
+    /// Reward of the terminal success step (default 0).
+    pub success_reward: f32,
+    /// Downsampling of the camera images for the actor (default 2, as stage 1).
+    pub downsample: usize,
+    /// Running perceived success rate (last 100 episodes) from which pairs are kept (default 0.5).
+    pub collect_from_success: f64,
+    /// A successful episode's pair is kept only if both perceived errors are within this many
+    /// pixels at the end (default 2.0, no tighter than `success_px`. Measured with the
+    /// perceived-vector actor, 2500 episodes, success_px 2: pair_px 2 kept 1773 pairs, f_eta
+    /// median 1.51 deg; 1.0 kept 172, 1.64 deg; 0.7 kept 55, 2.15 deg).
+    pub pair_px: f32,
+    /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32).
+    pub f_eta: RegressorConfig,
+    /// Passes over the pairs when fitting f_eta (default 3000: the 153-weight net converges
+    /// slowly; 2000 pairs take about 2 s).
+    pub f_eta_epochs: usize,
+    /// Share of the pairs held out for f_eta's validation error (default 0.1).
+    pub f_eta_holdout: f64,
+}
+
+impl Default for HandEyeConfig {
+    fn default() -> Self {
+        let stage1 = FixationConfig::default();
+        HandEyeConfig {
+            task: stage1.task.clone(),
+            finger: FingerMotionConfig::default(),
+            arm_centre: ARM_CENTRE,
+            arm_half_width: 0.5,
+            arm_domain: None,
+            with_object: false,
+            ddpg: stage1.ddpg.clone(),
+            noise: stage1.noise.clone(),
+            init: PolicyInit::Stage1,
+            actor_input: ActorInput::Pixels,
+            episodes: 800,
+            warmup_transitions: 300,
+            success_px: 2.0,
+            miss_px: stage1.miss_px,
+            success_reward: stage1.success_reward,
+            downsample: stage1.downsample,
+            collect_from_success: 0.5,
+            pair_px: 2.0,
+            f_eta: RegressorConfig {
+                batch_size: 32,
+                ..RegressorConfig::default()
+            },
+            f_eta_epochs: 3000,
+            f_eta_holdout: 0.1,
+        }
+    }
+}
+
+/// The presets of `--preset`.
+pub const PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
+
+impl HandEyeConfig {
+    /// A named preset: `quick` (the default), `paper` (longer), `tiny` (seconds, for tests).
+    pub fn preset(name: &str) -> Option<Self> {
+        let d = HandEyeConfig::default();
+        match name {
+            "quick" => Some(d),
+            "paper" => Some(HandEyeConfig { episodes: 4000, ..d }),
+            "tiny" => {
+                let mut c = HandEyeConfig {
+                    episodes: 4,
+                    warmup_transitions: 8,
+                    collect_from_success: 0.0,
+                    f_eta_epochs: 5,
+                    ..d
+                };
+                c.task.max_steps = 4;
+                c.ddpg.batch_size = 4;
+                Some(c)
+            }
+            _ => None,
+        }
+    }
+
+    /// The DDPG config the policy is built with: `ddpg`, or for `actor_input = "perceived"` the
+    /// same without the encoder and the auxiliary head, on the 9-value perceived vector.
+    pub fn policy_ddpg(&self) -> DdpgConfig {
+        match self.actor_input {
+            ActorInput::Pixels => self.ddpg.clone(),
+            ActorInput::Perceived => {
+                let f = FixationConfig {
+                    ddpg: self.ddpg.clone(),
+                    ..FixationConfig::default()
+                }
+                .perceived_actor();
+                f.ddpg
+            }
+        }
+    }
+
+    /// The reward and success rule.
+    pub fn reward_rule(&self) -> FixationReward {
+        FixationReward {
+            success_px: self.success_px,
+            miss_px: self.miss_px,
+            success_reward: self.success_reward,
+        }
+    }
+
+    /// The per-joint ranges arm poses are drawn from, for an arm with `limits`.
+    pub fn domain(&self, limits: &[[f32; 2]; ARM_DOF]) -> [[f32; 2]; ARM_DOF] {
+        match &self.arm_domain {
+            Some(d) => std::array::from_fn(|i| d[i]),
+            None => std::array::from_fn(|i| {
+                let [lo, hi] = limits[i];
+                let c = self.arm_centre[i];
+                [(c - self.arm_half_width).max(lo), (c + self.arm_half_width).min(hi)]
+            }),
+        }
+    }
+
+    /// Range checks; the error names the key.
+    pub fn validate(&self) -> within_reach_learn::Result<()> {
+        use within_reach_learn::LearnError;
+        let bad = |key: &str, reason: String| LearnError::InvalidConfig {
+            field: key.to_string(),
+            reason,
+        };
+        // the head task, the policy and the reward are stage 1's: check them with its rules
+        FixationConfig {
+            task: self.task.clone(),
+            ddpg: self.policy_ddpg(),
+            actor_input: self.actor_input,
+            noise: self.noise.clone(),
+            episodes: self.episodes,
+            success_px: self.success_px,
+            miss_px: self.miss_px,
+            downsample: self.downsample,
+            ..FixationConfig::default()
+        }
+        .validate()?;
+        if !(self.arm_half_width > 0.0 && self.arm_half_width.is_finite()) {
+            return Err(bad(
+                "arm_half_width",
+                format!("must be positive, got {}", self.arm_half_width),
+            ));
+        }
+        if self.arm_centre.iter().any(|v| !v.is_finite()) {
+            return Err(bad("arm_centre", format!("must be finite, got {:?}", self.arm_centre)));
+        }
+        if let Some(d) = &self.arm_domain {
+            if d.len() != ARM_DOF {
+                return Err(bad(
+                    "arm_domain",
+                    format!("needs {ARM_DOF} [low, high] ranges, got {}", d.len()),
+                ));
+            }
+            if let Some((i, [lo, hi])) = d
+                .iter()
+                .enumerate()
+                .find(|(_, [lo, hi])| !(lo <= hi && lo.is_finite() && hi.is_finite()))
+            {
+                return Err(bad("arm_domain", format!("joint {i}: [{lo}, {hi}] is not [low, high]")));
+            }
+        }
+        if !(self.pair_px > 0.0 && self.pair_px.is_finite()) {
+            return Err(bad("pair_px", format!("must be positive, got {}", self.pair_px)));
+        }
+        if !(0.0..=1.0).contains(&self.collect_from_success) {
+            return Err(bad(
+                "collect_from_success",
+                format!("must be in [0, 1], got {}", self.collect_from_success),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.f_eta_holdout) {
+            return Err(bad(
+                "f_eta_holdout",
+                format!("must be in [0, 1), got {}", self.f_eta_holdout),
+            ));
+        }
+        self.f_eta.validate()?;
+        let s = &self.f_eta.sizes;
+        if s.first() != Some(&ARM_DOF) || s.last() != Some(&3) {
+            return Err(bad(
+                "f_eta.sizes",
+                format!("must map {ARM_DOF} arm angles to 3 camera angles, got {s:?}"),
+            ));
+        }
+        if self.f_eta_epochs == 0 {
+            return Err(bad("f_eta_epochs", "must be positive".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Stage 2's target: the own hand at a random arm pose, found by the finger motion.
+pub struct HandTarget {
+    pub domain: [[f32; 2]; ARM_DOF],
+    pub finger: FingerMotionConfig,
+    pub with_object: bool,
+}
+
+impl HandTarget {
+    /// The target of `cfg` for `world`'s arm.
+    pub fn new(cfg: &HandEyeConfig, world: &World) -> Self {
+        HandTarget {
+            domain: cfg.domain(&world.arm_limits()),
+            finger: cfg.finger.clone(),
+            with_object: cfg.with_object,
+        }
+    }
+
+    /// A random arm pose of the domain that touches nothing (up to 100 draws; the last one
+    /// otherwise).
+    pub fn random_arm(&self, world: &mut World, rng: &mut impl Rng) -> [f32; ARM_DOF] {
+        let mut q = [0.0; ARM_DOF];
+        for _ in 0..100 {
+            q = std::array::from_fn(|i| rng.random_range(self.domain[i][0]..=self.domain[i][1]));
+            let out = world.reset_arm(&q);
+            if !out.blocked && !out.palm_table && !out.palm_object && !out.touch.iter().any(|&t| t) {
+                break;
+            }
+        }
+        q
+    }
+}
+
+impl FixationTarget for HandTarget {
+    fn start<R: Rng>(&mut self, task: &mut HeadTask, rng: &mut R) -> Perceived {
+        if self.with_object {
+            task.world.place_random_object(task.config.object_set, rng);
+        } else {
+            task.world.place_object(None);
+        }
+        task.t = 0;
+        let mut perceived = [None, None];
+        // a new arm pose every 10 head draws: some poses hide the hand from every head angle
+        'draws: for _ in 0..START_DRAWS / 10 {
+            self.random_arm(&mut task.world, rng);
+            for _ in 0..10 {
+                let head = task.random_head(rng);
+                task.world.set_head(&head);
+                perceived = locate_hand_by_finger_motion(&mut task.world, &self.finger);
+                if perceived.iter().all(Option::is_some) {
+                    break 'draws;
+                }
+            }
+        }
+        task.render();
+        perceived
+    }
+
+    fn perceive(&mut self, task: &mut HeadTask) -> Perceived {
+        locate_hand_by_finger_motion(&mut task.world, &self.finger)
+    }
+}
+
+/// One pair of the hand-eye database: the arm angles and the camera angles that fixated the hand.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HandEyePair {
+    pub q_robot: [f32; ARM_DOF],
+    pub q_cam: [f32; 3],
+}
+
+/// Stage 2's per-episode metrics: the policy's, and how many pairs are kept so far.
+#[derive(Debug, Clone, Serialize)]
+pub struct HandEyeEpisode {
+    pub policy: EpisodeMetrics,
+    pub pairs: usize,
+}
+
+/// What stage 2 produces.
+pub struct HandEye {
+    /// The hand-fixation policy.
+    pub policy: FixationPolicy,
+    /// f_eta(q_robot) -> q_cam_virt.
+    pub f_eta: Regressor,
+    /// The pairs it was fitted on (training and held-out).
+    pub pairs: Vec<HandEyePair>,
+    /// f_eta's root-mean-square error over the held-out pairs, degrees (NaN with none).
+    pub holdout_rmse_deg: f32,
+    /// f_eta's final training loss (mean squared error, rad^2).
+    pub train_mse: f32,
+}
+
+/// The camera angles f_eta predicts for `q_robot`: eq. (6).
+pub fn predict(f_eta: &mut Regressor, q_robot: &[f32; ARM_DOF]) -> [f32; 3] {
+    let mut out = [0.0f32; 3];
+    f_eta
+        .predict(q_robot, 1, &mut out)
+        .expect("f_eta maps 7 arm angles to 3 camera angles");
+    out
+}
+
+/// Fits f_eta on `pairs` (the last `holdout` share held out); returns the net, its training mse
+/// and the held-out rmse in degrees.
+pub fn fit_f_eta(
+    cfg: &HandEyeConfig,
+    pairs: &[HandEyePair],
+    rng: &mut impl Rng,
+) -> within_reach_learn::Result<(Regressor, f32, f32)> {
+    let mut f = Regressor::new(&cfg.f_eta, rng)?;
+    let n_val = ((pairs.len() as f64 * cfg.f_eta_holdout).round() as usize).min(pairs.len().saturating_sub(1));
+    let (train, val) = pairs.split_at(pairs.len() - n_val);
+    let xs = |p: &[HandEyePair]| p.iter().flat_map(|p| p.q_robot).collect::<Vec<f32>>();
+    let ys = |p: &[HandEyePair]| p.iter().flat_map(|p| p.q_cam).collect::<Vec<f32>>();
+    let mut mse = f32::NAN;
+    if !train.is_empty() {
+        mse = f.fit(&xs(train), &ys(train), train.len(), cfg.f_eta_epochs, rng)?;
+    }
+    let rmse = if val.is_empty() {
+        f32::NAN
+    } else {
+        // mse is per output component: the norm of the 3-angle error is sqrt(3 * mse)
+        (3.0 * f.mse(&xs(val), &ys(val), val.len())?).sqrt().to_degrees()
+    };
+    Ok((f, mse, rmse))
+}
+
+/// Stage 2's training loop: the hand-fixation policy (from `init`, stage 1's agent, or fresh),
+/// collecting pairs as it goes, then f_eta on them. `on_episode` sees each episode's metrics.
+pub fn train(
+    world: &World,
+    cfg: &HandEyeConfig,
+    init: Option<Ddpg>,
+    rng: &mut impl Rng,
+    mut on_episode: impl FnMut(&HandEyeEpisode),
+) -> within_reach_learn::Result<HandEye> {
+    cfg.validate()?;
+    let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+    let mut agent = match (cfg.init, init) {
+        (PolicyInit::Stage1, Some(agent)) => agent,
+        (PolicyInit::Stage1, None) => {
+            return Err(within_reach_learn::LearnError::InvalidConfig {
+                field: "init".into(),
+                reason: "`stage1` needs stage 1's policy".into(),
+            });
+        }
+        (PolicyInit::Scratch, _) => Ddpg::new(&cfg.policy_ddpg(), rng)?,
+    };
+    let mut replay = ReplayBuffer::for_config(&cfg.policy_ddpg())?;
+    let mut target = HandTarget::new(cfg, world);
+    let settings = PolicyLoop {
+        episodes: cfg.episodes,
+        warmup_transitions: cfg.warmup_transitions,
+        noise: cfg.noise.clone(),
+        rule: cfg.reward_rule(),
+        downsample: cfg.downsample,
+        input: cfg.actor_input,
+    };
+    let mut pairs = Vec::new();
+    let mut recent = std::collections::VecDeque::with_capacity(100);
+    let mut collecting = cfg.collect_from_success <= 0.0;
+    train_policy(
+        &mut task,
+        &mut agent,
+        &mut replay,
+        &settings,
+        &mut target,
+        rng,
+        |m, task| {
+            if recent.len() == 100 {
+                recent.pop_front();
+            }
+            recent.push_back(m.perceived_success);
+            let rate = recent.iter().filter(|&&s| s).count() as f64 / recent.len() as f64;
+            collecting |= recent.len() == 100 && rate >= cfg.collect_from_success;
+            // the pair of a fixation the robot judges done: (q_robot, q_cam at fixation)
+            if collecting && m.perceived_success && m.perceived_errors_px.iter().all(|&e| e <= cfg.pair_px) {
+                pairs.push(HandEyePair {
+                    q_robot: task.world.arm_angles(),
+                    q_cam: task.world.head_angles(),
+                });
+            }
+            on_episode(&HandEyeEpisode {
+                policy: m.clone(),
+                pairs: pairs.len(),
+            });
+        },
+    )?;
+    let (f_eta, train_mse, holdout_rmse_deg) = fit_f_eta(cfg, &pairs, rng)?;
+    Ok(HandEye {
+        policy: FixationPolicy::new(agent, cfg.downsample, cfg.actor_input),
+        f_eta,
+        pairs,
+        holdout_rmse_deg,
+        train_mse,
+    })
+}

@@ -1,0 +1,480 @@
+//! # Stage 3: learning to touch, and to predict reachability (Algorithm 1)
+//!
+//! The paper's Section II.E. The robot fixates the object with pi_fix (stage 1), so that its
+//! camera angles `q_cam_fix` encode where the object is; then DDPG moves the 7 arm joints until the
+//! palm touches it. The shaping reward compares `q_cam_fix` with `f_eta(q_robot)` (stage 2), the
+//! camera angles that would fixate the hand: no kinematic model anywhere. From episode `N_start`
+//! on, the pairs `(q_cam_fix, success)` fill a circular database D on which the reachability net
+//! `Re_alpha(q_cam) -> P` learns to tell, from the gaze alone, whether the object is within reach.
+//!
+//! [`train`] is Algorithm 1 top to bottom; its comments quote the lines of the listing as
+//! transcribed in `shared/paper/README.md` (`A1: "..."`), in order.
+//!
+//! ## Deviations from the paper (and choices it leaves open)
+//! - **State** (18 values): `q_cam_fix` (3), `q_robot` (7), the 8 touch bits, raw radians and
+//!   0/1, as in the paper.
+//! - **Action bound** (not given): each `delta q` component within `ddpg.action_bounds` (default
+//!   +-0.05 rad per step), enforced by inverting gradients (the learning core) and clamped, with
+//!   the noise added, before the simulator sees it.
+//! - **"Blocked"** is the simulator's refusal of a move that would push a link into the table, the
+//!   object or the body (`ArmOutcome::blocked`). The refused step is still a transition (the arm did
+//!   not move, its reward is charged); the next step is the backward action (`A1: "if blocked:
+//!   apply a backward action"`, one step of the episode's budget): the arm
+//!   returns to the last configuration that touched nothing, no transition, no update.
+//! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
+//!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
+//!   the cameras' view, as in stage 1.
+//! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`.
+//! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
+//!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
+//! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
+//!   crate's) whose answer is written to the metrics beside the robot's own figures, never read.
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use within_reach_learn::{
+    ActionBounds, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, Regressor,
+    ReplayBuffer,
+};
+use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
+use within_reach_sim::scene::Object;
+use within_reach_sim::{ArmOutcome, ObjectSet, World};
+
+use crate::fixation::{
+    FixationConfig, FixationPolicy, FixationTarget, Perceived, START_DRAWS, run_policy_episode, run_target_episode,
+};
+use crate::hand_eye::{ARM_CENTRE, predict};
+use crate::perception::{ObjectLocaliser, REST_ARM};
+use crate::tasks::HeadTask;
+
+/// Width of the state: camera angles, arm angles, touch bits.
+pub const STATE_DIM: usize = 3 + ARM_DOF + TOUCH_AREAS;
+
+/// Everything stage 3 trains with. `Default` is the paper's Tables I-III.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReachConfig {
+    /// DDPG (Table I: gamma 0.99, N_b 256, N_trans 60 000; critic 250-200, actor 200-150).
+    pub ddpg: DdpgConfig,
+    /// Exploration noise, eq. (11) (Table III: theta 0.8, mu 0, sigma 0.01 for joints 1-4, 0.04
+    /// for 5-7).
+    pub noise: NoiseConfig,
+    /// N_tot: training episodes (Table I: 40 000).
+    pub episodes: usize,
+    /// N_max: steps per episode (Table I: 100).
+    pub max_steps: usize,
+    /// q0: where the arm starts each episode after the fixation (default [`ARM_CENTRE`]).
+    pub q0: [f32; ARM_DOF],
+    /// Objects drawn (default the seen set).
+    pub object_set: ObjectSet,
+    /// r_touch (eq. 8: 1).
+    pub touch_reward: f32,
+    /// r_contact when a finger touches the table (eq. 9: -0.01).
+    pub contact_reward: f32,
+    /// Scale of r_shaping (eq. 10: 1/30).
+    pub shaping_scale: f32,
+    /// Exponent of the norm in r_shaping (eq. 10 read as squared: 2).
+    pub shaping_exponent: f32,
+    /// Transitions before the first update (default N_b).
+    pub warmup_transitions: usize,
+    /// N_start: first episode whose pair enters D (Table II: 20 000).
+    pub n_start: usize,
+    /// N_upd: pairs in D before Re_alpha trains (Table II: 200).
+    pub n_upd: usize,
+    /// N_D: capacity of the circular database D (Table II: 20 000).
+    pub n_d: usize,
+    /// Re_alpha's network (3 -> 5 -> 5 -> 1, sigmoid) and Adam.
+    pub re_alpha: ClassifierConfig,
+    /// Mini-batches of Re_alpha per episode once D holds N_upd pairs (default 1).
+    pub re_alpha_batches: usize,
+}
+
+impl Default for ReachConfig {
+    fn default() -> Self {
+        let action_bound = 0.05;
+        ReachConfig {
+            ddpg: DdpgConfig {
+                obs_dim: STATE_DIM,
+                action_dim: ARM_DOF,
+                action_bounds: ActionBounds::uniform(ARM_DOF, -action_bound, action_bound),
+                ..DdpgConfig::default()
+            },
+            noise: NoiseConfig {
+                theta: 0.8,
+                mu: 0.0,
+                sigma: vec![0.01, 0.01, 0.01, 0.01, 0.04, 0.04, 0.04],
+            },
+            episodes: 40_000,
+            max_steps: 100,
+            q0: ARM_CENTRE,
+            object_set: ObjectSet::Seen,
+            touch_reward: 1.0,
+            contact_reward: -0.01,
+            shaping_scale: 1.0 / 30.0,
+            shaping_exponent: 2.0,
+            warmup_transitions: 256,
+            n_start: 20_000,
+            n_upd: 200,
+            n_d: 20_000,
+            re_alpha: ClassifierConfig::default(),
+            re_alpha_batches: 1,
+        }
+    }
+}
+
+/// The presets of `--preset`.
+pub const PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
+
+impl ReachConfig {
+    /// A named preset: `paper` (Tables I-III), `quick` (the same method at a laptop's scale),
+    /// `tiny` (seconds, for tests).
+    pub fn preset(name: &str) -> Option<Self> {
+        let paper = ReachConfig::default();
+        match name {
+            "paper" => Some(paper),
+            "quick" => {
+                let mut c = ReachConfig {
+                    episodes: 4000,
+                    max_steps: 50,
+                    n_start: 1000,
+                    n_d: 3000,
+                    re_alpha_batches: 4,
+                    warmup_transitions: 1000,
+                    ..paper
+                };
+                c.ddpg.batch_size = 64;
+                c.ddpg.tau = 0.005;
+                c.ddpg.action_bounds = ActionBounds::uniform(ARM_DOF, -0.1, 0.1);
+                c.noise.sigma = vec![0.02, 0.02, 0.02, 0.02, 0.08, 0.08, 0.08];
+                Some(c)
+            }
+            "tiny" => {
+                let mut c = ReachConfig {
+                    episodes: 6,
+                    max_steps: 5,
+                    n_start: 2,
+                    n_upd: 2,
+                    n_d: 10,
+                    warmup_transitions: 8,
+                    ..paper
+                };
+                c.ddpg.batch_size = 8;
+                c.ddpg.replay_capacity = 100;
+                Some(c)
+            }
+            _ => None,
+        }
+    }
+
+    /// Range checks; the error names the key.
+    pub fn validate(&self) -> within_reach_learn::Result<()> {
+        use within_reach_learn::LearnError;
+        let bad = |key: &str, reason: String| LearnError::InvalidConfig {
+            field: key.to_string(),
+            reason,
+        };
+        self.ddpg.validate()?;
+        if self.ddpg.encoder.is_some() || self.ddpg.obs_dim != STATE_DIM || self.ddpg.action_dim != ARM_DOF {
+            return Err(bad(
+                "ddpg",
+                format!("stage 3's DDPG has no encoder, obs_dim {STATE_DIM} and action_dim {ARM_DOF}"),
+            ));
+        }
+        self.noise.validate("noise", ARM_DOF)?;
+        self.re_alpha.validate()?;
+        if self.re_alpha.sizes.first() != Some(&3) || self.re_alpha.sizes.last() != Some(&1) {
+            return Err(bad(
+                "re_alpha.sizes",
+                format!("must map 3 camera angles to 1 logit, got {:?}", self.re_alpha.sizes),
+            ));
+        }
+        for (key, v) in [
+            ("episodes", self.episodes),
+            ("max_steps", self.max_steps),
+            ("n_d", self.n_d),
+            ("n_upd", self.n_upd),
+        ] {
+            if v == 0 {
+                return Err(bad(key, "must be positive".into()));
+            }
+        }
+        if self.n_upd > self.n_d {
+            return Err(bad(
+                "n_upd",
+                format!("must be at most n_d = {}, got {}", self.n_d, self.n_upd),
+            ));
+        }
+        if !(self.shaping_scale >= 0.0 && self.shaping_scale.is_finite()) {
+            return Err(bad(
+                "shaping_scale",
+                format!("must be >= 0, got {}", self.shaping_scale),
+            ));
+        }
+        if !(self.shaping_exponent > 0.0 && self.shaping_exponent.is_finite()) {
+            return Err(bad(
+                "shaping_exponent",
+                format!("must be positive, got {}", self.shaping_exponent),
+            ));
+        }
+        if self.q0.iter().any(|v| !v.is_finite()) {
+            return Err(bad("q0", format!("must be finite, got {:?}", self.q0)));
+        }
+        Ok(())
+    }
+}
+
+/// The state vector s_t: `q_cam_fix`, `q_robot`, the touch bits.
+pub fn state(q_cam: &[f32; 3], q_robot: &[f32; ARM_DOF], touch: &[bool; TOUCH_AREAS], out: &mut Vec<f32>) {
+    out.clear();
+    out.extend(q_cam);
+    out.extend(q_robot);
+    out.extend(touch.iter().map(|&t| t as u8 as f32));
+}
+
+/// r = r_touch + r_contact + r_shaping (eqs. 7-10) after a step with outcome `out`, the arm now at
+/// `q_robot`: returns the reward and whether it is the success (the palm touches the object).
+pub fn reward(cfg: &ReachConfig, out: &ArmOutcome, q_cam_fix: &[f32; 3], q_cam_virt: &[f32; 3]) -> (f32, bool) {
+    // eq. (8): r_touch
+    if out.palm_object {
+        return (cfg.touch_reward, true);
+    }
+    // eq. (9): r_contact
+    let contact = if out.finger_table { cfg.contact_reward } else { 0.0 };
+    // eq. (10): r_shaping = -(1/30) ||q_cam_fix - f_eta(q_robot)||^2
+    let d2: f32 = q_cam_fix.iter().zip(q_cam_virt).map(|(a, b)| (a - b).powi(2)).sum();
+    let shaping = -cfg.shaping_scale * d2.sqrt().powf(cfg.shaping_exponent);
+    (contact + shaping, false)
+}
+
+/// Whether an outcome touches nothing (the backward action returns to such configurations).
+fn contact_free(out: &ArmOutcome) -> bool {
+    !out.blocked && !out.palm_object && !out.palm_table && !out.touch.iter().any(|&t| t)
+}
+
+/// pi_fix and what it needs: stage 1's config (its task and termination rule), its policy and the
+/// anomaly localiser that tells when a fixation is done.
+pub struct Fixator<'a> {
+    pub config: &'a FixationConfig,
+    pub policy: &'a mut FixationPolicy,
+    pub localiser: &'a mut dyn ObjectLocaliser,
+}
+
+impl Fixator<'_> {
+    /// Algorithm 1's "reset arm joints and place the object ... fixate the object with pi_fix": the arm to its rest pose, a random object of `set` on the table, the head at
+    /// random, then pi_fix until it is done; returns `q_cam_fix`.
+    pub fn place_and_fixate(&mut self, task: &mut HeadTask, set: ObjectSet, rng: &mut impl Rng) -> [f32; 3] {
+        task.world.reset_arm(&REST_ARM);
+        task.config.object_set = set;
+        run_policy_episode(self.config, task, self.policy, self.localiser, rng);
+        task.world.head_angles()
+    }
+
+    /// pi_fix on a given object (Fig. 5's grid): the arm at rest, the object placed, the head at
+    /// random until the localiser sees it in both images, pi_fix until done; returns `q_cam_fix`.
+    pub fn fixate_object(&mut self, task: &mut HeadTask, object: Object, rng: &mut impl Rng) -> [f32; 3] {
+        task.world.reset_arm(&REST_ARM);
+        task.world.place_object(Some(object));
+        let mut target = FixedObjectTarget {
+            localiser: &mut *self.localiser,
+        };
+        run_target_episode(&self.config.reward_rule(), task, self.policy, &mut target, rng);
+        task.world.head_angles()
+    }
+}
+
+/// An object already on the table, found by a localiser: the head drawn at random until it is
+/// seen in both images (as stage 1's episodes start), then pi_fix.
+struct FixedObjectTarget<'a> {
+    localiser: &'a mut dyn ObjectLocaliser,
+}
+
+impl FixationTarget for FixedObjectTarget<'_> {
+    fn start<R: Rng>(&mut self, task: &mut HeadTask, rng: &mut R) -> Perceived {
+        task.t = 0;
+        let mut perceived = [None, None];
+        for _ in 0..=START_DRAWS {
+            let head = task.random_head(rng);
+            task.world.set_head(&head);
+            task.render();
+            perceived = self.localiser.locate(&task.world, &task.left, &task.right);
+            if perceived.iter().all(Option::is_some) {
+                break;
+            }
+        }
+        perceived
+    }
+
+    fn perceive(&mut self, task: &mut HeadTask) -> Perceived {
+        self.localiser.locate(&task.world, &task.left, &task.right)
+    }
+}
+
+/// One episode's figures, as written to `metrics.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReachEpisode {
+    pub episode: usize,
+    pub steps: usize,
+    pub success: bool,
+    /// The caller's ground-truth label (the evaluation crate's); never read here.
+    pub reachable: Option<bool>,
+    /// Re_alpha's P(reachable | q_cam_fix) for this episode, before its update.
+    pub predicted: f32,
+    pub episode_return: f32,
+    pub critic_loss: f32,
+    pub mean_q: f32,
+    pub re_alpha_loss: f32,
+    /// Pairs in D after the episode.
+    pub d_size: usize,
+    /// Backward actions taken.
+    pub backward: usize,
+    pub q_cam_fix: [f32; 3],
+    pub wall_s: f64,
+}
+
+/// What stage 3 produces.
+pub struct Reach {
+    pub agent: Ddpg,
+    pub re_alpha: BinaryClassifier,
+    /// D at the end: (q_cam_fix, success).
+    pub database: Vec<([f32; 3], bool)>,
+}
+
+/// Re_alpha's probability for `q_cam`.
+pub fn predict_reachable(re_alpha: &mut BinaryClassifier, q_cam: &[f32; 3]) -> f32 {
+    let mut p = [0.0f32];
+    re_alpha
+        .predict_proba(q_cam, 1, &mut p)
+        .expect("Re_alpha maps 3 camera angles to a probability");
+    p[0]
+}
+
+/// Algorithm 1. `label` (the evaluation crate's ground truth, or `None`) is asked once per
+/// episode after the fixation and only written to the metrics; `on_episode` sees each episode.
+#[allow(clippy::too_many_arguments)]
+pub fn train(
+    world: &World,
+    cfg: &ReachConfig,
+    fixator: &mut Fixator<'_>,
+    f_eta: &mut Regressor,
+    rng: &mut impl Rng,
+    mut label: Option<&mut dyn FnMut(&World) -> bool>,
+    mut on_episode: impl FnMut(&ReachEpisode),
+) -> within_reach_learn::Result<Reach> {
+    cfg.validate()?;
+    // A1: "initialise D, T_buf, Q_phi, pi_theta, Re_alpha; n_eps <- 0"
+    let mut d: VecDeque<([f32; 3], bool)> = VecDeque::with_capacity(cfg.n_d);
+    let mut replay = ReplayBuffer::for_config(&cfg.ddpg)?;
+    let mut agent = Ddpg::new(&cfg.ddpg, rng)?;
+    let mut re_alpha = BinaryClassifier::new(&cfg.re_alpha, rng)?;
+    let mut noise = PaperNoise::new(cfg.noise.clone());
+    let mut task = HeadTask::new(world.clone(), fixator.config.task.clone());
+    let (mut s, mut s2) = (Vec::with_capacity(STATE_DIM), Vec::with_capacity(STATE_DIM));
+    let (mut critic_loss, mut mean_q, mut re_alpha_loss) = (f32::NAN, f32::NAN, f32::NAN);
+    let (mut xb, mut yb) = (Vec::new(), Vec::new());
+    let bounds = &cfg.ddpg.action_bounds;
+    let start = Instant::now();
+    // A1: "while n_eps < N_tot:"
+    for n_eps in 0..cfg.episodes {
+        // A1: "t <- 0; cond <- false" (the step loop below)
+        // A1: "reset arm joints and place the object at random on the table"
+        // A1: "fixate the object with pi_fix"
+        let q_cam = fixator.place_and_fixate(&mut task, cfg.object_set, rng);
+        let reachable = label.as_mut().map(|l| l(&task.world));
+        let predicted = predict_reachable(&mut re_alpha, &q_cam);
+        // A1: "move the arm to q0_robot"
+        let world = &mut task.world;
+        let mut out = world.reset_arm(&cfg.q0);
+        let mut last_free = cfg.q0;
+        noise.reset();
+        let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
+        // A1: "while not cond:"
+        for t in 0..cfg.max_steps {
+            steps = t + 1;
+            if out.blocked {
+                // A1: "if blocked: apply a backward action" (to the last contact-free configuration)
+                out = world.move_arm_to(&last_free);
+                if out.blocked {
+                    // it cannot be refused from a free configuration, but a reset may start in one
+                    out = world.reset_arm(&last_free);
+                }
+                backward += 1;
+            } else {
+                // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
+                let q = world.arm_angles();
+                state(&q_cam, &q, &out.touch, &mut s);
+                let mut a = [0.0f32; ARM_DOF];
+                agent.act(&s, &mut a)?;
+                for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
+                    *ai = (*ai + j).clamp(bounds.min[i], bounds.max[i]);
+                }
+                out = world.step_arm(&a);
+                // A1: "compute r_t, sense s_{t+1}; add (s_t, a_t, r_t, s_{t+1}) to T_buf"
+                let q2 = world.arm_angles();
+                let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
+                state(&q_cam, &q2, &out.touch, &mut s2);
+                let timeout = t + 1 == cfg.max_steps;
+                replay.push(&s, &a, r, &s2, done, timeout && !done)?;
+                ret += r;
+                if contact_free(&out) {
+                    last_free = q2;
+                }
+                // A1: "sample N_b transitions; update Q_phi and pi_theta with DDPG"
+                if replay.len() >= cfg.warmup_transitions.max(cfg.ddpg.batch_size) {
+                    let stats = agent.update(&replay, rng)?;
+                    critic_loss = stats.critic_loss;
+                    mean_q = stats.mean_q;
+                }
+                success = done;
+            }
+            // A1: "cond <- success or t == N_max - 1; t <- t + 1" (the loop's bound is N_max)
+            if success {
+                break;
+            }
+        }
+        // A1: "if n_eps >= N_start: append (q_cam, success) to D" (circular: the oldest goes)
+        if n_eps >= cfg.n_start {
+            if d.len() == cfg.n_d {
+                d.pop_front();
+            }
+            d.push_back((q_cam, success));
+        }
+        // A1: "if |D| >= N_upd: update Re_alpha"
+        if d.len() >= cfg.n_upd {
+            let n = cfg.re_alpha.batch_size.min(d.len());
+            for _ in 0..cfg.re_alpha_batches {
+                xb.clear();
+                yb.clear();
+                for _ in 0..n {
+                    let (x, y) = d[rng.random_range(0..d.len())];
+                    xb.extend(x);
+                    yb.push(y as u8 as f32);
+                }
+                re_alpha_loss = re_alpha.train_step(&xb, &yb, n)?;
+            }
+        }
+        // A1: "n_eps <- n_eps + 1"
+        on_episode(&ReachEpisode {
+            episode: n_eps,
+            steps,
+            success,
+            reachable,
+            predicted,
+            episode_return: ret,
+            critic_loss,
+            mean_q,
+            re_alpha_loss,
+            d_size: d.len(),
+            backward,
+            q_cam_fix: q_cam,
+            wall_s: start.elapsed().as_secs_f64(),
+        });
+    }
+    Ok(Reach {
+        agent,
+        re_alpha,
+        database: d.into_iter().collect(),
+    })
+}

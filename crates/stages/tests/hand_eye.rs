@@ -1,0 +1,157 @@
+//! Stage 2: the arm domain, the hand target's episode starts, f_eta on a toy map.
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::{Side, SimConfig, World};
+use within_reach_stages::fixation::FixationTarget;
+use within_reach_stages::hand_eye::{HandEyeConfig, HandEyePair, HandTarget, fit_f_eta, predict};
+use within_reach_stages::tasks::HeadTask;
+
+#[test]
+fn the_arm_domain_is_centred_and_clamped_to_the_limits() {
+    let w = World::default_robot(SimConfig::default()).unwrap();
+    let lim = w.arm_limits();
+    let cfg = HandEyeConfig::default();
+    let d = cfg.domain(&lim);
+    for i in 0..7 {
+        assert!(
+            d[i][0] >= lim[i][0] && d[i][1] <= lim[i][1],
+            "joint {i}: {:?} in {:?}",
+            d[i],
+            lim[i]
+        );
+        assert!(d[i][0] < d[i][1], "joint {i}: {:?}", d[i]);
+        assert!(d[i][1] - d[i][0] <= 2.0 * cfg.arm_half_width + 1e-6);
+    }
+    let explicit = HandEyeConfig {
+        arm_domain: Some(vec![[0.0, 0.1]; 7]),
+        ..HandEyeConfig::default()
+    };
+    assert_eq!(explicit.domain(&lim), [[0.0, 0.1]; 7]);
+    assert!(
+        HandEyeConfig {
+            arm_domain: Some(vec![[0.0, 0.1]; 6]),
+            ..HandEyeConfig::default()
+        }
+        .validate()
+        .is_err()
+    );
+    assert!(
+        HandEyeConfig {
+            arm_domain: Some(vec![[0.2, 0.1]; 7]),
+            ..HandEyeConfig::default()
+        }
+        .validate()
+        .is_err()
+    );
+    assert!(
+        HandEyeConfig {
+            arm_half_width: -1.0,
+            ..HandEyeConfig::default()
+        }
+        .validate()
+        .is_err()
+    );
+    HandEyeConfig::default().validate().expect("the defaults are valid");
+    for p in within_reach_stages::hand_eye::PRESETS {
+        HandEyeConfig::preset(p)
+            .unwrap()
+            .validate()
+            .unwrap_or_else(|e| panic!("{p}: {e}"));
+    }
+}
+
+#[test]
+fn hand_episodes_start_with_the_hand_seen_where_it_is() {
+    let w = World::default_robot(SimConfig::default()).unwrap();
+    let cfg = HandEyeConfig::default();
+    let mut task = HeadTask::new(w.clone(), cfg.task.clone());
+    let mut target = HandTarget::new(&cfg, &w);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut both, mut near) = (0, 0);
+    for _ in 0..20 {
+        let p = target.start(&mut task, &mut rng);
+        assert!(!task.world.has_object(), "no object in stage 2 by default");
+        let q = task.world.arm_angles();
+        for (i, v) in q.iter().enumerate() {
+            assert!(
+                *v >= target.domain[i][0] - 1e-6 && *v <= target.domain[i][1] + 1e-6,
+                "joint {i} in the domain"
+            );
+        }
+        if p.iter().all(Option::is_some) {
+            both += 1;
+            // the localiser's point is near the oracle's projection of the index finger
+            let finger = oracle(&task.world).link_pose("index_medial").unwrap().translation;
+            let ok = Side::BOTH.iter().all(|&s| {
+                let (f, g) = (p[s as usize].unwrap(), oracle(&task.world).project(s, finger).unwrap());
+                ((f[0] - g[0]).powi(2) + (f[1] - g[1]).powi(2)).sqrt() < 6.0
+            });
+            near += ok as usize;
+        }
+        // perceiving again, with nothing moved, gives the same answer and leaves the finger as it was
+        let finger = task.world.finger_angle();
+        assert_eq!(target.perceive(&mut task), p);
+        assert_eq!(task.world.finger_angle(), finger);
+    }
+    assert!(both >= 19, "the hand was seen in both images at {both} of 20 starts");
+    assert!(near >= 16, "{near} of {both} detections near the finger");
+}
+
+#[test]
+fn f_eta_fits_a_smooth_map_and_reports_its_held_out_error() {
+    // a toy hand-eye map: smooth in the 7 angles, in the range of camera angles
+    let map = |q: &[f32; 7]| {
+        [
+            -0.6 + 0.3 * (q[0] + 0.5 * q[1]).sin(),
+            0.4 * (q[2] - q[3]).tanh(),
+            0.2 * q[4] + 0.1 * q[5] * q[6],
+        ]
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let pairs: Vec<HandEyePair> = (0..800)
+        .map(|_| {
+            let q: [f32; 7] = std::array::from_fn(|_| rng.random_range(-0.5..0.5));
+            HandEyePair {
+                q_robot: q,
+                q_cam: map(&q),
+            }
+        })
+        .collect();
+    let cfg = HandEyeConfig {
+        f_eta_epochs: 400,
+        ..HandEyeConfig::default()
+    };
+    let (mut f, mse, holdout_deg) = fit_f_eta(&cfg, &pairs, &mut rng).unwrap();
+    assert!(mse.is_finite() && holdout_deg.is_finite());
+    assert!(holdout_deg < 1.0, "held-out rmse {holdout_deg} deg");
+    let q = [0.1, -0.2, 0.3, 0.0, -0.1, 0.2, 0.4];
+    let (p, t) = (predict(&mut f, &q), map(&q));
+    let err = p
+        .iter()
+        .zip(&t)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f32>()
+        .sqrt()
+        .to_degrees();
+    assert!(err < 2.0, "{p:?} vs {t:?}: {err} deg");
+    // an untrained net is far off: the test can fail
+    let (mut g, _, _) = fit_f_eta(
+        &HandEyeConfig {
+            f_eta_epochs: 1,
+            ..HandEyeConfig::default()
+        },
+        &pairs[..20],
+        &mut rng,
+    )
+    .unwrap();
+    let (p, _) = (predict(&mut g, &q), ());
+    let err_untrained = p
+        .iter()
+        .zip(&t)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f32>()
+        .sqrt()
+        .to_degrees();
+    assert!(err_untrained > err, "{err_untrained} vs {err}");
+}
