@@ -61,10 +61,55 @@ enum Command {
         #[command(subcommand)]
         stage: TrainStage,
     },
-    /// Evaluate a trained stage directory with the simulator's geometry.
+    /// The whole pipeline: stage 1 -> 2 -> 3 into one run directory, then the evaluation
+    /// (summary.json, Fig. 4, Fig. 5). With no options but --out: the quick preset.
+    Run {
+        /// Preset: quick (default), paper (Tables I-III for stage 3), tiny (seconds, for tests).
+        #[arg(long, default_value = "quick")]
+        preset: String,
+        /// Config file (TOML) over the preset: tables [fixation], [hand_eye], [reach].
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override one key, e.g. `--set reach.episodes=2000 --set fixation.episodes=1500`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Seed of the (first) run.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Independent runs (seeds seed, seed+1, ...) in DIR/run-1 ... DIR/run-K, merged into one
+        /// Fig. 4 with 95% intervals in DIR.
+        #[arg(long, default_value_t = 1)]
+        runs: usize,
+        /// Run directory to create (refused if it already holds a run).
+        #[arg(long, required_unless_present = "resume")]
+        out: Option<PathBuf>,
+        /// Continue a killed run in this directory (finished stages are kept).
+        #[arg(long, conflicts_with_all = ["out", "config", "sets", "preset", "runs", "seed"])]
+        resume: Option<PathBuf>,
+        /// No progress bars (plain lines every 10% instead).
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Evaluate: `eval DIR` recomputes a pipeline run's summary and figures without retraining;
+    /// `eval <stage> DIR` evaluates one stage's directory.
+    #[command(args_conflicts_with_subcommands = true)]
     Eval {
+        /// A directory written by `within-reach run`.
+        dir: Option<PathBuf>,
+        /// Fewer evaluation episodes (seconds; for tiny runs).
+        #[arg(long)]
+        fast: bool,
         #[command(subcommand)]
-        stage: EvalStage,
+        stage: Option<EvalStage>,
+    },
+    /// Merge several runs' stage-3 metrics into one Fig. 4 with 95% intervals.
+    Report {
+        /// Run directories (`within-reach run --out ...`) or stage-3 directories.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Where to write fig4.png/.svg/.csv (created if missing).
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Validate a robot (URDF + roles) and simulator settings.
     Check {
@@ -209,20 +254,48 @@ fn run(cli: Cli) -> Result<()> {
             TrainStage::HandEye { from, args } => train_hand_eye(&from, &args),
             TrainStage::Reach { from, args } => train_reach(&from, &args),
         },
-        Command::Eval { stage } => match stage {
-            EvalStage::Fixation {
+        Command::Run {
+            preset,
+            config,
+            sets,
+            seed,
+            runs,
+            out,
+            resume,
+            quiet,
+        } => match resume {
+            Some(dir) => resume_run(&dir, quiet),
+            None => run_pipeline(
+                &preset,
+                config.as_deref(),
+                &sets,
+                seed,
+                runs,
+                &out.expect("clap requires --out without --resume"),
+                quiet,
+            ),
+        },
+        Command::Report { runs, out } => report(&runs, &out),
+        Command::Eval { dir, fast, stage } => match stage {
+            None => eval_run(
+                &dir.context(
+                    "expected a run directory (`within-reach eval DIR`) or a stage (`within-reach eval fixation DIR`)",
+                )?,
+                fast,
+            ),
+            Some(EvalStage::Fixation {
                 dir,
                 episodes,
                 seed,
                 json,
-            } => eval_fixation(&dir, episodes, seed, json),
-            EvalStage::HandEye {
+            }) => eval_fixation(&dir, episodes, seed, json),
+            Some(EvalStage::HandEye {
                 dir,
                 episodes,
                 poses,
                 seed,
                 json,
-            } => eval_hand_eye(&dir, episodes, poses, seed, json),
+            }) => eval_hand_eye(&dir, episodes, poses, seed, json),
         },
         Command::Check { robot } => {
             let world = load_world(&robot, None)?;
@@ -678,5 +751,222 @@ fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
             .map(|f| f.to_string_lossy().to_string())
             .unwrap_or_default()
     );
+    Ok(())
+}
+
+/// Progress of a pipeline run: one bar per stage (or plain lines when quiet).
+struct PipelineBars {
+    quiet: bool,
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    name: String,
+}
+
+impl PipelineBars {
+    fn on(&mut self, p: within_reach_eval::run::Progress<'_>) {
+        use within_reach_eval::run::Progress;
+        match p {
+            Progress::Stage { name, episodes } => {
+                if let Some(b) = self.bar.take() {
+                    b.finish_and_clear();
+                }
+                println!("{name}: {episodes} episodes");
+                self.bar = Some(progress(episodes, self.quiet));
+                self.total = episodes;
+                self.name = name.to_string();
+            }
+            Progress::Episode { done, message } => {
+                if let Some(b) = &self.bar {
+                    b.set_position(done as u64);
+                    b.set_message(message.clone());
+                    if b.is_hidden() && done % (self.total / 10).max(1) == 0 {
+                        println!("{}: episode {done}/{}: {message}", self.name, self.total);
+                    }
+                }
+            }
+            Progress::Evaluating => {
+                if let Some(b) = self.bar.take() {
+                    b.finish_and_clear();
+                }
+                println!(
+                    "evaluating (held-out episodes, f_eta against the true fixation angles, the reachability map)"
+                );
+            }
+        }
+    }
+}
+
+fn print_summary(dir: &Path, s: &within_reach_eval::run::Summary) {
+    println!("run {}:", dir.display());
+    println!("  figure                                   this run    paper");
+    println!(
+        "  stage 1: fixation success, unseen objects {:>7.1}%    (ref. [11]: similar to seen)",
+        100.0 * s.fixation_success_unseen
+    );
+    println!(
+        "  stage 2: f_eta median error               {:>7.2} deg",
+        s.f_eta_median_deg
+    );
+    println!(
+        "  stage 3: reaching performance (last 10%)  {:>7.1}%    ~95%",
+        100.0 * s.reaching_performance
+    );
+    println!(
+        "  stage 3: reachability prediction error    {:>7.1}%    <10%",
+        100.0 * s.reachability_prediction_error
+    );
+    println!(
+        "  Fig. 5: IoU predicted / true reachable    {:>7.2}",
+        s.reachability_map_iou
+    );
+    println!(
+        "  episodes (stages 1/2/3): {}/{}/{}; wall time {:.0} s (training {:.0} + {:.0} + {:.0}, evaluation {:.0})",
+        s.episodes_per_stage[0],
+        s.episodes_per_stage[1],
+        s.episodes_per_stage[2],
+        s.wall_s,
+        s.train_wall_s[0],
+        s.train_wall_s[1],
+        s.train_wall_s[2],
+        s.eval_wall_s
+    );
+    println!(
+        "  wrote summary.json, fig4.png/.svg/.csv, fig5.png/.svg/.csv in {}",
+        dir.display()
+    );
+}
+
+fn eval_options(preset: &str) -> within_reach_eval::run::EvalOptions {
+    if preset == "tiny" {
+        within_reach_eval::run::EvalOptions::tiny()
+    } else {
+        within_reach_eval::run::EvalOptions::default()
+    }
+}
+
+fn run_pipeline(
+    preset: &str,
+    config: Option<&Path>,
+    sets: &[String],
+    seed: u64,
+    runs: usize,
+    out: &Path,
+    quiet: bool,
+) -> Result<()> {
+    use within_reach_stages::pipeline::{PIPELINE_PRESETS, PipelineConfig, PipelineRun};
+    if runs == 0 {
+        bail!("--runs 0: expected at least one run");
+    }
+    let base = PipelineConfig::preset(preset).with_context(|| {
+        format!(
+            "--preset `{preset}`: unknown, expected one of {}",
+            PIPELINE_PRESETS.join(", ")
+        )
+    })?;
+    let pipeline = within_reach_stages::config::resolve(&base, config, sets)?;
+    pipeline.validate()?;
+    if out.join("config.toml").exists() || out.join("run-1").exists() {
+        bail!(
+            "--out {}: already holds a run; choose another directory (or `--resume {}` to continue it), nothing was changed",
+            out.display(),
+            out.display()
+        );
+    }
+    let world = World::default_robot(SimConfig::default())?;
+    let eval = eval_options(preset);
+    let mut bars = PipelineBars {
+        quiet,
+        bar: None,
+        total: 0,
+        name: String::new(),
+    };
+    if runs == 1 {
+        let run = PipelineRun { seed, pipeline };
+        println!("within-reach run: preset {preset}, seed {seed}, into {}", out.display());
+        let s = within_reach_eval::run::run_pipeline(out, &run, &world, &eval, &mut |p| bars.on(p))?;
+        print_summary(out, &s);
+        return Ok(());
+    }
+    let mut dirs = Vec::new();
+    for k in 0..runs {
+        let dir = out.join(format!("run-{}", k + 1));
+        let run = PipelineRun {
+            seed: seed + k as u64,
+            pipeline: pipeline.clone(),
+        };
+        println!(
+            "within-reach run {}/{runs}: preset {preset}, seed {}, into {}",
+            k + 1,
+            run.seed,
+            dir.display()
+        );
+        let s = within_reach_eval::run::run_pipeline(&dir, &run, &world, &eval, &mut |p| bars.on(p))?;
+        print_summary(&dir, &s);
+        dirs.push(dir);
+    }
+    report(&dirs, out)
+}
+
+fn resume_run(dir: &Path, quiet: bool) -> Result<()> {
+    let world = World::default_robot(SimConfig::default())?;
+    if !dir.join("config.toml").exists() {
+        bail!(
+            "--resume {}: no config.toml there, not a run directory of `within-reach run`",
+            dir.display()
+        );
+    }
+    let mut bars = PipelineBars {
+        quiet,
+        bar: None,
+        total: 0,
+        name: String::new(),
+    };
+    println!("resuming {}", dir.display());
+    let s = within_reach_eval::run::resume_pipeline(
+        dir,
+        &world,
+        &within_reach_eval::run::EvalOptions::default(),
+        &mut |p| bars.on(p),
+    )?;
+    print_summary(dir, &s);
+    Ok(())
+}
+
+fn eval_run(dir: &Path, fast: bool) -> Result<()> {
+    let world = World::default_robot(SimConfig::default())?;
+    let opt = if fast {
+        within_reach_eval::run::EvalOptions::tiny()
+    } else {
+        within_reach_eval::run::EvalOptions::default()
+    };
+    let s = within_reach_eval::run::evaluate_run(dir, &world, &opt)?;
+    print_summary(dir, &s);
+    Ok(())
+}
+
+fn report(runs: &[PathBuf], out: &Path) -> Result<()> {
+    let figures = within_reach_eval::run::report(runs, out)?;
+    println!("run                                      reaching performance  prediction error  (last 10% of episodes)");
+    for (dir, f) in &figures {
+        println!(
+            "{:<40} {:>19.1}% {:>16.1}%",
+            dir.display(),
+            100.0 * f.reaching_performance,
+            100.0 * f.prediction_error
+        );
+    }
+    let (pm, ph) = within_reach_eval::plot::mean_ci95(
+        &figures
+            .iter()
+            .map(|f| 100.0 * f.1.reaching_performance)
+            .collect::<Vec<_>>(),
+    );
+    let (em, eh) =
+        within_reach_eval::plot::mean_ci95(&figures.iter().map(|f| 100.0 * f.1.prediction_error).collect::<Vec<_>>());
+    println!(
+        "{:<40} {pm:>12.1} +- {ph:.1}% {em:>9.1} +- {eh:.1}%",
+        format!("mean and 95% interval ({} runs)", figures.len())
+    );
+    println!("wrote fig4.png/.svg/.csv in {}", out.display());
     Ok(())
 }

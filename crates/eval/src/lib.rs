@@ -9,5 +9,6 @@ pub mod ground_truth;
 pub mod hand_eye;
 pub mod plot;
 pub mod reach;
+pub mod run;
 
 pub use ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};

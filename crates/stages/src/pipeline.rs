@@ -642,3 +642,75 @@ pub fn load_reach(dir: &Path, world: &World) -> Result<ReachArtifacts, PipelineE
         re_alpha,
     })
 }
+
+// ------------------------------------------------------------------------------------------
+// The whole pipeline's config
+// ------------------------------------------------------------------------------------------
+
+/// The three stages' configs, as `within-reach run` resolves them (`--set reach.episodes=...`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PipelineConfig {
+    pub fixation: FixationConfig,
+    pub hand_eye: HandEyeConfig,
+    pub reach: ReachConfig,
+}
+
+impl Default for PipelineConfig {
+    fn default() -> Self {
+        PipelineConfig::preset("quick").expect("the quick preset exists")
+    }
+}
+
+/// The presets of `within-reach run --preset`.
+pub const PIPELINE_PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
+
+impl PipelineConfig {
+    /// Each stage's preset of that name.
+    pub fn preset(name: &str) -> Option<Self> {
+        Some(PipelineConfig {
+            fixation: FixationConfig::preset(name)?,
+            hand_eye: HandEyeConfig::preset(name)?,
+            reach: ReachConfig::preset(name)?,
+        })
+    }
+
+    /// Every stage's range checks, before any work; the error names the stage and the key.
+    pub fn validate(&self) -> Result<(), PipelineError> {
+        let prefix = |stage: &str, e: LearnError| match e {
+            LearnError::InvalidConfig { field, reason } => LearnError::InvalidConfig {
+                field: format!("{stage}.{field}"),
+                reason,
+            },
+            e => e,
+        };
+        self.fixation.validate().map_err(|e| prefix("fixation", e))?;
+        self.hand_eye.validate().map_err(|e| prefix("hand_eye", e))?;
+        self.reach.validate().map_err(|e| prefix("reach", e))?;
+        Ok(())
+    }
+}
+
+/// A pipeline run: its seed and the three configs (the run directory's `config.toml`). Stage k
+/// draws from the stream of [`PipelineRun::stage_seed`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipelineRun {
+    pub seed: u64,
+    pub pipeline: PipelineConfig,
+}
+
+impl PipelineRun {
+    /// The seed of stage `k` (1, 2, 3): stage 1 uses the run's seed itself, so that its directory
+    /// is the one `within-reach train fixation --seed S` writes.
+    pub fn stage_seed(&self, k: u64) -> u64 {
+        self.seed.wrapping_add((k - 1).wrapping_mul(1_000_003))
+    }
+}
+
+/// The stage directories inside a pipeline run directory.
+pub mod run_dirs {
+    pub const FIXATION: &str = "fixation";
+    pub const HAND_EYE: &str = "hand_eye";
+    pub const REACH: &str = "reach";
+}
