@@ -357,3 +357,140 @@ fn train_and_eval_hand_eye_from_a_stage1_directory() {
     assert!(stderr(&o).contains("already holds a run"), "{}", stderr(&o));
     assert_eq!(config, std::fs::read_to_string(s2.join("config.toml")).unwrap());
 }
+
+#[test]
+fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let out = dir.path().join("run");
+    let out_s = out.to_str().unwrap();
+
+    // config errors are caught before any work, naming the stage's key
+    for (args, needle) in [
+        (vec!["--set", "reach.episods=3"], "did you mean `reach.episodes`"),
+        (vec!["--set", "reach.n_upd=0"], "reach.n_upd"),
+        (vec!["--set", "hand_eye.f_eta.sizes=[7, 10, 2]"], "f_eta.sizes"),
+        (vec!["--set", "fixation.ddpg.gamma=2"], "fixation.ddpg.gamma"),
+        (vec!["--set", "reach.max_steps=many"], "reach.max_steps"),
+        (vec!["--preset", "huge"], "--preset `huge`"),
+    ] {
+        let mut a = vec!["run", "--quiet", "--out", out_s];
+        if args[0] != "--preset" {
+            a.extend(["--preset", "tiny"]);
+        }
+        a.extend(args.iter().copied());
+        let o = run(&a);
+        assert!(!o.status.success(), "{args:?} must fail");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+        assert!(!out.exists(), "{args:?}: nothing created");
+    }
+
+    let o = run(&["run", "--preset", "tiny", "--quiet", "--out", out_s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "config.toml",
+        "summary.json",
+        "fig4.png",
+        "fig4.svg",
+        "fig4.csv",
+        "fig5.png",
+        "fig5.svg",
+        "fig5.csv",
+        "fixation/policy.safetensors",
+        "fixation/metrics.csv",
+        "hand_eye/f_eta.safetensors",
+        "hand_eye/pairs.csv",
+        "reach/metrics.csv",
+        "reach/re_alpha.safetensors",
+        "reach/policy.safetensors",
+        "reach/database.csv",
+    ] {
+        assert!(out.join(f).exists(), "{f} written");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for k in [
+        "fixation_success_unseen",
+        "f_eta_median_deg",
+        "reaching_performance",
+        "reachability_prediction_error",
+        "reachability_map_iou",
+        "episodes",
+        "wall_s",
+    ] {
+        let x = summary[k].as_f64().unwrap_or_else(|| panic!("{k} in {summary}"));
+        assert!(x.is_finite() && x >= 0.0, "{k} = {x}");
+    }
+    assert_eq!(summary["episodes"].as_u64(), Some(6), "the tiny preset's N_tot");
+    let metrics = std::fs::read_to_string(out.join("reach/metrics.csv")).unwrap();
+    assert_eq!(metrics.lines().count(), 1 + 6, "{metrics}");
+    assert!(
+        metrics.starts_with("episode,steps,success,reachable,predicted"),
+        "{metrics}"
+    );
+    let fig5 = std::fs::read_to_string(out.join("fig5.csv")).unwrap();
+    assert!(
+        fig5.starts_with("x,y,probability,reachable") && fig5.lines().count() > 4,
+        "{fig5}"
+    );
+
+    // a second run into it is refused and changes nothing
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    let o = run(&["run", "--preset", "tiny", "--quiet", "--out", out_s]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("already holds a run"), "{}", stderr(&o));
+    assert_eq!(config, std::fs::read_to_string(out.join("config.toml")).unwrap());
+
+    // eval recomputes the summary from the saved run
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    let o = run(&["eval", out_s, "--fast"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("summary.json").exists());
+
+    // report merges runs into one Fig. 4
+    let rep = dir.path().join("report");
+    let o = run(&["report", out_s, out_s, "--out", rep.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fig4 = std::fs::read_to_string(rep.join("fig4.csv")).unwrap();
+    assert!(
+        fig4.lines().nth(1).is_some_and(|l| l.ends_with(",2")),
+        "two runs: {fig4}"
+    );
+
+    // resume: an unfinished stage 3 (its completion file gone) is moved aside and trained again,
+    // the finished stages are kept as they were
+    let stage1_policy = std::fs::read(out.join("fixation/policy.safetensors")).unwrap();
+    let reach_metrics = std::fs::read_to_string(out.join("reach/metrics.csv")).unwrap();
+    std::fs::remove_file(out.join("reach/summary.json")).unwrap();
+    let o = run(&["run", "--resume", out_s, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        out.join("reach.interrupted-1/metrics.csv").exists(),
+        "the partial stage is kept aside"
+    );
+    assert_eq!(
+        stage1_policy,
+        std::fs::read(out.join("fixation/policy.safetensors")).unwrap()
+    );
+    assert_eq!(
+        reach_metrics
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect::<Vec<_>>(),
+        std::fs::read_to_string(out.join("reach/metrics.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect::<Vec<_>>(),
+        "the retrained stage 3 gives the same metrics (but the wall time)"
+    );
+
+    // a run directory with a broken stage is a clear error
+    let f_eta = out.join("hand_eye/f_eta.safetensors");
+    let bytes = std::fs::read(&f_eta).unwrap();
+    std::fs::write(&f_eta, &bytes[..bytes.len() / 3]).unwrap();
+    let o = run(&["eval", out_s, "--fast"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("f_eta.safetensors"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
