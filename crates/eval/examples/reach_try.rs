@@ -28,8 +28,12 @@ fn main() {
     let mut label = |w: &World| labeller.label(w);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut win: Vec<(bool, Option<bool>, f32, f32, usize)> = Vec::new();
+    let mut gaze: Vec<(bool, f32)> = Vec::new();
     train(&world, &cfg, &mut fixator, &mut s2.f_eta, &mut rng, Some(&mut label), |m| {
         win.push((m.success, m.reachable, m.predicted, m.mean_q, m.steps));
+        if m.reachable == Some(true) {
+            gaze.push((m.success, m.final_gaze_error));
+        }
         if (m.episode + 1) % (episodes / 10).max(1) == 0 {
             let (mut reach, mut touched, mut wrong, mut n, mut succ, mut steps) = (0, 0, 0, 0, 0, 0);
             for &(s, r, p, _, st) in &win {
@@ -52,7 +56,14 @@ fn main() {
                 steps as f64 / win.len() as f64,
                 m.wall_s
             );
+            let med = |ok: bool| {
+                let mut v: Vec<f32> = gaze.iter().filter(|g| g.0 == ok).map(|g| g.1).collect();
+                v.sort_by(f32::total_cmp);
+                v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
+            };
+            println!("           reachable: final gaze error median {:.3} rad touched, {:.3} rad missed", med(true), med(false));
             win.clear();
+            gaze.clear();
         }
     })
     .unwrap();

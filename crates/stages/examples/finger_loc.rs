@@ -29,7 +29,14 @@ fn main() {
         }
         w.set_head(&head);
         n += 1;
-        let found = locate_hand_by_finger_motion(&mut w, &FingerMotionConfig::default());
+        let mut motion = FingerMotionConfig::default();
+        if let Ok(a) = std::env::var("ANGLES") {
+            motion.angles = a.split(',').map(|v| v.parse().expect("ANGLES=a,b,c")).collect();
+        }
+        if let Ok(r) = std::env::var("REST") {
+            w.set_finger(r.parse().expect("REST=angle"));
+        }
+        let found = locate_hand_by_finger_motion(&mut w, &motion);
         let finger = match std::env::var("POINT").as_deref() {
             Ok("sweep") => {
                 // mean of the medial and distal links' origins over the motion's angles

@@ -499,7 +499,7 @@ pub struct ReachRun {
 }
 
 /// The columns of stage 3's `metrics.csv`.
-pub const REACH_COLUMNS: [&str; 15] = [
+pub const REACH_COLUMNS: [&str; 16] = [
     "episode",
     "steps",
     "success",
@@ -511,6 +511,7 @@ pub const REACH_COLUMNS: [&str; 15] = [
     "re_alpha_loss",
     "d_size",
     "backward",
+    "final_gaze_error",
     "tilt",
     "pan_left",
     "pan_right",
@@ -530,6 +531,7 @@ fn reach_row(m: &ReachEpisode) -> Vec<String> {
         format!("{:.5}", m.re_alpha_loss),
         m.d_size.to_string(),
         m.backward.to_string(),
+        format!("{:.5}", m.final_gaze_error),
         format!("{:.5}", m.q_cam_fix[0]),
         format!("{:.5}", m.q_cam_fix[1]),
         format!("{:.5}", m.q_cam_fix[2]),

@@ -330,6 +330,9 @@ pub struct ReachEpisode {
     pub d_size: usize,
     /// Backward actions taken.
     pub backward: usize,
+    /// `||q_cam_fix - f_eta(q_robot)||` at the end, radians: how far the hand ended from where
+    /// the robot looked, in its own terms.
+    pub final_gaze_error: f32,
     pub q_cam_fix: [f32; 3],
     pub wall_s: f64,
 }
@@ -468,6 +471,10 @@ pub fn train(
             re_alpha_loss,
             d_size: d.len(),
             backward,
+            final_gaze_error: {
+                let v = predict(f_eta, &task.world.arm_angles());
+                q_cam.iter().zip(&v).map(|(a, b)| (a - b).powi(2)).sum::<f32>().sqrt()
+            },
             q_cam_fix: q_cam,
             wall_s: start.elapsed().as_secs_f64(),
         });

@@ -1,0 +1,181 @@
+//! Stage 3: the paper's tables as defaults, the reward of eqs. (7)-(10), Algorithm 1's
+//! bookkeeping (database D, Re_alpha, labels that are only written down).
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use within_reach_learn::{Ddpg, Regressor, RegressorConfig};
+use within_reach_sim::{ArmOutcome, SimConfig, World};
+use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
+use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
+use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, reward, state, train};
+
+#[test]
+fn defaults_are_the_papers_tables() {
+    let c = ReachConfig::default();
+    // Table I
+    assert_eq!(c.ddpg.gamma, 0.99);
+    assert_eq!(c.max_steps, 100);
+    assert_eq!(c.ddpg.batch_size, 256);
+    assert_eq!(c.ddpg.replay_capacity, 60_000);
+    assert_eq!(c.episodes, 40_000);
+    // Table II
+    assert_eq!((c.n_upd, c.n_d, c.n_start), (200, 20_000, 20_000));
+    // Table III
+    assert_eq!((c.noise.theta, c.noise.mu), (0.8, 0.0));
+    assert_eq!(c.noise.sigma, vec![0.01, 0.01, 0.01, 0.01, 0.04, 0.04, 0.04]);
+    // networks (Section II.E) and the reward (eqs. 8-10)
+    assert_eq!(c.ddpg.critic_hidden, vec![250, 200]);
+    assert_eq!(c.ddpg.actor_hidden, vec![200, 150]);
+    assert_eq!(c.re_alpha.sizes, vec![3, 5, 5, 1]);
+    assert_eq!(
+        (c.touch_reward, c.contact_reward, c.shaping_exponent),
+        (1.0, -0.01, 2.0)
+    );
+    assert!((c.shaping_scale - 1.0 / 30.0).abs() < 1e-9);
+    assert_eq!(c.ddpg.obs_dim, STATE_DIM);
+    assert_eq!(STATE_DIM, 18, "3 camera + 7 arm angles + 8 touch bits");
+    c.validate().expect("the paper's settings are valid");
+    for p in within_reach_stages::reach::PRESETS {
+        ReachConfig::preset(p)
+            .unwrap()
+            .validate()
+            .unwrap_or_else(|e| panic!("{p}: {e}"));
+    }
+    assert!(
+        ReachConfig {
+            n_upd: 30,
+            n_d: 20,
+            ..ReachConfig::default()
+        }
+        .validate()
+        .is_err()
+    );
+}
+
+#[test]
+fn reward_is_touch_plus_contact_plus_shaping() {
+    let c = ReachConfig::default();
+    let free = ArmOutcome::default();
+    let (fix, virt) = ([-0.5, 0.1, 0.2], [-0.5, 0.4, 0.6]);
+    // eq. (10): -(1/30) * ||q_fix - q_virt||^2 = -(0.09 + 0.16) / 30
+    let (r, done) = reward(&c, &free, &fix, &virt);
+    assert!(!done);
+    assert!((r + 0.25 / 30.0).abs() < 1e-6, "{r}");
+    // eq. (9): a finger on the table costs 0.01 more
+    let table = ArmOutcome {
+        finger_table: true,
+        ..free
+    };
+    let (r2, _) = reward(&c, &table, &fix, &virt);
+    assert!((r2 - (r - 0.01)).abs() < 1e-6, "{r2}");
+    // eq. (8): the palm on the object is the success, 1, no shaping
+    let touch = ArmOutcome {
+        palm_object: true,
+        finger_table: true,
+        ..free
+    };
+    assert_eq!(reward(&c, &touch, &fix, &virt), (1.0, true));
+    // the exponent is a setting: 1 gives the plain distance
+    let lin = ReachConfig {
+        shaping_exponent: 1.0,
+        ..ReachConfig::default()
+    };
+    assert!((reward(&lin, &free, &fix, &virt).0 + 0.5 / 30.0).abs() < 1e-6);
+    // at the fixation itself there is nothing to pay
+    assert_eq!(reward(&c, &free, &fix, &fix), (0.0, false));
+    let mut s = Vec::new();
+    state(
+        &fix,
+        &[0.0; 7],
+        &[true, false, false, false, false, false, false, true],
+        &mut s,
+    );
+    assert_eq!(s.len(), STATE_DIM);
+    assert_eq!(&s[..3], &fix);
+    assert_eq!((s[10], s[11], s[17]), (1.0, 0.0, 1.0));
+}
+
+#[test]
+fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down() {
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    // a cheap pi_fix: the perceived-vector actor, untrained, and a coarse background memory
+    let fcfg = FixationConfig {
+        anomaly: AnomalyConfig {
+            memory_step: 0.1,
+            ..AnomalyConfig::default()
+        },
+        ..FixationConfig::default()
+    }
+    .perceived_actor();
+    let (mut localiser, _) = AnomalyLocaliser::train(&world, &fcfg.anomaly, &mut rng).unwrap();
+    let mut policy = FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng).unwrap(), 2, fcfg.actor_input);
+    let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
+    let mut cfg = ReachConfig::preset("tiny").unwrap();
+    cfg.episodes = 12;
+    cfg.n_start = 4;
+    cfg.n_upd = 3;
+    cfg.n_d = 5;
+    let mut fixator = Fixator {
+        config: &fcfg,
+        policy: &mut policy,
+        localiser: &mut localiser,
+    };
+    let mut asked = 0;
+    let mut label = |_: &World| {
+        asked += 1;
+        asked % 2 == 0
+    };
+    let mut rows = Vec::new();
+    let out = train(
+        &world,
+        &cfg,
+        &mut fixator,
+        &mut f_eta,
+        &mut rng,
+        Some(&mut label),
+        |m| rows.push(m.clone()),
+    )
+    .unwrap();
+    assert_eq!(asked, 12, "one label per episode");
+    assert_eq!(rows.len(), 12);
+    for (i, m) in rows.iter().enumerate() {
+        assert_eq!(m.episode, i);
+        assert_eq!(m.reachable, Some((i + 1) % 2 == 0), "the label is written as given");
+        // D: pairs from episode N_start on, at most N_D of them
+        let expected = if i < cfg.n_start {
+            0
+        } else {
+            (i - cfg.n_start + 1).min(cfg.n_d)
+        };
+        assert_eq!(m.d_size, expected, "episode {i}");
+        // Re_alpha trains once D holds N_upd pairs
+        assert_eq!(m.re_alpha_loss.is_finite(), expected >= cfg.n_upd, "episode {i}");
+        assert!(m.steps >= 1 && m.steps <= cfg.max_steps);
+        assert!((0.0..=1.0).contains(&m.predicted));
+        assert!(m.final_gaze_error.is_finite());
+    }
+    assert_eq!(out.database.len(), cfg.n_d);
+    // the database holds the last N_D episodes' pairs, oldest first
+    let last: Vec<[f32; 3]> = rows[rows.len() - cfg.n_d..].iter().map(|m| m.q_cam_fix).collect();
+    assert_eq!(out.database.iter().map(|d| d.0).collect::<Vec<_>>(), last);
+    // the same seed gives the same run, whatever the labels say
+    let mut rng2 = ChaCha8Rng::seed_from_u64(4);
+    let (mut localiser2, _) = AnomalyLocaliser::train(&world, &fcfg.anomaly, &mut rng2).unwrap();
+    let mut policy2 = FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng2).unwrap(), 2, fcfg.actor_input);
+    let mut f_eta2 = Regressor::new(&RegressorConfig::default(), &mut rng2).unwrap();
+    let mut fixator2 = Fixator {
+        config: &fcfg,
+        policy: &mut policy2,
+        localiser: &mut localiser2,
+    };
+    let mut rows2 = Vec::new();
+    train(&world, &cfg, &mut fixator2, &mut f_eta2, &mut rng2, None, |m| {
+        rows2.push(m.clone())
+    })
+    .unwrap();
+    for (a, b) in rows.iter().zip(&rows2) {
+        assert_eq!(b.reachable, None);
+        assert_eq!((a.steps, a.success, a.q_cam_fix), (b.steps, b.success, b.q_cam_fix));
+        assert_eq!(a.episode_return.to_bits(), b.episode_return.to_bits());
+    }
+}
