@@ -226,6 +226,19 @@ enum BenchWhat {
         #[arg(long)]
         fast_only: bool,
     },
+    /// Stage 3's whole loop (Algorithm 1, one update per step): steps and episodes per second at
+    /// a preset's sizes, and where the time goes.
+    Reach {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Preset whose networks, batch and episode length are used (paper: Tables I-III).
+        #[arg(long, default_value = "paper")]
+        preset: String,
+        /// Episodes timed.
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+    },
 }
 
 fn main() -> ExitCode {
@@ -248,6 +261,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench { what } => match what {
             BenchWhat::Sim { json, seconds, robot } => bench_sim(json, seconds, &robot),
             BenchWhat::Learn { json, iters, fast_only } => bench_learn(json, iters, fast_only),
+            BenchWhat::Reach { json, preset, episodes } => bench_reach(json, &preset, episodes),
         },
         Command::Train { stage } => match stage {
             TrainStage::Fixation { args } => train_fixation(&args),
@@ -696,23 +710,12 @@ fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
     let mut labeller = within_reach_eval::reach::Labeller::new(&world, args.seed ^ 0x6774);
     let mut label = |w: &World| labeller.label(w);
     let bar = progress(n, args.quiet);
-    let mut recent: std::collections::VecDeque<(bool, Option<bool>, f32)> = std::collections::VecDeque::new();
+    let mut log = within_reach_eval::reach::ReachLog::default();
     let outcome = within_reach_stages::pipeline::train_reach(&args.out, &run, &world, Some(&mut label), |m| {
-        recent.push_back((m.success, m.reachable, m.predicted));
-        if recent.len() > 200 {
-            recent.pop_front();
-        }
-        let (mut reach, mut touched, mut wrong, mut labelled) = (0, 0, 0, 0);
-        for &(s, r, p) in &recent {
-            if let Some(r) = r {
-                labelled += 1;
-                reach += r as usize;
-                touched += (r && s) as usize;
-                wrong += ((p > 0.5) != r) as usize;
-            }
-        }
-        let perf = 100.0 * touched as f64 / reach.max(1) as f64;
-        let err = 100.0 * wrong as f64 / labelled.max(1) as f64;
+        log.push(m);
+        let k = log.success.len();
+        let f = log.figures(k.saturating_sub(200)..k);
+        let (perf, err) = (100.0 * f.reaching_performance, 100.0 * f.prediction_error);
         bar.set_position(m.episode as u64 + 1);
         bar.set_message(format!(
             "reaching {perf:.0}%, prediction error {err:.0}% (last 200), |D| {}",
@@ -968,5 +971,46 @@ fn report(runs: &[PathBuf], out: &Path) -> Result<()> {
         format!("mean and 95% interval ({} runs)", figures.len())
     );
     println!("wrote fig4.png/.svg/.csv in {}", out.display());
+    Ok(())
+}
+
+fn bench_reach(json: bool, preset: &str, episodes: usize) -> Result<()> {
+    if episodes == 0 {
+        bail!("--episodes 0: expected at least one episode");
+    }
+    let world = World::default_robot(SimConfig::default())?;
+    let r = within_reach_eval::reach::bench_reach(&world, preset, episodes, 1)?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    let per_step_ms = 1e3 / r.steps_per_s;
+    println!(
+        "stage 3 loop, preset {}: {} episodes, {} steps in {:.1} s: {:.0} steps/s, {:.2} episodes/s",
+        r.preset, r.episodes, r.steps, r.wall_s, r.steps_per_s, r.episodes_per_s
+    );
+    println!("  per step {per_step_ms:.3} ms; the parts alone:");
+    println!(
+        "  DDPG update            {:>8.3} ms  ({:.0}% of a step)",
+        r.update_ms,
+        100.0 * r.update_ms / per_step_ms
+    );
+    println!(
+        "  arm step + contacts    {:>8.3} ms  ({:.0}%)",
+        r.arm_step_us / 1e3,
+        100.0 * r.arm_step_us / 1e3 / per_step_ms
+    );
+    println!(
+        "  f_eta forward          {:>8.3} ms  ({:.0}%)",
+        r.f_eta_us / 1e3,
+        100.0 * r.f_eta_us / 1e3 / per_step_ms
+    );
+    let steps_per_episode = r.steps as f64 / r.episodes as f64;
+    println!(
+        "  fixation with pi_fix   {:>8.3} ms per episode ({:.0}% of an episode of {:.0} steps)",
+        r.fixation_ms,
+        100.0 * r.fixation_ms / (per_step_ms * steps_per_episode),
+        steps_per_episode
+    );
     Ok(())
 }

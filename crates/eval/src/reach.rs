@@ -19,10 +19,12 @@ use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
 use crate::plot::{HeatMap, LinePlot, Series, convex_hull, write_heat_map, write_line_plot};
 
 /// The ground-truth labeller of stage-3 episodes: whether the palm can touch the object now on
-/// the table, by the simulator's own kinematics ([`GroundTruth`]). Deterministic given its seed.
+/// the table, by the simulator's own kinematics ([`GroundTruth`]). Stateless between queries
+/// (each search draws from a stream seeded by the labeller's seed and the object), so that a
+/// resumed run gets the labels an uninterrupted one got.
 pub struct Labeller {
     pub gt: GroundTruth,
-    rng: ChaCha8Rng,
+    seed: u64,
 }
 
 impl Labeller {
@@ -30,7 +32,7 @@ impl Labeller {
     pub fn new(world: &World, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let gt = GroundTruth::build(world, &GroundTruthConfig::default(), &mut rng);
-        Labeller { gt, rng }
+        Labeller { gt, seed }
     }
 
     /// Whether the object on the table of `world` is within reach (`false` without an object).
@@ -39,7 +41,12 @@ impl Labeller {
             Some(o) => {
                 let mut w = world.clone();
                 w.place_object(None);
-                self.gt.witness(&w, o, &mut self.rng).is_some()
+                let mut h = self.seed;
+                for v in o.position.iter().chain(&o.size) {
+                    h = (h ^ v.to_bits() as u64).wrapping_mul(0x0100_0000_01B3);
+                }
+                let mut rng = ChaCha8Rng::seed_from_u64(h);
+                self.gt.witness(&w, o, &mut rng).is_some()
             }
             None => false,
         }
@@ -98,6 +105,15 @@ pub struct ReachFigures {
 }
 
 impl ReachLog {
+    /// Appends one episode as it ends (for running figures during training).
+    pub fn push(&mut self, m: &within_reach_stages::reach::ReachEpisode) {
+        self.success.push(m.success);
+        self.reachable.push(m.reachable);
+        self.predicted.push(m.predicted as f64);
+        self.d_size.push(m.d_size);
+        self.wall_s.push(m.wall_s);
+    }
+
     /// The figures over episodes `range`.
     pub fn figures(&self, range: std::ops::Range<usize>) -> ReachFigures {
         let (mut reach, mut touched, mut wrong, mut labelled) = (0, 0, 0, 0);
@@ -289,4 +305,128 @@ pub fn write_reach_map(dir: &Path, map: &ReachMap, hand_xy: &[(f64, f64)]) -> Re
         },
     )?;
     Ok(stem.with_extension("png"))
+}
+
+/// Speed of stage 3's loop (`within-reach bench reach`): the whole of Algorithm 1 at a preset's
+/// sizes, and its parts timed alone.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReachBench {
+    pub preset: String,
+    pub episodes: usize,
+    pub steps: usize,
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+    pub episodes_per_s: f64,
+    /// One DDPG update at the preset's batch, alone, milliseconds (median).
+    pub update_ms: f64,
+    /// One arm step with its contact queries, alone, microseconds (median of batches).
+    pub arm_step_us: f64,
+    /// One fixation with pi_fix (place, saccade until seen, policy steps), milliseconds (mean).
+    pub fixation_ms: f64,
+    /// f_eta forward (the shaping's q_cam_virt), microseconds.
+    pub f_eta_us: f64,
+}
+
+/// Runs `episodes` episodes of Algorithm 1 with `preset`'s networks and batch (the arm's
+/// learning is real; pi_fix and f_eta are untrained stand-ins of the right shapes, which costs
+/// the same), then times the parts alone.
+pub fn bench_reach(world: &World, preset: &str, episodes: usize, seed: u64) -> Result<ReachBench, EvalError> {
+    use rand::Rng;
+    use std::time::Instant;
+    use within_reach_learn::{Ddpg, Regressor, ReplayBuffer};
+    use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
+    use within_reach_stages::hand_eye::{HandEyeConfig, predict};
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
+    use within_reach_stages::reach::{ReachConfig, STATE_DIM, train};
+    let err = |e: within_reach_learn::LearnError| EvalError::Pipeline(e.into());
+    let mut cfg = ReachConfig::preset(preset).ok_or_else(|| EvalError::Data {
+        path: "--preset".into(),
+        message: format!("unknown preset `{preset}`"),
+    })?;
+    cfg.episodes = episodes;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // pi_fix as the pixel actor of stage 1 (the cost of its forward passes is what matters)
+    let fcfg = FixationConfig {
+        anomaly: AnomalyConfig {
+            memory_step: 0.05,
+            ..AnomalyConfig::default()
+        },
+        ..FixationConfig::default()
+    };
+    let (mut localiser, _) = AnomalyLocaliser::train(world, &fcfg.anomaly, &mut rng).map_err(err)?;
+    let mut policy = FixationPolicy::new(
+        Ddpg::new(&fcfg.ddpg, &mut rng).map_err(err)?,
+        fcfg.downsample,
+        fcfg.actor_input,
+    );
+    let mut f_eta = Regressor::new(&HandEyeConfig::default().f_eta, &mut rng).map_err(err)?;
+    let mut fixator = Fixator {
+        config: &fcfg,
+        policy: &mut policy,
+        localiser: &mut localiser,
+    };
+    let start = Instant::now();
+    let mut steps = 0usize;
+    train(world, &cfg, &mut fixator, &mut f_eta, &mut rng, None, None, None, |m| {
+        steps += m.steps
+    })
+    .map_err(err)?;
+    let wall_s = start.elapsed().as_secs_f64();
+    // the parts alone
+    let mut agent = Ddpg::new(&cfg.ddpg, &mut rng).map_err(err)?;
+    let mut replay = ReplayBuffer::for_config(&cfg.ddpg).map_err(err)?;
+    let s: Vec<f32> = (0..STATE_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
+    for _ in 0..cfg.ddpg.batch_size.max(1000) {
+        let a: Vec<f32> = (0..7).map(|_| rng.random_range(-0.05..0.05)).collect();
+        replay.push(&s, &a, -0.1, &s, false, false).map_err(err)?;
+    }
+    let mut times = Vec::new();
+    for i in 0..60 {
+        let t = Instant::now();
+        agent.update(&replay, &mut rng).map_err(err)?;
+        if i >= 10 {
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let update_ms = times[times.len() / 2];
+    let mut w = world.clone();
+    w.reset_arm(&cfg.q0);
+    let mut arm = Vec::new();
+    for _ in 0..20 {
+        let t = Instant::now();
+        for _ in 0..200 {
+            let d: [f32; 7] = std::array::from_fn(|_| rng.random_range(-0.05..0.05));
+            if w.step_arm(&d).blocked {
+                w.reset_arm(&cfg.q0);
+            }
+        }
+        arm.push(t.elapsed().as_secs_f64() * 1e6 / 200.0);
+    }
+    arm.sort_by(f64::total_cmp);
+    let mut task = HeadTask::new(world.clone(), fcfg.task.clone());
+    let t = Instant::now();
+    let n_fix = 50;
+    for _ in 0..n_fix {
+        fixator.place_and_fixate(&mut task, within_reach_sim::ObjectSet::Seen, &mut rng);
+    }
+    let fixation_ms = t.elapsed().as_secs_f64() * 1e3 / n_fix as f64;
+    let q = cfg.q0;
+    let t = Instant::now();
+    for _ in 0..2000 {
+        std::hint::black_box(predict(&mut f_eta, &q));
+    }
+    let f_eta_us = t.elapsed().as_secs_f64() * 1e6 / 2000.0;
+    Ok(ReachBench {
+        preset: preset.to_string(),
+        episodes,
+        steps,
+        wall_s,
+        steps_per_s: steps as f64 / wall_s,
+        episodes_per_s: episodes as f64 / wall_s,
+        update_ms,
+        arm_step_us: arm[arm.len() / 2],
+        fixation_ms,
+        f_eta_us,
+    })
 }

@@ -15,9 +15,11 @@
 //! | `fig5.png/.svg/.csv` | the reachability map of the table, ground-truth border, hand hull |
 //! | `summary.json` | the headline figures ([`Summary`]) |
 //!
-//! `--resume` skips the stages that finished (their completion file exists) and restarts the
-//! first unfinished one from its beginning, after moving its partial directory aside to
-//! `<stage>.interrupted-<n>` (nothing is deleted). It is not yet an exact mid-stage resume.
+//! `--resume` skips the stages that finished (their completion file exists); stage 3 continues
+//! exactly from its last checkpoint (`reach/checkpoints/`, every `reach.checkpoint_every`
+//! episodes); an unfinished stage 1 or 2 (no checkpoints yet) is moved aside to
+//! `<stage>.interrupted-<n>` (nothing is deleted) and trained again from its beginning, which
+//! gives the same result since each stage's stream starts from its seed.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -29,7 +31,7 @@ use within_reach_stages::config::{from_toml_file, to_toml};
 use within_reach_stages::fixation::RewardSource;
 use within_reach_stages::pipeline::{
     FixationRun, HandEyeRun, PipelineError, PipelineRun, ReachRun, create_run_dir, files, hand_eye_files,
-    load_hand_eye, load_reach, reach_files, run_dirs, train_fixation, train_hand_eye, train_reach,
+    load_hand_eye, load_reach, reach_files, resume_reach, run_dirs, train_fixation, train_hand_eye, train_reach,
 };
 
 use crate::fixation::{EvalError, OracleLocaliser, evaluate_fixation, write_policy_curves};
@@ -157,6 +159,26 @@ pub fn resume_pipeline(
 ) -> Result<Summary, EvalError> {
     let run: PipelineRun = from_toml_file(&dir.join(files::CONFIG)).map_err(PipelineError::from)?;
     run.pipeline.validate()?;
+    // stage 3 continues exactly from its last checkpoint
+    let d3 = dir.join(run_dirs::REACH);
+    if d3.join(files::CONFIG).exists()
+        && !d3.join(reach_files::SUMMARY).exists()
+        && d3.join(reach_files::CHECKPOINTS).join("LATEST").exists()
+    {
+        progress(Progress::Stage {
+            name: "stage 3: reach (resumed from its last checkpoint)",
+            episodes: run.pipeline.reach.episodes,
+        });
+        let mut labeller = Labeller::new(world, run.stage_seed(3) ^ 0x6774);
+        let mut label = |w: &World| labeller.label(w);
+        resume_reach(&d3, world, Some(&mut label), |m| {
+            progress(Progress::Episode {
+                done: m.episode + 1,
+                message: format!("|D| {}", m.d_size),
+            });
+        })?;
+        write_reach_curves(&d3)?;
+    }
     for (stage, done) in DONE {
         let d = dir.join(stage);
         if d.exists() && !d.join(done).exists() {
@@ -262,9 +284,7 @@ fn train_stages(
         let mut label = |w: &World| labeller.label(w);
         let mut log = ReachLog::default();
         train_reach(&d3, &r3, world, Some(&mut label), |m| {
-            log.success.push(m.success);
-            log.reachable.push(m.reachable);
-            log.predicted.push(m.predicted as f64);
+            log.push(m);
             let n = log.success.len();
             let f = log.figures(n.saturating_sub(200)..n);
             progress(Progress::Episode {

@@ -104,6 +104,18 @@ impl CsvLog {
         Ok(log)
     }
 
+    /// Opens `path` (a log this module wrote) to append rows.
+    pub fn append(path: &Path) -> Result<Self, PipelineError> {
+        let f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| io_err(path, e))?;
+        Ok(CsvLog {
+            out: BufWriter::new(f),
+            path: path.to_path_buf(),
+        })
+    }
+
     /// Appends one row.
     pub fn row(&mut self, cells: impl IntoIterator<Item = String>) -> Result<(), PipelineError> {
         let line = cells.into_iter().collect::<Vec<_>>().join(",");
@@ -253,6 +265,10 @@ pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, Pip
 /// Reads a metrics CSV back: the header and the rows as numbers (`NaN` where a cell is not one).
 pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), PipelineError> {
     let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
+    parse_csv(&text, path)
+}
+
+fn parse_csv(text: &str, path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), PipelineError> {
     let mut lines = text.lines();
     let header: Vec<String> = lines
         .next()
@@ -476,7 +492,7 @@ pub fn load_hand_eye(dir: &Path) -> Result<HandEyeArtifacts, PipelineError> {
 // | `database.csv` | D at the end: (tilt, pan_left, pan_right, success) |
 // | `summary.json` | episodes, steps, wall time, the robot's own success rate |
 
-use crate::reach::{Fixator, Reach, ReachConfig, ReachEpisode};
+use crate::reach::{Fixator, Reach, ReachConfig, ReachEpisode, ReachState};
 use within_reach_learn::BinaryClassifier;
 
 /// Files of a stage-3 directory (besides [`files::CONFIG`], [`files::METRICS`], [`files::POLICY`]).
@@ -484,6 +500,8 @@ pub mod reach_files {
     pub const RE_ALPHA: &str = "re_alpha.safetensors";
     pub const DATABASE: &str = "database.csv";
     pub const SUMMARY: &str = "summary.json";
+    /// The last checkpoint of a running stage 3 (removed when it finishes).
+    pub const CHECKPOINTS: &str = "checkpoints";
 }
 
 /// A stage-3 run: its seed, where stage 2 is, its config (what `config.toml` holds).
@@ -552,30 +570,156 @@ pub struct ReachOutcome {
 }
 
 /// Trains stage 3 into `dir` from the stage-2 directory `run.from`. `label` (the evaluation
-/// crate's ground truth) only goes into `metrics.csv`.
+/// crate's ground truth) only goes into `metrics.csv`. Every `checkpoint_every` episodes the
+/// loop's whole state is checkpointed under `checkpoints/` (see [`resume_reach`]).
 pub fn train_reach(
     dir: &Path,
     run: &ReachRun,
     world: &World,
     label: Option<&mut dyn FnMut(&World) -> bool>,
-    mut on_episode: impl FnMut(&ReachEpisode),
+    on_episode: impl FnMut(&ReachEpisode),
 ) -> Result<ReachOutcome, PipelineError> {
     run.reach.validate()?;
+    // the stages it starts from must load before anything is written
+    load_hand_eye(&resolve_from(dir, &run.from))?;
+    create_run_dir(dir)?;
+    atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
+    reach_loop(dir, run, world, label, None, on_episode)
+}
+
+/// Continues a killed [`train_reach`] in `dir` exactly from its last checkpoint: networks, Adam
+/// states, replay buffer, D, the random stream and the counters are restored, `metrics.csv` is
+/// cut back to the checkpoint's episode, and the finished run is the one that was never
+/// interrupted (but for the wall times). Without a checkpoint it starts the stage again.
+pub fn resume_reach(
+    dir: &Path,
+    world: &World,
+    label: Option<&mut dyn FnMut(&World) -> bool>,
+    on_episode: impl FnMut(&ReachEpisode),
+) -> Result<ReachOutcome, PipelineError> {
+    let stage = "stage-3 (reach)";
+    let run: ReachRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    run.reach.validate()?;
+    let resume = match within_reach_learn::checkpoint::latest_checkpoint(&dir.join(reach_files::CHECKPOINTS))? {
+        Some(ck) => Some(load_reach_checkpoint(&ck, &run.reach)?),
+        None => None,
+    };
+    reach_loop(dir, &run, world, label, resume, on_episode)
+}
+
+/// The checkpoint's side file: the counters, D and the random stream.
+#[derive(Serialize, Deserialize)]
+struct ReachCheckpoint {
+    next_episode: usize,
+    database: Vec<([f32; 3], bool)>,
+    rng: ChaCha8Rng,
+    /// critic loss, mean Q, Re_alpha's loss as f32 bits (NaN before the first update, which
+    /// JSON cannot hold).
+    losses_bits: [u32; 3],
+}
+
+fn save_reach_checkpoint(root: &Path, st: &ReachState, rng: &ChaCha8Rng) -> within_reach_learn::Result<()> {
+    use within_reach_learn::checkpoint::CheckpointWriter;
+    let name = format!("episode-{:08}", st.next_episode);
+    let ck = CheckpointWriter::begin(root, &name)?;
+    st.agent.save(&ck.path("agent.safetensors"))?;
+    st.replay.save(&ck.path("replay.safetensors"))?;
+    st.re_alpha.save(&ck.path("re_alpha.safetensors"))?;
+    save_json(
+        &ck.path("state.json"),
+        &ReachCheckpoint {
+            next_episode: st.next_episode,
+            database: st.database.iter().copied().collect(),
+            rng: rng.clone(),
+            losses_bits: [
+                st.critic_loss.to_bits(),
+                st.mean_q.to_bits(),
+                st.re_alpha_loss.to_bits(),
+            ],
+        },
+    )?;
+    let done = ck.commit()?;
+    // only the last complete checkpoint is kept
+    if let Ok(entries) = std::fs::read_dir(root) {
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() && p != done {
+                let _ = std::fs::remove_dir_all(&p);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn load_reach_checkpoint(ck: &Path, cfg: &ReachConfig) -> Result<(ReachState, ChaCha8Rng), PipelineError> {
+    let side: ReachCheckpoint = load_json(&ck.join("state.json"))?;
+    let st = ReachState {
+        next_episode: side.next_episode,
+        agent: Ddpg::load(&ck.join("agent.safetensors"), &cfg.ddpg)?,
+        replay: within_reach_learn::ReplayBuffer::load(&ck.join("replay.safetensors"))?,
+        re_alpha: BinaryClassifier::load(&ck.join("re_alpha.safetensors"), &cfg.re_alpha)?,
+        database: side.database.into_iter().collect(),
+        critic_loss: f32::from_bits(side.losses_bits[0]),
+        mean_q: f32::from_bits(side.losses_bits[1]),
+        re_alpha_loss: f32::from_bits(side.losses_bits[2]),
+    };
+    Ok((st, side.rng))
+}
+
+/// Stage 3's loop into `dir` (its config already written), fresh or from a checkpoint.
+fn reach_loop(
+    dir: &Path,
+    run: &ReachRun,
+    world: &World,
+    label: Option<&mut dyn FnMut(&World) -> bool>,
+    resume: Option<(ReachState, ChaCha8Rng)>,
+    mut on_episode: impl FnMut(&ReachEpisode),
+) -> Result<ReachOutcome, PipelineError> {
     let stage2_dir = resolve_from(dir, &run.from);
     let mut stage2 = load_hand_eye(&stage2_dir)?;
     let mut stage1 = load_fixation(&stage2.stage1_dir, world)?;
-    create_run_dir(dir)?;
-    atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
     let start = std::time::Instant::now();
-    let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
-    let mut log = CsvLog::create(&dir.join(files::METRICS), &REACH_COLUMNS)?;
+    let metrics = dir.join(files::METRICS);
+    let (mut successes, mut steps, mut wall0) = (Vec::new(), 0usize, 0.0f64);
+    let (resume, mut rng, mut log) = match resume {
+        None => (
+            None,
+            ChaCha8Rng::seed_from_u64(run.seed),
+            CsvLog::create(&metrics, &REACH_COLUMNS)?,
+        ),
+        Some((st, rng)) => {
+            // keep the rows of the episodes the checkpoint covers, drop the ones after it
+            let text = std::fs::read_to_string(&metrics).map_err(|e| io_err(&metrics, e))?;
+            let kept: Vec<&str> = text.lines().take(1 + st.next_episode).collect();
+            if kept.len() != 1 + st.next_episode {
+                return Err(io_err(
+                    &metrics,
+                    format!(
+                        "holds {} episodes, fewer than the checkpoint's {}",
+                        kept.len().saturating_sub(1),
+                        st.next_episode
+                    ),
+                ));
+            }
+            let (_, rows) = parse_csv(&kept.join("\n"), &metrics)?;
+            let col = |name: &str| REACH_COLUMNS.iter().position(|c| *c == name).expect("a stage-3 column");
+            for r in &rows {
+                successes.push(r[col("success")] > 0.5);
+                steps += r[col("steps")] as usize;
+                wall0 = r[col("wall_s")];
+            }
+            atomic_write(&metrics, (kept.join("\n") + "\n").as_bytes())?;
+            (Some(st), rng, CsvLog::append(&metrics)?)
+        }
+    };
     let mut log_err = None;
-    let (mut successes, mut steps) = (Vec::new(), 0usize);
     let mut fixator = Fixator {
         config: &stage1.run.fixation,
         policy: &mut stage1.policy,
         localiser: &mut stage1.localiser,
     };
+    let ck_root = dir.join(reach_files::CHECKPOINTS);
+    let mut hook = |st: &ReachState, rng: &ChaCha8Rng| save_reach_checkpoint(&ck_root, st, rng);
     let out: Reach = crate::reach::train(
         world,
         &run.reach,
@@ -583,15 +727,19 @@ pub fn train_reach(
         &mut stage2.f_eta,
         &mut rng,
         label,
+        resume,
+        Some(&mut hook),
         |m| {
+            let mut m = m.clone();
+            m.wall_s += wall0;
             if log_err.is_none()
-                && let Err(e) = log.row(reach_row(m))
+                && let Err(e) = log.row(reach_row(&m))
             {
                 log_err = Some(e);
             }
             successes.push(m.success);
             steps += m.steps;
-            on_episode(m);
+            on_episode(&m);
         },
     )?;
     if let Some(e) = log_err {
@@ -606,7 +754,7 @@ pub fn train_reach(
     atomic_write(&dir.join(reach_files::DATABASE), text.as_bytes())?;
     let tail = successes.len().div_ceil(10).max(1);
     let last = &successes[successes.len().saturating_sub(tail)..];
-    let wall_s = start.elapsed().as_secs_f64();
+    let wall_s = wall0 + start.elapsed().as_secs_f64();
     let outcome = ReachOutcome {
         episodes: successes.len(),
         steps,
@@ -615,6 +763,8 @@ pub fn train_reach(
         steps_per_s: steps as f64 / wall_s.max(1e-9),
     };
     save_json(&dir.join(reach_files::SUMMARY), &outcome)?;
+    // the final artifacts supersede the checkpoints
+    let _ = std::fs::remove_dir_all(&ck_root);
     Ok(outcome)
 }
 

@@ -90,6 +90,9 @@ pub struct ReachConfig {
     pub re_alpha: ClassifierConfig,
     /// Mini-batches of Re_alpha per episode once D holds N_upd pairs (default 1).
     pub re_alpha_batches: usize,
+    /// Episodes between checkpoints of everything the loop carries (networks, Adam states,
+    /// replay buffer, D, the random stream, counters), for an exact resume (default 500; 0: none).
+    pub checkpoint_every: usize,
 }
 
 impl Default for ReachConfig {
@@ -121,6 +124,7 @@ impl Default for ReachConfig {
             n_d: 20_000,
             re_alpha: ClassifierConfig::default(),
             re_alpha_batches: 1,
+            checkpoint_every: 500,
         }
     }
 }
@@ -145,6 +149,13 @@ impl ReachConfig {
                     warmup_transitions: 1000,
                     ..paper
                 };
+                // measured with `reach_try` (1500 episodes from one stage-2 run; about 50 reachable
+                // objects per 150 episodes, so +-8 points): gamma 0.99 with the paper's shaping, the
+                // critic diverged (mean Q +55 with rewards <= 1) and reaching fell to 0%; 0.95 with
+                // shaping scale 1, 37-47%; plain distance (exponent 1) at scale 0.3, 35-56%.
+                c.ddpg.gamma = 0.95;
+                c.shaping_scale = 0.3;
+                c.shaping_exponent = 1.0;
                 c.ddpg.batch_size = 64;
                 c.ddpg.tau = 0.005;
                 c.ddpg.action_bounds = ActionBounds::uniform(ARM_DOF, -0.1, 0.1);
@@ -159,6 +170,7 @@ impl ReachConfig {
                     n_upd: 2,
                     n_d: 10,
                     warmup_transitions: 8,
+                    checkpoint_every: 2,
                     ..paper
                 };
                 c.ddpg.batch_size = 8;
@@ -337,13 +349,43 @@ pub struct ReachEpisode {
     pub wall_s: f64,
 }
 
-/// What stage 3 produces.
-pub struct Reach {
+/// Everything Algorithm 1 carries from one episode to the next (besides the random stream, which
+/// the caller owns): what a checkpoint holds, and what [`train`] returns.
+pub struct ReachState {
+    /// The next episode to run (n_eps).
+    pub next_episode: usize,
+    /// Q_phi, pi_theta, their targets and Adam states.
     pub agent: Ddpg,
+    /// T_buf.
+    pub replay: ReplayBuffer,
+    /// Re_alpha and its Adam state.
     pub re_alpha: BinaryClassifier,
-    /// D at the end: (q_cam_fix, success).
-    pub database: Vec<([f32; 3], bool)>,
+    /// D: (q_cam_fix, success), oldest first.
+    pub database: VecDeque<([f32; 3], bool)>,
+    /// The last losses, as the metrics report them.
+    pub critic_loss: f32,
+    pub mean_q: f32,
+    pub re_alpha_loss: f32,
 }
+
+impl ReachState {
+    /// Algorithm 1's "initialise D, T_buf, Q_phi, pi_theta, Re_alpha; n_eps <- 0".
+    pub fn new(cfg: &ReachConfig, rng: &mut impl Rng) -> within_reach_learn::Result<Self> {
+        Ok(ReachState {
+            next_episode: 0,
+            replay: ReplayBuffer::for_config(&cfg.ddpg)?,
+            agent: Ddpg::new(&cfg.ddpg, rng)?,
+            re_alpha: BinaryClassifier::new(&cfg.re_alpha, rng)?,
+            database: VecDeque::with_capacity(cfg.n_d),
+            critic_loss: f32::NAN,
+            mean_q: f32::NAN,
+            re_alpha_loss: f32::NAN,
+        })
+    }
+}
+
+/// What stage 3 produces: the state after the last episode.
+pub type Reach = ReachState;
 
 /// Re_alpha's probability for `q_cam`.
 pub fn predict_reachable(re_alpha: &mut BinaryClassifier, q_cam: &[f32; 3]) -> f32 {
@@ -354,39 +396,46 @@ pub fn predict_reachable(re_alpha: &mut BinaryClassifier, q_cam: &[f32; 3]) -> f
     p[0]
 }
 
-/// Algorithm 1. `label` (the evaluation crate's ground truth, or `None`) is asked once per
-/// episode after the fixation and only written to the metrics; `on_episode` sees each episode.
+/// A checkpoint hook: called with the state and the random stream after every
+/// `checkpoint_every` episodes.
+pub type CheckpointHook<'a, R> = &'a mut dyn FnMut(&ReachState, &R) -> within_reach_learn::Result<()>;
+
+/// Algorithm 1, from the start or (`resume`) from a checkpoint's state with `rng` restored to the
+/// checkpoint's stream. `label` (the evaluation crate's ground truth, or `None`) is asked once
+/// per episode after the fixation and only written to the metrics; `checkpoint` is called every
+/// `checkpoint_every` episodes; `on_episode` sees each episode.
 #[allow(clippy::too_many_arguments)]
-pub fn train(
+pub fn train<R: Rng>(
     world: &World,
     cfg: &ReachConfig,
     fixator: &mut Fixator<'_>,
     f_eta: &mut Regressor,
-    rng: &mut impl Rng,
+    rng: &mut R,
     mut label: Option<&mut dyn FnMut(&World) -> bool>,
+    resume: Option<ReachState>,
+    mut checkpoint: Option<CheckpointHook<'_, R>>,
     mut on_episode: impl FnMut(&ReachEpisode),
 ) -> within_reach_learn::Result<Reach> {
     cfg.validate()?;
-    // A1: "initialise D, T_buf, Q_phi, pi_theta, Re_alpha; n_eps <- 0"
-    let mut d: VecDeque<([f32; 3], bool)> = VecDeque::with_capacity(cfg.n_d);
-    let mut replay = ReplayBuffer::for_config(&cfg.ddpg)?;
-    let mut agent = Ddpg::new(&cfg.ddpg, rng)?;
-    let mut re_alpha = BinaryClassifier::new(&cfg.re_alpha, rng)?;
+    // A1: "initialise D, T_buf, Q_phi, pi_theta, Re_alpha; n_eps <- 0" (or where a checkpoint left them)
+    let mut st = match resume {
+        Some(st) => st,
+        None => ReachState::new(cfg, rng)?,
+    };
     let mut noise = PaperNoise::new(cfg.noise.clone());
     let mut task = HeadTask::new(world.clone(), fixator.config.task.clone());
     let (mut s, mut s2) = (Vec::with_capacity(STATE_DIM), Vec::with_capacity(STATE_DIM));
-    let (mut critic_loss, mut mean_q, mut re_alpha_loss) = (f32::NAN, f32::NAN, f32::NAN);
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;
     let start = Instant::now();
     // A1: "while n_eps < N_tot:"
-    for n_eps in 0..cfg.episodes {
+    for n_eps in st.next_episode..cfg.episodes {
         // A1: "t <- 0; cond <- false" (the step loop below)
         // A1: "reset arm joints and place the object at random on the table"
         // A1: "fixate the object with pi_fix"
         let q_cam = fixator.place_and_fixate(&mut task, cfg.object_set, rng);
         let reachable = label.as_mut().map(|l| l(&task.world));
-        let predicted = predict_reachable(&mut re_alpha, &q_cam);
+        let predicted = predict_reachable(&mut st.re_alpha, &q_cam);
         // A1: "move the arm to q0_robot"
         let world = &mut task.world;
         let mut out = world.reset_arm(&cfg.q0);
@@ -409,7 +458,7 @@ pub fn train(
                 let q = world.arm_angles();
                 state(&q_cam, &q, &out.touch, &mut s);
                 let mut a = [0.0f32; ARM_DOF];
-                agent.act(&s, &mut a)?;
+                st.agent.act(&s, &mut a)?;
                 for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
                     *ai = (*ai + j).clamp(bounds.min[i], bounds.max[i]);
                 }
@@ -419,16 +468,16 @@ pub fn train(
                 let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
                 state(&q_cam, &q2, &out.touch, &mut s2);
                 let timeout = t + 1 == cfg.max_steps;
-                replay.push(&s, &a, r, &s2, done, timeout && !done)?;
+                st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;
                 ret += r;
                 if contact_free(&out) {
                     last_free = q2;
                 }
                 // A1: "sample N_b transitions; update Q_phi and pi_theta with DDPG"
-                if replay.len() >= cfg.warmup_transitions.max(cfg.ddpg.batch_size) {
-                    let stats = agent.update(&replay, rng)?;
-                    critic_loss = stats.critic_loss;
-                    mean_q = stats.mean_q;
+                if st.replay.len() >= cfg.warmup_transitions.max(cfg.ddpg.batch_size) {
+                    let stats = st.agent.update(&st.replay, rng)?;
+                    st.critic_loss = stats.critic_loss;
+                    st.mean_q = stats.mean_q;
                 }
                 success = done;
             }
@@ -438,6 +487,7 @@ pub fn train(
             }
         }
         // A1: "if n_eps >= N_start: append (q_cam, success) to D" (circular: the oldest goes)
+        let d = &mut st.database;
         if n_eps >= cfg.n_start {
             if d.len() == cfg.n_d {
                 d.pop_front();
@@ -455,7 +505,7 @@ pub fn train(
                     xb.extend(x);
                     yb.push(y as u8 as f32);
                 }
-                re_alpha_loss = re_alpha.train_step(&xb, &yb, n)?;
+                st.re_alpha_loss = st.re_alpha.train_step(&xb, &yb, n)?;
             }
         }
         // A1: "n_eps <- n_eps + 1"
@@ -466,10 +516,10 @@ pub fn train(
             reachable,
             predicted,
             episode_return: ret,
-            critic_loss,
-            mean_q,
-            re_alpha_loss,
-            d_size: d.len(),
+            critic_loss: st.critic_loss,
+            mean_q: st.mean_q,
+            re_alpha_loss: st.re_alpha_loss,
+            d_size: st.database.len(),
             backward,
             final_gaze_error: {
                 let v = predict(f_eta, &task.world.arm_angles());
@@ -478,10 +528,15 @@ pub fn train(
             q_cam_fix: q_cam,
             wall_s: start.elapsed().as_secs_f64(),
         });
+        if let Some(hook) = checkpoint.as_mut()
+            && cfg.checkpoint_every > 0
+            && (n_eps + 1) % cfg.checkpoint_every == 0
+            && n_eps + 1 < cfg.episodes
+        {
+            st.next_episode = n_eps + 1;
+            hook(&st, rng)?;
+        }
     }
-    Ok(Reach {
-        agent,
-        re_alpha,
-        database: d.into_iter().collect(),
-    })
+    st.next_episode = cfg.episodes;
+    Ok(st)
 }

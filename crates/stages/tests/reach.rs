@@ -133,6 +133,8 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         &mut f_eta,
         &mut rng,
         Some(&mut label),
+        None,
+        None,
         |m| rows.push(m.clone()),
     )
     .unwrap();
@@ -169,9 +171,17 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         localiser: &mut localiser2,
     };
     let mut rows2 = Vec::new();
-    train(&world, &cfg, &mut fixator2, &mut f_eta2, &mut rng2, None, |m| {
-        rows2.push(m.clone())
-    })
+    train(
+        &world,
+        &cfg,
+        &mut fixator2,
+        &mut f_eta2,
+        &mut rng2,
+        None,
+        None,
+        None,
+        |m| rows2.push(m.clone()),
+    )
     .unwrap();
     for (a, b) in rows.iter().zip(&rows2) {
         assert_eq!(b.reachable, None);

@@ -1,0 +1,186 @@
+//! Stage 3's exact resume: a run killed at several points and resumed ends identical to one that
+//! was never interrupted; a broken checkpoint is a clear error.
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+
+use within_reach_sim::{SimConfig, World};
+use within_reach_stages::fixation::FixationConfig;
+use within_reach_stages::hand_eye::HandEyeConfig;
+use within_reach_stages::pipeline::{
+    FixationRun, HandEyeRun, ReachRun, reach_files, resume_reach, train_fixation, train_hand_eye, train_reach,
+};
+use within_reach_stages::reach::ReachConfig;
+
+fn without_wall_time(csv: &str) -> Vec<String> {
+    csv.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let (s1, s2) = (tmp.path().join("fixation"), tmp.path().join("hand_eye"));
+    let fixation = FixationRun {
+        seed: 1,
+        fixation: FixationConfig::preset("tiny").unwrap(),
+    };
+    train_fixation(&s1, &fixation, &world, None, |_| {}).unwrap();
+    let hand_eye = HandEyeRun {
+        seed: 2,
+        from: "fixation".into(),
+        hand_eye: HandEyeConfig::preset("tiny").unwrap(),
+    };
+    train_hand_eye(&s2, &hand_eye, &world, |_| {}).unwrap();
+    let mut reach = ReachConfig::preset("tiny").unwrap();
+    reach.episodes = 14;
+    reach.checkpoint_every = 3;
+    let run = ReachRun {
+        seed: 3,
+        from: "hand_eye".into(),
+        reach,
+    };
+    // a labeller that depends on the world only, as the evaluation's does
+    let label = |w: &World| w.arm_angles()[0] > 0.0;
+
+    let straight = tmp.path().join("straight");
+    let mut l = label;
+    train_reach(&straight, &run, &world, Some(&mut l), |_| {}).unwrap();
+    assert!(
+        !straight.join(reach_files::CHECKPOINTS).exists(),
+        "checkpoints go when the stage is done"
+    );
+
+    // killed after episodes 4 (one past a checkpoint), 8 (two past) and 9 (right at one)
+    let killed = tmp.path().join("killed");
+    let kill_at = |k: usize| {
+        move |m: &within_reach_stages::reach::ReachEpisode| {
+            if m.episode == k {
+                panic!("killed at episode {k}");
+            }
+        }
+    };
+    let mut l = label;
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        train_reach(&killed, &run, &world, Some(&mut l), kill_at(4))
+    }));
+    assert!(r.is_err(), "the first run was killed");
+    assert!(killed.join(reach_files::CHECKPOINTS).join("LATEST").exists());
+    for k in [8, 9] {
+        let mut l = label;
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            resume_reach(&killed, &world, Some(&mut l), kill_at(k))
+        }));
+        if let Ok(res) = &r {
+            panic!(
+                "resume at {k} did not panic: {:?}",
+                res.as_ref().err().map(|e| e.to_string())
+            );
+        }
+    }
+    // a stale staging directory of a checkpoint being written when the process died
+    let stale = killed.join(reach_files::CHECKPOINTS).join("episode-00000012.tmp");
+    std::fs::create_dir_all(&stale).unwrap();
+    std::fs::write(stale.join("agent.safetensors"), b"half a file").unwrap();
+    let mut l = label;
+    resume_reach(&killed, &world, Some(&mut l), |_| {}).unwrap();
+
+    assert_eq!(
+        without_wall_time(&std::fs::read_to_string(straight.join("metrics.csv")).unwrap()),
+        without_wall_time(&std::fs::read_to_string(killed.join("metrics.csv")).unwrap()),
+        "the same episodes, step for step"
+    );
+    assert!(
+        read(&straight.join(reach_files::DATABASE)) == read(&killed.join(reach_files::DATABASE)),
+        "the same database D"
+    );
+    // the same networks (the files' metadata order may differ, the numbers may not)
+    let (mut a, mut b) = (
+        within_reach_learn::Ddpg::load(&straight.join("policy.safetensors"), &run.reach.ddpg).unwrap(),
+        within_reach_learn::Ddpg::load(&killed.join("policy.safetensors"), &run.reach.ddpg).unwrap(),
+    );
+    let (mut ra, mut rb) = (
+        within_reach_learn::BinaryClassifier::load(&straight.join(reach_files::RE_ALPHA), &run.reach.re_alpha).unwrap(),
+        within_reach_learn::BinaryClassifier::load(&killed.join(reach_files::RE_ALPHA), &run.reach.re_alpha).unwrap(),
+    );
+    assert_eq!(a.updates(), b.updates());
+    for k in 0..10 {
+        let s: Vec<f32> = (0..18).map(|i| ((i * 7 + k * 13) % 11) as f32 / 11.0 - 0.5).collect();
+        let (mut x, mut y) = ([0.0f32; 7], [0.0f32; 7]);
+        a.act(&s, &mut x).unwrap();
+        b.act(&s, &mut y).unwrap();
+        assert_eq!(x.map(f32::to_bits), y.map(f32::to_bits), "the same actor");
+        let (mut p, mut q) = ([0.0f32], [0.0f32]);
+        ra.predict_proba(&s[..3], 1, &mut p).unwrap();
+        rb.predict_proba(&s[..3], 1, &mut q).unwrap();
+        assert_eq!(p[0].to_bits(), q[0].to_bits(), "the same Re_alpha");
+    }
+    assert!(
+        !killed.join(reach_files::CHECKPOINTS).exists(),
+        "stale and finished checkpoints cleaned up"
+    );
+}
+
+#[test]
+fn a_truncated_checkpoint_is_a_clear_error_and_changes_nothing() {
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let (s1, s2) = (tmp.path().join("fixation"), tmp.path().join("hand_eye"));
+    let fixation = FixationRun {
+        seed: 1,
+        fixation: FixationConfig::preset("tiny").unwrap(),
+    };
+    train_fixation(&s1, &fixation, &world, None, |_| {}).unwrap();
+    let hand_eye = HandEyeRun {
+        seed: 2,
+        from: "fixation".into(),
+        hand_eye: HandEyeConfig::preset("tiny").unwrap(),
+    };
+    train_hand_eye(&s2, &hand_eye, &world, |_| {}).unwrap();
+    let mut reach = ReachConfig::preset("tiny").unwrap();
+    reach.episodes = 8;
+    reach.checkpoint_every = 2;
+    let run = ReachRun {
+        seed: 3,
+        from: "hand_eye".into(),
+        reach,
+    };
+    let dir = tmp.path().join("reach");
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        train_reach(&dir, &run, &world, None, |m| {
+            if m.episode == 5 {
+                panic!("killed");
+            }
+        })
+    }));
+    assert!(r.is_err());
+    let ck = within_reach_learn::checkpoint::latest_checkpoint(&dir.join(reach_files::CHECKPOINTS))
+        .unwrap()
+        .expect("a checkpoint");
+    let replay = ck.join("replay.safetensors");
+    let bytes = read(&replay);
+    std::fs::write(&replay, &bytes[..bytes.len() / 2]).unwrap();
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let e = resume_reach(&dir, &world, None, |_| {})
+        .err()
+        .expect("a truncated replay buffer is refused");
+    assert!(e.to_string().contains("replay.safetensors"), "{e}");
+    assert_eq!(
+        metrics,
+        std::fs::read_to_string(dir.join("metrics.csv")).unwrap(),
+        "nothing changed"
+    );
+    // mended, the same checkpoint resumes
+    std::fs::write(&replay, &bytes).unwrap();
+    resume_reach(&dir, &world, None, |_| {}).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 8
+    );
+}
