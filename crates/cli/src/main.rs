@@ -37,11 +37,16 @@ struct RobotArgs {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Render the scene: left.png and right.png (the robot's cameras) and overview.png.
+    /// Render the scene: left.png and right.png (the robot's cameras) and overview.png; with
+    /// --episode, an animated GIF of one reaching episode of a trained run.
     Render {
         /// Output directory (created if missing).
         #[arg(long)]
         out: PathBuf,
+        /// A run directory (`within-reach run`) or stage-3 directory: write DIR/episode.gif of
+        /// one episode of its reaching policy (overview, both camera views beside it).
+        #[arg(long)]
+        episode: Option<PathBuf>,
         /// Seed of the object's placement and the head's random angles.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -257,7 +262,15 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render { out, seed, size, robot } => render(&out, seed, size.as_deref(), &robot),
+        Command::Render {
+            out,
+            episode: Some(run_dir),
+            seed,
+            ..
+        } => render_episode(&run_dir, &out, seed),
+        Command::Render {
+            out, seed, size, robot, ..
+        } => render(&out, seed, size.as_deref(), &robot),
         Command::Bench { what } => match what {
             BenchWhat::Sim { json, seconds, robot } => bench_sim(json, seconds, &robot),
             BenchWhat::Learn { json, iters, fast_only } => bench_learn(json, iters, fast_only),
@@ -1011,6 +1024,31 @@ fn bench_reach(json: bool, preset: &str, episodes: usize) -> Result<()> {
         r.fixation_ms,
         100.0 * r.fixation_ms / (per_step_ms * steps_per_episode),
         steps_per_episode
+    );
+    Ok(())
+}
+
+fn render_episode(run_dir: &Path, out: &Path, seed: u64) -> Result<()> {
+    let d3 = if run_dir.join("reach").join("config.toml").exists() {
+        run_dir.join("reach")
+    } else {
+        run_dir.to_path_buf()
+    };
+    if out.exists() && !out.is_dir() {
+        bail!("--out {}: exists and is not a directory", out.display());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let world = World::default_robot(SimConfig::default())?;
+    let gif = out.join("episode.gif");
+    let r = within_reach_eval::render::render_episode(&d3, &world, seed, &gif)?;
+    println!(
+        "wrote {} ({} frames, {}x{}): the palm {} the object after {} steps",
+        gif.display(),
+        r.frames,
+        r.width,
+        r.height,
+        if r.success { "touched" } else { "did not touch" },
+        r.steps
     );
     Ok(())
 }

@@ -441,6 +441,17 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
     assert!(stderr(&o).contains("already holds a run"), "{}", stderr(&o));
     assert_eq!(config, std::fs::read_to_string(out.join("config.toml")).unwrap());
 
+    // an animated GIF of one reaching episode
+    let gif_dir = dir.path().join("gif");
+    let o = run(&["render", "--episode", out_s, "--out", gif_dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let gif = std::fs::read(gif_dir.join("episode.gif")).unwrap();
+    assert!(
+        gif.starts_with(b"GIF89a") && gif.len() > 1000,
+        "a GIF of {} bytes",
+        gif.len()
+    );
+
     // eval recomputes the summary from the saved run
     std::fs::remove_file(out.join("summary.json")).unwrap();
     let o = run(&["eval", out_s, "--fast"]);

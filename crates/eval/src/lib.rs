@@ -9,6 +9,7 @@ pub mod ground_truth;
 pub mod hand_eye;
 pub mod plot;
 pub mod reach;
+pub mod render;
 pub mod run;
 
 pub use ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};

@@ -540,3 +540,48 @@ pub fn train<R: Rng>(
     st.next_episode = cfg.episodes;
     Ok(st)
 }
+
+/// One episode of a trained reaching policy, as Algorithm 1 runs it but without noise or
+/// learning (for evaluation and pictures): place and fixate, q0, at most N_max steps with the
+/// backward action when blocked. `on_step` sees the world after the fixation and after every
+/// step. Returns whether the palm touched the object, and the steps taken.
+pub fn run_greedy_episode(
+    cfg: &ReachConfig,
+    task: &mut HeadTask,
+    fixator: &mut Fixator<'_>,
+    agent: &mut Ddpg,
+    rng: &mut impl Rng,
+    mut on_step: impl FnMut(&World),
+) -> within_reach_learn::Result<(bool, usize)> {
+    let q_cam = fixator.place_and_fixate(task, cfg.object_set, rng);
+    let world = &mut task.world;
+    let mut out = world.reset_arm(&cfg.q0);
+    let mut last_free = cfg.q0;
+    let bounds = &cfg.ddpg.action_bounds;
+    let mut s = Vec::with_capacity(STATE_DIM);
+    on_step(world);
+    for t in 0..cfg.max_steps {
+        if out.blocked {
+            out = world.move_arm_to(&last_free);
+            if out.blocked {
+                out = world.reset_arm(&last_free);
+            }
+        } else {
+            state(&q_cam, &world.arm_angles(), &out.touch, &mut s);
+            let mut a = [0.0f32; ARM_DOF];
+            agent.act(&s, &mut a)?;
+            for (i, ai) in a.iter_mut().enumerate() {
+                *ai = ai.clamp(bounds.min[i], bounds.max[i]);
+            }
+            out = world.step_arm(&a);
+            if contact_free(&out) {
+                last_free = world.arm_angles();
+            }
+        }
+        on_step(world);
+        if out.palm_object {
+            return Ok((true, t + 1));
+        }
+    }
+    Ok((false, cfg.max_steps))
+}
