@@ -1002,6 +1002,11 @@ fn bench_reach(json: bool, preset: &str, episodes: usize) -> Result<()> {
         "stage 3 loop, preset {}: {} episodes, {} steps in {:.1} s: {:.0} steps/s, {:.2} episodes/s",
         r.preset, r.episodes, r.steps, r.wall_s, r.steps_per_s, r.episodes_per_s
     );
+    println!(
+        "  {:.0}% of the steps were backward actions (no transition, no update): {:.0} DDPG updates/s",
+        100.0 * r.backward_share,
+        r.updates_per_s
+    );
     println!("  per step {per_step_ms:.3} ms; the parts alone:");
     println!(
         "  DDPG update            {:>8.3} ms  ({:.0}% of a step)",

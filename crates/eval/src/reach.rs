@@ -317,6 +317,10 @@ pub struct ReachBench {
     pub wall_s: f64,
     pub steps_per_s: f64,
     pub episodes_per_s: f64,
+    /// Share of the steps that were backward actions (Algorithm 1's "if blocked" branch: no
+    /// transition, no update), and DDPG updates per second of the loop.
+    pub backward_share: f64,
+    pub updates_per_s: f64,
     /// One DDPG update at the preset's batch, alone, milliseconds (median).
     pub update_ms: f64,
     /// One arm step with its contact queries, alone, microseconds (median of batches).
@@ -366,25 +370,28 @@ pub fn bench_reach(world: &World, preset: &str, episodes: usize, seed: u64) -> R
         localiser: &mut localiser,
     };
     let start = Instant::now();
-    let mut steps = 0usize;
+    let (mut steps, mut backward) = (0usize, 0usize);
     train(world, &cfg, &mut fixator, &mut f_eta, &mut rng, None, None, None, |m| {
-        steps += m.steps
+        steps += m.steps;
+        backward += m.backward;
     })
     .map_err(err)?;
     let wall_s = start.elapsed().as_secs_f64();
     // the parts alone
     let mut agent = Ddpg::new(&cfg.ddpg, &mut rng).map_err(err)?;
     let mut replay = ReplayBuffer::for_config(&cfg.ddpg).map_err(err)?;
-    let s: Vec<f32> = (0..STATE_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
     for _ in 0..cfg.ddpg.batch_size.max(1000) {
+        let s: Vec<f32> = (0..STATE_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let s2: Vec<f32> = (0..STATE_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
         let a: Vec<f32> = (0..7).map(|_| rng.random_range(-0.05..0.05)).collect();
-        replay.push(&s, &a, -0.1, &s, false, false).map_err(err)?;
+        let r = rng.random_range(-0.3..0.0);
+        replay.push(&s, &a, r, &s2, false, false).map_err(err)?;
     }
     let mut times = Vec::new();
-    for i in 0..60 {
+    for i in 0..220 {
         let t = Instant::now();
         agent.update(&replay, &mut rng).map_err(err)?;
-        if i >= 10 {
+        if i >= 20 {
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
     }
@@ -424,6 +431,8 @@ pub fn bench_reach(world: &World, preset: &str, episodes: usize, seed: u64) -> R
         wall_s,
         steps_per_s: steps as f64 / wall_s,
         episodes_per_s: episodes as f64 / wall_s,
+        backward_share: backward as f64 / steps.max(1) as f64,
+        updates_per_s: steps.saturating_sub(backward + cfg.warmup_transitions.max(cfg.ddpg.batch_size)) as f64 / wall_s,
         update_ms,
         arm_step_us: arm[arm.len() / 2],
         fixation_ms,

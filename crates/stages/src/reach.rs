@@ -140,9 +140,10 @@ impl ReachConfig {
         match name {
             "paper" => Some(paper),
             "quick" => {
+                // N_max stays the paper's 100: with 50 steps, reaching plateaued near 45% (3000
+                // episodes); with 100, 67% and prediction error 12% at 4000 (`reach_try`)
                 let mut c = ReachConfig {
                     episodes: 4000,
-                    max_steps: 50,
                     n_start: 1000,
                     n_d: 3000,
                     re_alpha_batches: 4,
