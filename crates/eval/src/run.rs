@@ -334,7 +334,7 @@ pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summ
     // stage 3: Fig. 4 from the metrics, Fig. 5 from the trained nets
     let log = read_reach_log(&d3)?;
     let last = log.last10();
-    write_fig4(dir, &[log.clone()])?;
+    write_fig4(dir, std::slice::from_ref(&log))?;
     let mut art3 = load_reach(&d3, world)?;
     let labeller = Labeller::new(world, opt.seed ^ 0x6774);
     let map = reach_map(world, &mut art3, &labeller, opt.map_cell, opt.seed);

@@ -61,7 +61,7 @@ fn a_pipeline_killed_in_each_stage_and_resumed_equals_an_uninterrupted_one() {
     for (stage, at) in [("stage 2", 3), ("stage 3", 5), ("stage 3", 8)] {
         let mut k = kill(stage, at);
         let r = catch_unwind(AssertUnwindSafe(|| resume_pipeline(&killed, &world, &eval, &mut k)));
-        assert!(matches!(r, Err(_)), "killed in {stage} at {at}");
+        assert!(r.is_err(), "killed in {stage} at {at}");
     }
     resume_pipeline(&killed, &world, &eval, &mut |_| {}).unwrap();
 

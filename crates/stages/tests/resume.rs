@@ -164,9 +164,7 @@ fn a_truncated_checkpoint_is_a_clear_error_and_changes_nothing() {
     let bytes = read(&replay);
     std::fs::write(&replay, &bytes[..bytes.len() / 2]).unwrap();
     let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    let e = resume_reach(&dir, &world, None, |_| {})
-        .err()
-        .expect("a truncated replay buffer is refused");
+    let e = resume_reach(&dir, &world, None, |_| {}).expect_err("a truncated replay buffer is refused");
     assert!(e.to_string().contains("replay.safetensors"), "{e}");
     assert_eq!(
         metrics,
