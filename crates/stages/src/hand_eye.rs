@@ -115,9 +115,15 @@ pub struct HandEyeConfig {
     pub pair_px: f32,
     /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32).
     pub f_eta: RegressorConfig,
-    /// Passes over the pairs when fitting f_eta (default 3000: the 153-weight net converges
-    /// slowly; 2000 pairs take about 2 s).
+    /// Passes over the pairs when fitting f_eta (default 8000: the 153-weight net converges
+    /// slowly. Refitting one run's 252 pairs with 4 seeds (`feta_refit` example): 3000 epochs
+    /// gave 1.43-1.55 deg median error, 8000 gave 1.38-1.48).
     pub f_eta_epochs: usize,
+    /// Initialisations fitted; the one with the lowest training loss is kept (default 1. On one
+    /// run's 252 pairs, seed 3: 1 -> 1.39 deg median error against the oracle, 3 -> 1.57, 5 ->
+    /// 1.62, while the held-out error on the robot's own pairs fell, 2.04 -> 1.78 -> 1.74 deg: a
+    /// closer fit of the pairs fits their bias).
+    pub f_eta_restarts: usize,
     /// Share of the pairs held out for f_eta's validation error (default 0.1).
     pub f_eta_holdout: f64,
 }
@@ -148,7 +154,8 @@ impl Default for HandEyeConfig {
                 batch_size: 32,
                 ..RegressorConfig::default()
             },
-            f_eta_epochs: 3000,
+            f_eta_epochs: 8000,
+            f_eta_restarts: 1,
             f_eta_holdout: 0.1,
         }
     }
@@ -287,6 +294,9 @@ impl HandEyeConfig {
         if self.f_eta_epochs == 0 {
             return Err(bad("f_eta_epochs", "must be positive".into()));
         }
+        if self.f_eta_restarts == 0 {
+            return Err(bad("f_eta_restarts", "must be positive".into()));
+        }
         Ok(())
     }
 }
@@ -397,14 +407,22 @@ pub fn fit_f_eta(
     pairs: &[HandEyePair],
     rng: &mut impl Rng,
 ) -> within_reach_learn::Result<(Regressor, f32, f32)> {
-    let mut f = Regressor::new(&cfg.f_eta, rng)?;
     let n_val = ((pairs.len() as f64 * cfg.f_eta_holdout).round() as usize).min(pairs.len().saturating_sub(1));
     let (train, val) = pairs.split_at(pairs.len() - n_val);
     let xs = |p: &[HandEyePair]| p.iter().flat_map(|p| p.q_robot).collect::<Vec<f32>>();
     let ys = |p: &[HandEyePair]| p.iter().flat_map(|p| p.q_cam).collect::<Vec<f32>>();
-    let mut mse = f32::NAN;
+    // the best of `f_eta_restarts` initialisations by training loss (the robot's own measure)
+    let (mut f, mut mse) = (Regressor::new(&cfg.f_eta, rng)?, f32::NAN);
     if !train.is_empty() {
-        mse = f.fit(&xs(train), &ys(train), train.len(), cfg.f_eta_epochs, rng)?;
+        let (x, y) = (xs(train), ys(train));
+        mse = f.fit(&x, &y, train.len(), cfg.f_eta_epochs, rng)?;
+        for _ in 1..cfg.f_eta_restarts {
+            let mut g = Regressor::new(&cfg.f_eta, rng)?;
+            let m = g.fit(&x, &y, train.len(), cfg.f_eta_epochs, rng)?;
+            if m < mse {
+                (f, mse) = (g, m);
+            }
+        }
     }
     let rmse = if val.is_empty() {
         f32::NAN
