@@ -652,6 +652,13 @@ fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
             .map(|f| f.to_string_lossy().to_string())
             .unwrap_or_default()
     );
+    if outcome.pairs < 50 {
+        eprintln!(
+            "warning: f_eta was fitted on {} pairs only (the hand-fixation policy rarely reached {}% perceived success); more episodes or `--set collect_from_success=...` give more",
+            outcome.pairs,
+            (100.0 * run.hand_eye.collect_from_success).round()
+        );
+    }
     println!("next: within-reach eval hand-eye {}", args.out.display());
     Ok(())
 }
