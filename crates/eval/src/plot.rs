@@ -55,6 +55,16 @@ pub fn mean_ci95(values: &[f64]) -> (f64, f64) {
     (mean, 1.96 * var.sqrt() / n.sqrt())
 }
 
+/// A tick label: whole numbers without decimals, others with as few as they need (up to 3).
+fn tick(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("{v:.0}")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
 /// A line plot.
 #[derive(Debug, Clone)]
 pub struct LinePlot<'a> {
@@ -123,6 +133,8 @@ where
         .configure_mesh()
         .x_desc(p.x_label)
         .y_desc(p.y_label)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| e.to_string())?;
