@@ -230,14 +230,13 @@ fn train_stages(
         let oracle_reward: Option<&mut dyn within_reach_stages::perception::ObjectLocaliser> =
             (r1.fixation.reward == RewardSource::Oracle).then_some(&mut oracle as _);
         let mut recent = Default::default();
-        let out = train_fixation(&d1, &r1, world, oracle_reward, |m| {
+        train_fixation(&d1, &r1, world, oracle_reward, |m| {
             let rate = running_rate(&mut recent, m.perceived_success);
             progress(Progress::Episode {
                 done: m.episode + 1,
                 message: format!("perceived success {:.0}% (last 100)", 100.0 * rate),
             });
         })?;
-        save_json(&d1.join("summary.json"), &out).map_err(PipelineError::from)?;
         write_policy_curves(
             &d1,
             "Stage 1: object fixation while learning (the robot's own perception)",

@@ -215,12 +215,14 @@ pub fn train_fixation(
     policy.agent.save(&dir.join(files::POLICY))?;
     let tail = successes.len().div_ceil(10).max(1);
     let last = &successes[successes.len().saturating_sub(tail)..];
-    Ok(FixationOutcome {
+    let outcome = FixationOutcome {
         episodes: successes.len(),
         perceived_success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
         localiser_mse,
         wall_s: start.elapsed().as_secs_f64(),
-    })
+    };
+    save_json(&dir.join("summary.json"), &outcome)?;
+    Ok(outcome)
 }
 
 /// A finished stage-1 directory, loaded.
