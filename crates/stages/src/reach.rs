@@ -27,6 +27,11 @@
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`.
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
+//! - **Presets**: `Default` and `paper` are Tables I-III; `quick` changes gamma (0.95), eq. (10)'s
+//!   scale and exponent (0.3, plain distance), the action bound, batch, tau, noise, N_start and
+//!   N_D, each measured and explained at [`ReachConfig::preset`].
+//! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
+//!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
 //! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
 //!   crate's) whose answer is written to the metrics beside the robot's own figures, never read.
 
