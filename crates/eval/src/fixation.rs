@@ -169,6 +169,14 @@ pub enum EvalError {
     Data { path: String, message: String },
 }
 
+/// The index of column `name` in the `header` of the CSV file at `path`, or an error naming both.
+pub fn csv_column(header: &[String], name: &str, path: &Path) -> Result<usize, EvalError> {
+    header.iter().position(|h| h == name).ok_or_else(|| EvalError::Data {
+        path: path.display().to_string(),
+        message: format!("no `{name}` column"),
+    })
+}
+
 /// Moving average of `values` over `window` entries (shorter at the start).
 pub fn moving_average(values: &[f64], window: usize) -> Vec<f64> {
     let w = window.max(1);
@@ -198,12 +206,7 @@ pub fn write_fixation_curves(dir: &Path) -> Result<PathBuf, EvalError> {
 pub fn write_policy_curves(dir: &Path, title: &str) -> Result<PathBuf, EvalError> {
     let path = dir.join(files::METRICS);
     let (header, rows) = read_csv(&path)?;
-    let col = |name: &str| {
-        header.iter().position(|h| h == name).ok_or_else(|| EvalError::Data {
-            path: path.display().to_string(),
-            message: format!("no `{name}` column"),
-        })
-    };
+    let col = |name: &str| csv_column(&header, name, &path);
     let (ep, succ, err) = (col("episode")?, col("perceived_success")?, col("perceived_error_px")?);
     let x: Vec<f64> = rows.iter().map(|r| r[ep] + 1.0).collect();
     let window = (rows.len() / 25).max(10);

@@ -14,7 +14,7 @@ use within_reach_stages::pipeline::{ReachArtifacts, files, read_csv};
 use within_reach_stages::reach::{Fixator, predict_reachable};
 use within_reach_stages::tasks::HeadTask;
 
-use crate::fixation::EvalError;
+use crate::fixation::{EvalError, csv_column};
 use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
 use crate::plot::{HeatMap, LinePlot, Series, convex_hull, write_heat_map, write_line_plot};
 
@@ -59,35 +59,20 @@ pub struct ReachLog {
     pub success: Vec<bool>,
     pub reachable: Vec<Option<bool>>,
     pub predicted: Vec<f64>,
-    pub d_size: Vec<usize>,
-    pub wall_s: Vec<f64>,
 }
 
 /// Reads the columns of `dir/metrics.csv` that Fig. 4 needs.
 pub fn read_reach_log(dir: &Path) -> Result<ReachLog, EvalError> {
     let path = dir.join(files::METRICS);
     let (header, rows) = read_csv(&path)?;
-    let col = |name: &str| {
-        header.iter().position(|h| h == name).ok_or_else(|| EvalError::Data {
-            path: path.display().to_string(),
-            message: format!("no `{name}` column"),
-        })
-    };
-    let (s, r, p, d, w) = (
-        col("success")?,
-        col("reachable")?,
-        col("predicted")?,
-        col("d_size")?,
-        col("wall_s")?,
-    );
+    let col = |name: &str| csv_column(&header, name, &path);
+    let (s, r, p) = (col("success")?, col("reachable")?, col("predicted")?);
     let mut log = ReachLog::default();
     for row in &rows {
         let get = |i: usize| row.get(i).copied().unwrap_or(f64::NAN);
         log.success.push(get(s) > 0.5);
         log.reachable.push(get(r).is_finite().then(|| get(r) > 0.5));
         log.predicted.push(get(p));
-        log.d_size.push(get(d).max(0.0) as usize);
-        log.wall_s.push(get(w));
     }
     Ok(log)
 }
@@ -110,8 +95,6 @@ impl ReachLog {
         self.success.push(m.success);
         self.reachable.push(m.reachable);
         self.predicted.push(m.predicted as f64);
-        self.d_size.push(m.d_size);
-        self.wall_s.push(m.wall_s);
     }
 
     /// The figures over episodes `range`.

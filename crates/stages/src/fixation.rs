@@ -488,6 +488,12 @@ impl FixationTarget for ObjectTarget<'_> {
 /// Returns the perception of the first view.
 pub fn start_episode(task: &mut HeadTask, localiser: &mut dyn ObjectLocaliser, rng: &mut impl Rng) -> Perceived {
     task.reset_object(rng);
+    saccade_until_seen(task, localiser, rng)
+}
+
+/// The localiser's view of the current images, then random head draws (up to [`START_DRAWS`])
+/// until it sees the object in both; the last perception.
+pub fn saccade_until_seen(task: &mut HeadTask, localiser: &mut dyn ObjectLocaliser, rng: &mut impl Rng) -> Perceived {
     let mut perceived = localiser.locate(&task.world, &task.left, &task.right);
     for _ in 0..START_DRAWS {
         if perceived.iter().all(Option::is_some) {

@@ -49,7 +49,8 @@ use within_reach_sim::scene::Object;
 use within_reach_sim::{ArmOutcome, ObjectSet, World};
 
 use crate::fixation::{
-    FixationConfig, FixationPolicy, FixationTarget, Perceived, START_DRAWS, run_policy_episode, run_target_episode,
+    FixationConfig, FixationPolicy, FixationTarget, Perceived, run_policy_episode, run_target_episode,
+    saccade_until_seen,
 };
 use crate::hand_eye::{ARM_CENTRE, predict};
 use crate::perception::{ObjectLocaliser, REST_ARM};
@@ -312,17 +313,10 @@ struct FixedObjectTarget<'a> {
 impl FixationTarget for FixedObjectTarget<'_> {
     fn start<R: Rng>(&mut self, task: &mut HeadTask, rng: &mut R) -> Perceived {
         task.t = 0;
-        let mut perceived = [None, None];
-        for _ in 0..=START_DRAWS {
-            let head = task.random_head(rng);
-            task.world.set_head(&head);
-            task.render();
-            perceived = self.localiser.locate(&task.world, &task.left, &task.right);
-            if perceived.iter().all(Option::is_some) {
-                break;
-            }
-        }
-        perceived
+        let head = task.random_head(rng);
+        task.world.set_head(&head);
+        task.render();
+        saccade_until_seen(task, self.localiser, rng)
     }
 
     fn perceive(&mut self, task: &mut HeadTask) -> Perceived {

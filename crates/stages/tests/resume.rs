@@ -19,30 +19,36 @@ fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-#[test]
-fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
+/// Tiny stages 1 and 2 in a temporary directory, and a tiny stage-3 run of `episodes` episodes
+/// checkpointed every `every` (to be trained into `tmp/<something>`, `from = "hand_eye"`).
+fn stages_1_2_and_a_tiny_stage_3(episodes: usize, every: usize) -> (World, tempfile::TempDir, ReachRun) {
     let world = World::default_robot(SimConfig::default()).unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let (s1, s2) = (tmp.path().join("fixation"), tmp.path().join("hand_eye"));
     let fixation = FixationRun {
         seed: 1,
         fixation: FixationConfig::preset("tiny").unwrap(),
     };
-    train_fixation(&s1, &fixation, &world, None, |_| {}).unwrap();
+    train_fixation(&tmp.path().join("fixation"), &fixation, &world, None, |_| {}).unwrap();
     let hand_eye = HandEyeRun {
         seed: 2,
         from: "fixation".into(),
         hand_eye: HandEyeConfig::preset("tiny").unwrap(),
     };
-    train_hand_eye(&s2, &hand_eye, &world, |_| {}).unwrap();
+    train_hand_eye(&tmp.path().join("hand_eye"), &hand_eye, &world, |_| {}).unwrap();
     let mut reach = ReachConfig::preset("tiny").unwrap();
-    reach.episodes = 14;
-    reach.checkpoint_every = 3;
+    reach.episodes = episodes;
+    reach.checkpoint_every = every;
     let run = ReachRun {
         seed: 3,
         from: "hand_eye".into(),
         reach,
     };
+    (world, tmp, run)
+}
+
+#[test]
+fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
+    let (world, tmp, run) = stages_1_2_and_a_tiny_stage_3(14, 3);
     // a labeller that depends on the world only, as the evaluation's does
     let label = |w: &World| w.arm_angles()[0] > 0.0;
 
@@ -126,28 +132,7 @@ fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
 
 #[test]
 fn a_truncated_checkpoint_is_a_clear_error_and_changes_nothing() {
-    let world = World::default_robot(SimConfig::default()).unwrap();
-    let tmp = tempfile::tempdir().unwrap();
-    let (s1, s2) = (tmp.path().join("fixation"), tmp.path().join("hand_eye"));
-    let fixation = FixationRun {
-        seed: 1,
-        fixation: FixationConfig::preset("tiny").unwrap(),
-    };
-    train_fixation(&s1, &fixation, &world, None, |_| {}).unwrap();
-    let hand_eye = HandEyeRun {
-        seed: 2,
-        from: "fixation".into(),
-        hand_eye: HandEyeConfig::preset("tiny").unwrap(),
-    };
-    train_hand_eye(&s2, &hand_eye, &world, |_| {}).unwrap();
-    let mut reach = ReachConfig::preset("tiny").unwrap();
-    reach.episodes = 8;
-    reach.checkpoint_every = 2;
-    let run = ReachRun {
-        seed: 3,
-        from: "hand_eye".into(),
-        reach,
-    };
+    let (world, tmp, run) = stages_1_2_and_a_tiny_stage_3(8, 2);
     let dir = tmp.path().join("reach");
     let r = catch_unwind(AssertUnwindSafe(|| {
         train_reach(&dir, &run, &world, None, |m| {
