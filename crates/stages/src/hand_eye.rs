@@ -84,7 +84,8 @@ pub struct HandEyeConfig {
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11), one sigma per head joint.
     pub noise: NoiseConfig,
-    /// Where the policy starts (default `stage1`).
+    /// Where the policy starts (default `stage1`: from the pipeline's stage-2 seed, 800 episodes,
+    /// 252 pairs, f_eta 1.47 deg, hand fixation 43.5%; `scratch`: 155 pairs, 1.53 deg, 38.5%).
     pub init: PolicyInit,
     /// What the actor reads (default `pixels`, the method; `perceived`: the finger localiser's
     /// offsets and the head angles, the fast MLP path, which then needs `init = "scratch"` or a
