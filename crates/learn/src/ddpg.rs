@@ -1,26 +1,36 @@
-//! The one DDPG interface the stages use: "DDPG with MLP actor/critic" (fast path) or "DDPG
-//! with conv encoder" (burn path), chosen by [`DdpgConfig::encoder`].
+//! The one DDPG interface the stages use: DDPG with MLP actor and critic (fast path), with a
+//! conv encoder on the fast path (asymmetric), or with a conv encoder on burn, chosen by
+//! [`DdpgConfig::encoder`], [`DdpgConfig::asymmetric`] and [`DdpgConfig::conv_backend`].
 
 use std::path::Path;
 
 use rand::Rng;
 
 use crate::burn_nets::{BurnDdpg, DeviceKind};
-use crate::ddpg_config::DdpgConfig;
+use crate::checkpoint::SafeFile;
+use crate::conv_ddpg::{self, ConvDdpg};
+use crate::ddpg_config::{ConvBackend, DdpgConfig};
 use crate::error::Result;
 use crate::mlp_ddpg::{MlpDdpg, UpdateStats};
 use crate::replay::ReplayBuffer;
 
-/// A DDPG agent on either path.
+/// A DDPG agent on one of the paths.
 pub enum Ddpg {
     /// Vector observations: hand-written MLPs on a GEMM (stage 3).
     Mlp(Box<MlpDdpg>),
-    /// Image observations: conv encoder + MLP heads on burn (fixation stages 1-2).
-    Conv(Box<BurnDdpg>),
+    /// Image observations, asymmetric: hand-written conv encoder and MLPs (fixation stages 1-2).
+    Conv(Box<ConvDdpg>),
+    /// Image observations on burn's autodiff (the reference; symmetric conv configs).
+    Burn(Box<BurnDdpg>),
+}
+
+/// True when `config` runs on the fast conv path.
+fn fast_conv(config: &DdpgConfig) -> bool {
+    config.encoder.is_some() && config.asymmetric && config.conv_backend == ConvBackend::Fast
 }
 
 impl Ddpg {
-    /// The fast path without an encoder, burn on the flex device with one.
+    /// The fast paths where they apply, burn on the flex device otherwise.
     pub fn new(config: &DdpgConfig, rng: &mut impl Rng) -> Result<Self> {
         Self::with_device(config, DeviceKind::default(), rng)
     }
@@ -29,7 +39,8 @@ impl Ddpg {
     pub fn with_device(config: &DdpgConfig, device: DeviceKind, rng: &mut impl Rng) -> Result<Self> {
         Ok(match config.encoder {
             None => Ddpg::Mlp(Box::new(MlpDdpg::new(config, rng)?)),
-            Some(_) => Ddpg::Conv(Box::new(BurnDdpg::new(config, device, rng)?)),
+            Some(_) if fast_conv(config) => Ddpg::Conv(Box::new(ConvDdpg::new(config, rng)?)),
+            Some(_) => Ddpg::Burn(Box::new(BurnDdpg::new(config, device, rng)?)),
         })
     }
 
@@ -38,6 +49,7 @@ impl Ddpg {
         match self {
             Ddpg::Mlp(a) => a.config(),
             Ddpg::Conv(a) => a.config(),
+            Ddpg::Burn(a) => a.config(),
         }
     }
 
@@ -46,6 +58,7 @@ impl Ddpg {
         match self {
             Ddpg::Mlp(a) => a.updates(),
             Ddpg::Conv(a) => a.updates(),
+            Ddpg::Burn(a) => a.updates(),
         }
     }
 
@@ -54,6 +67,7 @@ impl Ddpg {
         match self {
             Ddpg::Mlp(a) => a.act(obs, out),
             Ddpg::Conv(a) => a.act(obs, out),
+            Ddpg::Burn(a) => a.act(obs, out),
         }
     }
 
@@ -62,6 +76,7 @@ impl Ddpg {
         match self {
             Ddpg::Mlp(a) => a.update(replay, rng),
             Ddpg::Conv(a) => a.update(replay, rng),
+            Ddpg::Burn(a) => a.update(replay, rng),
         }
     }
 
@@ -70,18 +85,22 @@ impl Ddpg {
         match self {
             Ddpg::Mlp(a) => a.save(path),
             Ddpg::Conv(a) => a.save(path),
+            Ddpg::Burn(a) => a.save(path),
         }
     }
 
-    /// Loads an agent saved by [`Ddpg::save`] for `config`.
+    /// Loads an agent saved by [`Ddpg::save`] for `config`. A conv agent is loaded by the path
+    /// that wrote it (the file's `format` tag), whatever `config.conv_backend` says, so runs
+    /// saved by either path stay usable.
     pub fn load(path: &Path, config: &DdpgConfig) -> Result<Self> {
-        match config.encoder {
-            None => Ok(Ddpg::Mlp(Box::new(MlpDdpg::load(path, config)?))),
-            Some(_) => Ok(Ddpg::Conv(Box::new(BurnDdpg::load(
-                path,
-                config,
-                DeviceKind::default(),
-            )?))),
+        if config.encoder.is_none() {
+            return Ok(Ddpg::Mlp(Box::new(MlpDdpg::load(path, config)?)));
+        }
+        let f = SafeFile::open(path)?;
+        if f.metadata().get("format").map(String::as_str) == Some(conv_ddpg::FORMAT) {
+            Ok(Ddpg::Conv(Box::new(ConvDdpg::load(path, config)?)))
+        } else {
+            Ok(Ddpg::Burn(Box::new(BurnDdpg::load(path, config, DeviceKind::default())?)))
         }
     }
 }

@@ -71,6 +71,24 @@ pub struct DdpgConfig {
     /// order differs, so results differ in the last bits from the 1-thread run. Not an
     /// algorithm parameter; the burn path ignores it.
     pub threads: usize,
+    /// Which implementation runs an `encoder` config (default `fast`): `fast` is
+    /// [`crate::ConvDdpg`], hand-written forward and backward passes on a GEMM, for asymmetric
+    /// configs (the fixation stages'); `burn` is [`crate::burn_nets::BurnDdpg`] on burn's
+    /// autodiff, the reference the fast path is tested against and the only one for a critic
+    /// with its own encoder (a symmetric conv config always runs on burn). Not an algorithm
+    /// parameter: both compute the same update, to float rounding.
+    pub conv_backend: ConvBackend,
+}
+
+/// The implementation of a conv DDPG (see [`DdpgConfig::conv_backend`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ConvBackend {
+    /// Hand-written passes ([`crate::ConvDdpg`]), asymmetric configs.
+    #[default]
+    Fast,
+    /// burn's autodiff ([`crate::burn_nets::BurnDdpg`]).
+    Burn,
 }
 
 impl Default for DdpgConfig {
@@ -95,6 +113,7 @@ impl Default for DdpgConfig {
             actor_aux_weight: 1.0,
             actor_aux_bottleneck: false,
             threads: 1,
+            conv_backend: ConvBackend::Fast,
         }
     }
 }

@@ -5,6 +5,7 @@ pub mod activation;
 pub mod bench;
 pub mod burn_nets;
 pub mod checkpoint;
+pub mod conv_ddpg;
 pub mod ddpg;
 pub mod ddpg_config;
 pub mod error;
@@ -17,8 +18,9 @@ pub mod supervised;
 
 pub use activation::Activation;
 pub use burn_nets::{ConvEncoderConfig, DeviceKind};
+pub use conv_ddpg::ConvDdpg;
 pub use ddpg::Ddpg;
-pub use ddpg_config::DdpgConfig;
+pub use ddpg_config::{ConvBackend, DdpgConfig};
 pub use error::{LearnError, Result};
 pub use fast::{Adam, AdamConfig, FastMlp, MlpConfig, soft_update};
 pub use inverting::{ActionBounds, invert_gradient, invert_gradients};

@@ -118,7 +118,7 @@ fn learns(asymmetric: bool) {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut eval_rng = ChaCha8Rng::seed_from_u64(99);
     let mut agent = Ddpg::new(&config, &mut rng).unwrap();
-    assert!(matches!(agent, Ddpg::Conv(_)));
+    assert!(matches!(agent, Ddpg::Conv(_) | Ddpg::Burn(_)));
     let before = success_rate(&mut agent, asymmetric, 50, &mut eval_rng.clone());
     let mut replay = ReplayBuffer::for_config(&config).unwrap();
     let mut noise = PaperNoise::new(NoiseConfig {
