@@ -461,6 +461,11 @@ fn bench_learn(json: bool, iters: usize, fast_only: bool) -> Result<()> {
     println!("DDPG update on burn (reference):      {}", opt(r.burn_ddpg_update_ms));
     println!("conv step (batch 32, 2x48x48):        {}", opt(r.conv_step_ms));
     println!("conv DDPG update (batch 32, 2x64x64): {}", opt(r.conv_ddpg_update_ms));
+    println!(
+        "fixation DDPG update (stage 1's network, batch 32, 2x32x32): fast conv path {}, burn {}",
+        opt(r.fixation_ddpg_update_ms_fast),
+        opt(r.fixation_ddpg_update_ms_burn)
+    );
     Ok(())
 }
 

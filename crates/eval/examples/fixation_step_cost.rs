@@ -43,6 +43,7 @@ fn main() {
                 &p,
                 world.head_angles(),
                 cfg.downsample,
+                within_reach_stages::fixation::uses_fovea(&cfg.ddpg),
                 cfg.actor_input,
                 &mut obs,
             )

@@ -2,7 +2,8 @@
 //!
 //! Measures, at the paper's sizes, the median wall time of one DDPG update on the fast path
 //! (critic 25 -> 250 -> 200 -> 1, actor 18 -> 200 -> 150 -> 7, N_b = 256, Adam, soft update),
-//! the same update through burn's autodiff, and one conv step on burn.
+//! the same update through burn's autodiff, one conv step on burn, and the fixation stages'
+//! conv DDPG update on the fast conv path and on burn.
 
 use std::time::Instant;
 
@@ -72,6 +73,11 @@ pub struct BenchReport {
     /// Median ms of one burn DDPG update with conv encoders (default encoder, 2x64x64 images,
     /// batch 32, actor 200 -> 150 -> 7, critic 207 -> 250 -> 200 -> 1), if measured.
     pub conv_ddpg_update_ms: Option<f64>,
+    /// Median ms of one update of the fixation stages' DDPG (see [`fixation_ddpg_config`]) on the
+    /// fast conv path ([`crate::ConvDdpg`]), if measured.
+    pub fixation_ddpg_update_ms_fast: Option<f64>,
+    /// The same update on burn's autodiff, if measured (same run: compare the two as a ratio).
+    pub fixation_ddpg_update_ms_burn: Option<f64>,
     /// Threads available to the process.
     pub available_threads: usize,
 }
@@ -202,6 +208,69 @@ pub fn conv_ddpg_update_ms(opts: &BenchOptions) -> Result<f64> {
     Ok(percentiles(&mut samples).0)
 }
 
+/// The fixation stages' DDPG at their default sizes (stage 1's `FixationConfig::default().ddpg`,
+/// restated here since this crate knows nothing of the stages): asymmetric, actor on 2x32x32
+/// pixels (convs 17/32/32, kernels 5/3/3, strides 2/1/1, spatial soft-argmax, 128 features,
+/// auxiliary head on 6 values, head 128 -> 3), critic on 9 values + 3 actions (128, 128),
+/// batch 32.
+pub fn fixation_ddpg_config(backend: crate::ddpg_config::ConvBackend) -> DdpgConfig {
+    let side = 32;
+    DdpgConfig {
+        obs_dim: 2 * side * side + 9,
+        action_dim: 3,
+        actor_hidden: vec![128],
+        critic_hidden: vec![128, 128],
+        gamma: 0.5,
+        tau: 0.005,
+        batch_size: 32,
+        replay_capacity: 1_000,
+        actor_adam: crate::fast::AdamConfig::with_lr(1e-3),
+        critic_adam: crate::fast::AdamConfig::with_lr(1e-3),
+        action_bounds: crate::inverting::ActionBounds::uniform(3, -0.05, 0.05),
+        encoder: Some(ConvEncoderConfig {
+            channels: 2,
+            height: side,
+            width: side,
+            conv_channels: vec![17, 32, 32],
+            kernels: vec![5, 3, 3],
+            strides: vec![2, 1, 1],
+            features: 128,
+            spatial_softmax: true,
+        }),
+        asymmetric: true,
+        actor_aux_targets: 6,
+        actor_aux_weight: 10.0,
+        conv_backend: backend,
+        ..DdpgConfig::default()
+    }
+}
+
+/// Median ms of one update of [`fixation_ddpg_config`] on `backend` with `threads` (the fast
+/// path's batch shards; burn ignores it), through [`crate::Ddpg`].
+pub fn fixation_ddpg_update_ms(
+    backend: crate::ddpg_config::ConvBackend,
+    threads: usize,
+    opts: &BenchOptions,
+) -> Result<f64> {
+    let config = DdpgConfig {
+        threads,
+        ..fixation_ddpg_config(backend)
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let replay = filled_replay(&config, 200, &mut rng)?;
+    let mut agent = crate::ddpg::Ddpg::new(&config, &mut rng)?;
+    let iters = match backend {
+        crate::ddpg_config::ConvBackend::Fast => opts.conv_iters * 3,
+        crate::ddpg_config::ConvBackend::Burn => opts.conv_iters,
+    };
+    let mut samples = time_ms(opts.warmup.min(5), iters.max(1), || {
+        agent
+            .update(&replay, &mut rng)
+            .expect("replay holds enough transitions");
+    });
+    Ok(percentiles(&mut samples).0)
+}
+
 /// Runs the measurements.
 pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
     let config = DdpgConfig::default();
@@ -222,7 +291,18 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
     } else {
         None
     };
+    let (fix_fast, fix_burn) = if opts.conv {
+        use crate::ddpg_config::ConvBackend;
+        (
+            Some(fixation_ddpg_update_ms(ConvBackend::Fast, 1, opts)?),
+            Some(fixation_ddpg_update_ms(ConvBackend::Burn, 1, opts)?),
+        )
+    } else {
+        (None, None)
+    };
     Ok(BenchReport {
+        fixation_ddpg_update_ms_fast: fix_fast,
+        fixation_ddpg_update_ms_burn: fix_burn,
         ddpg_update_ms: med,
         ddpg_update_ms_1_thread: med,
         ddpg_update_ms_2_threads: Some(med2),

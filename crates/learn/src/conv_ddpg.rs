@@ -166,7 +166,11 @@ impl ConvActor {
                 match aux_targets {
                     Some((t, stride, w)) => {
                         let k = 2.0 * w / n as f32;
-                        for ((d, p), tr) in d_aux.chunks_exact_mut(n).zip(pred.chunks_exact(n)).zip(t.chunks(stride)) {
+                        for ((d, p), tr) in d_aux
+                            .chunks_exact_mut(n)
+                            .zip(pred.chunks_exact(n))
+                            .zip(t.chunks(stride))
+                        {
                             for ((d, &p), &t) in d.iter_mut().zip(p).zip(&tr[..n]) {
                                 *d = k * (p - t);
                             }
@@ -190,7 +194,8 @@ impl ConvActor {
                 }
             }
             _ => {
-                self.head.backward(feat, batch, head, d_a, Some(&mut g.head), Some(d_feat));
+                self.head
+                    .backward(feat, batch, head, d_a, Some(&mut g.head), Some(d_feat));
             }
         }
         let d_kp = &mut d_kp[..batch * self.convs.output_size()];
@@ -241,7 +246,11 @@ impl ActorGrads {
     }
 
     fn flat(&self) -> Vec<f32> {
-        [&self.conv, &self.fc, &self.head, &self.aux].into_iter().flatten().copied().collect()
+        [&self.conv, &self.fc, &self.head, &self.aux]
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect()
     }
 }
 
@@ -290,17 +299,45 @@ pub struct ConvDdpg {
     critic_adam: Adam,
     updates: u64,
     batch: Batch,
-    ws: ActorWs,
+    /// One per thread ([`DdpgConfig::threads`]), each with its rows of the batch.
+    shards: Vec<Shard>,
     act1: ActorWs,
     critic_ws: MlpWorkspace,
     critic_in: Vec<f32>,
     d_critic_in: Vec<f32>,
     y: Vec<f32>,
     d_q: Vec<f32>,
+    a2: Vec<f32>,
     a_pi: Vec<f32>,
     d_a: Vec<f32>,
     critic_grads: Vec<f32>,
-    actor_grads: ActorGrads,
+}
+
+/// A thread's rows `[r0, r0 + rows)` of the batch: the actor passes over them, their gradient.
+struct Shard {
+    r0: usize,
+    rows: usize,
+    ws: ActorWs,
+    grads: ActorGrads,
+    /// pi'(s') and pi(s) of the rows, `[rows, act]`.
+    a2: Vec<f32>,
+    a_pi: Vec<f32>,
+}
+
+/// Runs `f` on every shard, in parallel with more than one (shard 0 on this thread).
+fn on_shards(shards: &mut [Shard], f: impl Fn(&mut Shard) + Sync) {
+    match shards {
+        [only] => f(only),
+        [first, rest @ ..] => std::thread::scope(|scope| {
+            let f = &f;
+            let handles: Vec<_> = rest.iter_mut().map(|sh| scope.spawn(move || f(sh))).collect();
+            f(first);
+            for h in handles {
+                h.join().expect("a conv DDPG worker thread panicked");
+            }
+        }),
+        [] => {}
+    }
 }
 
 /// Writes `[v | a]` row by row, `v` being the last `vd` values of each `obs`-wide row of `s`.
@@ -331,15 +368,30 @@ impl ConvDdpg {
         Self {
             actor_adam: ActorAdam::new(config, &actor),
             critic_adam: Adam::new(config.critic_adam, critic.params.len()),
-            actor_grads: ActorGrads::new(&actor),
             critic_grads: vec![0.0; critic.params.len()],
-            ws: actor.workspace(b),
+            shards: {
+                let threads = config.threads.clamp(1, b);
+                (0..threads)
+                    .map(|t| {
+                        let (r0, r1) = (b * t / threads, b * (t + 1) / threads);
+                        Shard {
+                            r0,
+                            rows: r1 - r0,
+                            ws: actor.workspace(r1 - r0),
+                            grads: ActorGrads::new(&actor),
+                            a2: vec![0.0; (r1 - r0) * n],
+                            a_pi: vec![0.0; (r1 - r0) * n],
+                        }
+                    })
+                    .collect()
+            },
             act1: actor.workspace(1),
             critic_ws: critic.workspace(b),
             critic_in: vec![0.0; b * ci],
             d_critic_in: vec![0.0; b * ci],
             y: vec![0.0; b],
             d_q: vec![0.0; b],
+            a2: vec![0.0; b * n],
             a_pi: vec![0.0; b * n],
             d_a: vec![0.0; b * n],
             batch: Batch::new(b, o, n),
@@ -372,7 +424,11 @@ impl ConvDdpg {
 
     /// One update on N_b transitions sampled from `replay` with `rng`.
     pub fn update(&mut self, replay: &ReplayBuffer, rng: &mut impl Rng) -> Result<UpdateStats> {
-        check_len("update: replay observation width", self.config.obs_dim, replay.obs_dim())?;
+        check_len(
+            "update: replay observation width",
+            self.config.obs_dim,
+            replay.obs_dim(),
+        )?;
         check_len("update: replay action width", self.config.action_dim, replay.act_dim())?;
         let mut batch = std::mem::replace(&mut self.batch, Batch::new(0, 0, 0));
         let res = replay.sample_into(rng, &mut batch);
@@ -388,14 +444,33 @@ impl ConvDdpg {
         Ok(self.update_on(batch))
     }
 
-    /// Steps 1-2's gradient: returns the critic loss; the gradient is in `critic_grads`.
+    /// The conv passes that need no gradient yet, over the shards: pi'(s') for the TD targets and
+    /// pi(s) for the actor step (the critic's step does not change the actor, so both can run
+    /// first). The shards keep pi(s)'s activations for the backward pass.
+    fn actor_forwards(&mut self, batch: &Batch) {
+        let (o, n) = (self.config.obs_dim, self.config.action_dim);
+        let (actor, target) = (&self.actor, &self.actor_target);
+        on_shards(&mut self.shards, |sh| {
+            let rows = sh.r0 * o..(sh.r0 + sh.rows) * o;
+            let a2 = target.forward(&batch.s2[rows.clone()], o, sh.rows, &mut sh.ws); // [rows, act]
+            sh.a2.copy_from_slice(a2);
+            let a = actor.forward(&batch.s[rows], o, sh.rows, &mut sh.ws); // [rows, act]
+            sh.a_pi.copy_from_slice(a);
+        });
+        for sh in &self.shards {
+            self.a2[sh.r0 * n..(sh.r0 + sh.rows) * n].copy_from_slice(&sh.a2);
+            self.a_pi[sh.r0 * n..(sh.r0 + sh.rows) * n].copy_from_slice(&sh.a_pi);
+        }
+    }
+
+    /// Steps 1-2's gradient (after [`ConvDdpg::actor_forwards`]): returns the critic loss; the
+    /// gradient is in `critic_grads`.
     fn critic_gradients(&mut self, batch: &Batch) -> f32 {
         let (b, o, n) = (batch.size, self.config.obs_dim, self.config.action_dim);
         let vd = self.config.vector_dim();
         let ci = &mut self.critic_in[..b * (vd + n)];
         // --- TD(0) targets from the target nets, eq. (2)-(3) ---
-        let a2 = self.actor_target.forward(&batch.s2, o, b, &mut self.ws); // [B, act]
-        vector_and_action(&batch.s2, o, vd, a2, n, ci); // [B, vector + act]
+        vector_and_action(&batch.s2, o, vd, &self.a2[..b * n], n, ci); // [B, vector + act]
         let q2 = self.critic_target.forward(ci, b, &mut self.critic_ws); // [B, 1]
         for (((y, &r), &boot), &q2) in self.y.iter_mut().zip(&batch.r).zip(&batch.bootstrap).zip(q2) {
             // time-outs keep bootstrap = 1: only success is terminal
@@ -421,13 +496,11 @@ impl ConvDdpg {
         (sq / b as f64) as f32
     }
 
-    /// Step 3's gradient, eq. (4) with inverting gradients and the auxiliary loss: returns mean
-    /// Q(v, pi(s)); the gradient is in `actor_grads`.
+    /// Step 3's gradient, eq. (4) with inverting gradients and the auxiliary loss, through the
+    /// current critic: returns mean Q(v, pi(s)); the gradient ends up in shard 0's `grads`.
     fn actor_gradients(&mut self, batch: &Batch) -> f32 {
         let (b, o, n) = (batch.size, self.config.obs_dim, self.config.action_dim);
         let vd = self.config.vector_dim();
-        let a_pi = self.actor.forward(&batch.s, o, b, &mut self.ws); // [B, act]
-        self.a_pi[..b * n].copy_from_slice(a_pi);
         let ci = &mut self.critic_in[..b * (vd + n)];
         vector_and_action(&batch.s, o, vd, &self.a_pi[..b * n], n, ci);
         let q = self.critic.forward(ci, b, &mut self.critic_ws); // [B, 1]
@@ -453,17 +526,35 @@ impl ConvDdpg {
         // we maximise Q: the loss gradient is the negative of the ascent direction
         self.d_a[..b * n].iter_mut().for_each(|g| *g = -*g);
         // --- auxiliary loss: the image features predict the first values of the vector part ---
-        let aux = (self.config.actor_aux_targets > 0).then(|| (&batch.s[o - vd..], o, self.config.actor_aux_weight));
-        self.actor
-            .backward(b, &mut self.ws, &self.d_a[..b * n], aux, &mut self.actor_grads);
+        let (actor, d_a) = (&self.actor, &self.d_a);
+        let (aux_n, aux_w) = (self.config.actor_aux_targets, self.config.actor_aux_weight);
+        on_shards(&mut self.shards, |sh| {
+            let aux = (aux_n > 0).then(|| (&batch.s[sh.r0 * o + o - vd..(sh.r0 + sh.rows) * o], o, aux_w));
+            let d_a = &d_a[sh.r0 * n..(sh.r0 + sh.rows) * n];
+            actor.backward(sh.rows, &mut sh.ws, d_a, aux, &mut sh.grads);
+        });
+        // the shards' sums, in shard order (deterministic for a given thread count)
+        if let [first, rest @ ..] = self.shards.as_mut_slice() {
+            for other in rest.iter() {
+                for (g, t) in [
+                    (&mut first.grads.conv, &other.grads.conv),
+                    (&mut first.grads.fc, &other.grads.fc),
+                    (&mut first.grads.head, &other.grads.head),
+                    (&mut first.grads.aux, &other.grads.aux),
+                ] {
+                    g.iter_mut().zip(t).for_each(|(g, t)| *g += t);
+                }
+            }
+        }
         mean_q
     }
 
     fn update_on(&mut self, batch: &Batch) -> UpdateStats {
+        self.actor_forwards(batch);
         let critic_loss = self.critic_gradients(batch);
         self.critic_adam.step(&mut self.critic.params, &self.critic_grads);
         let mean_q = self.actor_gradients(batch);
-        let g = &self.actor_grads;
+        let g = &self.shards[0].grads;
         let a = &mut self.actor;
         let ad = &mut self.actor_adam;
         ad.conv.step(&mut a.convs.params, &g.conv);
@@ -485,11 +576,12 @@ impl ConvDdpg {
     /// the critic loss.
     pub fn gradients(&mut self, batch: &Batch) -> Result<crate::mlp_ddpg::DdpgGradients> {
         check_len("batch size", self.config.batch_size, batch.size)?;
+        self.actor_forwards(batch);
         let critic_loss = self.critic_gradients(batch);
         self.actor_gradients(batch);
         Ok(crate::mlp_ddpg::DdpgGradients {
             critic: self.critic_grads.clone(),
-            actor: self.actor_grads.flat(),
+            actor: self.shards[0].grads.flat(),
             critic_loss,
         })
     }
@@ -529,12 +621,28 @@ impl ConvDdpg {
         ]);
         let ad = &self.actor_adam;
         for (part, adam) in [("conv", &ad.conv), ("fc", &ad.fc), ("head", &ad.head), ("aux", &ad.aux)] {
-            tensors.push(TensorOut::F32(format!("adam.actor.{part}.m"), vec![adam.m.len()], &adam.m));
-            tensors.push(TensorOut::F32(format!("adam.actor.{part}.v"), vec![adam.v.len()], &adam.v));
+            tensors.push(TensorOut::F32(
+                format!("adam.actor.{part}.m"),
+                vec![adam.m.len()],
+                &adam.m,
+            ));
+            tensors.push(TensorOut::F32(
+                format!("adam.actor.{part}.v"),
+                vec![adam.v.len()],
+                &adam.v,
+            ));
             meta.insert(format!("adam.actor.{part}.t"), adam.t.to_string());
         }
-        tensors.push(TensorOut::F32("adam.critic.m".into(), vec![self.critic_adam.m.len()], &self.critic_adam.m));
-        tensors.push(TensorOut::F32("adam.critic.v".into(), vec![self.critic_adam.v.len()], &self.critic_adam.v));
+        tensors.push(TensorOut::F32(
+            "adam.critic.m".into(),
+            vec![self.critic_adam.m.len()],
+            &self.critic_adam.m,
+        ));
+        tensors.push(TensorOut::F32(
+            "adam.critic.v".into(),
+            vec![self.critic_adam.v.len()],
+            &self.critic_adam.v,
+        ));
         save_safetensors(path, tensors, meta)
     }
 
@@ -567,7 +675,10 @@ impl ConvDdpg {
             Ok(ConvActor {
                 convs,
                 fc: read_mlp(&f, &format!("{name}.encoder.fc"), &fc)?,
-                aux: aux.as_ref().map(|c| read_mlp(&f, &format!("{name}.aux"), c)).transpose()?,
+                aux: aux
+                    .as_ref()
+                    .map(|c| read_mlp(&f, &format!("{name}.aux"), c))
+                    .transpose()?,
                 head: read_mlp(&f, &format!("{name}.head"), &head)?,
                 bottleneck: config.actor_aux_bottleneck,
             })

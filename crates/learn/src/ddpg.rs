@@ -100,7 +100,11 @@ impl Ddpg {
         if f.metadata().get("format").map(String::as_str) == Some(conv_ddpg::FORMAT) {
             Ok(Ddpg::Conv(Box::new(ConvDdpg::load(path, config)?)))
         } else {
-            Ok(Ddpg::Burn(Box::new(BurnDdpg::load(path, config, DeviceKind::default())?)))
+            Ok(Ddpg::Burn(Box::new(BurnDdpg::load(
+                path,
+                config,
+                DeviceKind::default(),
+            )?)))
         }
     }
 }

@@ -7,9 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use within_reach_learn::bench::filled_replay;
 use within_reach_learn::burn_nets::{BurnActor, BurnDdpg, ConvEncoderConfig, DeviceKind, values};
-use within_reach_learn::{
-    ActionBounds, AdamConfig, Batch, ConvBackend, ConvDdpg, Ddpg, DdpgConfig, ReplayBuffer,
-};
+use within_reach_learn::{ActionBounds, AdamConfig, Batch, ConvBackend, ConvDdpg, Ddpg, DdpgConfig, ReplayBuffer};
 
 /// Stage 1's network at a smaller image (the real one: 2x32x32, convs 17/32/32, 5/3/3, 2/1/1).
 fn stage1_like(spatial_softmax: bool, bottleneck: bool) -> DdpgConfig {
@@ -73,7 +71,9 @@ fn replay(config: &DdpgConfig, seed: u64) -> ReplayBuffer {
 
 fn batch(config: &DdpgConfig, replay: &ReplayBuffer, seed: u64) -> Batch {
     let mut b = Batch::new(config.batch_size, config.obs_dim, config.action_dim);
-    replay.sample_into(&mut ChaCha8Rng::seed_from_u64(seed), &mut b).unwrap();
+    replay
+        .sample_into(&mut ChaCha8Rng::seed_from_u64(seed), &mut b)
+        .unwrap();
     b
 }
 
@@ -118,7 +118,12 @@ fn updates_match_burn_autodiff() {
                 sf.critic_loss,
                 sb.critic_loss
             );
-            assert!((sf.mean_q - sb.mean_q).abs() <= 1e-5, "mean Q {} vs {}", sf.mean_q, sb.mean_q);
+            assert!(
+                (sf.mean_q - sb.mean_q).abs() <= 1e-5,
+                "mean Q {} vs {}",
+                sf.mean_q,
+                sb.mean_q
+            );
         }
         let label = format!("soft-argmax {soft}, bottleneck {bottleneck}");
         let fa = fast.actor.flat_params();
@@ -149,7 +154,10 @@ fn updates_match_burn_autodiff() {
         assert!(d < 5e-5, "{label}: critics diverge by {d}");
         // the conv layers themselves moved (their gradient flowed)
         let n_conv = fast.actor.convs.params.len();
-        assert!(max_diff(&fa[..n_conv], &before[..n_conv]) > 1e-3, "{label}: the conv layers did not learn");
+        assert!(
+            max_diff(&fa[..n_conv], &before[..n_conv]) > 1e-3,
+            "{label}: the conv layers did not learn"
+        );
     }
 }
 
@@ -162,7 +170,10 @@ fn checkpoint_round_trip_is_exact_and_load_reads_either_path() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut agent = Ddpg::new(&config, &mut rng).unwrap();
-    assert!(matches!(agent, Ddpg::Conv(_)), "asymmetric conv configs run on the fast path");
+    assert!(
+        matches!(agent, Ddpg::Conv(_)),
+        "asymmetric conv configs run on the fast path"
+    );
     for _ in 0..3 {
         agent.update(&replay, &mut rng).unwrap();
     }
@@ -198,4 +209,38 @@ fn checkpoint_round_trip_is_exact_and_load_reads_either_path() {
     burn.save(&bpath).unwrap();
     assert!(matches!(Ddpg::load(&bpath, &config).unwrap(), Ddpg::Burn(_)));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn two_threads_match_one_and_are_deterministic() {
+    let one = stage1_like(true, false);
+    let two = DdpgConfig {
+        threads: 2,
+        ..one.clone()
+    };
+    let replay = replay(&one, 6);
+    let b = batch(&one, &replay, 7);
+    let mut a = ConvDdpg::new(&one, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+    let mut c = ConvDdpg::new(&two, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+    let (ga, gc) = (a.gradients(&b).unwrap(), c.gradients(&b).unwrap());
+    let rel = |x: &[f32], y: &[f32]| {
+        let num: f64 = x.iter().zip(y).map(|(p, q)| ((p - q) as f64).powi(2)).sum();
+        let den: f64 = y.iter().map(|q| (*q as f64).powi(2)).sum();
+        (num / den.max(1e-30)).sqrt()
+    };
+    assert!(
+        rel(&gc.actor, &ga.actor) < 1e-5,
+        "actor gradients: {}",
+        rel(&gc.actor, &ga.actor)
+    );
+    assert_eq!(gc.critic, ga.critic, "the critic's pass is not sharded");
+    // the same thread count gives the same bits
+    let mut d = ConvDdpg::new(&two, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+    for k in 0..3 {
+        let b = batch(&one, &replay, 20 + k);
+        let x = c.update_with_batch(&b).unwrap();
+        let y = d.update_with_batch(&b).unwrap();
+        assert_eq!(x.critic_loss.to_bits(), y.critic_loss.to_bits());
+    }
+    assert_eq!(c.actor.flat_params(), d.actor.flat_params());
 }

@@ -303,13 +303,15 @@ impl FixationConfig {
         }
         let want = self.ddpg.encoder.as_ref().map(|e| (e.channels, e.height, e.width));
         let side = 64 / self.downsample;
-        if want != Some((2, side, side)) || self.ddpg.obs_dim != 2 * side * side + CRITIC_OBS {
+        let c = if uses_fovea(&self.ddpg) { 4 } else { 2 };
+        if want != Some((c, side, side)) || self.ddpg.obs_dim != c * side * side + CRITIC_OBS {
             return Err(bad(
                 "ddpg.encoder",
                 format!(
-                    "must take 2 x {side} x {side} pixels (downsample {}) and obs_dim {}",
+                    "must take {c} x {side} x {side} pixels (downsample {}; 2 channels, or 4 with \
+                     the foveae) and ddpg.obs_dim {}",
                     self.downsample,
-                    2 * side * side + CRITIC_OBS
+                    c * side * side + CRITIC_OBS
                 ),
             ));
         }
@@ -334,13 +336,24 @@ pub struct EpisodeMetrics {
     pub wall_s: f64,
 }
 
-/// The observation: the actor's downsampled pixels, then the critic's perceived state.
+/// True when `ddpg`'s encoder takes 4 channels: both whole images (downsampled) and both
+/// foveae (see [`observe`]).
+pub fn uses_fovea(ddpg: &DdpgConfig) -> bool {
+    ddpg.encoder.as_ref().is_some_and(|e| e.channels == 4)
+}
+
+/// The observation: the actor's downsampled pixels, then the critic's perceived state. With
+/// `fovea`, the two downsampled images are followed by each image's centre at full resolution
+/// (the central `w / downsample` square): 4 channels, coarse left, coarse right, fovea left,
+/// fovea right.
+#[allow(clippy::too_many_arguments)]
 pub fn observe(
     left: &GreyImage,
     right: &GreyImage,
     perceived: &Perceived,
     head: [f32; 3],
     downsample: usize,
+    fovea: bool,
     input: ActorInput,
     out: &mut Vec<f32>,
 ) {
@@ -350,6 +363,30 @@ pub fn observe(
     } else {
         &[]
     };
+    downsampled(images, downsample, out);
+    if fovea && !images.is_empty() {
+        for img in images {
+            let (w, h) = (img.width / downsample, img.height / downsample);
+            let (x0, y0) = ((img.width - w) / 2, (img.height - h) / 2);
+            for j in 0..h {
+                for i in 0..w {
+                    out.push(img.get(x0 + i, y0 + j) as f32 / 255.0);
+                }
+            }
+        }
+    }
+    let half = [left.width as f32 / 2.0, left.height as f32 / 2.0];
+    for p in perceived {
+        match p {
+            Some([u, v]) => out.extend([(u - half[0]) / half[0], (v - half[1]) / half[1], 1.0]),
+            None => out.extend([0.0, 0.0, 0.0]),
+        }
+    }
+    out.extend(head);
+}
+
+/// Appends each image averaged over `downsample x downsample` blocks, in [0, 1].
+fn downsampled(images: &[&GreyImage], downsample: usize, out: &mut Vec<f32>) {
     for img in images {
         let (w, h) = (img.width / downsample, img.height / downsample);
         let norm = 1.0 / (255.0 * (downsample * downsample) as f32);
@@ -365,14 +402,6 @@ pub fn observe(
             }
         }
     }
-    let half = [left.width as f32 / 2.0, left.height as f32 / 2.0];
-    for p in perceived {
-        match p {
-            Some([u, v]) => out.extend([(u - half[0]) / half[0], (v - half[1]) / half[1], 1.0]),
-            None => out.extend([0.0, 0.0, 0.0]),
-        }
-    }
-    out.extend(head);
 }
 
 /// When a head fixation is done and what each step is worth (stages 1 and 2 share it): the
@@ -449,7 +478,8 @@ impl FixationPolicy {
         } else {
             perceived
         };
-        observe(left, right, p, head, self.downsample, self.input, &mut self.obs);
+        let fovea = uses_fovea(self.agent.config());
+        observe(left, right, p, head, self.downsample, fovea, self.input, &mut self.obs);
         let mut a = [0.0f32; 3];
         self.agent
             .act(&self.obs, &mut a)
@@ -567,6 +597,7 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
     let mut noise = PaperNoise::new(s.noise.clone());
     let b = task.config.action_bound;
     let batch = agent.config().batch_size;
+    let fovea = uses_fovea(agent.config());
     let (mut obs, mut next_obs) = (Vec::new(), Vec::new());
     let start = Instant::now();
     let (mut critic_loss, mut mean_q) = (f32::NAN, f32::NAN);
@@ -577,7 +608,16 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
         let (w, h) = (task.left.width, task.left.height);
         let observe_task = |task: &HeadTask, perceived: &Perceived, out: &mut Vec<f32>| {
             let head = task.world.head_angles();
-            observe(&task.left, &task.right, perceived, head, s.downsample, s.input, out)
+            observe(
+                &task.left,
+                &task.right,
+                perceived,
+                head,
+                s.downsample,
+                fovea,
+                s.input,
+                out,
+            )
         };
         observe_task(task, &perceived, &mut obs);
         let (mut ret, mut steps) = (0.0f32, 0);

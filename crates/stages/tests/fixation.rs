@@ -17,6 +17,7 @@ fn observation_is_downsampled_pixels_then_the_perceived_state() {
         &[Some([40.0, 32.0]), None],
         [0.1, 0.2, 0.3],
         2,
+        false,
         ActorInput::Pixels,
         &mut out,
     );

@@ -99,7 +99,10 @@ fn grids(h: usize, w: usize) -> (Vec<f32>, Vec<f32>) {
             0.0
         }
     };
-    ((0..h * w).map(|k| coord(k % w, w)).collect(), (0..h * w).map(|k| coord(k / w, h)).collect())
+    (
+        (0..h * w).map(|k| coord(k % w, w)).collect(),
+        (0..h * w).map(|k| coord(k / w, h)).collect(),
+    )
 }
 
 impl ConvStack {
@@ -182,8 +185,16 @@ impl ConvStack {
         ConvWorkspace {
             batch_cap,
             x0: vec![0.0; batch_cap * self.input_size()],
-            cols: self.layers.iter().map(|s| vec![0.0; batch_cap * s.patch() * s.hw_out()]).collect(),
-            outs: self.layers.iter().map(|s| vec![0.0; batch_cap * s.c_out * s.hw_out()]).collect(),
+            cols: self
+                .layers
+                .iter()
+                .map(|s| vec![0.0; batch_cap * s.patch() * s.hw_out()])
+                .collect(),
+            outs: self
+                .layers
+                .iter()
+                .map(|s| vec![0.0; batch_cap * s.c_out * s.hw_out()])
+                .collect(),
             feat: vec![0.0; batch_cap * self.output_size()],
             delta: vec![0.0; batch_cap * max_map],
             d_col: vec![0.0; batch_cap * max_col],
@@ -197,9 +208,16 @@ impl ConvStack {
     /// `[batch, output_size]`: `[x_1..x_C, y_1..y_C]` per row with the soft-argmax (as burn's
     /// encoder), the flattened `[C, H', W']` map otherwise.
     pub fn forward<'w>(&self, x: &[f32], row_stride: usize, batch: usize, ws: &'w mut ConvWorkspace) -> &'w [f32] {
-        assert!(batch <= ws.batch_cap, "batch {batch} exceeds workspace capacity {}", ws.batch_cap);
+        assert!(
+            batch <= ws.batch_cap,
+            "batch {batch} exceeds workspace capacity {}",
+            ws.batch_cap
+        );
         let n_in = self.input_size();
-        assert!(row_stride >= n_in && x.len() >= (batch - 1) * row_stride + n_in, "forward: input rows too short");
+        assert!(
+            row_stride >= n_in && x.len() >= (batch - 1) * row_stride + n_in,
+            "forward: input rows too short"
+        );
         let first = self.layers[0];
         let plane = first.h_in * first.w_in;
         // [B, C, H, W] rows -> [C, B, H, W]
@@ -271,7 +289,11 @@ impl ConvStack {
     /// `[batch, output_size]`; writes dL/d(params) into `grads` (overwriting). The input's
     /// gradient is not computed (pixels are not learned).
     pub fn backward(&self, batch: usize, ws: &mut ConvWorkspace, d_feat: &[f32], grads: &mut [f32]) {
-        assert_eq!(d_feat.len(), batch * self.output_size(), "backward: d_feat is not [batch, out]");
+        assert_eq!(
+            d_feat.len(),
+            batch * self.output_size(),
+            "backward: d_feat is not [batch, out]"
+        );
         assert_eq!(grads.len(), self.params.len(), "backward: grads has the wrong length");
         let n_layers = self.layers.len();
         let s = self.layers[n_layers - 1];
@@ -332,11 +354,24 @@ impl ConvStack {
             }
             // d col = W^T dz, then scattered back onto the input map and through its ReLU
             let dc = &mut d_col[..s.patch() * n];
-            gemm(s.patch(), s.c_out, n, 1.0, &self.params[s.w_off..s.b_off], true, dz, false, 0.0, dc);
+            gemm(
+                s.patch(),
+                s.c_out,
+                n,
+                1.0,
+                &self.params[s.w_off..s.b_off],
+                true,
+                dz,
+                false,
+                0.0,
+                dc,
+            );
             let d_in = &mut delta[..s.c_in * batch * s.h_in * s.w_in];
             col2im(&s, dc, batch, d_in);
             let y = &outs[l - 1][..d_in.len()];
-            d_in.iter_mut().zip(y).for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 });
+            d_in.iter_mut()
+                .zip(y)
+                .for_each(|(d, &y)| *d = if y > 0.0 { *d } else { 0.0 });
         }
     }
 }
@@ -357,9 +392,7 @@ fn im2col(s: &ConvShape, input: &[f32], batch: usize, col: &mut [f32]) {
                         if s.stride == 1 {
                             dst.copy_from_slice(&src[..s.w_out]);
                         } else {
-                            dst.iter_mut()
-                                .enumerate()
-                                .for_each(|(ox, d)| *d = src[ox * s.stride]);
+                            dst.iter_mut().enumerate().for_each(|(ox, d)| *d = src[ox * s.stride]);
                         }
                     }
                 }
@@ -421,7 +454,9 @@ mod tests {
             let mut net = ConvStack::new(&cfg, &mut rng).unwrap();
             let (batch, stride) = (3, cfg.pixels() + 2);
             let x: Vec<f32> = (0..batch * stride).map(|_| rng.random_range(0.0..1.0)).collect();
-            let w: Vec<f32> = (0..batch * net.output_size()).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let w: Vec<f32> = (0..batch * net.output_size())
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
             let mut ws = net.workspace(batch);
             let loss = |net: &ConvStack, ws: &mut ConvWorkspace| -> f64 {
                 let f = net.forward(&x, stride, batch, ws);
