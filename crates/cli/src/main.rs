@@ -243,6 +243,9 @@ enum BenchWhat {
         /// Episodes timed.
         #[arg(long, default_value_t = 100)]
         episodes: usize,
+        /// Threads of the DDPG update (`reach.ddpg.threads`: 2 splits the batch in halves).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
     },
 }
 
@@ -274,7 +277,12 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench { what } => match what {
             BenchWhat::Sim { json, seconds, robot } => bench_sim(json, seconds, &robot),
             BenchWhat::Learn { json, iters, fast_only } => bench_learn(json, iters, fast_only),
-            BenchWhat::Reach { json, preset, episodes } => bench_reach(json, &preset, episodes),
+            BenchWhat::Reach {
+                json,
+                preset,
+                episodes,
+                threads,
+            } => bench_reach(json, &preset, episodes, threads),
         },
         Command::Train { stage } => match stage {
             TrainStage::Fixation { args } => train_fixation(&args),
@@ -999,20 +1007,23 @@ fn report(runs: &[PathBuf], out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn bench_reach(json: bool, preset: &str, episodes: usize) -> Result<()> {
+fn bench_reach(json: bool, preset: &str, episodes: usize, threads: usize) -> Result<()> {
     if episodes == 0 {
         bail!("--episodes 0: expected at least one episode");
     }
+    if !(1..=64).contains(&threads) {
+        bail!("--threads {threads}: expected 1 to 64");
+    }
     let world = World::default_robot(SimConfig::default())?;
-    let r = within_reach_eval::reach::bench_reach(&world, preset, episodes, 1)?;
+    let r = within_reach_eval::reach::bench_reach(&world, preset, episodes, threads, 1)?;
     if json {
         println!("{}", serde_json::to_string(&r)?);
         return Ok(());
     }
     let per_step_ms = 1e3 / r.steps_per_s;
     println!(
-        "stage 3 loop, preset {}: {} episodes, {} steps in {:.1} s: {:.0} steps/s, {:.2} episodes/s",
-        r.preset, r.episodes, r.steps, r.wall_s, r.steps_per_s, r.episodes_per_s
+        "stage 3 loop, preset {}, {} update thread(s): {} episodes, {} steps in {:.1} s: {:.0} steps/s, {:.2} episodes/s",
+        r.preset, r.threads, r.episodes, r.steps, r.wall_s, r.steps_per_s, r.episodes_per_s
     );
     println!(
         "  {:.0}% of the steps were backward actions (no transition, no update): {:.0} DDPG updates/s",

@@ -295,6 +295,8 @@ pub fn write_reach_map(dir: &Path, map: &ReachMap, hand_xy: &[(f64, f64)]) -> Re
 #[derive(Debug, Clone, Serialize)]
 pub struct ReachBench {
     pub preset: String,
+    /// Threads of the DDPG update (`ddpg.threads`).
+    pub threads: usize,
     pub episodes: usize,
     pub steps: usize,
     pub wall_s: f64,
@@ -317,7 +319,13 @@ pub struct ReachBench {
 /// Runs `episodes` episodes of Algorithm 1 with `preset`'s networks and batch (the arm's
 /// learning is real; pi_fix and f_eta are untrained stand-ins of the right shapes, which costs
 /// the same), then times the parts alone.
-pub fn bench_reach(world: &World, preset: &str, episodes: usize, seed: u64) -> Result<ReachBench, EvalError> {
+pub fn bench_reach(
+    world: &World,
+    preset: &str,
+    episodes: usize,
+    threads: usize,
+    seed: u64,
+) -> Result<ReachBench, EvalError> {
     use rand::Rng;
     use std::time::Instant;
     use within_reach_learn::{Ddpg, Regressor, ReplayBuffer};
@@ -331,6 +339,7 @@ pub fn bench_reach(world: &World, preset: &str, episodes: usize, seed: u64) -> R
         message: format!("unknown preset `{preset}`"),
     })?;
     cfg.episodes = episodes;
+    cfg.ddpg.threads = threads;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // pi_fix as the pixel actor of stage 1 (the cost of its forward passes is what matters)
     let fcfg = FixationConfig {
@@ -409,6 +418,7 @@ pub fn bench_reach(world: &World, preset: &str, episodes: usize, seed: u64) -> R
     let f_eta_us = t.elapsed().as_secs_f64() * 1e6 / 2000.0;
     Ok(ReachBench {
         preset: preset.to_string(),
+        threads,
         episodes,
         steps,
         wall_s,
