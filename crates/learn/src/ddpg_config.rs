@@ -66,10 +66,10 @@ pub struct DdpgConfig {
     /// offsets -> action", trained end to end by eq. (4) and the auxiliary loss, and the MLP
     /// part learns as fast as on the vector itself.
     pub actor_aux_bottleneck: bool,
-    /// Threads of the fast path's update (default 1). With 2 the batch is split in halves whose
-    /// gradients are summed: still deterministic for a given thread count, but the summation
-    /// order differs, so results differ in the last bits from the 1-thread run. Not an
-    /// algorithm parameter; the burn path ignores it.
+    /// Threads of the fast paths' update, MLP and conv (default 1). With 2 the batch is split in
+    /// halves whose gradients are summed: still deterministic for a given thread count, but the
+    /// summation order differs, so results differ in the last bits from the 1-thread run. Not
+    /// an algorithm parameter; the burn path ignores it.
     pub threads: usize,
     /// Which implementation runs an `encoder` config (default `fast`): `fast` is
     /// [`crate::ConvDdpg`], hand-written forward and backward passes on a GEMM, for asymmetric

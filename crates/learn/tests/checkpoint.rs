@@ -245,7 +245,10 @@ fn conv_ddpg_save_load_train_is_bit_identical() {
     let mut agent_rng = ChaCha8Rng::seed_from_u64(2);
     let mut straight = Ddpg::new(&config, &mut agent_rng.clone()).unwrap();
     let mut first = Ddpg::new(&config, &mut agent_rng).unwrap();
-    assert!(matches!(straight, Ddpg::Conv(_)));
+    assert!(
+        matches!(straight, Ddpg::Burn(_)),
+        "a symmetric conv config runs on burn"
+    );
     let mut rng_a = ChaCha8Rng::seed_from_u64(3);
     let mut rng_b = rng_a.clone();
     for _ in 0..4 {

@@ -100,7 +100,19 @@ fn the_config_chooses_the_path() {
         ..DdpgConfig::default()
     };
     let mut agent = Ddpg::new(&conv, &mut rng).unwrap();
-    assert!(matches!(agent, Ddpg::Conv(_)));
+    assert!(matches!(agent, Ddpg::Burn(_)), "a symmetric conv config runs on burn");
+    // asymmetric: the fast conv path, unless burn is asked for
+    let asym = DdpgConfig {
+        obs_dim: 2 * 64 * 64 + 3,
+        asymmetric: true,
+        ..conv.clone()
+    };
+    assert!(matches!(Ddpg::new(&asym, &mut rng).unwrap(), Ddpg::Conv(_)));
+    let burn = DdpgConfig {
+        conv_backend: within_reach_learn::ConvBackend::Burn,
+        ..asym.clone()
+    };
+    assert!(matches!(Ddpg::new(&burn, &mut rng).unwrap(), Ddpg::Burn(_)));
     let mut a = vec![0.0; 7];
     agent.act(&vec![0.5; 2 * 64 * 64], &mut a).unwrap();
     assert!(a.iter().all(|x| x.is_finite() && x.abs() < 1.0));

@@ -87,7 +87,12 @@ pub struct FixationConfig {
     pub task: FixationTaskConfig,
     /// The anomaly localiser that gives the reward.
     pub anomaly: AnomalyConfig,
-    /// DDPG (asymmetric): actor on `[2, 32, 32]` pixels, critic on the 9-value perceived state.
+    /// DDPG (asymmetric): actor on `[2, 32, 32]` pixels, critic on the 9-value perceived state;
+    /// it runs on the learning core's fast conv path (`ddpg.conv_backend = "fast"`; `"burn"` is
+    /// the autodiff reference, 2.1x slower per update). With `ddpg.encoder.channels = 4` and
+    /// `ddpg.obs_dim = 4105` the actor also sees both image centres at full resolution (the
+    /// foveae, see [`observe`]); measured no better (seed 1: 77.5% / 58.5% seen / unseen against
+    /// 87.5% / 67.0% without), so off by default.
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11), one sigma per head joint.
     pub noise: NoiseConfig,
@@ -147,6 +152,10 @@ impl Default for FixationConfig {
                 asymmetric: true,
                 actor_aux_targets: 6,
                 actor_aux_weight: 10.0,
+                // the batch's halves on two threads: 7.3 ms per update against 10.9 ms on one,
+                // the second core free (`fixation_update` example); deterministic for a given
+                // thread count, not bit-identical across counts
+                threads: 2,
                 ..DdpgConfig::default()
             },
             noise: NoiseConfig {
@@ -191,6 +200,7 @@ impl FixationConfig {
                 };
                 c.task.max_steps = 4;
                 c.ddpg.batch_size = 4;
+                c.ddpg.threads = 1;
                 Some(c)
             }
             _ => None,

@@ -40,17 +40,39 @@ fn the_foveae_are_the_image_centres_at_full_resolution() {
     right.pixels[47 * 64 + 47] = 102;
     left.pixels[3 * 64 + 5] = 255;
     let mut out = Vec::new();
-    observe(&left, &right, &[None, None], [0.0; 3], 2, true, ActorInput::Pixels, &mut out);
+    observe(
+        &left,
+        &right,
+        &[None, None],
+        [0.0; 3],
+        2,
+        true,
+        ActorInput::Pixels,
+        &mut out,
+    );
     let plane = 32 * 32;
     assert_eq!(out.len(), 4 * plane + CRITIC_OBS);
     // the coarse channels are as without foveae
     let mut coarse = Vec::new();
-    observe(&left, &right, &[None, None], [0.0; 3], 2, false, ActorInput::Pixels, &mut coarse);
+    observe(
+        &left,
+        &right,
+        &[None, None],
+        [0.0; 3],
+        2,
+        false,
+        ActorInput::Pixels,
+        &mut coarse,
+    );
     assert_eq!(&out[..2 * plane], &coarse[..2 * plane]);
     let (fl, fr) = (&out[2 * plane..3 * plane], &out[3 * plane..4 * plane]);
     assert_eq!(fl[0], 1.0);
     assert!((fr[plane - 1] - 0.4).abs() < 1e-6);
-    assert_eq!(fl.iter().filter(|&&v| v > 0.0).count(), 1, "the pixel outside stays out");
+    assert_eq!(
+        fl.iter().filter(|&&v| v > 0.0).count(),
+        1,
+        "the pixel outside stays out"
+    );
     assert_eq!(fr.iter().filter(|&&v| v > 0.0).count(), 1);
 }
 
