@@ -1,0 +1,53 @@
+//! Where a trained pi_fix fails: per held-out episode, the steps taken and the worse eye's
+//! projection error at the end, split into time-outs (the policy never met its own 1.5 px rule)
+//! and stops (it judged itself done) that missed the 2 px oracle criterion.
+//! `cargo run --release -p within-reach-eval --example fixation_failures -- STAGE1_DIR [episodes]`
+use rand::SeedableRng;
+use within_reach_eval::fixation::fixation_error;
+use within_reach_sim::{ObjectSet, SimConfig, World};
+use within_reach_stages::fixation::run_policy_episode;
+use within_reach_stages::pipeline::load_fixation;
+use within_reach_stages::tasks::HeadTask;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = std::path::PathBuf::from(args.get(1).expect("usage: fixation_failures STAGE1_DIR [episodes]"));
+    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
+    let world = World::default_robot(SimConfig::default()).expect("robot");
+    let mut art = load_fixation(&dir, &world).expect("a stage-1 run");
+    for (set, seed) in [(ObjectSet::Seen, 11u64), (ObjectSet::Unseen, 12)] {
+        let cfg = art.run.fixation.clone();
+        let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+        task.config.object_set = set;
+        task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let (mut ok, mut timeout_fail, mut stop_fail, mut timeout_ok) = (0, 0, 0, 0);
+        let mut stop_errs = Vec::new();
+        let mut timeout_errs = Vec::new();
+        for _ in 0..n {
+            let steps = run_policy_episode(&cfg, &mut task, &mut art.policy, &mut art.localiser, &mut rng);
+            let (p, _) = fixation_error(&task.world);
+            let timed_out = steps >= cfg.task.max_steps;
+            match (p <= 2.0, timed_out) {
+                (true, false) => ok += 1,
+                (true, true) => timeout_ok += 1,
+                (false, true) => {
+                    timeout_fail += 1;
+                    timeout_errs.push(p)
+                }
+                (false, false) => {
+                    stop_fail += 1;
+                    stop_errs.push(p)
+                }
+            }
+        }
+        stop_errs.sort_by(f32::total_cmp);
+        timeout_errs.sort_by(f32::total_cmp);
+        let med = |v: &[f32]| if v.is_empty() { f32::NAN } else { v[v.len() / 2] };
+        println!(
+            "{set:?}: success {ok} (+{timeout_ok} at the time-out) of {n}; failed stops {stop_fail} (median {:.2} px), failed time-outs {timeout_fail} (median {:.2} px)",
+            med(&stop_errs),
+            med(&timeout_errs)
+        );
+    }
+}
