@@ -28,8 +28,10 @@
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` changes gamma (0.95), eq. (10)'s
-//!   scale and exponent (0.3, plain distance), the action bound, batch, tau, noise, N_start and
-//!   N_D, each measured and explained at [`ReachConfig::preset`].
+//!   scale and exponent (0.3, plain distance), the action bound, batch, tau, noise, N_trans
+//!   (240 000), N_start and N_D, each measured and explained at [`ReachConfig::preset`]. The
+//!   paper preset, run as printed (eq. (10) in radians), diverges here: the critic's mean Q rose
+//!   from 0.7 to 86 in 1900 episodes (rewards <= 1) and reaching stayed at 2-15%.
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
 //! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
@@ -167,6 +169,11 @@ impl ReachConfig {
                 c.ddpg.tau = 0.005;
                 c.ddpg.action_bounds = ActionBounds::uniform(ARM_DOF, -0.1, 0.1);
                 c.noise.sigma = vec![0.02, 0.02, 0.02, 0.02, 0.08, 0.08, 0.08];
+                // N_trans 240 000 instead of Table I's 60 000 (about 720 episodes here): 10 000
+                // episodes of this preset (n_start 2500, n_d 5000, one stage-2 run, seed
+                // 2000007) with 60 000 peaked at 79% reaching (episodes 5500-6000) and collapsed
+                // to 32% at 7000-7500; with 240 000, 86% at 8000-8400 and no collapse
+                c.ddpg.replay_capacity = 240_000;
                 Some(c)
             }
             "tiny" => {
