@@ -171,8 +171,10 @@ impl ReachConfig {
                 c.noise.sigma = vec![0.02, 0.02, 0.02, 0.02, 0.08, 0.08, 0.08];
                 // N_trans 240 000 instead of Table I's 60 000 (about 720 episodes here): 10 000
                 // episodes of this preset (n_start 2500, n_d 5000, one stage-2 run, seed
-                // 2000007) with 60 000 peaked at 79% reaching (episodes 5500-6000) and collapsed
-                // to 32% at 7000-7500; with 240 000, 86% at 8000-8400 and no collapse
+                // 2000007) with 60 000 peaked at 79% reaching (episodes 5500-6000), fell to 32%
+                // at 7000-7500 and ended at 44.2% / 13.6% prediction error (last 10%); with
+                // 240 000 it rose to 87% (9000-9500) before falling to 44% in the last 500
+                // episodes, 64.9% / 6.4% over the last 10%: later and rarer collapses, not none
                 c.ddpg.replay_capacity = 240_000;
                 Some(c)
             }
