@@ -13,6 +13,9 @@
 //! 3. actor step: `dQ/da` at `a = pi(s)` through the just-updated critic, bounded by inverting
 //!    gradients, eq. (4), plus the auxiliary loss `w / n * sum (aux(s) - v[..n])^2`;
 //! 4. soft update of both targets with tau.
+//!
+//! Every pass runs with denormals flushed to zero ([`FlushDenormals`]): a trained soft-argmax
+//! encoder makes them, and they made an update 2.5x slower.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -24,7 +27,7 @@ use crate::checkpoint::{SafeFile, TensorOut, save_safetensors};
 use crate::ddpg_config::DdpgConfig;
 use crate::error::{LearnError, Result, check_len, invalid};
 use crate::fast::conv::{ConvStack, ConvWorkspace};
-use crate::fast::{Adam, FastMlp, MlpConfig, MlpWorkspace, soft_update};
+use crate::fast::{Adam, FastMlp, FlushDenormals, MlpConfig, MlpWorkspace, soft_update};
 use crate::inverting::invert_gradients;
 use crate::mlp_ddpg::{UpdateStats, push_mlp_tensors, read_mlp};
 use crate::replay::{Batch, ReplayBuffer};
@@ -330,7 +333,15 @@ fn on_shards(shards: &mut [Shard], f: impl Fn(&mut Shard) + Sync) {
         [only] => f(only),
         [first, rest @ ..] => std::thread::scope(|scope| {
             let f = &f;
-            let handles: Vec<_> = rest.iter_mut().map(|sh| scope.spawn(move || f(sh))).collect();
+            let handles: Vec<_> = rest
+                .iter_mut()
+                .map(|sh| {
+                    scope.spawn(move || {
+                        let _flush = FlushDenormals::new();
+                        f(sh)
+                    })
+                })
+                .collect();
             f(first);
             for h in handles {
                 h.join().expect("a conv DDPG worker thread panicked");
@@ -418,6 +429,7 @@ impl ConvDdpg {
     pub fn act(&mut self, obs: &[f32], out: &mut [f32]) -> Result<()> {
         check_len("act: observation", self.config.obs_dim, obs.len())?;
         check_len("act: action", self.config.action_dim, out.len())?;
+        let _flush = FlushDenormals::new();
         out.copy_from_slice(self.actor.forward(obs, self.config.obs_dim, 1, &mut self.act1));
         Ok(())
     }
@@ -550,6 +562,7 @@ impl ConvDdpg {
     }
 
     fn update_on(&mut self, batch: &Batch) -> UpdateStats {
+        let _flush = FlushDenormals::new();
         self.actor_forwards(batch);
         let critic_loss = self.critic_gradients(batch);
         self.critic_adam.step(&mut self.critic.params, &self.critic_grads);
@@ -576,6 +589,7 @@ impl ConvDdpg {
     /// the critic loss.
     pub fn gradients(&mut self, batch: &Batch) -> Result<crate::mlp_ddpg::DdpgGradients> {
         check_len("batch size", self.config.batch_size, batch.size)?;
+        let _flush = FlushDenormals::new();
         self.actor_forwards(batch);
         let critic_loss = self.critic_gradients(batch);
         self.actor_gradients(batch);
