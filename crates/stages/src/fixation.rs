@@ -152,10 +152,11 @@ impl Default for FixationConfig {
                 asymmetric: true,
                 actor_aux_targets: 6,
                 actor_aux_weight: 10.0,
-                // the batch's halves on two threads: 7.3 ms per update against 10.9 ms on one,
-                // the second core free (`fixation_update` example); deterministic for a given
-                // thread count, not bit-identical across counts
-                threads: 2,
+                // one update thread: two (the batch's halves) gave 7.3 ms per update against
+                // 10.9 ms in the `fixation_update` benchmark, but 13.5-18.6 ms per training step
+                // inside `run` alone on the machine, against 15-16.8 ms with one thread beside
+                // other jobs (thread spawns, page faults): not worth the second core
+                threads: 1,
                 ..DdpgConfig::default()
             },
             noise: NoiseConfig {
@@ -200,7 +201,6 @@ impl FixationConfig {
                 };
                 c.task.max_steps = 4;
                 c.ddpg.batch_size = 4;
-                c.ddpg.threads = 1;
                 Some(c)
             }
             _ => None,
