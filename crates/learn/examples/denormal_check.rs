@@ -1,5 +1,6 @@
 //! Times updates of a trained conv agent (a stage-1 `policy.safetensors`) on random replay rows,
-//! with and without flush-to-zero / denormals-are-zero: `denormal_check PATH [iters]`.
+//! with denormals flushed to zero (`ConvDdpg`'s default) and with IEEE arithmetic, one after the
+//! other in one run: `denormal_check PATH [iters]` (env `THREADS=2` for the 2-thread mode).
 use rand::SeedableRng;
 use within_reach_learn::bench::{filled_replay, fixation_ddpg_config, percentiles, time_ms};
 use within_reach_learn::{ConvBackend, Ddpg};
@@ -14,16 +15,17 @@ fn main() {
     config.replay_capacity = 30_000;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let replay = filled_replay(&config, 500, &mut rng).unwrap();
-    if std::env::var("FTZ").is_ok() {
-        #[allow(deprecated)]
-        unsafe {
-            use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
-            _mm_setcsr(_mm_getcsr() | 0x8040);
-        }
+    for flush in [false, true] {
+        let mut agent = match Ddpg::load(&path, &config).unwrap() {
+            Ddpg::Conv(a) => a,
+            _ => panic!("{} is not a fast-conv-path agent", path.display()),
+        };
+        agent.flush_denormals = flush;
+        let mut s = time_ms(3, iters, || {
+            agent.update(&replay, &mut rng).unwrap();
+        });
+        let (med, p10, p90) = percentiles(&mut s);
+        let label = if flush { "flushed to zero" } else { "IEEE denormals" };
+        println!("{label}: {med:.2} ms per update (p10 {p10:.2}, p90 {p90:.2})");
     }
-    let mut agent = Ddpg::load(&path, &config).unwrap();
-    let mut s = time_ms(3, iters, || {
-        agent.update(&replay, &mut rng).unwrap();
-    });
-    println!("{:?} ms (median, p10, p90)", percentiles(&mut s));
 }

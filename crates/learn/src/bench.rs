@@ -212,7 +212,7 @@ pub fn conv_ddpg_update_ms(opts: &BenchOptions) -> Result<f64> {
 /// restated here since this crate knows nothing of the stages): asymmetric, actor on 2x32x32
 /// pixels (convs 17/32/32, kernels 5/3/3, strides 2/1/1, spatial soft-argmax, 128 features,
 /// auxiliary head on 6 values, head 128 -> 3), critic on 9 values + 3 actions (128, 128),
-/// batch 32.
+/// batch 32; the stages' tests check it against their default (`replay_capacity` aside).
 pub fn fixation_ddpg_config(backend: crate::ddpg_config::ConvBackend) -> DdpgConfig {
     let side = 32;
     DdpgConfig {
@@ -226,7 +226,7 @@ pub fn fixation_ddpg_config(backend: crate::ddpg_config::ConvBackend) -> DdpgCon
         replay_capacity: 1_000,
         actor_adam: crate::fast::AdamConfig::with_lr(1e-3),
         critic_adam: crate::fast::AdamConfig::with_lr(1e-3),
-        action_bounds: crate::inverting::ActionBounds::uniform(3, -0.05, 0.05),
+        action_bounds: crate::inverting::ActionBounds::uniform(3, -0.12, 0.12),
         encoder: Some(ConvEncoderConfig {
             channels: 2,
             height: side,

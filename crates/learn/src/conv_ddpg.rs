@@ -14,8 +14,9 @@
 //!    gradients, eq. (4), plus the auxiliary loss `w / n * sum (aux(s) - v[..n])^2`;
 //! 4. soft update of both targets with tau.
 //!
-//! Every pass runs with denormals flushed to zero ([`FlushDenormals`]): a trained soft-argmax
-//! encoder makes them, and they made an update 2.5x slower.
+//! Every pass runs with denormals flushed to zero ([`FlushDenormals`]; `flush_denormals` turns it
+//! off): a trained soft-argmax encoder can make them, and on random replay rows they made an
+//! update 2.7x slower.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -29,7 +30,7 @@ use crate::error::{LearnError, Result, check_len, invalid};
 use crate::fast::conv::{ConvStack, ConvWorkspace};
 use crate::fast::{Adam, FastMlp, FlushDenormals, MlpConfig, MlpWorkspace, soft_update};
 use crate::inverting::invert_gradients;
-use crate::mlp_ddpg::{UpdateStats, push_mlp_tensors, read_mlp};
+use crate::mlp_ddpg::{UpdateStats, concat_rows, push_mlp_tensors, read_mlp};
 use crate::replay::{Batch, ReplayBuffer};
 
 /// The checkpoint format tag in the safetensors metadata.
@@ -314,6 +315,9 @@ pub struct ConvDdpg {
     a_pi: Vec<f32>,
     d_a: Vec<f32>,
     critic_grads: Vec<f32>,
+    /// Run every pass with denormals flushed to zero (default true, see [`FlushDenormals`]);
+    /// false gives IEEE arithmetic, for measuring what the flush saves.
+    pub flush_denormals: bool,
 }
 
 /// A thread's rows `[r0, r0 + rows)` of the batch: the actor passes over them, their gradient.
@@ -328,7 +332,7 @@ struct Shard {
 }
 
 /// Runs `f` on every shard, in parallel with more than one (shard 0 on this thread).
-fn on_shards(shards: &mut [Shard], f: impl Fn(&mut Shard) + Sync) {
+fn on_shards(shards: &mut [Shard], flush: bool, f: impl Fn(&mut Shard) + Sync) {
     match shards {
         [only] => f(only),
         [first, rest @ ..] => std::thread::scope(|scope| {
@@ -337,7 +341,7 @@ fn on_shards(shards: &mut [Shard], f: impl Fn(&mut Shard) + Sync) {
                 .iter_mut()
                 .map(|sh| {
                     scope.spawn(move || {
-                        let _flush = FlushDenormals::new();
+                        let _flush = flush.then(FlushDenormals::new);
                         f(sh)
                     })
                 })
@@ -348,18 +352,6 @@ fn on_shards(shards: &mut [Shard], f: impl Fn(&mut Shard) + Sync) {
             }
         }),
         [] => {}
-    }
-}
-
-/// Writes `[v | a]` row by row, `v` being the last `vd` values of each `obs`-wide row of `s`.
-fn vector_and_action(s: &[f32], obs: usize, vd: usize, a: &[f32], ad: usize, out: &mut [f32]) {
-    for ((o, sr), ar) in out
-        .chunks_exact_mut(vd + ad)
-        .zip(s.chunks_exact(obs))
-        .zip(a.chunks_exact(ad))
-    {
-        o[..vd].copy_from_slice(&sr[obs - vd..]);
-        o[vd..].copy_from_slice(ar);
     }
 }
 
@@ -412,6 +404,7 @@ impl ConvDdpg {
             critic,
             config: config.clone(),
             updates: 0,
+            flush_denormals: true,
         }
     }
 
@@ -429,7 +422,7 @@ impl ConvDdpg {
     pub fn act(&mut self, obs: &[f32], out: &mut [f32]) -> Result<()> {
         check_len("act: observation", self.config.obs_dim, obs.len())?;
         check_len("act: action", self.config.action_dim, out.len())?;
-        let _flush = FlushDenormals::new();
+        let _flush = self.flush_denormals.then(FlushDenormals::new);
         out.copy_from_slice(self.actor.forward(obs, self.config.obs_dim, 1, &mut self.act1));
         Ok(())
     }
@@ -462,7 +455,7 @@ impl ConvDdpg {
     fn actor_forwards(&mut self, batch: &Batch) {
         let (o, n) = (self.config.obs_dim, self.config.action_dim);
         let (actor, target) = (&self.actor, &self.actor_target);
-        on_shards(&mut self.shards, |sh| {
+        on_shards(&mut self.shards, self.flush_denormals, |sh| {
             let rows = sh.r0 * o..(sh.r0 + sh.rows) * o;
             let a2 = target.forward(&batch.s2[rows.clone()], o, sh.rows, &mut sh.ws); // [rows, act]
             sh.a2.copy_from_slice(a2);
@@ -482,14 +475,14 @@ impl ConvDdpg {
         let vd = self.config.vector_dim();
         let ci = &mut self.critic_in[..b * (vd + n)];
         // --- TD(0) targets from the target nets, eq. (2)-(3) ---
-        vector_and_action(&batch.s2, o, vd, &self.a2[..b * n], n, ci); // [B, vector + act]
+        concat_rows(&batch.s2, o, vd, &self.a2[..b * n], n, ci); // [B, vector + act]
         let q2 = self.critic_target.forward(ci, b, &mut self.critic_ws); // [B, 1]
         for (((y, &r), &boot), &q2) in self.y.iter_mut().zip(&batch.r).zip(&batch.bootstrap).zip(q2) {
             // time-outs keep bootstrap = 1: only success is terminal
             *y = r + self.config.gamma * boot * q2;
         }
         // --- critic loss mean (Q(v, a) - y)^2 and its gradient ---
-        vector_and_action(&batch.s, o, vd, &batch.a, n, ci);
+        concat_rows(&batch.s, o, vd, &batch.a, n, ci);
         let q = self.critic.forward(ci, b, &mut self.critic_ws); // [B, 1]
         let mut sq = 0.0f64;
         for ((d, &q), &y) in self.d_q.iter_mut().zip(q).zip(&self.y) {
@@ -514,7 +507,7 @@ impl ConvDdpg {
         let (b, o, n) = (batch.size, self.config.obs_dim, self.config.action_dim);
         let vd = self.config.vector_dim();
         let ci = &mut self.critic_in[..b * (vd + n)];
-        vector_and_action(&batch.s, o, vd, &self.a_pi[..b * n], n, ci);
+        concat_rows(&batch.s, o, vd, &self.a_pi[..b * n], n, ci);
         let q = self.critic.forward(ci, b, &mut self.critic_ws); // [B, 1]
         let mean_q = (q.iter().map(|&v| v as f64).sum::<f64>() / b as f64) as f32;
         // d(mean Q)/dQ = 1/N_b; dQ/d[v | a] through the critic, no critic parameter gradients
@@ -540,7 +533,7 @@ impl ConvDdpg {
         // --- auxiliary loss: the image features predict the first values of the vector part ---
         let (actor, d_a) = (&self.actor, &self.d_a);
         let (aux_n, aux_w) = (self.config.actor_aux_targets, self.config.actor_aux_weight);
-        on_shards(&mut self.shards, |sh| {
+        on_shards(&mut self.shards, self.flush_denormals, |sh| {
             let aux = (aux_n > 0).then(|| (&batch.s[sh.r0 * o + o - vd..(sh.r0 + sh.rows) * o], o, aux_w));
             let d_a = &d_a[sh.r0 * n..(sh.r0 + sh.rows) * n];
             actor.backward(sh.rows, &mut sh.ws, d_a, aux, &mut sh.grads);
@@ -562,7 +555,7 @@ impl ConvDdpg {
     }
 
     fn update_on(&mut self, batch: &Batch) -> UpdateStats {
-        let _flush = FlushDenormals::new();
+        let _flush = self.flush_denormals.then(FlushDenormals::new);
         self.actor_forwards(batch);
         let critic_loss = self.critic_gradients(batch);
         self.critic_adam.step(&mut self.critic.params, &self.critic_grads);
@@ -589,7 +582,7 @@ impl ConvDdpg {
     /// the critic loss.
     pub fn gradients(&mut self, batch: &Batch) -> Result<crate::mlp_ddpg::DdpgGradients> {
         check_len("batch size", self.config.batch_size, batch.size)?;
-        let _flush = FlushDenormals::new();
+        let _flush = self.flush_denormals.then(FlushDenormals::new);
         self.actor_forwards(batch);
         let critic_loss = self.critic_gradients(batch);
         self.actor_gradients(batch);

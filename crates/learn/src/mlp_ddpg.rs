@@ -128,14 +128,14 @@ fn critic_pass(
     let ci = &mut sh.critic_in[..b * (o + n)];
     // --- TD(0) targets from the target nets, eq. (2)-(3) ---
     let a2 = actor_target.forward(rows.s2, b, &mut sh.actor); // [rows, act]
-    concat_rows(rows.s2, o, a2, n, ci); // [rows, obs + act]
+    concat_rows(rows.s2, o, o, a2, n, ci); // [rows, obs + act]
     let q2 = critic_target.forward(ci, b, &mut sh.critic); // [rows, 1]
     for (((y, &r), &boot), &q2) in sh.y.iter_mut().zip(rows.r).zip(rows.bootstrap).zip(q2) {
         // Time-outs keep bootstrap = 1: only success is terminal.
         *y = r + cfg.gamma * boot * q2;
     }
     // --- critic loss mean (Q(s, a) - y)^2 over the whole batch, and its gradient ---
-    concat_rows(rows.s, o, rows.a, n, ci);
+    concat_rows(rows.s, o, o, rows.a, n, ci);
     let q = critic.forward(ci, b, &mut sh.critic); // [rows, 1]
     let mut sq = 0.0f64;
     for ((d, &q), &y) in sh.d_q.iter_mut().zip(q).zip(&sh.y) {
@@ -161,7 +161,7 @@ fn actor_pass(
     let ci = &mut sh.critic_in[..b * (o + n)];
     let a_pi = actor.forward(rows.s, b, &mut sh.actor); // [rows, act]
     sh.a_pi[..b * n].copy_from_slice(a_pi);
-    concat_rows(rows.s, o, &sh.a_pi[..b * n], n, ci);
+    concat_rows(rows.s, o, o, &sh.a_pi[..b * n], n, ci);
     let q = critic.forward(ci, b, &mut sh.critic); // [rows, 1]
     let q_sum = q.iter().map(|&v| v as f64).sum::<f64>();
     // d(mean Q)/dQ = 1/N_b; dQ/d[s | a] through the critic, no critic parameter gradients.
@@ -225,14 +225,16 @@ pub struct MlpDdpg {
     ws: Workspace,
 }
 
-/// Writes `[x | a]` row by row into `out`.
-fn concat_rows(x: &[f32], xd: usize, a: &[f32], ad: usize, out: &mut [f32]) {
+/// Writes `[x | a]` row by row into `out`, `x` being the last `xd` values of each `stride`-wide
+/// row of `rows` (`stride = xd`: the whole row; the asymmetric conv critic reads only the
+/// observation's vector part).
+pub(crate) fn concat_rows(rows: &[f32], stride: usize, xd: usize, a: &[f32], ad: usize, out: &mut [f32]) {
     for ((o, xr), ar) in out
         .chunks_exact_mut(xd + ad)
-        .zip(x.chunks_exact(xd))
+        .zip(rows.chunks_exact(stride))
         .zip(a.chunks_exact(ad))
     {
-        o[..xd].copy_from_slice(xr);
+        o[..xd].copy_from_slice(&xr[stride - xd..]);
         o[xd..].copy_from_slice(ar);
     }
 }

@@ -118,3 +118,17 @@ fn a_run_directorys_config_file_is_accepted_as_a_config() {
         .to_string();
     assert!(e.contains("`seed`") || e.contains("`extra`"), "{e}");
 }
+
+/// `within-reach bench learn` times the fixation update at a restatement of stage 1's network
+/// (the learning crate knows nothing of the stages): it must stay the stage's default.
+#[test]
+fn the_learning_benchmark_times_stage_1s_network() {
+    use within_reach_learn::ConvBackend;
+    use within_reach_learn::bench::fixation_ddpg_config;
+    let stage = within_reach_stages::fixation::FixationConfig::default().ddpg;
+    let bench = within_reach_learn::DdpgConfig {
+        replay_capacity: stage.replay_capacity,
+        ..fixation_ddpg_config(ConvBackend::Fast)
+    };
+    assert_eq!(bench, stage);
+}

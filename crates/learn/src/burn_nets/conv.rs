@@ -153,7 +153,7 @@ pub struct ConvEncoder {
 }
 
 /// Pixel-centre coordinates in [-1, 1] of an `h x w` map, row-major: (x per pixel, y per pixel).
-fn keypoint_grids(h: usize, w: usize) -> (Vec<f32>, Vec<f32>) {
+pub(crate) fn keypoint_grids(h: usize, w: usize) -> (Vec<f32>, Vec<f32>) {
     let coord = |i: usize, n: usize| {
         if n > 1 {
             2.0 * i as f32 / (n - 1) as f32 - 1.0

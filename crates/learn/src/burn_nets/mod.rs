@@ -3,7 +3,7 @@
 //! The device is a setting ([`DeviceKind`]) so that burn's GPU backends stay a feature away.
 
 mod autoencoder;
-mod conv;
+pub(crate) mod conv;
 mod ddpg;
 mod mlp;
 

@@ -12,6 +12,7 @@ use rand::Rng;
 
 use super::gemm::gemm;
 use crate::burn_nets::ConvEncoderConfig;
+use crate::burn_nets::conv::keypoint_grids;
 use crate::error::Result;
 
 /// One conv layer's shape and where its parameters live.
@@ -25,7 +26,7 @@ pub struct ConvShape {
     pub k: usize,
     /// Stride.
     pub stride: usize,
-    /// Input height and width.
+    /// Input height.
     pub h_in: usize,
     /// Input width.
     pub w_in: usize,
@@ -88,21 +89,6 @@ impl ConvWorkspace {
     pub fn features(&self) -> &[f32] {
         &self.feat
     }
-}
-
-/// Pixel-centre coordinates in [-1, 1] of an `h x w` map, row-major (as the burn encoder's).
-fn grids(h: usize, w: usize) -> (Vec<f32>, Vec<f32>) {
-    let coord = |i: usize, n: usize| {
-        if n > 1 {
-            2.0 * i as f32 / (n - 1) as f32 - 1.0
-        } else {
-            0.0
-        }
-    };
-    (
-        (0..h * w).map(|k| coord(k % w, w)).collect(),
-        (0..h * w).map(|k| coord(k / w, h)).collect(),
-    )
 }
 
 impl ConvStack {
@@ -174,7 +160,7 @@ impl ConvStack {
     /// A workspace for batches of up to `batch_cap` images.
     pub fn workspace(&self, batch_cap: usize) -> ConvWorkspace {
         let last = self.layers[self.layers.len() - 1];
-        let (xs, ys) = grids(last.h_out, last.w_out);
+        let (xs, ys) = keypoint_grids(last.h_out, last.w_out);
         let max_col = self.layers.iter().map(|s| s.patch() * s.hw_out()).max().unwrap_or(0);
         let max_map = self
             .layers

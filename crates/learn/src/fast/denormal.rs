@@ -1,9 +1,9 @@
 //! Flush-to-zero and denormals-are-zero for the hand-written passes.
 //!
-//! A trained soft-argmax encoder produces softmax probabilities (and their gradients) far below
-//! `f32::MIN_POSITIVE`; x86 handles such denormal operands in microcode, and one conv DDPG update
-//! of a trained stage-1 agent took 54 ms instead of 21 ms because of them
-//! (`examples/denormal_check.rs`, the same machine and load). While a [`FlushDenormals`] guard
+//! A trained soft-argmax encoder can produce softmax probabilities (and their gradients) far below
+//! `f32::MIN_POSITIVE`; x86 handles such denormal operands in microcode: on random replay rows a
+//! trained stage-1 agent's conv DDPG update took 36 ms with them and 13.5 ms flushed
+//! (`examples/denormal_check.rs`, one run, both ways). While a [`FlushDenormals`] guard
 //! lives, the current thread's MXCSR has FTZ and DAZ set (denormal results and inputs are zero,
 //! as PyTorch's `set_flush_denormal(True)` does); dropping it restores the previous state, so
 //! code outside the guarded passes keeps IEEE semantics. Deterministic: the same inputs give the
