@@ -8,6 +8,9 @@
 //! 4. actor step along the deterministic policy gradient, eq. (4): `dQ/da` at `a = pi(s)` through
 //!    the (just updated) critic, bounded by inverting gradients, without touching the critic;
 //! 5. soft update of both targets with tau.
+//!
+//! Every pass runs with denormals flushed to zero (`flush_denormals`): a trained stage-3 agent's
+//! update was 2.0x slower with IEEE denormals (1.44 vs 0.72 ms at the quick preset's sizes).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -18,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::checkpoint::{SafeFile, TensorOut, save_safetensors};
 use crate::ddpg_config::DdpgConfig;
 use crate::error::{LearnError, Result, check_len, invalid};
-use crate::fast::{Adam, FastMlp, MlpWorkspace, soft_update};
+use crate::fast::{Adam, FastMlp, FlushDenormals, MlpWorkspace, soft_update};
 use crate::inverting::invert_gradients;
 use crate::replay::{Batch, ReplayBuffer};
 
@@ -223,6 +226,10 @@ pub struct MlpDdpg {
     pub critic_adam: Adam,
     updates: u64,
     ws: Workspace,
+    /// Run every pass with denormals flushed to zero (default true, see [`FlushDenormals`]);
+    /// false gives IEEE arithmetic. A trained stage-3 agent made its update 2.0x slower without
+    /// (`cargo run --release -p within-reach-stages --example reach_update -- RUN/reach/policy.safetensors`).
+    pub flush_denormals: bool,
 }
 
 /// Writes `[x | a]` row by row into `out`, `x` being the last `xd` values of each `stride`-wide
@@ -286,6 +293,7 @@ impl MlpDdpg {
             config: config.clone(),
             updates: 0,
             ws,
+            flush_denormals: true,
         })
     }
 
@@ -304,6 +312,7 @@ impl MlpDdpg {
     pub fn act(&mut self, obs: &[f32], out: &mut [f32]) -> Result<()> {
         check_len("act: observation", self.config.obs_dim, obs.len())?;
         check_len("act: action", self.config.action_dim, out.len())?;
+        let _flush = self.flush_denormals.then(FlushDenormals::new);
         out.copy_from_slice(self.actor.forward(obs, 1, &mut self.ws.act1));
         Ok(())
     }
@@ -338,7 +347,12 @@ impl MlpDdpg {
                 let handles: Vec<_> = jobs
                     .map(|(rows, sh)| {
                         let f = &f;
-                        scope.spawn(move || f(me, rows, sh))
+                        // MXCSR is per thread: the worker flushes as the caller does
+                        let flush = me.flush_denormals;
+                        scope.spawn(move || {
+                            let _flush = flush.then(FlushDenormals::new);
+                            f(me, rows, sh)
+                        })
                     })
                     .collect();
                 let mut total = f(me, rows0, sh0);
@@ -384,6 +398,7 @@ impl MlpDdpg {
 
     /// One update on the batch already in the workspace.
     fn update_on_batch(&mut self) -> UpdateStats {
+        let _flush = self.flush_denormals.then(FlushDenormals::new);
         let critic_loss = self.critic_gradients();
         self.critic_adam
             .step(&mut self.critic.params, &self.ws.shards[0].critic_grads);
@@ -419,6 +434,7 @@ impl MlpDdpg {
     /// current critic).
     pub fn gradients(&mut self, batch: &Batch) -> Result<DdpgGradients> {
         self.load_batch(batch)?;
+        let _flush = self.flush_denormals.then(FlushDenormals::new);
         let critic_loss = self.critic_gradients();
         self.actor_gradients();
         let sh = &self.ws.shards[0];
