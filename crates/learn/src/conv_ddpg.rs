@@ -331,25 +331,22 @@ struct Shard {
     a_pi: Vec<f32>,
 }
 
-/// Runs `f` on every shard, in parallel with more than one (shard 0 on this thread).
+/// Runs `f` on every shard, in parallel with more than one (shard 0 on this thread, the others
+/// on rayon's persistent pool: spawning threads per call cost a third of the 2-thread gain inside
+/// the training loop).
 fn on_shards(shards: &mut [Shard], flush: bool, f: impl Fn(&mut Shard) + Sync) {
     match shards {
         [only] => f(only),
-        [first, rest @ ..] => std::thread::scope(|scope| {
+        [first, rest @ ..] => rayon::in_place_scope(|scope| {
             let f = &f;
-            let handles: Vec<_> = rest
-                .iter_mut()
-                .map(|sh| {
-                    scope.spawn(move || {
-                        let _flush = flush.then(FlushDenormals::new);
-                        f(sh)
-                    })
-                })
-                .collect();
-            f(first);
-            for h in handles {
-                h.join().expect("a conv DDPG worker thread panicked");
+            for sh in rest.iter_mut() {
+                scope.spawn(move |_| {
+                    // MXCSR is per thread: the worker flushes as the caller does
+                    let _flush = flush.then(FlushDenormals::new);
+                    f(sh)
+                });
             }
+            f(first);
         }),
         [] => {}
     }

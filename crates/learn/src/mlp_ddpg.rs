@@ -336,31 +336,29 @@ impl MlpDdpg {
             // One thread: no allocation, no synchronisation.
             f(me, Rows::of(&me.ws.batch, 0, only.rows, o, n), only)
         } else {
-            std::thread::scope(|scope| {
+            // shard 0 on this thread, the others on rayon's persistent pool (no thread spawn
+            // per pass); the partial sums are added in shard order, whichever thread ran them
+            let mut partial = vec![0.0f64; shards.len()];
+            rayon::in_place_scope(|scope| {
                 let mut r0 = 0;
-                let mut jobs = shards.iter_mut().map(|sh| {
+                let mut jobs = shards.iter_mut().zip(partial.iter_mut()).map(|(sh, out)| {
                     let rows = Rows::of(&me.ws.batch, r0, r0 + sh.rows, o, n);
                     r0 += sh.rows;
-                    (rows, sh)
+                    (rows, sh, out)
                 });
-                let (rows0, sh0) = jobs.next().expect("at least one shard");
-                let handles: Vec<_> = jobs
-                    .map(|(rows, sh)| {
-                        let f = &f;
-                        // MXCSR is per thread: the worker flushes as the caller does
-                        let flush = me.flush_denormals;
-                        scope.spawn(move || {
-                            let _flush = flush.then(FlushDenormals::new);
-                            f(me, rows, sh)
-                        })
-                    })
-                    .collect();
-                let mut total = f(me, rows0, sh0);
-                for h in handles {
-                    total += h.join().expect("a DDPG worker thread panicked");
+                let (rows0, sh0, out0) = jobs.next().expect("at least one shard");
+                let f = &f;
+                for (rows, sh, out) in jobs {
+                    // MXCSR is per thread: the worker flushes as the caller does
+                    let flush = me.flush_denormals;
+                    scope.spawn(move |_| {
+                        let _flush = flush.then(FlushDenormals::new);
+                        *out = f(me, rows, sh);
+                    });
                 }
-                total
-            })
+                *out0 = f(me, rows0, sh0);
+            });
+            partial.iter().sum()
         };
         self.ws.shards = shards;
         total

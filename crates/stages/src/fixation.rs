@@ -152,11 +152,12 @@ impl Default for FixationConfig {
                 asymmetric: true,
                 actor_aux_targets: 6,
                 actor_aux_weight: 10.0,
-                // one update thread: two (the batch's halves) gave 7.3 ms per update against
-                // 10.9 ms in the `fixation_update` benchmark, but 13.5-18.6 ms per training step
-                // inside `run` alone on the machine, against 15-16.8 ms with one thread beside
-                // other jobs (thread spawns, page faults): not worth the second core
-                threads: 1,
+                // two update threads (the batch's halves, the second on rayon's pool): inside
+                // the stage-1 loop (episodes 350-700, one run each, alone on the machine) the
+                // update took 7.5 ms per step against 11 ms with one thread, the whole step
+                // 9 ms against 12.4 (rendering and the localiser are ~1.3 ms of it); spawning a
+                // thread per pass instead had kept 9.3 ms of the update
+                threads: 2,
                 ..DdpgConfig::default()
             },
             noise: NoiseConfig {

@@ -120,7 +120,8 @@ fn a_run_directorys_config_file_is_accepted_as_a_config() {
 }
 
 /// `within-reach bench learn` times the fixation update at a restatement of stage 1's network
-/// (the learning crate knows nothing of the stages): it must stay the stage's default.
+/// (the learning crate knows nothing of the stages): it must stay the stage's default (the
+/// benchmark times 1 and 2 threads itself).
 #[test]
 fn the_learning_benchmark_times_stage_1s_network() {
     use within_reach_learn::ConvBackend;
@@ -128,6 +129,7 @@ fn the_learning_benchmark_times_stage_1s_network() {
     let stage = within_reach_stages::fixation::FixationConfig::default().ddpg;
     let bench = within_reach_learn::DdpgConfig {
         replay_capacity: stage.replay_capacity,
+        threads: stage.threads,
         ..fixation_ddpg_config(ConvBackend::Fast)
     };
     assert_eq!(bench, stage);
