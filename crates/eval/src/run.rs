@@ -15,10 +15,10 @@
 //! | `fig5.png/.svg/.csv` | the reachability map of the table, ground-truth border, hand hull |
 //! | `summary.json` | the headline figures ([`Summary`]) |
 //!
-//! `--resume` skips the stages that finished (their completion file exists); stage 3 continues
-//! exactly from its last checkpoint (`reach/checkpoints/`, every `reach.checkpoint_every`
-//! episodes); an unfinished stage 1 or 2 (no checkpoints yet) is moved aside to
-//! `<stage>.interrupted-<n>` (nothing is deleted) and trained again from its beginning, which
+//! `--resume` skips the stages that finished (their `summary.json` exists); an unfinished stage
+//! continues exactly from its last checkpoint (`<stage>/checkpoints/`, every
+//! `<stage>.checkpoint_every` episodes); one killed before its first checkpoint is moved aside
+//! to `<stage>.interrupted-<n>` (nothing is deleted) and trained again from its beginning, which
 //! gives the same result since each stage's stream starts from its seed.
 
 use std::path::{Path, PathBuf};
@@ -31,7 +31,8 @@ use within_reach_stages::config::{from_toml_file, to_toml};
 use within_reach_stages::fixation::RewardSource;
 use within_reach_stages::pipeline::{
     FixationRun, HandEyeRun, PipelineError, PipelineRun, ReachRun, create_run_dir, files, hand_eye_files,
-    load_hand_eye, load_reach, reach_files, resume_reach, run_dirs, train_fixation, train_hand_eye, train_reach,
+    load_hand_eye, load_reach, reach_files, resume_fixation, resume_hand_eye, resume_reach, run_dirs, train_fixation,
+    train_hand_eye, train_reach,
 };
 
 use crate::fixation::{EvalError, OracleLocaliser, evaluate_fixation, write_policy_curves};
@@ -124,7 +125,7 @@ fn running_rate(recent: &mut std::collections::VecDeque<bool>, v: bool) -> f64 {
 
 /// The completion file of each stage directory: written last.
 const DONE: [(&str, &str); 3] = [
-    (run_dirs::FIXATION, files::POLICY),
+    (run_dirs::FIXATION, files::SUMMARY),
     (run_dirs::HAND_EYE, hand_eye_files::SUMMARY),
     (run_dirs::REACH, reach_files::SUMMARY),
 ];
@@ -159,29 +160,11 @@ pub fn resume_pipeline(
 ) -> Result<Summary, EvalError> {
     let run: PipelineRun = from_toml_file(&dir.join(files::CONFIG)).map_err(PipelineError::from)?;
     run.pipeline.validate()?;
-    // stage 3 continues exactly from its last checkpoint
-    let d3 = dir.join(run_dirs::REACH);
-    if d3.join(files::CONFIG).exists()
-        && !d3.join(reach_files::SUMMARY).exists()
-        && d3.join(reach_files::CHECKPOINTS).join("LATEST").exists()
-    {
-        progress(Progress::Stage {
-            name: "stage 3: reach (resumed from its last checkpoint)",
-            episodes: run.pipeline.reach.episodes,
-        });
-        let mut labeller = Labeller::new(world, run.stage_seed(3) ^ 0x6774);
-        let mut label = |w: &World| labeller.label(w);
-        resume_reach(&d3, world, Some(&mut label), |m| {
-            progress(Progress::Episode {
-                done: m.episode + 1,
-                message: format!("|D| {}", m.d_size),
-            });
-        })?;
-        write_reach_curves(&d3)?;
-    }
+    // an unfinished stage with a checkpoint continues from it (in `train_stages`); one without is
+    // moved aside and trained again from its seed
     for (stage, done) in DONE {
         let d = dir.join(stage);
-        if d.exists() && !d.join(done).exists() {
+        if d.exists() && !d.join(done).exists() && !has_checkpoint(&d) {
             let mut n = 1;
             while dir.join(format!("{stage}.interrupted-{n}")).exists() {
                 n += 1;
@@ -196,6 +179,20 @@ pub fn resume_pipeline(
     train_stages(dir, &run, world, progress)?;
     progress(Progress::Evaluating);
     evaluate_run(dir, world, eval)
+}
+
+/// `name`, with a note when the stage continues from a checkpoint.
+fn stage_name(name: &str, d: &Path) -> String {
+    if has_checkpoint(d) {
+        format!("{name} (resumed from its last checkpoint)")
+    } else {
+        name.to_string()
+    }
+}
+
+/// True when the stage directory `d` holds a committed checkpoint (and its config).
+fn has_checkpoint(d: &Path) -> bool {
+    d.join(files::CONFIG).exists() && d.join(files::CHECKPOINTS).join("LATEST").exists()
 }
 
 fn stage_wall(dir: &Path) -> f64 {
@@ -217,26 +214,31 @@ fn train_stages(
     let p = &run.pipeline;
     // --- stage 1: fixation ---
     let d1 = dir.join(run_dirs::FIXATION);
-    if !d1.join(files::POLICY).exists() {
+    if !d1.join(files::SUMMARY).exists() {
         let r1 = FixationRun {
             seed: run.stage_seed(1),
             fixation: p.fixation.clone(),
         };
         progress(Progress::Stage {
-            name: "stage 1: object fixation",
+            name: &stage_name("stage 1: object fixation", &d1),
             episodes: r1.fixation.episodes,
         });
         let mut oracle = OracleLocaliser;
         let oracle_reward: Option<&mut dyn within_reach_stages::perception::ObjectLocaliser> =
             (r1.fixation.reward == RewardSource::Oracle).then_some(&mut oracle as _);
         let mut recent = Default::default();
-        train_fixation(&d1, &r1, world, oracle_reward, |m| {
+        let on_episode = |m: &within_reach_stages::fixation::EpisodeMetrics| {
             let rate = running_rate(&mut recent, m.perceived_success);
             progress(Progress::Episode {
                 done: m.episode + 1,
                 message: format!("perceived success {:.0}% (last 100)", 100.0 * rate),
             });
-        })?;
+        };
+        if has_checkpoint(&d1) {
+            resume_fixation(&d1, world, oracle_reward, on_episode)?;
+        } else {
+            train_fixation(&d1, &r1, world, oracle_reward, on_episode)?;
+        }
         write_policy_curves(
             &d1,
             "Stage 1: object fixation while learning (the robot's own perception)",
@@ -251,17 +253,22 @@ fn train_stages(
             hand_eye: p.hand_eye.clone(),
         };
         progress(Progress::Stage {
-            name: "stage 2: hand-eye",
+            name: &stage_name("stage 2: hand-eye", &d2),
             episodes: r2.hand_eye.episodes,
         });
         let mut recent = Default::default();
-        train_hand_eye(&d2, &r2, world, |e| {
+        let on_episode = |e: &within_reach_stages::hand_eye::HandEyeEpisode| {
             let rate = running_rate(&mut recent, e.policy.perceived_success);
             progress(Progress::Episode {
                 done: e.policy.episode + 1,
                 message: format!("perceived success {:.0}% (last 100), {} pairs", 100.0 * rate, e.pairs),
             });
-        })?;
+        };
+        if has_checkpoint(&d2) {
+            resume_hand_eye(&d2, world, on_episode)?;
+        } else {
+            train_hand_eye(&d2, &r2, world, on_episode)?;
+        }
         write_policy_curves(
             &d2,
             "Stage 2: hand fixation while learning (the robot's own perception)",
@@ -276,13 +283,13 @@ fn train_stages(
             reach: p.reach.clone(),
         };
         progress(Progress::Stage {
-            name: "stage 3: reach",
+            name: &stage_name("stage 3: reach", &d3),
             episodes: r3.reach.episodes,
         });
         let mut labeller = Labeller::new(world, run.stage_seed(3) ^ 0x6774);
         let mut label = |w: &World| labeller.label(w);
         let mut log = ReachLog::default();
-        train_reach(&d3, &r3, world, Some(&mut label), |m| {
+        let on_episode = |m: &within_reach_stages::reach::ReachEpisode| {
             log.push(m);
             let n = log.success.len();
             let f = log.figures(n.saturating_sub(200)..n);
@@ -295,7 +302,12 @@ fn train_stages(
                     m.d_size
                 ),
             });
-        })?;
+        };
+        if has_checkpoint(&d3) {
+            resume_reach(&d3, world, Some(&mut label), on_episode)?;
+        } else {
+            train_reach(&d3, &r3, world, Some(&mut label), on_episode)?;
+        }
         write_reach_curves(&d3)?;
     }
     Ok(())

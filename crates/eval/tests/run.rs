@@ -1,5 +1,5 @@
-//! The whole pipeline, killed at several points (in each stage) and resumed, gives the metrics of
-//! a run that was never interrupted.
+//! The whole pipeline, killed at several points (in each stage, before and after a stage's first
+//! checkpoint) and resumed, gives the metrics of a run that was never interrupted.
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
@@ -35,6 +35,10 @@ fn a_pipeline_killed_in_each_stage_and_resumed_equals_an_uninterrupted_one() {
     let world = World::default_robot(SimConfig::default()).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let mut pipeline = PipelineConfig::preset("tiny").unwrap();
+    pipeline.fixation.episodes = 5;
+    pipeline.fixation.checkpoint_every = 2;
+    pipeline.hand_eye.episodes = 5;
+    pipeline.hand_eye.checkpoint_every = 2;
     pipeline.reach.episodes = 10;
     pipeline.reach.checkpoint_every = 3;
     let run = PipelineRun { seed: 5, pipeline };
@@ -55,10 +59,17 @@ fn a_pipeline_killed_in_each_stage_and_resumed_equals_an_uninterrupted_one() {
             _ => {}
         }
     };
-    let mut k = kill("stage 1", 2);
+    // stage 1 killed before its first checkpoint (moved aside, trained again), then after it
+    let mut k = kill("stage 1", 1);
     let r = catch_unwind(AssertUnwindSafe(|| run_pipeline(&killed, &run, &world, &eval, &mut k)));
     assert!(r.is_err(), "killed in stage 1");
-    for (stage, at) in [("stage 2", 3), ("stage 3", 5), ("stage 3", 8)] {
+    for (stage, at) in [
+        ("stage 1", 3),
+        ("stage 2", 3),
+        ("stage 2", 5),
+        ("stage 3", 5),
+        ("stage 3", 8),
+    ] {
         let mut k = kill(stage, at);
         let r = catch_unwind(AssertUnwindSafe(|| resume_pipeline(&killed, &world, &eval, &mut k)));
         assert!(r.is_err(), "killed in {stage} at {at}");
@@ -78,7 +89,15 @@ fn a_pipeline_killed_in_each_stage_and_resumed_equals_an_uninterrupted_one() {
             "{f} identical"
         );
     }
-    // the partial stages were kept aside, not deleted
+    // the stage killed before its first checkpoint was kept aside, not deleted; the others
+    // continued from their checkpoints, which went when they finished
     assert!(killed.join("fixation.interrupted-1").exists());
-    assert!(killed.join("hand_eye.interrupted-1").exists());
+    assert!(!killed.join("fixation.interrupted-2").exists());
+    assert!(!killed.join("hand_eye.interrupted-1").exists());
+    for stage in ["fixation", "hand_eye", "reach"] {
+        assert!(
+            !killed.join(stage).join("checkpoints").exists(),
+            "{stage}: checkpoints removed"
+        );
+    }
 }

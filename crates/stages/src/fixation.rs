@@ -114,6 +114,10 @@ pub struct FixationConfig {
     /// The actor's input (default `pixels`; `perceived` for the ablation, which also needs
     /// `ddpg.encoder` unset and `ddpg.obs_dim = 9`: use [`FixationConfig::perceived_actor`]).
     pub actor_input: ActorInput,
+    /// Episodes between checkpoints of everything the loop carries (agent with its Adam states
+    /// and targets, replay buffer, the random stream, counters), for an exact resume (default
+    /// 500; 0: none).
+    pub checkpoint_every: usize,
 }
 
 impl Default for FixationConfig {
@@ -175,6 +179,7 @@ impl Default for FixationConfig {
             downsample: 2,
             reward: RewardSource::Anomaly,
             actor_input: ActorInput::Pixels,
+            checkpoint_every: 500,
         }
     }
 }
@@ -194,6 +199,7 @@ impl FixationConfig {
                 let mut c = FixationConfig {
                     episodes: 3,
                     warmup_transitions: 8,
+                    checkpoint_every: 2,
                     anomaly: AnomalyConfig {
                         memory_step: 0.1,
                         ..d.anomaly.clone()
@@ -581,6 +587,44 @@ pub fn run_policy_episode(
     run_target_episode(&cfg.reward_rule(), task, policy, &mut ObjectTarget { localiser }, rng)
 }
 
+/// What the DDPG loop of stages 1 and 2 carries from one episode to the next: what a checkpoint
+/// holds (with the caller's random stream and the caller's own state), and where a resumed loop
+/// starts. The exploration noise needs no place here: it is reset to mu at each episode's start.
+pub struct PolicyState {
+    /// The next episode to run (0 at the start).
+    pub next_episode: usize,
+    /// The agent: networks, targets, Adam states, update count.
+    pub agent: Ddpg,
+    /// The replay buffer.
+    pub replay: ReplayBuffer,
+    /// The last update's critic loss and mean Q (NaN before the first update), for the metrics.
+    pub critic_loss: f32,
+    pub mean_q: f32,
+}
+
+impl PolicyState {
+    /// The state before the first episode.
+    pub fn new(agent: Ddpg, replay: ReplayBuffer) -> Self {
+        PolicyState {
+            next_episode: 0,
+            agent,
+            replay,
+            critic_loss: f32::NAN,
+            mean_q: f32::NAN,
+        }
+    }
+
+    /// True when a checkpoint is due after the episode just finished: every `every` episodes,
+    /// not after the last one (the stage's final artifacts follow it).
+    pub fn checkpoint_due(&self, every: usize, episodes: usize) -> bool {
+        every > 0 && self.next_episode % every == 0 && self.next_episode < episodes
+    }
+}
+
+/// A checkpoint hook of stage 1: called with the loop's state and the random stream after every
+/// `checkpoint_every` episodes.
+pub type PolicyCheckpointHook<'a, R> = &'a mut dyn FnMut(&PolicyState, &R) -> within_reach_learn::Result<()>;
+
 /// The settings of the DDPG loop shared by stages 1 and 2.
 #[derive(Debug, Clone)]
 pub struct PolicyLoop {
@@ -592,27 +636,27 @@ pub struct PolicyLoop {
     pub input: ActorInput,
 }
 
-/// The DDPG loop of a head-fixation policy: `settings.episodes` episodes of `target`, one update
-/// per step once the replay holds `warmup_transitions`. `on_episode` sees each episode's metrics
-/// and the task as the episode ended (stage 2 reads the arm and head angles there).
+/// The DDPG loop of a head-fixation policy: episodes `state.next_episode..settings.episodes` of
+/// `target`, one update per step once the replay holds `warmup_transitions`. `on_episode` sees
+/// each episode's metrics, the task as the episode ended (stage 2 reads the arm and head angles
+/// there), and the loop's state and random stream between episodes (for checkpoints); its error
+/// stops the loop.
 pub fn train_policy<T: FixationTarget, R: Rng>(
     task: &mut HeadTask,
-    agent: &mut Ddpg,
-    replay: &mut ReplayBuffer,
+    state: &mut PolicyState,
     settings: &PolicyLoop,
     target: &mut T,
     rng: &mut R,
-    mut on_episode: impl FnMut(&EpisodeMetrics, &HeadTask),
+    mut on_episode: impl FnMut(&EpisodeMetrics, &HeadTask, &PolicyState, &R) -> within_reach_learn::Result<()>,
 ) -> within_reach_learn::Result<()> {
     let s = settings;
     let mut noise = PaperNoise::new(s.noise.clone());
     let b = task.config.action_bound;
-    let batch = agent.config().batch_size;
-    let fovea = uses_fovea(agent.config());
+    let batch = state.agent.config().batch_size;
+    let fovea = uses_fovea(state.agent.config());
     let (mut obs, mut next_obs) = (Vec::new(), Vec::new());
     let start = Instant::now();
-    let (mut critic_loss, mut mean_q) = (f32::NAN, f32::NAN);
-    for episode in 0..s.episodes {
+    for episode in state.next_episode..s.episodes {
         // --- reset: the target and the head, noise back to mu ---
         let mut perceived = target.start(task, rng);
         noise.reset();
@@ -635,7 +679,7 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
         let success = loop {
             // --- a_t = pi(s_t) + noise, eq. (11) ---
             let mut a = [0.0f32; 3];
-            agent.act(&obs, &mut a)?;
+            state.agent.act(&obs, &mut a)?;
             for (ai, j) in a.iter_mut().zip(noise.sample(rng)) {
                 *ai = (*ai + j).clamp(-b, b);
             }
@@ -646,12 +690,12 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
             let (r, done) = s.rule.reward(&perceived, w, h);
             observe_task(task, &perceived, &mut next_obs);
             // success is terminal; a time-out bootstraps
-            replay.push(&obs, &a, r, &next_obs, done, timeout && !done)?;
+            state.replay.push(&obs, &a, r, &next_obs, done, timeout && !done)?;
             ret += r;
-            if replay.len() >= s.warmup_transitions.max(batch) {
-                let stats = agent.update(replay, rng)?;
-                critic_loss = stats.critic_loss;
-                mean_q = stats.mean_q;
+            if state.replay.len() >= s.warmup_transitions.max(batch) {
+                let stats = state.agent.update(&state.replay, rng)?;
+                state.critic_loss = stats.critic_loss;
+                state.mean_q = stats.mean_q;
             }
             std::mem::swap(&mut obs, &mut next_obs);
             if done || timeout {
@@ -666,40 +710,55 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
             perceived_success: success,
             perceived_error_px: (e[0] + e[1]) / 2.0,
             perceived_errors_px: e,
-            critic_loss,
-            mean_q,
+            critic_loss: state.critic_loss,
+            mean_q: state.mean_q,
             wall_s: start.elapsed().as_secs_f64(),
         };
-        on_episode(&m, task);
+        state.next_episode = episode + 1;
+        on_episode(&m, task, state, rng)?;
     }
     Ok(())
 }
 
-/// Stage 1's training loop. `localiser` gives the reward (the anomaly localiser; the evaluation
-/// crate passes an oracle one for the comparison of ref. [11]). `on_episode` sees each episode's
-/// metrics (progress bars, CSV rows).
-pub fn train(
+/// Stage 1's training loop, from the start or (`resume`) from a checkpoint's state with `rng`
+/// restored to the checkpoint's stream. `localiser` gives the reward (the anomaly localiser; the
+/// evaluation crate passes an oracle one for the comparison of ref. [11]). `checkpoint` is called
+/// every `checkpoint_every` episodes; `on_episode` sees each episode's metrics (progress bars,
+/// CSV rows).
+pub fn train<R: Rng>(
     world: &World,
     cfg: &FixationConfig,
     localiser: &mut dyn ObjectLocaliser,
-    rng: &mut impl Rng,
+    rng: &mut R,
+    resume: Option<PolicyState>,
+    mut checkpoint: Option<PolicyCheckpointHook<'_, R>>,
     mut on_episode: impl FnMut(&EpisodeMetrics),
 ) -> within_reach_learn::Result<FixationPolicy> {
     cfg.validate()?;
     let mut world = world.clone();
     world.reset_arm(&REST_ARM);
     let mut task = HeadTask::new(world, cfg.task.clone());
-    let mut agent = Ddpg::new(&cfg.ddpg, rng)?;
-    let mut replay = ReplayBuffer::for_config(&cfg.ddpg)?;
+    let mut state = match resume {
+        Some(st) => st,
+        None => {
+            let agent = Ddpg::new(&cfg.ddpg, rng)?;
+            PolicyState::new(agent, ReplayBuffer::for_config(&cfg.ddpg)?)
+        }
+    };
     let mut target = ObjectTarget { localiser };
     train_policy(
         &mut task,
-        &mut agent,
-        &mut replay,
+        &mut state,
         &cfg.policy_loop(),
         &mut target,
         rng,
-        |m, _| on_episode(m),
+        |m, _, st, rng| {
+            on_episode(m);
+            match checkpoint.as_mut() {
+                Some(hook) if st.checkpoint_due(cfg.checkpoint_every, cfg.episodes) => hook(st, rng),
+                _ => Ok(()),
+            }
+        },
     )?;
-    Ok(FixationPolicy::new(agent, cfg.downsample, cfg.actor_input))
+    Ok(FixationPolicy::new(state.agent, cfg.downsample, cfg.actor_input))
 }

@@ -39,7 +39,7 @@ use within_reach_sim::roles::ARM_DOF;
 
 use crate::fixation::{
     ActorInput, EpisodeMetrics, FixationConfig, FixationPolicy, FixationReward, FixationTarget, Perceived, PolicyLoop,
-    START_DRAWS, train_policy,
+    PolicyState, START_DRAWS, train_policy,
 };
 use crate::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
 use crate::tasks::{FixationTaskConfig, HeadTask};
@@ -127,6 +127,10 @@ pub struct HandEyeConfig {
     pub f_eta_restarts: usize,
     /// Share of the pairs held out for f_eta's validation error (default 0.1).
     pub f_eta_holdout: f64,
+    /// Episodes between checkpoints of everything the loop carries (agent, replay, the pairs
+    /// so far and the success window, the random stream, counters), for an exact resume
+    /// (default 200; 0: none).
+    pub checkpoint_every: usize,
 }
 
 impl Default for HandEyeConfig {
@@ -158,6 +162,7 @@ impl Default for HandEyeConfig {
             f_eta_epochs: 8000,
             f_eta_restarts: 1,
             f_eta_holdout: 0.1,
+            checkpoint_every: 200,
         }
     }
 }
@@ -178,6 +183,7 @@ impl HandEyeConfig {
                     warmup_transitions: 8,
                     collect_from_success: 0.0,
                     f_eta_epochs: 5,
+                    checkpoint_every: 2,
                     ..d
                 };
                 c.task.max_steps = 4;
@@ -378,6 +384,20 @@ pub struct HandEyeEpisode {
     pub pairs: usize,
 }
 
+/// What stage 2 collects beside the policy loop's state: the pairs so far, the window of the
+/// last 100 verdicts that decides when collecting starts, and whether it has.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PairCollection {
+    pub pairs: Vec<HandEyePair>,
+    pub recent: std::collections::VecDeque<bool>,
+    pub collecting: bool,
+}
+
+/// A checkpoint hook of stage 2: called with the policy loop's state, the pairs collected and the
+/// random stream after every `checkpoint_every` episodes.
+pub type HandEyeCheckpointHook<'a, R> =
+    &'a mut dyn FnMut(&PolicyState, &PairCollection, &R) -> within_reach_learn::Result<()>;
+
 /// What stage 2 produces.
 pub struct HandEye {
     /// The hand-fixation policy.
@@ -435,27 +455,41 @@ pub fn fit_f_eta(
 }
 
 /// Stage 2's training loop: the hand-fixation policy (from `init`, stage 1's agent, or fresh),
-/// collecting pairs as it goes, then f_eta on them. `on_episode` sees each episode's metrics.
-pub fn train(
+/// collecting pairs as it goes, then f_eta on them; or (`resume`) from a checkpoint's state with
+/// `rng` restored to its stream (`init` is then unused). `checkpoint` is called every
+/// `checkpoint_every` episodes; `on_episode` sees each episode's metrics.
+pub fn train<R: Rng>(
     world: &World,
     cfg: &HandEyeConfig,
     init: Option<Ddpg>,
-    rng: &mut impl Rng,
+    rng: &mut R,
+    resume: Option<(PolicyState, PairCollection)>,
+    mut checkpoint: Option<HandEyeCheckpointHook<'_, R>>,
     mut on_episode: impl FnMut(&HandEyeEpisode),
 ) -> within_reach_learn::Result<HandEye> {
     cfg.validate()?;
     let mut task = HeadTask::new(world.clone(), cfg.task.clone());
-    let mut agent = match (cfg.init, init) {
-        (PolicyInit::Stage1, Some(agent)) => agent,
-        (PolicyInit::Stage1, None) => {
-            return Err(within_reach_learn::LearnError::InvalidConfig {
-                field: "init".into(),
-                reason: "`stage1` needs stage 1's policy".into(),
-            });
+    let (mut state, mut collection) = match resume {
+        Some(r) => r,
+        None => {
+            let agent = match (cfg.init, init) {
+                (PolicyInit::Stage1, Some(agent)) => agent,
+                (PolicyInit::Stage1, None) => {
+                    return Err(within_reach_learn::LearnError::InvalidConfig {
+                        field: "init".into(),
+                        reason: "`stage1` needs stage 1's policy".into(),
+                    });
+                }
+                (PolicyInit::Scratch, _) => Ddpg::new(&cfg.policy_ddpg(), rng)?,
+            };
+            let replay = ReplayBuffer::for_config(&cfg.policy_ddpg())?;
+            let collection = PairCollection {
+                collecting: cfg.collect_from_success <= 0.0,
+                ..PairCollection::default()
+            };
+            (PolicyState::new(agent, replay), collection)
         }
-        (PolicyInit::Scratch, _) => Ddpg::new(&cfg.policy_ddpg(), rng)?,
     };
-    let mut replay = ReplayBuffer::for_config(&cfg.policy_ddpg())?;
     let mut target = HandTarget::new(cfg, world);
     let settings = PolicyLoop {
         episodes: cfg.episodes,
@@ -465,36 +499,39 @@ pub fn train(
         downsample: cfg.downsample,
         input: cfg.actor_input,
     };
-    let mut pairs = Vec::new();
-    let mut recent = std::collections::VecDeque::with_capacity(100);
-    let mut collecting = cfg.collect_from_success <= 0.0;
     train_policy(
         &mut task,
-        &mut agent,
-        &mut replay,
+        &mut state,
         &settings,
         &mut target,
         rng,
-        |m, task| {
-            if recent.len() == 100 {
-                recent.pop_front();
+        |m, task, st, rng| {
+            let c = &mut collection;
+            if c.recent.len() == 100 {
+                c.recent.pop_front();
             }
-            recent.push_back(m.perceived_success);
-            let rate = recent.iter().filter(|&&s| s).count() as f64 / recent.len() as f64;
-            collecting |= recent.len() == 100 && rate >= cfg.collect_from_success;
+            c.recent.push_back(m.perceived_success);
+            let rate = c.recent.iter().filter(|&&s| s).count() as f64 / c.recent.len() as f64;
+            c.collecting |= c.recent.len() == 100 && rate >= cfg.collect_from_success;
             // the pair of a fixation the robot judges done: (q_robot, q_cam at fixation)
-            if collecting && m.perceived_success && m.perceived_errors_px.iter().all(|&e| e <= cfg.pair_px) {
-                pairs.push(HandEyePair {
+            if c.collecting && m.perceived_success && m.perceived_errors_px.iter().all(|&e| e <= cfg.pair_px) {
+                c.pairs.push(HandEyePair {
                     q_robot: task.world.arm_angles(),
                     q_cam: task.world.head_angles(),
                 });
             }
             on_episode(&HandEyeEpisode {
                 policy: m.clone(),
-                pairs: pairs.len(),
+                pairs: c.pairs.len(),
             });
+            match checkpoint.as_mut() {
+                Some(hook) if st.checkpoint_due(cfg.checkpoint_every, cfg.episodes) => hook(st, c, rng),
+                _ => Ok(()),
+            }
         },
     )?;
+    let PairCollection { pairs, .. } = collection;
+    let agent = state.agent;
     let (f_eta, train_mse, holdout_rmse_deg) = fit_f_eta(cfg, &pairs, rng)?;
     Ok(HandEye {
         policy: FixationPolicy::new(agent, cfg.downsample, cfg.actor_input),

@@ -9,6 +9,7 @@
 //! | `metrics.csv` | one row per training episode ([`EpisodeMetrics`]), flushed as it goes |
 //! | `localiser.json`, `localiser.safetensors` | the anomaly localiser's settings and autoencoder (a background memory is recorded again at load) |
 //! | `policy.safetensors` | pi_fix: the DDPG actor, critic, targets and Adam states |
+//! | `checkpoints/` | while it runs: the last checkpoint (agent, replay, random stream, counters) |
 //! | `learning_curve.png/.svg` | written by the evaluation crate from `metrics.csv` |
 
 use std::fs::File;
@@ -23,7 +24,7 @@ use within_reach_learn::{Ddpg, LearnError};
 use within_reach_sim::World;
 
 use crate::config::{ConfigError, from_toml_file, to_toml};
-use crate::fixation::{EpisodeMetrics, FixationConfig, FixationPolicy, RewardSource, train};
+use crate::fixation::{EpisodeMetrics, FixationConfig, FixationPolicy, PolicyState, RewardSource, train};
 use crate::perception::{AnomalyConfig, AnomalyLocaliser, BackgroundModel, ObjectLocaliser};
 
 /// File names inside a stage directory.
@@ -34,6 +35,10 @@ pub mod files {
     pub const LOCALISER_CONFIG: &str = "localiser.json";
     pub const POLICY: &str = "policy.safetensors";
     pub const CURVE: &str = "learning_curve";
+    /// The last checkpoint of a running stage (removed when it finishes).
+    pub const CHECKPOINTS: &str = "checkpoints";
+    /// Written last: the stage is finished.
+    pub const SUMMARY: &str = "summary.json";
 }
 
 /// What went wrong running or reading a stage directory.
@@ -170,7 +175,7 @@ pub fn train_fixation(
     run: &FixationRun,
     world: &World,
     oracle_reward: Option<&mut dyn ObjectLocaliser>,
-    mut on_episode: impl FnMut(&EpisodeMetrics),
+    on_episode: impl FnMut(&EpisodeMetrics),
 ) -> Result<FixationOutcome, PipelineError> {
     run.fixation.validate()?;
     let wanted = run.fixation.reward;
@@ -190,25 +195,238 @@ pub fn train_fixation(
     atomic_write(&config_path, to_toml(run)?.as_bytes())?;
     let start = std::time::Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
-    let (mut localiser, localiser_mse) = AnomalyLocaliser::train(world, &run.fixation.anomaly, &mut rng)?;
+    let (localiser, localiser_mse) = AnomalyLocaliser::train(world, &run.fixation.anomaly, &mut rng)?;
     localiser.save(&dir.join(files::LOCALISER))?;
     save_json(&dir.join(files::LOCALISER_CONFIG), &localiser.config)?;
-    let mut log = CsvLog::create(&dir.join(files::METRICS), &FIXATION_COLUMNS)?;
+    let resume = Resume::Fresh {
+        setup_s: start.elapsed().as_secs_f64(),
+    };
+    fixation_loop(
+        dir,
+        run,
+        world,
+        localiser,
+        localiser_mse,
+        oracle_reward,
+        rng,
+        resume,
+        on_episode,
+    )
+}
+
+/// Continues a killed [`train_fixation`] in `dir` exactly from its last checkpoint (agent, replay
+/// buffer, random stream, counters; the localiser from its files); `metrics.csv` is cut back to
+/// the checkpoint's episode and the finished stage is the one that was never interrupted (but for
+/// the wall times). An error if `dir` holds no checkpoint.
+pub fn resume_fixation(
+    dir: &Path,
+    world: &World,
+    oracle_reward: Option<&mut dyn ObjectLocaliser>,
+    on_episode: impl FnMut(&EpisodeMetrics),
+) -> Result<FixationOutcome, PipelineError> {
+    let stage = "stage-1 (fixation)";
+    let run: FixationRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    run.fixation.validate()?;
+    let (state, side) = load_policy_checkpoint(dir, &run.fixation.ddpg)?;
+    let localiser = load_localiser(dir, world)?;
+    let resume = Resume::From {
+        next: side.next_episode,
+        setup_s: side.setup_s,
+        state,
+    };
+    let mse = f32::from_bits(side.localiser_mse_bits);
+    fixation_loop(
+        dir,
+        &run,
+        world,
+        localiser,
+        mse,
+        oracle_reward,
+        side.rng,
+        resume,
+        on_episode,
+    )
+}
+
+/// Where a stage's loop starts: a fresh stage, `setup_s` seconds already spent on its set-up
+/// (the localiser, loading stage 1), or a checkpoint's state at episode `next`.
+enum Resume {
+    Fresh {
+        setup_s: f64,
+    },
+    From {
+        state: PolicyState,
+        next: usize,
+        setup_s: f64,
+    },
+}
+
+impl Resume {
+    fn split(self) -> (Option<PolicyState>, Option<usize>, f64) {
+        match self {
+            Resume::Fresh { setup_s } => (None, None, setup_s),
+            Resume::From { state, next, setup_s } => (Some(state), Some(next), setup_s),
+        }
+    }
+}
+
+/// A checkpoint's side file for stages 1 and 2: the counters, the random stream, the last losses
+/// and stage 2's pair collection.
+#[derive(Serialize, Deserialize)]
+struct PolicyCheckpoint {
+    next_episode: usize,
+    rng: ChaCha8Rng,
+    /// critic loss and mean Q as f32 bits (NaN before the first update, which JSON cannot hold).
+    losses_bits: [u32; 2],
+    /// Seconds the stage spent before its first episode (for the summary's wall time).
+    setup_s: f64,
+    /// Stage 1: the localiser's training error (for the summary), as f32 bits (NaN in stage 2).
+    localiser_mse_bits: u32,
+    /// Stage 2: the pairs so far and the success window.
+    collection: Option<PairCollection>,
+}
+
+/// Writes `<dir>/checkpoints/episode-N/` and keeps only it.
+fn save_policy_checkpoint(
+    dir: &Path,
+    st: &PolicyState,
+    rng: &ChaCha8Rng,
+    (setup_s, localiser_mse): (f64, f32),
+    collection: Option<&PairCollection>,
+) -> within_reach_learn::Result<()> {
+    use within_reach_learn::checkpoint::CheckpointWriter;
+    let root = dir.join(files::CHECKPOINTS);
+    let ck = CheckpointWriter::begin(&root, &format!("episode-{:08}", st.next_episode))?;
+    st.agent.save(&ck.path("agent.safetensors"))?;
+    st.replay.save(&ck.path("replay.safetensors"))?;
+    save_json(
+        &ck.path("state.json"),
+        &PolicyCheckpoint {
+            next_episode: st.next_episode,
+            rng: rng.clone(),
+            losses_bits: [st.critic_loss.to_bits(), st.mean_q.to_bits()],
+            setup_s,
+            localiser_mse_bits: localiser_mse.to_bits(),
+            collection: collection.cloned(),
+        },
+    )?;
+    keep_only(&root, &ck.commit()?);
+    Ok(())
+}
+
+/// Removes every checkpoint under `root` but `done` (the one just committed).
+fn keep_only(root: &Path, done: &Path) {
+    if let Ok(entries) = std::fs::read_dir(root) {
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() && p != done {
+                let _ = std::fs::remove_dir_all(&p);
+            }
+        }
+    }
+}
+
+/// The last checkpoint of the stage in `dir`: the loop's state and the side file.
+fn load_policy_checkpoint(
+    dir: &Path,
+    ddpg: &within_reach_learn::DdpgConfig,
+) -> Result<(PolicyState, PolicyCheckpoint), PipelineError> {
+    let root = dir.join(files::CHECKPOINTS);
+    let ck = within_reach_learn::checkpoint::latest_checkpoint(&root)?.ok_or_else(|| PipelineError::Missing {
+        path: dir.display().to_string(),
+        stage: "checkpointed".into(),
+        file: format!("{}/LATEST", files::CHECKPOINTS),
+    })?;
+    let side: PolicyCheckpoint = load_json(&ck.join("state.json"))?;
+    let state = PolicyState {
+        next_episode: side.next_episode,
+        agent: Ddpg::load(&ck.join("agent.safetensors"), ddpg)?,
+        replay: within_reach_learn::ReplayBuffer::load(&ck.join("replay.safetensors"))?,
+        critic_loss: f32::from_bits(side.losses_bits[0]),
+        mean_q: f32::from_bits(side.losses_bits[1]),
+    };
+    Ok((state, side))
+}
+
+/// Opens a stage's `metrics.csv` for its loop: created with `columns` for a fresh stage, or cut
+/// back to the first `next` episodes for a resumed one (whose rows are returned).
+fn open_metrics(
+    metrics: &Path,
+    columns: &[&str],
+    resume_at: Option<usize>,
+) -> Result<(CsvLog, Vec<Vec<f64>>), PipelineError> {
+    let Some(next) = resume_at else {
+        return Ok((CsvLog::create(metrics, columns)?, Vec::new()));
+    };
+    // keep the rows of the episodes the checkpoint covers, drop the ones after it
+    let text = std::fs::read_to_string(metrics).map_err(|e| io_err(metrics, e))?;
+    let kept: Vec<&str> = text.lines().take(1 + next).collect();
+    if kept.len() != 1 + next {
+        return Err(io_err(
+            metrics,
+            format!(
+                "holds {} episodes, fewer than the checkpoint's {next}",
+                kept.len().saturating_sub(1)
+            ),
+        ));
+    }
+    let (_, rows) = parse_csv(&kept.join("\n"), metrics)?;
+    atomic_write(metrics, (kept.join("\n") + "\n").as_bytes())?;
+    Ok((CsvLog::append(metrics)?, rows))
+}
+
+/// Stage 1's policy loop into `dir` (config and localiser already written), fresh or resumed.
+#[allow(clippy::too_many_arguments)]
+fn fixation_loop(
+    dir: &Path,
+    run: &FixationRun,
+    world: &World,
+    mut localiser: AnomalyLocaliser,
+    localiser_mse: f32,
+    oracle_reward: Option<&mut dyn ObjectLocaliser>,
+    mut rng: ChaCha8Rng,
+    resume: Resume,
+    mut on_episode: impl FnMut(&EpisodeMetrics),
+) -> Result<FixationOutcome, PipelineError> {
+    let start = std::time::Instant::now();
+    let col = |name: &str| {
+        FIXATION_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("a stage-1 column")
+    };
+    let (resume, resume_at, setup_s) = resume.split();
+    let (mut log, rows) = open_metrics(&dir.join(files::METRICS), &FIXATION_COLUMNS, resume_at)?;
+    let mut successes: Vec<bool> = rows.iter().map(|r| r[col("perceived_success")] > 0.5).collect();
+    successes.reserve(run.fixation.episodes);
+    // the episodes' wall clock continues from the checkpoint's last row
+    let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
     let mut log_err = None;
-    let mut successes = Vec::with_capacity(run.fixation.episodes);
     let reward_localiser: &mut dyn ObjectLocaliser = match oracle_reward {
         Some(o) => o,
         None => &mut localiser,
     };
-    let policy = train(world, &run.fixation, reward_localiser, &mut rng, |m| {
-        if log_err.is_none()
-            && let Err(e) = log.row(fixation_row(m))
-        {
-            log_err = Some(e);
-        }
-        successes.push(m.perceived_success);
-        on_episode(m);
-    })?;
+    let mut hook =
+        |st: &PolicyState, rng: &ChaCha8Rng| save_policy_checkpoint(dir, st, rng, (setup_s, localiser_mse), None);
+    let policy = train(
+        world,
+        &run.fixation,
+        reward_localiser,
+        &mut rng,
+        resume,
+        Some(&mut hook),
+        |m| {
+            let mut m = m.clone();
+            m.wall_s += wall0;
+            if log_err.is_none()
+                && let Err(e) = log.row(fixation_row(&m))
+            {
+                log_err = Some(e);
+            }
+            successes.push(m.perceived_success);
+            on_episode(&m);
+        },
+    )?;
     if let Some(e) = log_err {
         return Err(e);
     }
@@ -219,9 +437,11 @@ pub fn train_fixation(
         episodes: successes.len(),
         perceived_success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
         localiser_mse,
-        wall_s: start.elapsed().as_secs_f64(),
+        wall_s: setup_s + wall0 + start.elapsed().as_secs_f64(),
     };
-    save_json(&dir.join("summary.json"), &outcome)?;
+    save_json(&dir.join(files::SUMMARY), &outcome)?;
+    // the final artifacts supersede the checkpoints
+    let _ = std::fs::remove_dir_all(dir.join(files::CHECKPOINTS));
     Ok(outcome)
 }
 
@@ -245,17 +465,24 @@ fn require(dir: &Path, file: &str, stage: &str) -> Result<PathBuf, PipelineError
     }
 }
 
-/// Loads what [`train_fixation`] wrote (a background memory is recorded again from `world`).
-pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, PipelineError> {
+/// Loads the anomaly localiser of a stage-1 directory (a background memory is recorded again
+/// from `world`).
+fn load_localiser(dir: &Path, world: &World) -> Result<AnomalyLocaliser, PipelineError> {
     let stage = "stage-1 (fixation)";
-    let run: FixationRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
-    run.fixation.validate()?;
     let loc_cfg: AnomalyConfig = load_json(&require(dir, files::LOCALISER_CONFIG, stage)?)?;
     let loc_path = match loc_cfg.model {
         BackgroundModel::Autoencoder => require(dir, files::LOCALISER, stage)?,
         BackgroundModel::Memory => dir.join(files::LOCALISER),
     };
-    let localiser = AnomalyLocaliser::load(&loc_path, &loc_cfg, world)?;
+    Ok(AnomalyLocaliser::load(&loc_path, &loc_cfg, world)?)
+}
+
+/// Loads what [`train_fixation`] wrote (a background memory is recorded again from `world`).
+pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, PipelineError> {
+    let stage = "stage-1 (fixation)";
+    let run: FixationRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    run.fixation.validate()?;
+    let localiser = load_localiser(dir, world)?;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.fixation.ddpg)?;
     Ok(FixationArtifacts {
         policy: FixationPolicy::new(agent, run.fixation.downsample, run.fixation.actor_input),
@@ -300,14 +527,14 @@ fn parse_csv(text: &str, path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Pi
 // | `pairs.csv` | the pairs (q_robot, q_cam) f_eta was fitted on, in the order they came |
 // | `summary.json` | episodes, pairs, f_eta's held-out error in the robot's own terms, wall time |
 
-use crate::hand_eye::{HandEye, HandEyeConfig, HandEyeEpisode, HandEyePair, PolicyInit};
+use crate::hand_eye::{HandEye, HandEyeConfig, HandEyeEpisode, HandEyePair, PairCollection, PolicyInit};
 use within_reach_learn::Regressor;
 
 /// Files of a stage-2 directory (besides [`files::CONFIG`], [`files::METRICS`], [`files::POLICY`]).
 pub mod hand_eye_files {
     pub const F_ETA: &str = "f_eta.safetensors";
     pub const PAIRS: &str = "pairs.csv";
-    pub const SUMMARY: &str = "summary.json";
+    pub const SUMMARY: &str = super::files::SUMMARY;
 }
 
 /// A stage-2 run: its seed, where stage 1 is, its config (what `config.toml` holds).
@@ -366,7 +593,7 @@ pub fn train_hand_eye(
     dir: &Path,
     run: &HandEyeRun,
     world: &World,
-    mut on_episode: impl FnMut(&HandEyeEpisode),
+    on_episode: impl FnMut(&HandEyeEpisode),
 ) -> Result<HandEyeOutcome, PipelineError> {
     run.hand_eye.validate()?;
     let stage1_dir = resolve_from(dir, &run.from);
@@ -374,7 +601,6 @@ pub fn train_hand_eye(
     create_run_dir(dir)?;
     atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
     let start = std::time::Instant::now();
-    let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
     let init = match run.hand_eye.init {
         PolicyInit::Stage1 => Some(
             Ddpg::load(&stage1_dir.join(files::POLICY), &run.hand_eye.policy_ddpg()).map_err(|e| {
@@ -387,10 +613,71 @@ pub fn train_hand_eye(
         PolicyInit::Scratch => None,
     };
     drop(stage1);
-    let mut log = CsvLog::create(&dir.join(files::METRICS), &HAND_EYE_COLUMNS)?;
+    let rng = ChaCha8Rng::seed_from_u64(run.seed);
+    let resume = Resume::Fresh {
+        setup_s: start.elapsed().as_secs_f64(),
+    };
+    hand_eye_loop(dir, run, world, init, rng, resume, None, on_episode)
+}
+
+/// Continues a killed [`train_hand_eye`] in `dir` exactly from its last checkpoint (agent,
+/// replay buffer, the pairs so far and the success window, random stream, counters);
+/// `metrics.csv` is cut back to the checkpoint's episode and the finished stage is the one that
+/// was never interrupted (but for the wall times). An error if `dir` holds no checkpoint.
+pub fn resume_hand_eye(
+    dir: &Path,
+    world: &World,
+    on_episode: impl FnMut(&HandEyeEpisode),
+) -> Result<HandEyeOutcome, PipelineError> {
+    let stage = "stage-2 (hand-eye)";
+    let run: HandEyeRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    run.hand_eye.validate()?;
+    let (state, side) = load_policy_checkpoint(dir, &run.hand_eye.policy_ddpg())?;
+    let collection = side.collection.ok_or_else(|| {
+        io_err(
+            &dir.join(files::CHECKPOINTS),
+            "the checkpoint holds no stage-2 pair collection (is this a stage-1 directory?)",
+        )
+    })?;
+    let resume = Resume::From {
+        next: side.next_episode,
+        setup_s: side.setup_s,
+        state,
+    };
+    hand_eye_loop(dir, &run, world, None, side.rng, resume, Some(collection), on_episode)
+}
+
+/// Stage 2's loop into `dir` (its config already written), fresh or resumed.
+#[allow(clippy::too_many_arguments)]
+fn hand_eye_loop(
+    dir: &Path,
+    run: &HandEyeRun,
+    world: &World,
+    init: Option<Ddpg>,
+    mut rng: ChaCha8Rng,
+    resume: Resume,
+    collection: Option<PairCollection>,
+    mut on_episode: impl FnMut(&HandEyeEpisode),
+) -> Result<HandEyeOutcome, PipelineError> {
+    let start = std::time::Instant::now();
+    let col = |name: &str| {
+        HAND_EYE_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("a stage-2 column")
+    };
+    let (resume, resume_at, setup_s) = resume.split();
+    let (mut log, rows) = open_metrics(&dir.join(files::METRICS), &HAND_EYE_COLUMNS, resume_at)?;
+    let mut successes: Vec<bool> = rows.iter().map(|r| r[col("perceived_success")] > 0.5).collect();
+    let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
     let mut log_err = None;
-    let mut successes = Vec::new();
-    let out: HandEye = crate::hand_eye::train(world, &run.hand_eye, init, &mut rng, |e| {
+    let mut hook = |st: &PolicyState, c: &PairCollection, rng: &ChaCha8Rng| {
+        save_policy_checkpoint(dir, st, rng, (setup_s, f32::NAN), Some(c))
+    };
+    let resume = resume.map(|st| (st, collection.unwrap_or_default()));
+    let out: HandEye = crate::hand_eye::train(world, &run.hand_eye, init, &mut rng, resume, Some(&mut hook), |e| {
+        let mut e = e.clone();
+        e.policy.wall_s += wall0;
         let mut row = fixation_row(&e.policy);
         row.push(e.pairs.to_string());
         if log_err.is_none()
@@ -399,7 +686,7 @@ pub fn train_hand_eye(
             log_err = Some(err);
         }
         successes.push(e.policy.perceived_success);
-        on_episode(e);
+        on_episode(&e);
     })?;
     if let Some(e) = log_err {
         return Err(e);
@@ -415,9 +702,11 @@ pub fn train_hand_eye(
         perceived_success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
         f_eta_holdout_rmse_deg: out.holdout_rmse_deg,
         f_eta_train_mse: out.train_mse,
-        wall_s: start.elapsed().as_secs_f64(),
+        wall_s: setup_s + wall0 + start.elapsed().as_secs_f64(),
     };
     save_json(&dir.join(hand_eye_files::SUMMARY), &outcome)?;
+    // the final artifacts supersede the checkpoints
+    let _ = std::fs::remove_dir_all(dir.join(files::CHECKPOINTS));
     Ok(outcome)
 }
 
@@ -501,9 +790,9 @@ use within_reach_learn::BinaryClassifier;
 pub mod reach_files {
     pub const RE_ALPHA: &str = "re_alpha.safetensors";
     pub const DATABASE: &str = "database.csv";
-    pub const SUMMARY: &str = "summary.json";
+    pub const SUMMARY: &str = super::files::SUMMARY;
     /// The last checkpoint of a running stage 3 (removed when it finishes).
-    pub const CHECKPOINTS: &str = "checkpoints";
+    pub const CHECKPOINTS: &str = super::files::CHECKPOINTS;
 }
 
 /// A stage-3 run: its seed, where stage 2 is, its config (what `config.toml` holds).
@@ -640,16 +929,8 @@ fn save_reach_checkpoint(root: &Path, st: &ReachState, rng: &ChaCha8Rng) -> with
             ],
         },
     )?;
-    let done = ck.commit()?;
     // only the last complete checkpoint is kept
-    if let Ok(entries) = std::fs::read_dir(root) {
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() && p != done {
-                let _ = std::fs::remove_dir_all(&p);
-            }
-        }
-    }
+    keep_only(root, &ck.commit()?);
     Ok(())
 }
 
@@ -682,38 +963,16 @@ fn reach_loop(
     let mut stage1 = load_fixation(&stage2.stage1_dir, world)?;
     let start = std::time::Instant::now();
     let metrics = dir.join(files::METRICS);
-    let (mut successes, mut steps, mut wall0) = (Vec::new(), 0usize, 0.0f64);
-    let (resume, mut rng, mut log) = match resume {
-        None => (
-            None,
-            ChaCha8Rng::seed_from_u64(run.seed),
-            CsvLog::create(&metrics, &REACH_COLUMNS)?,
-        ),
-        Some((st, rng)) => {
-            // keep the rows of the episodes the checkpoint covers, drop the ones after it
-            let text = std::fs::read_to_string(&metrics).map_err(|e| io_err(&metrics, e))?;
-            let kept: Vec<&str> = text.lines().take(1 + st.next_episode).collect();
-            if kept.len() != 1 + st.next_episode {
-                return Err(io_err(
-                    &metrics,
-                    format!(
-                        "holds {} episodes, fewer than the checkpoint's {}",
-                        kept.len().saturating_sub(1),
-                        st.next_episode
-                    ),
-                ));
-            }
-            let (_, rows) = parse_csv(&kept.join("\n"), &metrics)?;
-            let col = |name: &str| REACH_COLUMNS.iter().position(|c| *c == name).expect("a stage-3 column");
-            for r in &rows {
-                successes.push(r[col("success")] > 0.5);
-                steps += r[col("steps")] as usize;
-                wall0 = r[col("wall_s")];
-            }
-            atomic_write(&metrics, (kept.join("\n") + "\n").as_bytes())?;
-            (Some(st), rng, CsvLog::append(&metrics)?)
-        }
+    let (resume, mut rng) = match resume {
+        None => (None, ChaCha8Rng::seed_from_u64(run.seed)),
+        Some((st, rng)) => (Some(st), rng),
     };
+    let resume_at = resume.as_ref().map(|st: &ReachState| st.next_episode);
+    let (mut log, rows) = open_metrics(&metrics, &REACH_COLUMNS, resume_at)?;
+    let col = |name: &str| REACH_COLUMNS.iter().position(|c| *c == name).expect("a stage-3 column");
+    let mut successes: Vec<bool> = rows.iter().map(|r| r[col("success")] > 0.5).collect();
+    let mut steps: usize = rows.iter().map(|r| r[col("steps")] as usize).sum();
+    let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
     let mut log_err = None;
     let mut fixator = Fixator {
         config: &stage1.run.fixation,

@@ -1,4 +1,4 @@
-//! Stage 3's exact resume: a run killed at several points and resumed ends identical to one that
+//! Exact resume of each stage: a run killed at several points and resumed ends identical to one that
 //! was never interrupted; a broken checkpoint is a clear error.
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
@@ -165,5 +165,112 @@ fn a_truncated_checkpoint_is_a_clear_error_and_changes_nothing() {
             .lines()
             .count(),
         1 + 8
+    );
+}
+
+/// The actions of two saved fixation agents on a few fixed observations, bit for bit.
+fn same_fixation_actor(a: &Path, b: &Path, ddpg: &within_reach_learn::DdpgConfig) {
+    let mut a = within_reach_learn::Ddpg::load(a, ddpg).unwrap();
+    let mut b = within_reach_learn::Ddpg::load(b, ddpg).unwrap();
+    assert_eq!(a.updates(), b.updates(), "the same number of updates");
+    assert!(a.updates() > 0, "the test covers updates");
+    for k in 0..4 {
+        let s: Vec<f32> = (0..ddpg.obs_dim)
+            .map(|i| ((i * 7 + k * 13) % 11) as f32 / 11.0)
+            .collect();
+        let (mut x, mut y) = ([0.0f32; 3], [0.0f32; 3]);
+        a.act(&s, &mut x).unwrap();
+        b.act(&s, &mut y).unwrap();
+        assert_eq!(x.map(f32::to_bits), y.map(f32::to_bits), "the same actor");
+    }
+}
+
+#[test]
+fn killed_and_resumed_stages_1_and_2_equal_uninterrupted_ones() {
+    use within_reach_stages::fixation::EpisodeMetrics;
+    use within_reach_stages::hand_eye::HandEyeEpisode;
+    use within_reach_stages::pipeline::{files, hand_eye_files, resume_fixation, resume_hand_eye};
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let mut fixation = FixationConfig::preset("tiny").unwrap();
+    fixation.episodes = 7;
+    fixation.checkpoint_every = 2;
+    let run1 = FixationRun { seed: 1, fixation };
+    let mut hand_eye = HandEyeConfig::preset("tiny").unwrap();
+    hand_eye.episodes = 7;
+    hand_eye.checkpoint_every = 2;
+    let run2 = HandEyeRun {
+        seed: 2,
+        from: "fixation".into(),
+        hand_eye,
+    };
+    let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
+    train_fixation(&straight.join("fixation"), &run1, &world, None, |_| {}).unwrap();
+    train_hand_eye(&straight.join("hand_eye"), &run2, &world, |_| {}).unwrap();
+
+    // stage 1: killed after episodes 5 (checkpoints at 2 and 4) and 6 (resumed from 4)
+    let kill = |k: usize| move |m: &EpisodeMetrics| assert!(m.episode != k, "killed at episode {k}");
+    let d1 = killed.join("fixation");
+    let r = catch_unwind(AssertUnwindSafe(|| train_fixation(&d1, &run1, &world, None, kill(4))));
+    assert!(r.is_err(), "the first run was killed");
+    let r = catch_unwind(AssertUnwindSafe(|| resume_fixation(&d1, &world, None, kill(5))));
+    if let Ok(res) = &r {
+        panic!(
+            "the resumed run was not killed: {:?}",
+            res.as_ref().err().map(|e| e.to_string())
+        );
+    }
+    resume_fixation(&d1, &world, None, |_| {}).unwrap();
+    assert!(
+        !d1.join(files::CHECKPOINTS).exists(),
+        "checkpoints go when the stage is done"
+    );
+
+    // stage 2: killed after episodes 3 and 6
+    let kill = |k: usize| move |e: &HandEyeEpisode| assert!(e.policy.episode != k, "killed at episode {k}");
+    let d2 = killed.join("hand_eye");
+    let r = catch_unwind(AssertUnwindSafe(|| train_hand_eye(&d2, &run2, &world, kill(2))));
+    assert!(r.is_err(), "the first run was killed");
+    let r = catch_unwind(AssertUnwindSafe(|| resume_hand_eye(&d2, &world, kill(5))));
+    if let Ok(res) = &r {
+        panic!(
+            "the resumed run was not killed: {:?}",
+            res.as_ref().err().map(|e| e.to_string())
+        );
+    }
+    // a stage-1 directory's checkpoint is not a stage-2 one
+    assert!(resume_hand_eye(&d1, &world, |_| {}).is_err());
+    resume_hand_eye(&d2, &world, |_| {}).unwrap();
+
+    for stage in ["fixation", "hand_eye"] {
+        let csv = |d: &Path| std::fs::read_to_string(d.join(stage).join(files::METRICS)).unwrap();
+        let (a, b) = (csv(&straight), csv(&killed));
+        // wall_s is the eighth column
+        let cut = |t: &str| -> Vec<String> {
+            t.lines()
+                .map(|l| {
+                    let mut c: Vec<&str> = l.split(',').collect();
+                    c.remove(7);
+                    c.join(",")
+                })
+                .collect()
+        };
+        assert_eq!(cut(&a), cut(&b), "{stage}: the same episodes, losses included");
+        assert_eq!(a.lines().count(), 1 + 7);
+    }
+    same_fixation_actor(
+        &straight.join("fixation").join(files::POLICY),
+        &killed.join("fixation").join(files::POLICY),
+        &run1.fixation.ddpg,
+    );
+    same_fixation_actor(
+        &straight.join("hand_eye").join(files::POLICY),
+        &killed.join("hand_eye").join(files::POLICY),
+        &run2.hand_eye.policy_ddpg(),
+    );
+    assert!(
+        read(&straight.join("hand_eye").join(hand_eye_files::PAIRS))
+            == read(&killed.join("hand_eye").join(hand_eye_files::PAIRS)),
+        "the same pairs"
     );
 }
