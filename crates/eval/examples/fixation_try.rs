@@ -74,7 +74,7 @@ fn main() {
     } else {
         &mut loc
     };
-    let mut policy = train(&world, &cfg, reward_loc, &mut rng, |m| {
+    let mut policy = train(&world, &cfg, reward_loc, &mut rng, None, None, |m| {
         succ += m.perceived_success as usize;
         err += m.perceived_error_px;
         steps += m.steps;

@@ -32,7 +32,7 @@ fn fixation_ddpg_learns_to_fixate_with_the_oracle_reward() {
     let before = evaluate_set(&world, &mut art, ObjectSet::Unseen, 40, 77);
     let mut oracle = OracleLocaliser;
     let mut successes = Vec::new();
-    art.policy = train(&world, &cfg, &mut oracle, &mut rng, |m| {
+    art.policy = train(&world, &cfg, &mut oracle, &mut rng, None, None, |m| {
         successes.push(m.perceived_success)
     })
     .expect("trains");

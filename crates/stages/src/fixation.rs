@@ -39,6 +39,11 @@
 //!   pixels (the fast MLP path): a check of the RL part independent of the pixels.
 //! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
 //!   stage-3 values only).
+//! - **Two update threads** (`ddpg.threads = 2`): the batch's halves are summed in a fixed order,
+//!   so a run is deterministic for a given thread count, but 1 and 2 threads give different runs.
+//! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
+//!   loop's whole state ([`PolicyState`] and the random stream) and resume exactly; the noise needs
+//!   none, being reset at each episode's start.
 
 use std::time::Instant;
 
@@ -617,7 +622,7 @@ impl PolicyState {
     /// True when a checkpoint is due after the episode just finished: every `every` episodes,
     /// not after the last one (the stage's final artifacts follow it).
     pub fn checkpoint_due(&self, every: usize, episodes: usize) -> bool {
-        every > 0 && self.next_episode % every == 0 && self.next_episode < episodes
+        every > 0 && self.next_episode.is_multiple_of(every) && self.next_episode < episodes
     }
 }
 

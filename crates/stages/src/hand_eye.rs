@@ -30,6 +30,9 @@
 //!   the head is redrawn (up to [`START_DRAWS`] times, the arm too) until the finger motion shows
 //!   the hand in both images. No object on the table (`with_object = true` puts one there, which
 //!   the finger motion ignores).
+//! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
+//!   policy loop's state, the pairs so far and the success window ([`PairCollection`]) with the
+//!   random stream, and resume exactly.
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};

@@ -232,7 +232,7 @@ pub fn resume_fixation(
     let resume = Resume::From {
         next: side.next_episode,
         setup_s: side.setup_s,
-        state,
+        state: Box::new(state),
     };
     let mse = f32::from_bits(side.localiser_mse_bits);
     fixation_loop(
@@ -255,7 +255,7 @@ enum Resume {
         setup_s: f64,
     },
     From {
-        state: PolicyState,
+        state: Box<PolicyState>,
         next: usize,
         setup_s: f64,
     },
@@ -265,7 +265,7 @@ impl Resume {
     fn split(self) -> (Option<PolicyState>, Option<usize>, f64) {
         match self {
             Resume::Fresh { setup_s } => (None, None, setup_s),
-            Resume::From { state, next, setup_s } => (Some(state), Some(next), setup_s),
+            Resume::From { state, next, setup_s } => (Some(*state), Some(next), setup_s),
         }
     }
 }
@@ -642,7 +642,7 @@ pub fn resume_hand_eye(
     let resume = Resume::From {
         next: side.next_episode,
         setup_s: side.setup_s,
-        state,
+        state: Box::new(state),
     };
     hand_eye_loop(dir, &run, world, None, side.rng, resume, Some(collection), on_episode)
 }

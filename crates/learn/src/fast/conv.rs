@@ -452,7 +452,7 @@ mod tests {
             let mut grads = vec![0.0; net.params.len()];
             net.backward(batch, &mut ws, &w, &mut grads);
             let h = 1e-3f32;
-            for i in 0..net.params.len() {
+            for (i, &g) in grads.iter().enumerate() {
                 let p = net.params[i];
                 net.params[i] = p + h;
                 let up = loss(&net, &mut ws);
@@ -461,9 +461,8 @@ mod tests {
                 net.params[i] = p;
                 let fd = (up - down) / (2.0 * h as f64);
                 assert!(
-                    (fd - grads[i] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                    "soft-argmax {soft}, param {i}: fd {fd} vs {}",
-                    grads[i]
+                    (fd - g as f64).abs() < 3e-3 * (1.0 + fd.abs()),
+                    "soft-argmax {soft}, param {i}: fd {fd} vs {g}"
                 );
             }
             assert!(grads.iter().any(|&g| g != 0.0));
