@@ -218,6 +218,10 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
+    // the map on the left, its colour scale in a narrow strip on the right
+    let (width, _) = root.dim_in_pixel();
+    let (root, scale) = root.split_horizontally(width.saturating_sub(120));
+    draw_colour_scale(&scale, m.value_label)?;
     let (x0, x1) = m.x_range;
     let (y0, y1) = m.y_range;
     let mut chart = ChartBuilder::on(&root)
@@ -285,6 +289,39 @@ where
             .map_err(|e| e.to_string())?;
     }
     root.present().map_err(|e| e.to_string())
+}
+
+/// The viridis scale of a heat map's values in [0, 1], labelled `label`.
+fn draw_colour_scale<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    label: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    // the bar in [0, 1] x [0, 1], its tick labels to its right (x up to 2.6); top and bottom
+    // margins roughly those of the map's plotting area (caption, x labels)
+    let mut bar = ChartBuilder::on(area)
+        .caption(label, ("sans-serif", 14))
+        .margin_top(14)
+        .margin_bottom(52)
+        .margin_right(5)
+        .build_cartesian_2d(0.0..2.6f64, 0.0..1.0f64)
+        .map_err(|e| e.to_string())?;
+    let steps = 100;
+    bar.draw_series((0..steps).map(|i| {
+        let (v0, v1) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
+        Rectangle::new([(0.0, v0), (1.0, v1)], ViridisRGB::get_color((v0 + v1) / 2.0).filled())
+    }))
+    .map_err(|e| e.to_string())?;
+    let style = TextStyle::from(("sans-serif", 13).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    bar.draw_series((0..=5).map(|k| {
+        let v = k as f64 / 5.0;
+        Text::new(format!("{v:.1}"), (1.25, v), style.clone())
+    }))
+    .map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Writes `m` as `stem.png` and `stem.svg` (atomically).
