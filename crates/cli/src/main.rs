@@ -243,9 +243,10 @@ enum BenchWhat {
         /// Episodes timed.
         #[arg(long, default_value_t = 100)]
         episodes: usize,
-        /// Threads of the DDPG update (`reach.ddpg.threads`: 2 splits the batch in halves).
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
+        /// Threads of the DDPG update (`reach.ddpg.threads`: 2 splits the batch in halves;
+        /// default: the preset's, 2 for paper, 1 for quick).
+        #[arg(long)]
+        threads: Option<usize>,
     },
 }
 
@@ -1007,12 +1008,14 @@ fn report(runs: &[PathBuf], out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn bench_reach(json: bool, preset: &str, episodes: usize, threads: usize) -> Result<()> {
+fn bench_reach(json: bool, preset: &str, episodes: usize, threads: Option<usize>) -> Result<()> {
     if episodes == 0 {
         bail!("--episodes 0: expected at least one episode");
     }
-    if !(1..=64).contains(&threads) {
-        bail!("--threads {threads}: expected 1 to 64");
+    if let Some(t) = threads
+        && !(1..=64).contains(&t)
+    {
+        bail!("--threads {t}: expected 1 to 64");
     }
     let world = World::default_robot(SimConfig::default())?;
     let r = within_reach_eval::reach::bench_reach(&world, preset, episodes, threads, 1)?;
@@ -1031,10 +1034,13 @@ fn bench_reach(json: bool, preset: &str, episodes: usize, threads: usize) -> Res
         r.updates_per_s
     );
     println!("  per step {per_step_ms:.3} ms; the parts alone:");
+    // backward actions have no update: the update's share of the loop is its time at the
+    // loop's update rate, not its time over a step's
     println!(
-        "  DDPG update            {:>8.3} ms  ({:.0}% of a step)",
+        "  DDPG update            {:>8.3} ms  ({:.0}% of the loop at {:.0} updates/s)",
         r.update_ms,
-        100.0 * r.update_ms / per_step_ms
+        100.0 * r.update_ms * r.updates_per_s / 1e3,
+        r.updates_per_s
     );
     println!(
         "  arm step + contacts    {:>8.3} ms  ({:.0}%)",

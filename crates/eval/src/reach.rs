@@ -323,7 +323,7 @@ pub fn bench_reach(
     world: &World,
     preset: &str,
     episodes: usize,
-    threads: usize,
+    threads: Option<usize>,
     seed: u64,
 ) -> Result<ReachBench, EvalError> {
     use rand::Rng;
@@ -339,7 +339,9 @@ pub fn bench_reach(
         message: format!("unknown preset `{preset}`"),
     })?;
     cfg.episodes = episodes;
-    cfg.ddpg.threads = threads;
+    if let Some(t) = threads {
+        cfg.ddpg.threads = t;
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // pi_fix as the pixel actor of stage 1 (the cost of its forward passes is what matters)
     let fcfg = FixationConfig {
@@ -418,7 +420,7 @@ pub fn bench_reach(
     let f_eta_us = t.elapsed().as_secs_f64() * 1e6 / 2000.0;
     Ok(ReachBench {
         preset: preset.to_string(),
-        threads,
+        threads: cfg.ddpg.threads,
         episodes,
         steps,
         wall_s,

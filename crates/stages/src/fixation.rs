@@ -176,7 +176,10 @@ impl Default for FixationConfig {
             },
             task,
             anomaly: AnomalyConfig::default(),
-            episodes: 2000,
+            // 3000 episodes: one run of 4000 (seed 1, 2 update threads) evaluated at its
+            // checkpoints, seen / unseen success: 2000 -> 80.5 / 56.5%, 2500 -> 86.5 / 63.5,
+            // 3000 -> 87.5 / 70.5, 3500 -> 86.5 / 65.5, 4000 -> 84.5 / 67.5
+            episodes: 3000,
             warmup_transitions: 500,
             success_px: 1.5,
             miss_px: 40.0,

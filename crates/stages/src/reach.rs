@@ -111,6 +111,10 @@ impl Default for ReachConfig {
                 obs_dim: STATE_DIM,
                 action_dim: ARM_DOF,
                 action_bounds: ActionBounds::uniform(ARM_DOF, -action_bound, action_bound),
+                // two update threads at the paper's batch of 256 (the second on rayon's pool):
+                // `bench reach --episodes 30`, alternated twice, machine otherwise idle: 950-1017
+                // steps/s and 463-496 updates/s against 733-748 and 358-365 with one
+                threads: 2,
                 ..DdpgConfig::default()
             },
             noise: NoiseConfig {
@@ -166,6 +170,9 @@ impl ReachConfig {
                 c.shaping_scale = 0.3;
                 c.shaping_exponent = 1.0;
                 c.ddpg.batch_size = 64;
+                // one update thread at batch 64: inside the loop 0.996 ms per step against
+                // 1.030 with two (120 s of `train reach` each)
+                c.ddpg.threads = 1;
                 c.ddpg.tau = 0.005;
                 c.ddpg.action_bounds = ActionBounds::uniform(ARM_DOF, -0.1, 0.1);
                 c.noise.sigma = vec![0.02, 0.02, 0.02, 0.02, 0.08, 0.08, 0.08];
