@@ -821,6 +821,10 @@ impl PipelineBars {
                     }
                 }
             }
+            Progress::Warning(message) => match &self.bar {
+                Some(b) if !b.is_hidden() => b.suspend(|| eprintln!("warning: {message}")),
+                _ => eprintln!("warning: {message}"),
+            },
             Progress::Evaluating => {
                 if let Some(b) = self.bar.take() {
                     b.finish_and_clear();
@@ -871,6 +875,13 @@ fn print_summary(dir: &Path, s: &within_reach_eval::run::Summary) {
         "  wrote summary.json, fig4.png/.svg/.csv, fig5.png/.svg/.csv in {}",
         dir.display()
     );
+    if s.hand_eye_pairs < within_reach_eval::run::FEW_PAIRS {
+        eprintln!(
+            "warning: f_eta was fitted on {} stage-2 pairs only (fewer than {}): stage 3's figures rest on it",
+            s.hand_eye_pairs,
+            within_reach_eval::run::FEW_PAIRS
+        );
+    }
 }
 
 fn eval_options(preset: &str) -> within_reach_eval::run::EvalOptions {

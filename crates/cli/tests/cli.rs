@@ -422,6 +422,14 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
         assert!(x.is_finite() && x >= 0.0, "{k} = {x}");
     }
     assert_eq!(summary["episodes"].as_u64(), Some(6), "the tiny preset's N_tot");
+    // the tiny stage 2 keeps next to no pairs: the researcher is told, during the run and after
+    let pairs = summary["hand_eye_pairs"].as_u64().unwrap();
+    assert!(pairs < 50, "tiny stage 2 pairs: {pairs}");
+    assert!(
+        stderr(&o).contains("warning: stage 2 kept") && stderr(&o).contains("warning: f_eta was fitted on"),
+        "{}",
+        stderr(&o)
+    );
     let metrics = std::fs::read_to_string(out.join("reach/metrics.csv")).unwrap();
     assert_eq!(metrics.lines().count(), 1 + 6, "{metrics}");
     assert!(

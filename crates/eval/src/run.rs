@@ -110,10 +110,23 @@ impl EvalOptions {
 /// What the pipeline reports as it goes: a stage starts, an episode ends (`done` of `total`,
 /// a short text of the stage's running figures).
 pub enum Progress<'a> {
-    Stage { name: &'a str, episodes: usize },
-    Episode { done: usize, message: String },
+    Stage {
+        name: &'a str,
+        episodes: usize,
+    },
+    Episode {
+        done: usize,
+        message: String,
+    },
     Evaluating,
+    /// Something the researcher should know before the next stage starts (e.g. few stage-2
+    /// pairs for f_eta).
+    Warning(String),
 }
+
+/// Fewer stage-2 pairs than this and f_eta, which stage 3's shaping reward reads, is fitted on
+/// little (the quick preset collects 200-270).
+pub const FEW_PAIRS: usize = 50;
 
 fn running_rate(recent: &mut std::collections::VecDeque<bool>, v: bool) -> f64 {
     recent.push_back(v);
@@ -264,10 +277,18 @@ fn train_stages(
                 message: format!("perceived success {:.0}% (last 100), {} pairs", 100.0 * rate, e.pairs),
             });
         };
-        if has_checkpoint(&d2) {
-            resume_hand_eye(&d2, world, on_episode)?;
+        let outcome = if has_checkpoint(&d2) {
+            resume_hand_eye(&d2, world, on_episode)?
         } else {
-            train_hand_eye(&d2, &r2, world, on_episode)?;
+            train_hand_eye(&d2, &r2, world, on_episode)?
+        };
+        if outcome.pairs < FEW_PAIRS {
+            progress(Progress::Warning(format!(
+                "stage 2 kept {} hand-eye pairs (fewer than {FEW_PAIRS}): f_eta, which stage 3's shaping \
+                 reads, is fitted on little; more `hand_eye.episodes` or a lower \
+                 `hand_eye.collect_from_success` give more",
+                outcome.pairs
+            )));
         }
         write_policy_curves(
             &d2,
