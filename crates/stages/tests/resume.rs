@@ -213,6 +213,22 @@ fn killed_and_resumed_stages_1_and_2_equal_uninterrupted_ones() {
     let d1 = killed.join("fixation");
     let r = catch_unwind(AssertUnwindSafe(|| train_fixation(&d1, &run1, &world, None, kill(4))));
     assert!(r.is_err(), "the first run was killed");
+    // a truncated checkpoint is refused with the file's name, and nothing changes
+    let ck = within_reach_learn::checkpoint::latest_checkpoint(&d1.join(files::CHECKPOINTS))
+        .unwrap()
+        .expect("a checkpoint");
+    let agent = ck.join("agent.safetensors");
+    let bytes = read(&agent);
+    std::fs::write(&agent, &bytes[..bytes.len() / 3]).unwrap();
+    let metrics = std::fs::read_to_string(d1.join(files::METRICS)).unwrap();
+    let e = resume_fixation(&d1, &world, None, |_| {}).expect_err("a truncated agent is refused");
+    assert!(e.to_string().contains("agent.safetensors"), "{e}");
+    assert_eq!(
+        metrics,
+        std::fs::read_to_string(d1.join(files::METRICS)).unwrap(),
+        "nothing changed"
+    );
+    std::fs::write(&agent, &bytes).unwrap();
     let r = catch_unwind(AssertUnwindSafe(|| resume_fixation(&d1, &world, None, kill(5))));
     if let Ok(res) = &r {
         panic!(
