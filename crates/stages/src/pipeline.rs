@@ -178,18 +178,7 @@ pub fn train_fixation(
     on_episode: impl FnMut(&EpisodeMetrics),
 ) -> Result<FixationOutcome, PipelineError> {
     run.fixation.validate()?;
-    let wanted = run.fixation.reward;
-    if (wanted == RewardSource::Oracle) != oracle_reward.is_some() {
-        return Err(PipelineError::Reward {
-            path: dir.display().to_string(),
-            found: if oracle_reward.is_some() {
-                RewardSource::Oracle
-            } else {
-                RewardSource::Anomaly
-            },
-            wanted,
-        });
-    }
+    check_reward(dir, run, oracle_reward.is_some())?;
     create_run_dir(dir)?;
     let config_path = dir.join(files::CONFIG);
     atomic_write(&config_path, to_toml(run)?.as_bytes())?;
@@ -227,6 +216,7 @@ pub fn resume_fixation(
     let stage = "stage-1 (fixation)";
     let run: FixationRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
     run.fixation.validate()?;
+    check_reward(dir, &run, oracle_reward.is_some())?;
     let (state, side) = load_policy_checkpoint(dir, &run.fixation.ddpg)?;
     let localiser = load_localiser(dir, world)?;
     let resume = Resume::From {
@@ -246,6 +236,24 @@ pub fn resume_fixation(
         resume,
         on_episode,
     )
+}
+
+/// The reward the config asks for must be the one given: an oracle localiser exactly when
+/// `reward = oracle`.
+fn check_reward(dir: &Path, run: &FixationRun, oracle_given: bool) -> Result<(), PipelineError> {
+    let wanted = run.fixation.reward;
+    if (wanted == RewardSource::Oracle) != oracle_given {
+        return Err(PipelineError::Reward {
+            path: dir.display().to_string(),
+            found: if oracle_given {
+                RewardSource::Oracle
+            } else {
+                RewardSource::Anomaly
+            },
+            wanted,
+        });
+    }
+    Ok(())
 }
 
 /// Where a stage's loop starts: a fresh stage, `setup_s` seconds already spent on its set-up
