@@ -85,6 +85,44 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
+/// The corner of the plotting area with the least data under the legend box (about the outer
+/// 45% of the width and 25% of the height), so the legend hides as little as it can: a curve's
+/// points weigh 4, a band edge's 1; ties go to the first of upper right, upper left, lower
+/// right, lower left.
+fn legend_corner(p: &LinePlot<'_>, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
+    let (w, h) = ((x1 - x0).max(f64::MIN_POSITIVE), (y1 - y0).max(f64::MIN_POSITIVE));
+    let points = p.series.iter().flat_map(|s| {
+        let bands = s
+            .band
+            .iter()
+            .flat_map(|(lo, hi)| s.x.iter().zip(lo).chain(s.x.iter().zip(hi)));
+        let curve = s.x.iter().zip(&s.y).map(|p| (p, 4));
+        curve.chain(bands.map(|p| (p, 1)))
+    });
+    let mut counts = [0usize; 4];
+    for ((x, y), weight) in points {
+        let (u, v) = ((x - x0) / w, (y - y0) / h);
+        if !(u.is_finite() && v.is_finite()) {
+            continue;
+        }
+        let (right, left, top, bottom) = (u > 0.55, u < 0.45, v > 0.75, v < 0.25);
+        for (k, inside) in [right && top, left && top, right && bottom, left && bottom]
+            .into_iter()
+            .enumerate()
+        {
+            counts[k] += weight * inside as usize;
+        }
+    }
+    let best = (0..4).min_by_key(|&k| counts[k]).unwrap_or(0);
+    [
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::LowerRight,
+        SeriesLabelPosition::LowerLeft,
+    ][best]
+        .clone()
+}
+
 fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
     PlotError::Draw {
         path: path.display().to_string(),
@@ -159,6 +197,7 @@ where
     if p.series.iter().any(|s| !s.label.is_empty()) {
         chart
             .configure_series_labels()
+            .position(legend_corner(p, (x0, x1), (y0, y1)))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
@@ -373,4 +412,45 @@ pub fn convex_hull(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     // the last point is the first again
     hull.pop();
     hull
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plot(series: Vec<Series>) -> LinePlot<'static> {
+        LinePlot {
+            title: "t",
+            x_label: "x",
+            y_label: "y",
+            series,
+            y_range: Some((0.0, 100.0)),
+        }
+    }
+
+    fn line(x: Vec<f64>, y: Vec<f64>) -> Series {
+        Series {
+            label: "s".into(),
+            x,
+            y,
+            band: None,
+        }
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_curves_are_not() {
+        let x: Vec<f64> = (0..100).map(|i| i as f64).collect();
+        // a learning curve rising from 0 to 90: the upper left is empty
+        let rising = line(x.clone(), x.iter().map(|v| 0.9 * v).collect());
+        let at = |p: &LinePlot<'_>| format!("{:?}", legend_corner(p, (0.0, 99.0), (0.0, 100.0)));
+        assert_eq!(at(&plot(vec![rising.clone()])), "UpperLeft");
+        // a curve along the top: a lower corner
+        let high = line(x.clone(), vec![95.0; 100]);
+        assert!(at(&plot(vec![high])).starts_with("Lower"));
+        // Fig. 4's shape: reaching rising to 90%, the prediction error falling from 50% to 5%;
+        // only the upper left is free of both
+        let falling = line(x.clone(), x.iter().map(|v| 50.0 - 0.45 * v).collect());
+        let c = at(&plot(vec![rising, falling]));
+        assert_eq!(c, "UpperLeft", "{c}");
+    }
 }
