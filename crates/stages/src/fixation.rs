@@ -161,11 +161,11 @@ impl Default for FixationConfig {
                 asymmetric: true,
                 actor_aux_targets: 6,
                 actor_aux_weight: 10.0,
-                // two update threads (the batch's halves, the second on rayon's pool): inside
-                // the stage-1 loop (episodes 350-700, one run each, alone on the machine) the
-                // update took 7.5 ms per step against 11 ms with one thread, the whole step
-                // 9 ms against 12.4 (rendering and the localiser are ~1.3 ms of it); spawning a
-                // thread per pass instead had kept 9.3 ms of the update
+                // two update threads (the batch's halves, the second on rayon's pool): stage 1
+                // inside `run --out D`, alone on the machine, took 10.30 ms per step against
+                // 17.05 ms with one thread (`metrics.csv`'s `wall_s` over its steps); a timing
+                // patch put the update at ~7.5 ms against ~11 (~9.3 with a thread spawned per
+                // pass), rendering and the localiser at ~1.3 ms (BENCHMARKS.md, session 5)
                 threads: 2,
                 ..DdpgConfig::default()
             },
@@ -622,11 +622,17 @@ impl PolicyState {
         }
     }
 
-    /// True when a checkpoint is due after the episode just finished: every `every` episodes,
-    /// not after the last one (the stage's final artifacts follow it).
+    /// True when a checkpoint is due after the episode just finished (see [`checkpoint_due`]).
     pub fn checkpoint_due(&self, every: usize, episodes: usize) -> bool {
-        every > 0 && self.next_episode.is_multiple_of(every) && self.next_episode < episodes
+        checkpoint_due(self.next_episode, every, episodes)
     }
+}
+
+/// The checkpoint rule of every stage: with `next_episode` episodes done, one is due every
+/// `every` episodes (0: never), not after the last of `episodes` (the stage's final artifacts
+/// follow it).
+pub fn checkpoint_due(next_episode: usize, every: usize, episodes: usize) -> bool {
+    every > 0 && next_episode.is_multiple_of(every) && next_episode < episodes
 }
 
 /// A checkpoint hook of stage 1: called with the loop's state and the random stream after every

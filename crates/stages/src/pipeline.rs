@@ -95,6 +95,8 @@ pub fn create_run_dir(dir: &Path) -> Result<(), PipelineError> {
 pub struct CsvLog {
     out: BufWriter<File>,
     path: PathBuf,
+    /// The first failed write of [`CsvLog::record`], reported by [`CsvLog::finish`].
+    failed: Option<PipelineError>,
 }
 
 impl CsvLog {
@@ -104,6 +106,7 @@ impl CsvLog {
         let mut log = CsvLog {
             out: BufWriter::new(f),
             path: path.to_path_buf(),
+            failed: None,
         };
         log.row(header.iter().map(|s| s.to_string()))?;
         Ok(log)
@@ -118,6 +121,7 @@ impl CsvLog {
         Ok(CsvLog {
             out: BufWriter::new(f),
             path: path.to_path_buf(),
+            failed: None,
         })
     }
 
@@ -128,6 +132,28 @@ impl CsvLog {
             .and_then(|_| self.out.flush())
             .map_err(|e| io_err(&self.path, e))
     }
+
+    /// Appends one row from inside a training loop's episode callback, which cannot return an
+    /// error: the first failure is kept (later rows are not written) for [`CsvLog::finish`].
+    pub fn record(&mut self, cells: impl IntoIterator<Item = String>) {
+        if self.failed.is_none()
+            && let Err(e) = self.row(cells)
+        {
+            self.failed = Some(e);
+        }
+    }
+
+    /// The first failure of [`CsvLog::record`], if any.
+    pub fn finish(self) -> Result<(), PipelineError> {
+        self.failed.map_or(Ok(()), Err)
+    }
+}
+
+/// The share of successes over the last tenth of `successes` (at least one episode).
+fn last_tenth_rate(successes: &[bool]) -> f64 {
+    let tail = successes.len().div_ceil(10).max(1);
+    let last = &successes[successes.len().saturating_sub(tail)..];
+    last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64
 }
 
 /// The columns of stage 1's `metrics.csv`.
@@ -187,9 +213,7 @@ pub fn train_fixation(
     let (localiser, localiser_mse) = AnomalyLocaliser::train(world, &run.fixation.anomaly, &mut rng)?;
     localiser.save(&dir.join(files::LOCALISER))?;
     save_json(&dir.join(files::LOCALISER_CONFIG), &localiser.config)?;
-    let resume = Resume::Fresh {
-        setup_s: start.elapsed().as_secs_f64(),
-    };
+    let setup_s = start.elapsed().as_secs_f64();
     fixation_loop(
         dir,
         run,
@@ -198,7 +222,7 @@ pub fn train_fixation(
         localiser_mse,
         oracle_reward,
         rng,
-        resume,
+        (None, setup_s),
         on_episode,
     )
 }
@@ -219,11 +243,6 @@ pub fn resume_fixation(
     check_reward(dir, &run, oracle_reward.is_some())?;
     let (state, side) = load_policy_checkpoint(dir, &run.fixation.ddpg)?;
     let localiser = load_localiser(dir, world)?;
-    let resume = Resume::From {
-        next: side.next_episode,
-        setup_s: side.setup_s,
-        state: Box::new(state),
-    };
     let mse = f32::from_bits(side.localiser_mse_bits);
     fixation_loop(
         dir,
@@ -233,7 +252,7 @@ pub fn resume_fixation(
         mse,
         oracle_reward,
         side.rng,
-        resume,
+        (Some(state), side.setup_s),
         on_episode,
     )
 }
@@ -254,28 +273,6 @@ fn check_reward(dir: &Path, run: &FixationRun, oracle_given: bool) -> Result<(),
         });
     }
     Ok(())
-}
-
-/// Where a stage's loop starts: a fresh stage, `setup_s` seconds already spent on its set-up
-/// (the localiser, loading stage 1), or a checkpoint's state at episode `next`.
-enum Resume {
-    Fresh {
-        setup_s: f64,
-    },
-    From {
-        state: Box<PolicyState>,
-        next: usize,
-        setup_s: f64,
-    },
-}
-
-impl Resume {
-    fn split(self) -> (Option<PolicyState>, Option<usize>, f64) {
-        match self {
-            Resume::Fresh { setup_s } => (None, None, setup_s),
-            Resume::From { state, next, setup_s } => (Some(*state), Some(next), setup_s),
-        }
-    }
 }
 
 /// A checkpoint's side file for stages 1 and 2: the counters, the random stream, the last losses
@@ -393,7 +390,7 @@ fn fixation_loop(
     localiser_mse: f32,
     oracle_reward: Option<&mut dyn ObjectLocaliser>,
     mut rng: ChaCha8Rng,
-    resume: Resume,
+    (resume, setup_s): (Option<PolicyState>, f64),
     mut on_episode: impl FnMut(&EpisodeMetrics),
 ) -> Result<FixationOutcome, PipelineError> {
     let start = std::time::Instant::now();
@@ -403,13 +400,12 @@ fn fixation_loop(
             .position(|c| *c == name)
             .expect("a stage-1 column")
     };
-    let (resume, resume_at, setup_s) = resume.split();
+    let resume_at = resume.as_ref().map(|st| st.next_episode);
     let (mut log, rows) = open_metrics(&dir.join(files::METRICS), &FIXATION_COLUMNS, resume_at)?;
     let mut successes: Vec<bool> = rows.iter().map(|r| r[col("perceived_success")] > 0.5).collect();
     successes.reserve(run.fixation.episodes);
     // the episodes' wall clock continues from the checkpoint's last row
     let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
-    let mut log_err = None;
     let reward_localiser: &mut dyn ObjectLocaliser = match oracle_reward {
         Some(o) => o,
         None => &mut localiser,
@@ -426,24 +422,16 @@ fn fixation_loop(
         |m| {
             let mut m = m.clone();
             m.wall_s += wall0;
-            if log_err.is_none()
-                && let Err(e) = log.row(fixation_row(&m))
-            {
-                log_err = Some(e);
-            }
+            log.record(fixation_row(&m));
             successes.push(m.perceived_success);
             on_episode(&m);
         },
     )?;
-    if let Some(e) = log_err {
-        return Err(e);
-    }
+    log.finish()?;
     policy.agent.save(&dir.join(files::POLICY))?;
-    let tail = successes.len().div_ceil(10).max(1);
-    let last = &successes[successes.len().saturating_sub(tail)..];
     let outcome = FixationOutcome {
         episodes: successes.len(),
-        perceived_success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
+        perceived_success_last10: last_tenth_rate(&successes),
         localiser_mse,
         wall_s: setup_s + wall0 + start.elapsed().as_secs_f64(),
     };
@@ -622,10 +610,8 @@ pub fn train_hand_eye(
     };
     drop(stage1);
     let rng = ChaCha8Rng::seed_from_u64(run.seed);
-    let resume = Resume::Fresh {
-        setup_s: start.elapsed().as_secs_f64(),
-    };
-    hand_eye_loop(dir, run, world, init, rng, resume, None, on_episode)
+    let setup_s = start.elapsed().as_secs_f64();
+    hand_eye_loop(dir, run, world, init, rng, (None, setup_s), on_episode)
 }
 
 /// Continues a killed [`train_hand_eye`] in `dir` exactly from its last checkpoint (agent,
@@ -647,12 +633,8 @@ pub fn resume_hand_eye(
             "the checkpoint holds no stage-2 pair collection (is this a stage-1 directory?)",
         )
     })?;
-    let resume = Resume::From {
-        next: side.next_episode,
-        setup_s: side.setup_s,
-        state: Box::new(state),
-    };
-    hand_eye_loop(dir, &run, world, None, side.rng, resume, Some(collection), on_episode)
+    let start = (Some((state, collection)), side.setup_s);
+    hand_eye_loop(dir, &run, world, None, side.rng, start, on_episode)
 }
 
 /// Stage 2's loop into `dir` (its config already written), fresh or resumed.
@@ -663,8 +645,7 @@ fn hand_eye_loop(
     world: &World,
     init: Option<Ddpg>,
     mut rng: ChaCha8Rng,
-    resume: Resume,
-    collection: Option<PairCollection>,
+    (resume, setup_s): (Option<(PolicyState, PairCollection)>, f64),
     mut on_episode: impl FnMut(&HandEyeEpisode),
 ) -> Result<HandEyeOutcome, PipelineError> {
     let start = std::time::Instant::now();
@@ -674,40 +655,30 @@ fn hand_eye_loop(
             .position(|c| *c == name)
             .expect("a stage-2 column")
     };
-    let (resume, resume_at, setup_s) = resume.split();
+    let resume_at = resume.as_ref().map(|(st, _)| st.next_episode);
     let (mut log, rows) = open_metrics(&dir.join(files::METRICS), &HAND_EYE_COLUMNS, resume_at)?;
     let mut successes: Vec<bool> = rows.iter().map(|r| r[col("perceived_success")] > 0.5).collect();
     let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
-    let mut log_err = None;
     let mut hook = |st: &PolicyState, c: &PairCollection, rng: &ChaCha8Rng| {
         save_policy_checkpoint(dir, st, rng, (setup_s, f32::NAN), Some(c))
     };
-    let resume = resume.map(|st| (st, collection.unwrap_or_default()));
     let out: HandEye = crate::hand_eye::train(world, &run.hand_eye, init, &mut rng, resume, Some(&mut hook), |e| {
         let mut e = e.clone();
         e.policy.wall_s += wall0;
         let mut row = fixation_row(&e.policy);
         row.push(e.pairs.to_string());
-        if log_err.is_none()
-            && let Err(err) = log.row(row)
-        {
-            log_err = Some(err);
-        }
+        log.record(row);
         successes.push(e.policy.perceived_success);
         on_episode(&e);
     })?;
-    if let Some(e) = log_err {
-        return Err(e);
-    }
+    log.finish()?;
     out.policy.agent.save(&dir.join(files::POLICY))?;
     out.f_eta.save(&dir.join(hand_eye_files::F_ETA))?;
     write_pairs(&dir.join(hand_eye_files::PAIRS), &out.pairs)?;
-    let tail = successes.len().div_ceil(10).max(1);
-    let last = &successes[successes.len().saturating_sub(tail)..];
     let outcome = HandEyeOutcome {
         episodes: successes.len(),
         pairs: out.pairs.len(),
-        perceived_success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
+        perceived_success_last10: last_tenth_rate(&successes),
         f_eta_holdout_rmse_deg: out.holdout_rmse_deg,
         f_eta_train_mse: out.train_mse,
         wall_s: setup_s + wall0 + start.elapsed().as_secs_f64(),
@@ -981,7 +952,6 @@ fn reach_loop(
     let mut successes: Vec<bool> = rows.iter().map(|r| r[col("success")] > 0.5).collect();
     let mut steps: usize = rows.iter().map(|r| r[col("steps")] as usize).sum();
     let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
-    let mut log_err = None;
     let mut fixator = Fixator {
         config: &stage1.run.fixation,
         policy: &mut stage1.policy,
@@ -1001,19 +971,13 @@ fn reach_loop(
         |m| {
             let mut m = m.clone();
             m.wall_s += wall0;
-            if log_err.is_none()
-                && let Err(e) = log.row(reach_row(&m))
-            {
-                log_err = Some(e);
-            }
+            log.record(reach_row(&m));
             successes.push(m.success);
             steps += m.steps;
             on_episode(&m);
         },
     )?;
-    if let Some(e) = log_err {
-        return Err(e);
-    }
+    log.finish()?;
     out.agent.save(&dir.join(files::POLICY))?;
     out.re_alpha.save(&dir.join(reach_files::RE_ALPHA))?;
     let mut text = String::from("tilt,pan_left,pan_right,success\n");
@@ -1021,13 +985,11 @@ fn reach_loop(
         text.push_str(&format!("{:.6},{:.6},{:.6},{}\n", q[0], q[1], q[2], *s as u8));
     }
     atomic_write(&dir.join(reach_files::DATABASE), text.as_bytes())?;
-    let tail = successes.len().div_ceil(10).max(1);
-    let last = &successes[successes.len().saturating_sub(tail)..];
     let wall_s = wall0 + start.elapsed().as_secs_f64();
     let outcome = ReachOutcome {
         episodes: successes.len(),
         steps,
-        success_last10: last.iter().filter(|&&s| s).count() as f64 / last.len().max(1) as f64,
+        success_last10: last_tenth_rate(&successes),
         wall_s,
         steps_per_s: steps as f64 / wall_s.max(1e-9),
     };

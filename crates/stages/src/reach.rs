@@ -51,7 +51,7 @@ use within_reach_sim::scene::Object;
 use within_reach_sim::{ArmOutcome, ObjectSet, World};
 
 use crate::fixation::{
-    FixationConfig, FixationPolicy, FixationTarget, Perceived, run_policy_episode, run_target_episode,
+    FixationConfig, FixationPolicy, FixationTarget, Perceived, checkpoint_due, run_policy_episode, run_target_episode,
     saccade_until_seen,
 };
 use crate::hand_eye::{ARM_CENTRE, predict};
@@ -545,9 +545,7 @@ pub fn train<R: Rng>(
             wall_s: start.elapsed().as_secs_f64(),
         });
         if let Some(hook) = checkpoint.as_mut()
-            && cfg.checkpoint_every > 0
-            && (n_eps + 1) % cfg.checkpoint_every == 0
-            && n_eps + 1 < cfg.episodes
+            && checkpoint_due(n_eps + 1, cfg.checkpoint_every, cfg.episodes)
         {
             st.next_episode = n_eps + 1;
             hook(&st, rng)?;
