@@ -78,6 +78,12 @@ pub struct DdpgConfig {
     /// with its own encoder (a symmetric conv config always runs on burn). Not an algorithm
     /// parameter: both compute the same update, to float rounding.
     pub conv_backend: ConvBackend,
+    /// Clipped double Q-learning (Fujimoto et al. 2018, TD3's first element), the MLP path only:
+    /// a second critic with its own target and Adam, both critics regress on
+    /// `y = r + gamma * bootstrap * min(Q1'(s', a'), Q2'(s', a'))`, the actor ascends the first.
+    /// Not in the paper (plain DDPG): the minimum counters the overestimation bursts after which
+    /// stage 3's reaching collapsed. Default false.
+    pub twin_critics: bool,
 }
 
 /// The implementation of a conv DDPG (see [`DdpgConfig::conv_backend`]).
@@ -114,6 +120,7 @@ impl Default for DdpgConfig {
             actor_aux_bottleneck: false,
             threads: 1,
             conv_backend: ConvBackend::Fast,
+            twin_critics: false,
         }
     }
 }
@@ -230,6 +237,12 @@ impl DdpgConfig {
         self.actor_adam.validate("ddpg.actor_adam")?;
         self.critic_adam.validate("ddpg.critic_adam")?;
         self.action_bounds.validate("ddpg.action_bounds", self.action_dim)?;
+        if self.twin_critics && self.encoder.is_some() {
+            return Err(invalid(
+                "ddpg.twin_critics",
+                "only the MLP path (no encoder) has a second critic",
+            ));
+        }
         if let Some(e) = &self.encoder {
             e.validate("ddpg.encoder")?;
             if e.pixels() > self.obs_dim {

@@ -78,7 +78,18 @@ fn success_rate(agent: &mut MlpDdpg, episodes: usize, rng: &mut impl Rng) -> f32
 
 #[test]
 fn learns_to_reach_a_goal_within_the_budget() {
-    let config = config();
+    learns_with(config());
+}
+
+#[test]
+fn learns_with_twin_critics_too() {
+    learns_with(DdpgConfig {
+        twin_critics: true,
+        ..config()
+    });
+}
+
+fn learns_with(config: DdpgConfig) {
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let mut eval_rng = ChaCha8Rng::seed_from_u64(1000);
     let mut agent = MlpDdpg::new(&config, &mut rng).unwrap();

@@ -65,6 +65,69 @@ fn td_targets_come_from_the_target_nets_and_only_success_stops_bootstrapping() {
 }
 
 #[test]
+fn twin_critics_take_the_smaller_target_and_both_learn_on_it() {
+    let config = DdpgConfig {
+        twin_critics: true,
+        ..config()
+    };
+    let mut agent = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+    let twin = agent.twin.as_ref().expect("twin_critics makes a second critic");
+    assert_ne!(twin.net.params, agent.critic.params, "the critics start independently");
+    let (q1, q2) = (0.5f32, -0.25f32);
+    let (t1, t2) = (2.0f32, 1.5f32);
+    agent.critic = constant(&agent.critic, q1);
+    agent.critic_target = constant(&agent.critic_target, t1);
+    let twin = agent.twin.as_mut().unwrap();
+    twin.net = constant(&twin.net, q2);
+    twin.target = constant(&twin.target, t2);
+    let mut batch = Batch::new(3, 3, 2);
+    batch.r.copy_from_slice(&[-1.0, -2.0, 1.0]);
+    batch.bootstrap.copy_from_slice(&[1.0, 1.0, 0.0]);
+    // y from min(Q1', Q2') = 1.5, the terminal row without bootstrap
+    let y = [-1.0 + 0.9 * t2, -2.0 + 0.9 * t2, 1.0];
+    let expected: f32 = y.iter().map(|y| (q1 - y).powi(2)).sum::<f32>() / 3.0;
+    let g = agent.gradients(&batch).unwrap();
+    assert!(
+        (g.critic_loss - expected).abs() < 1e-6,
+        "loss {} vs {expected}",
+        g.critic_loss
+    );
+    // one update moves each critic's output bias against its own error to the shared targets
+    // (Adam's first step has the gradient's sign)
+    let bias = |net: &FastMlp| *net.params.last().unwrap();
+    agent.update_with_batch(&batch).unwrap();
+    let twin = agent.twin.as_ref().unwrap();
+    let d1: f32 = y.iter().map(|y| q1 - y).sum();
+    let d2: f32 = y.iter().map(|y| q2 - y).sum();
+    assert_eq!(
+        (bias(&agent.critic) - q1).signum(),
+        -d1.signum(),
+        "critic 1 descends its own error"
+    );
+    assert_eq!(
+        (bias(&twin.net) - q2).signum(),
+        -d2.signum(),
+        "critic 2 descends its own error"
+    );
+    // and its target follows by tau
+    let moved = bias(&twin.target) - t2;
+    assert!(moved.abs() > 0.0 && moved.abs() < 1e-2, "target moved by {moved}");
+}
+
+#[test]
+fn twin_critics_need_the_mlp_path() {
+    let conv = DdpgConfig {
+        obs_dim: 2 * 64 * 64 + 3,
+        encoder: Some(Default::default()),
+        asymmetric: true,
+        twin_critics: true,
+        ..DdpgConfig::default()
+    };
+    let err = conv.validate().expect_err("refused").to_string();
+    assert!(err.contains("ddpg.twin_critics"), "{err}");
+}
+
+#[test]
 fn same_seed_same_numbers_bit_for_bit() {
     let config = DdpgConfig::default();
     let run = || {
