@@ -28,8 +28,9 @@
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` changes gamma (0.95), eq. (10)'s
-//!   scale and exponent (0.3, plain distance), the action bound, batch, tau, noise, N_trans
-//!   (240 000), N_start and N_D, each measured and explained at [`ReachConfig::preset`]. The
+//!   scale and exponent (0.3, plain distance), the action bound, batch, tau, the critic's
+//!   learning rate (3e-4), noise, N_trans (240 000), N_start and N_D, each measured and explained
+//!   at [`ReachConfig::preset`]. The
 //!   paper preset, run as printed (eq. (10) in radians), diverges here: the critic's mean Q rose
 //!   from 0.7 to 86 in 1900 episodes (rewards <= 1) and reaching stayed at 2-15%.
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
@@ -183,6 +184,12 @@ impl ReachConfig {
                 // 240 000 it rose to 87% (9000-9500) before falling to 44% in the last 500
                 // episodes, 64.9% / 6.4% over the last 10%: later and rarer collapses, not none
                 c.ddpg.replay_capacity = 240_000;
+                // critic lr 3e-4 instead of Lillicrap's 1e-3: the three pipeline seeds' stage 3
+                // (`train reach --from RUN/hand_eye --seed 200000k`, the pipeline's own stage-3
+                // streams) went from 80.0 / 73.3 / 50.8% reaching and 8.8 / 7.2 / 16.8%
+                // prediction error to 85.7 / 69.0 / 89.5% and 7.5 / 12.3 / 9.5%; seed 3's
+                // collapse at episode 2000 (mean Q -0.68 -> -0.33) did not happen
+                c.ddpg.critic_adam.lr = 3e-4;
                 Some(c)
             }
             "tiny" => {
