@@ -682,7 +682,7 @@ fn eval_hand_eye(dir: &Path, episodes: usize, poses: usize, seed: u64, json: boo
         bail!("--episodes and --poses must be at least 1");
     }
     let world = World::default_robot(SimConfig::default())?;
-    let mut art = within_reach_stages::pipeline::load_hand_eye(dir)?;
+    let mut art = within_reach_stages::pipeline::load_hand_eye(dir, &world)?;
     let r = within_reach_eval::hand_eye::evaluate_hand_eye(&world, &mut art, episodes, poses, seed);
     if json {
         println!("{}", serde_json::to_string(&r)?);

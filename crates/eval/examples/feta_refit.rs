@@ -14,7 +14,7 @@ fn main() {
     let dir = Path::new(&args[1]);
     let sets: Vec<String> = args.iter().skip(2).cloned().collect();
     let world = World::default_robot(SimConfig::default()).unwrap();
-    let mut art = load_hand_eye(dir).unwrap();
+    let mut art = load_hand_eye(dir, &world).unwrap();
     let cfg = within_reach_stages::config::resolve(&art.run.hand_eye, None, &sets).unwrap();
     let seed = std::env::var("SEED")
         .ok()

@@ -1,6 +1,7 @@
 //! Where a trained pi_fix fails: per held-out episode, the steps taken and the worse eye's
 //! projection error at the end, split into time-outs (the policy never met its own 1.5 px rule)
-//! and stops (it judged itself done) that missed the 2 px oracle criterion.
+//! and stops (it judged itself done) that missed the 2 px oracle criterion; then the success per
+//! object kind (shape and colour).
 //! `cargo run --release -p within-reach-eval --example fixation_failures -- STAGE1_DIR [episodes]`
 use rand::SeedableRng;
 use within_reach_eval::fixation::fixation_error;
@@ -24,10 +25,17 @@ fn main() {
         let (mut ok, mut timeout_fail, mut stop_fail, mut timeout_ok) = (0, 0, 0, 0);
         let mut stop_errs = Vec::new();
         let mut timeout_errs = Vec::new();
+        let mut per_kind: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
         for _ in 0..n {
             let steps = run_policy_episode(&cfg, &mut task, &mut art.policy, &mut art.localiser, &mut rng);
             let (p, _) = fixation_error(&task.world);
             let timed_out = steps >= cfg.task.max_steps;
+            let kind = within_reach_sim::oracle::oracle(&task.world)
+                .object()
+                .map(|o| format!("{:?}/{:?}", o.kind.shape, o.kind.colour));
+            let e = per_kind.entry(kind.unwrap_or_default()).or_default();
+            e.0 += (p <= 2.0) as usize;
+            e.1 += 1;
             match (p <= 2.0, timed_out) {
                 (true, false) => ok += 1,
                 (true, true) => timeout_ok += 1,
@@ -49,5 +57,7 @@ fn main() {
             med(&stop_errs),
             med(&timeout_errs)
         );
+        let kinds: Vec<String> = per_kind.iter().map(|(k, (ok, n))| format!("{k} {ok}/{n}")).collect();
+        println!("  per kind: {}", kinds.join(", "));
     }
 }

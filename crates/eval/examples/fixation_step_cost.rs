@@ -35,6 +35,7 @@ fn main() {
     let mut p = [None, None];
     let locate = median_ms(|| p = loc.locate(&world, &l, &r), 200);
     let mut obs = Vec::new();
+    let fg = within_reach_stages::perception::Foreground::of(&loc);
     let observe_ms = median_ms(
         || {
             observe(
@@ -45,6 +46,7 @@ fn main() {
                 cfg.downsample,
                 within_reach_stages::fixation::uses_fovea(&cfg.ddpg),
                 cfg.actor_input,
+                fg.as_ref(),
                 &mut obs,
             )
         },

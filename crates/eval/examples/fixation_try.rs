@@ -69,12 +69,13 @@ fn main() {
     println!("localiser: mse {mse:.5} in {:.1} s", t.elapsed().as_secs_f64());
     let (mut succ, mut steps, mut err) = (0usize, 0usize, 0.0f32);
     let mut oracle_loc = within_reach_eval::fixation::OracleLocaliser;
+    let fg = within_reach_stages::perception::Foreground::of(&loc);
     let reward_loc: &mut dyn within_reach_stages::perception::ObjectLocaliser = if std::env::var("ORACLE").is_ok() {
         &mut oracle_loc
     } else {
         &mut loc
     };
-    let mut policy = train(&world, &cfg, reward_loc, &mut rng, None, None, |m| {
+    let mut policy = train(&world, &cfg, reward_loc, fg, &mut rng, None, None, |m| {
         succ += m.perceived_success as usize;
         err += m.perceived_error_px;
         steps += m.steps;

@@ -14,7 +14,7 @@ fn main() {
     let episodes: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let sets: Vec<String> = args.iter().skip(3).cloned().collect();
     let world = World::default_robot(SimConfig::default()).unwrap();
-    let mut s2 = load_hand_eye(dir).unwrap();
+    let mut s2 = load_hand_eye(dir, &world).unwrap();
     let mut s1 = load_fixation(&s2.stage1_dir, &world).unwrap();
     let mut base = ReachConfig::preset("quick").unwrap();
     base.episodes = episodes;

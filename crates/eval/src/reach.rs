@@ -356,7 +356,9 @@ pub fn bench_reach(
         Ddpg::new(&fcfg.ddpg, &mut rng).map_err(err)?,
         fcfg.downsample,
         fcfg.actor_input,
-    );
+        within_reach_stages::perception::Foreground::of(&localiser),
+    )
+    .map_err(err)?;
     let mut f_eta = Regressor::new(&HandEyeConfig::default().f_eta, &mut rng).map_err(err)?;
     let mut fixator = Fixator {
         config: &fcfg,

@@ -358,7 +358,7 @@ pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summ
     let fix = evaluate_fixation(world, &mut art1, opt.fixation_episodes, opt.seed);
     drop(art1);
     // stage 2
-    let mut art2 = load_hand_eye(&d2)?;
+    let mut art2 = load_hand_eye(&d2, world)?;
     let he = evaluate_hand_eye(world, &mut art2, opt.hand_episodes, opt.hand_poses, opt.seed);
     let hands = hand_positions(world, &art2.pairs, &art2.run.hand_eye.finger);
     let hand_xy: Vec<(f64, f64)> = hands.iter().map(|p| (p.x as f64, p.y as f64)).collect();

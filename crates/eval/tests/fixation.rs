@@ -27,12 +27,13 @@ fn fixation_ddpg_learns_to_fixate_with_the_oracle_reward() {
             fixation: cfg.clone(),
         },
         localiser,
-        policy: within_reach_stages::fixation::FixationPolicy::new(untrained, cfg.downsample, cfg.actor_input),
+        policy: within_reach_stages::fixation::FixationPolicy::new(untrained, cfg.downsample, cfg.actor_input, None)
+            .unwrap(),
     };
     let before = evaluate_set(&world, &mut art, ObjectSet::Unseen, 40, 77);
     let mut oracle = OracleLocaliser;
     let mut successes = Vec::new();
-    art.policy = train(&world, &cfg, &mut oracle, &mut rng, None, None, |m| {
+    art.policy = train(&world, &cfg, &mut oracle, None, &mut rng, None, None, |m| {
         successes.push(m.perceived_success)
     })
     .expect("trains");

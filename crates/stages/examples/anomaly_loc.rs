@@ -1,5 +1,5 @@
 //! Trains the anomaly localiser and measures it against the oracle's projection of the object's
-//! centre on held-out views (seen and unseen objects):
+//! centre on held-out views (seen and unseen objects), with the median error per object kind:
 //! `cargo run --release -p within-reach-stages --example anomaly_loc -- [views] [epochs]`
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -98,6 +98,7 @@ fn main() {
         let (mut errs, mut missed, mut n) = (Vec::new(), 0, 0);
         let (mut false_pos, mut absent) = (0, 0);
         let mut signed: Vec<(f32, f32)> = Vec::new();
+        let mut per_kind: std::collections::BTreeMap<String, Vec<f32>> = Default::default();
         let t = Instant::now();
         for _ in 0..300 {
             w.place_random_object(set, &mut rng);
@@ -144,6 +145,10 @@ fn main() {
                         if e < 10.0 {
                             signed.push((f[0] - p[0], f[1] - p[1]));
                         }
+                        let kind = oracle(&w)
+                            .object()
+                            .map(|o| format!("{:?}/{:?}", o.kind.shape, o.kind.colour));
+                        per_kind.entry(kind.unwrap_or_default()).or_default().push(e);
                         errs.push(e)
                     }
                     None => {
@@ -183,6 +188,14 @@ fn main() {
                 }
             }
         }
+        let kinds: Vec<String> = per_kind
+            .iter_mut()
+            .map(|(k, v)| {
+                v.sort_by(f32::total_cmp);
+                format!("{k} {:.2}", v[v.len() / 2])
+            })
+            .collect();
+        println!("median error per kind: {}", kinds.join(", "));
         let m = signed.len() as f32;
         println!(
             "mean signed (du, dv) over good detections: ({:.2}, {:.2})",

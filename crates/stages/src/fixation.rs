@@ -35,6 +35,14 @@
 //!   (`WIDE=1 ... anomaly_loc -- 2000 6`, defaults) in 7 of 77, median 0.53 px, p90 2.05 px.
 //!   Policies trained on the autoencoder's reward learned to fixate its false blobs. See
 //!   [`crate::perception::BackgroundModel`].
+//! - **The actor's input** (`actor_input = "anomaly"`, the default) is not the raw images but
+//!   what the robot's own anomaly detection makes of them: each eye's difference from its memory
+//!   of the empty scene at the current head angles, scaled to its peak
+//!   ([`crate::perception::Foreground`]), downsampled like the images. Still pixels in, DDPG's conv
+//!   actor, no oracle; but an object whose grey is close to the table's (green, orange, cyan)
+//!   shows at full scale. Seed 1, 3000 episodes: 97.5% / 78.0% seen / unseen success against
+//!   87.5% / 70.5% on the raw images (`actor_input = "pixels"`), which failed most on those
+//!   colours (seen green spheres 5 of 11, unseen orange boxes 25 of 51).
 //! - **Ablation** `actor_input = "perceived"`: the actor reads the critic's vector instead of the
 //!   pixels (the fast MLP path): a check of the RL part independent of the pixels.
 //! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
@@ -53,7 +61,7 @@ use within_reach_learn::burn_nets::ConvEncoderConfig;
 use within_reach_learn::{ActionBounds, AdamConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, ReplayBuffer};
 use within_reach_sim::{GreyImage, World};
 
-use crate::perception::{AnomalyConfig, ObjectLocaliser, REST_ARM};
+use crate::perception::{AnomalyConfig, BackgroundModel, Foreground, ObjectLocaliser, REST_ARM};
 use crate::tasks::{FixationTaskConfig, HeadTask};
 
 /// Head draws at most at the start of an episode, looking for the object in both images.
@@ -82,6 +90,10 @@ pub enum ActorInput {
     /// The critic's vector: the localiser's perceived offsets and the head angles (an ablation:
     /// the policy then needs the localiser at run time too; the fast MLP path, no encoder).
     Perceived,
+    /// Both eyes' foreground maps instead of the raw images: the difference from the robot's own
+    /// memory of the empty scene, normalised to its peak ([`crate::perception::Foreground`]);
+    /// the same conv actor. Needs `anomaly.model = "memory"`.
+    Anomaly,
 }
 
 /// Everything stage 1 trains with.
@@ -116,8 +128,11 @@ pub struct FixationConfig {
     pub downsample: usize,
     /// The reward's localiser (default `anomaly`; `oracle` for the comparison of ref. [11]).
     pub reward: RewardSource,
-    /// The actor's input (default `pixels`; `perceived` for the ablation, which also needs
-    /// `ddpg.encoder` unset and `ddpg.obs_dim = 9`: use [`FixationConfig::perceived_actor`]).
+    /// The actor's input (default `anomaly`: the foreground maps of both images; `pixels`: the
+    /// raw images; `perceived` for the ablation, which also needs `ddpg.encoder` unset and
+    /// `ddpg.obs_dim = 9`: use [`FixationConfig::perceived_actor`]). Seed 1, 3000 episodes,
+    /// `eval fixation`: `anomaly` 97.5% / 78.0% seen / unseen success (median 0.99 / 1.40 px,
+    /// median 3 steps) against 87.5% / 70.5% (1.43 px unseen) with `pixels`.
     pub actor_input: ActorInput,
     /// Episodes between checkpoints of everything the loop carries (agent with its Adam states
     /// and targets, replay buffer, the random stream, counters), for an exact resume (default
@@ -186,7 +201,7 @@ impl Default for FixationConfig {
             success_reward: 0.0,
             downsample: 2,
             reward: RewardSource::Anomaly,
-            actor_input: ActorInput::Pixels,
+            actor_input: ActorInput::Anomaly,
             checkpoint_every: 500,
         }
     }
@@ -231,8 +246,8 @@ impl FixationConfig {
         }
     }
 
-    /// The training loop's settings.
-    pub fn policy_loop(&self) -> PolicyLoop {
+    /// The training loop's settings (`foreground`: what an `anomaly` actor sees through).
+    pub fn policy_loop(&self, foreground: Option<Foreground>) -> PolicyLoop {
         PolicyLoop {
             episodes: self.episodes,
             warmup_transitions: self.warmup_transitions,
@@ -240,6 +255,7 @@ impl FixationConfig {
             rule: self.reward_rule(),
             downsample: self.downsample,
             input: self.actor_input,
+            foreground,
         }
     }
 
@@ -326,6 +342,14 @@ impl FixationConfig {
             }
             return Ok(());
         }
+        if self.actor_input == ActorInput::Anomaly && self.anomaly.model != BackgroundModel::Memory {
+            return Err(bad(
+                "actor_input",
+                "`anomaly` needs anomaly.model = \"memory\" (the foreground is the memory's difference); \
+                 use actor_input = \"pixels\" with the autoencoder"
+                    .into(),
+            ));
+        }
         let want = self.ddpg.encoder.as_ref().map(|e| (e.channels, e.height, e.width));
         let side = 64 / self.downsample;
         let c = if uses_fovea(&self.ddpg) { 4 } else { 2 };
@@ -370,7 +394,8 @@ pub fn uses_fovea(ddpg: &DdpgConfig) -> bool {
 /// The observation: the actor's downsampled pixels, then the critic's perceived state. With
 /// `fovea`, the two downsampled images are followed by each image's centre at full resolution
 /// (the central `w / downsample` square): 4 channels, coarse left, coarse right, fovea left,
-/// fovea right.
+/// fovea right. With `input = Anomaly` the actor's two channels are `foreground`'s maps of the
+/// images (downsampled the same way) instead of the images.
 #[allow(clippy::too_many_arguments)]
 pub fn observe(
     left: &GreyImage,
@@ -380,9 +405,19 @@ pub fn observe(
     downsample: usize,
     fovea: bool,
     input: ActorInput,
+    foreground: Option<&Foreground>,
     out: &mut Vec<f32>,
 ) {
     out.clear();
+    if input == ActorInput::Anomaly {
+        let fg = foreground.expect("actor_input = anomaly needs the foreground (checked where the policy is built)");
+        let mut maps = Vec::with_capacity(2 * left.pixels.len());
+        fg.maps(head, left, right, &mut maps);
+        let (w, h) = (left.width, left.height);
+        for map in maps.chunks_exact(w * h) {
+            downsampled_map(map, w, h, downsample, out);
+        }
+    }
     let images: &[&GreyImage] = if input == ActorInput::Pixels {
         &[left, right]
     } else {
@@ -408,6 +443,21 @@ pub fn observe(
         }
     }
     out.extend(head);
+}
+
+/// Appends a `w x h` map averaged over `downsample x downsample` blocks.
+fn downsampled_map(map: &[f32], w: usize, h: usize, downsample: usize, out: &mut Vec<f32>) {
+    let norm = 1.0 / (downsample * downsample) as f32;
+    for j in 0..h / downsample {
+        for i in 0..w / downsample {
+            let mut s = 0.0f32;
+            for dj in 0..downsample {
+                let row = &map[(j * downsample + dj) * w + i * downsample..];
+                s += row[..downsample].iter().sum::<f32>();
+            }
+            out.push(s * norm);
+        }
+    }
 }
 
 /// Appends each image averaged over `downsample x downsample` blocks, in [0, 1].
@@ -481,36 +531,68 @@ pub struct FixationPolicy {
     pub agent: Ddpg,
     pub downsample: usize,
     pub input: ActorInput,
+    /// What an `anomaly` actor sees through (`None` for the other inputs).
+    pub foreground: Option<Foreground>,
     obs: Vec<f32>,
 }
 
 impl FixationPolicy {
-    /// Wraps a trained agent.
-    pub fn new(agent: Ddpg, downsample: usize, input: ActorInput) -> Self {
-        FixationPolicy {
+    /// Wraps a trained agent; an `anomaly` actor needs its `foreground` (an error names the key
+    /// when it is missing).
+    pub fn new(
+        agent: Ddpg,
+        downsample: usize,
+        input: ActorInput,
+        foreground: Option<Foreground>,
+    ) -> within_reach_learn::Result<Self> {
+        check_foreground(input, foreground.as_ref())?;
+        Ok(FixationPolicy {
             agent,
             downsample,
             input,
+            foreground,
             obs: Vec::new(),
-        }
+        })
     }
 
     /// The head action for the current images; `perceived` (the localiser's output) is read by
     /// the ablation's actor only: the pixel actor ignores the critic's vector.
     pub fn act(&mut self, left: &GreyImage, right: &GreyImage, perceived: &Perceived, head: [f32; 3]) -> [f32; 3] {
-        let p = if self.input == ActorInput::Pixels {
-            &[None, None]
-        } else {
+        let p = if self.input == ActorInput::Perceived {
             perceived
+        } else {
+            &[None, None]
         };
         let fovea = uses_fovea(self.agent.config());
-        observe(left, right, p, head, self.downsample, fovea, self.input, &mut self.obs);
+        let fg = self.foreground.as_ref();
+        observe(
+            left,
+            right,
+            p,
+            head,
+            self.downsample,
+            fovea,
+            self.input,
+            fg,
+            &mut self.obs,
+        );
         let mut a = [0.0f32; 3];
         self.agent
             .act(&self.obs, &mut a)
             .expect("the policy's observation matches its config");
         a
     }
+}
+
+/// An `anomaly` actor needs a foreground: the error names the key.
+pub fn check_foreground(input: ActorInput, foreground: Option<&Foreground>) -> within_reach_learn::Result<()> {
+    if input == ActorInput::Anomaly && foreground.is_none() {
+        return Err(within_reach_learn::LearnError::InvalidConfig {
+            field: "actor_input".into(),
+            reason: "an `anomaly` actor needs the localiser's memory of the empty scene".into(),
+        });
+    }
+    Ok(())
 }
 
 /// What a head-fixation episode looks at: how an episode starts and how the robot perceives its
@@ -648,6 +730,8 @@ pub struct PolicyLoop {
     pub rule: FixationReward,
     pub downsample: usize,
     pub input: ActorInput,
+    /// What an `anomaly` actor sees through.
+    pub foreground: Option<Foreground>,
 }
 
 /// The DDPG loop of a head-fixation policy: episodes `state.next_episode..settings.episodes` of
@@ -685,6 +769,7 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
                 s.downsample,
                 fovea,
                 s.input,
+                s.foreground.as_ref(),
                 out,
             )
         };
@@ -739,10 +824,12 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
 /// evaluation crate passes an oracle one for the comparison of ref. [11]). `checkpoint` is called
 /// every `checkpoint_every` episodes; `on_episode` sees each episode's metrics (progress bars,
 /// CSV rows).
+#[allow(clippy::too_many_arguments)]
 pub fn train<R: Rng>(
     world: &World,
     cfg: &FixationConfig,
     localiser: &mut dyn ObjectLocaliser,
+    foreground: Option<Foreground>,
     rng: &mut R,
     resume: Option<PolicyState>,
     mut checkpoint: Option<PolicyCheckpointHook<'_, R>>,
@@ -759,20 +846,15 @@ pub fn train<R: Rng>(
             PolicyState::new(agent, ReplayBuffer::for_config(&cfg.ddpg)?)
         }
     };
+    let settings = cfg.policy_loop(foreground);
+    check_foreground(cfg.actor_input, settings.foreground.as_ref())?;
     let mut target = ObjectTarget { localiser };
-    train_policy(
-        &mut task,
-        &mut state,
-        &cfg.policy_loop(),
-        &mut target,
-        rng,
-        |m, _, st, rng| {
-            on_episode(m);
-            match checkpoint.as_mut() {
-                Some(hook) if st.checkpoint_due(cfg.checkpoint_every, cfg.episodes) => hook(st, rng),
-                _ => Ok(()),
-            }
-        },
-    )?;
-    Ok(FixationPolicy::new(state.agent, cfg.downsample, cfg.actor_input))
+    train_policy(&mut task, &mut state, &settings, &mut target, rng, |m, _, st, rng| {
+        on_episode(m);
+        match checkpoint.as_mut() {
+            Some(hook) if st.checkpoint_due(cfg.checkpoint_every, cfg.episodes) => hook(st, rng),
+            _ => Ok(()),
+        }
+    })?;
+    FixationPolicy::new(state.agent, cfg.downsample, cfg.actor_input, settings.foreground)
 }

@@ -42,9 +42,9 @@ use within_reach_sim::roles::ARM_DOF;
 
 use crate::fixation::{
     ActorInput, EpisodeMetrics, FixationConfig, FixationPolicy, FixationReward, FixationTarget, Perceived, PolicyLoop,
-    PolicyState, START_DRAWS, train_policy,
+    PolicyState, START_DRAWS, check_foreground, train_policy,
 };
-use crate::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
+use crate::perception::{FingerMotionConfig, Foreground, locate_hand_by_finger_motion};
 use crate::tasks::{FixationTaskConfig, HeadTask};
 
 /// The centre of stage 2's arm domain and stage 3's `q0`: the palm above the middle of the table
@@ -90,7 +90,8 @@ pub struct HandEyeConfig {
     /// Where the policy starts (default `stage1`: from the pipeline's stage-2 seed, 800 episodes,
     /// 252 pairs, f_eta 1.47 deg, hand fixation 43.5%; `scratch`: 155 pairs, 1.53 deg, 38.5%).
     pub init: PolicyInit,
-    /// What the actor reads (default `pixels`, the method; `perceived`: the finger localiser's
+    /// What the actor reads (default stage 1's: `anomaly`, the foreground maps through stage 1's
+    /// memory of the empty scene, in which the arm shows as new; `pixels`; `perceived`: the finger localiser's
     /// offsets and the head angles, the fast MLP path, which then needs `init = "scratch"` or a
     /// stage-1 run of the same ablation). With `perceived` the DDPG networks are derived from
     /// `ddpg` by [`HandEyeConfig::policy_ddpg`] (no encoder, a 9-value observation).
@@ -149,7 +150,7 @@ impl Default for HandEyeConfig {
             ddpg: stage1.ddpg.clone(),
             noise: stage1.noise.clone(),
             init: PolicyInit::Stage1,
-            actor_input: ActorInput::Pixels,
+            actor_input: stage1.actor_input,
             episodes: 800,
             warmup_transitions: 300,
             success_px: 2.0,
@@ -201,7 +202,7 @@ impl HandEyeConfig {
     /// same without the encoder and the auxiliary head, on the 9-value perceived vector.
     pub fn policy_ddpg(&self) -> DdpgConfig {
         match self.actor_input {
-            ActorInput::Pixels => self.ddpg.clone(),
+            ActorInput::Pixels | ActorInput::Anomaly => self.ddpg.clone(),
             ActorInput::Perceived => {
                 let f = FixationConfig {
                     ddpg: self.ddpg.clone(),
@@ -459,18 +460,22 @@ pub fn fit_f_eta(
 
 /// Stage 2's training loop: the hand-fixation policy (from `init`, stage 1's agent, or fresh),
 /// collecting pairs as it goes, then f_eta on them; or (`resume`) from a checkpoint's state with
-/// `rng` restored to its stream (`init` is then unused). `checkpoint` is called every
+/// `rng` restored to its stream (`init` is then unused). `foreground` is what an `anomaly`
+/// actor sees through (stage 1's memory of the empty scene). `checkpoint` is called every
 /// `checkpoint_every` episodes; `on_episode` sees each episode's metrics.
+#[allow(clippy::too_many_arguments)]
 pub fn train<R: Rng>(
     world: &World,
     cfg: &HandEyeConfig,
     init: Option<Ddpg>,
+    foreground: Option<Foreground>,
     rng: &mut R,
     resume: Option<(PolicyState, PairCollection)>,
     mut checkpoint: Option<HandEyeCheckpointHook<'_, R>>,
     mut on_episode: impl FnMut(&HandEyeEpisode),
 ) -> within_reach_learn::Result<HandEye> {
     cfg.validate()?;
+    check_foreground(cfg.actor_input, foreground.as_ref())?;
     let mut task = HeadTask::new(world.clone(), cfg.task.clone());
     let (mut state, mut collection) = match resume {
         Some(r) => r,
@@ -501,6 +506,7 @@ pub fn train<R: Rng>(
         rule: cfg.reward_rule(),
         downsample: cfg.downsample,
         input: cfg.actor_input,
+        foreground,
     };
     train_policy(
         &mut task,
@@ -537,7 +543,7 @@ pub fn train<R: Rng>(
     let agent = state.agent;
     let (f_eta, train_mse, holdout_rmse_deg) = fit_f_eta(cfg, &pairs, rng)?;
     Ok(HandEye {
-        policy: FixationPolicy::new(agent, cfg.downsample, cfg.actor_input),
+        policy: FixationPolicy::new(agent, cfg.downsample, cfg.actor_input, settings.foreground)?,
         f_eta,
         pairs,
         holdout_rmse_deg,

@@ -292,6 +292,50 @@ impl BackgroundMemory {
     }
 }
 
+/// Floor of the normalisation of [`Foreground`] maps, in grey levels of [0, 1]: a view whose
+/// largest difference from the memory is below it (nothing new in sight, only the memory's
+/// interpolation noise) is not stretched to full scale.
+pub const FOREGROUND_FLOOR: f32 = 0.05;
+
+/// What a fixation actor sees with `actor_input = "anomaly"`: each eye's difference from the
+/// robot's own memory of the empty scene at its current head angles, `|x - background|` (the
+/// square root of [`BackgroundMemory::error_map`]), divided by its largest value (or
+/// [`FOREGROUND_FLOOR`]): an image of what is new in the view, at full scale whether the object
+/// contrasts strongly with the table or barely. No geometry: the memory is indexed by the head's
+/// own joint angles, as for the localiser.
+#[derive(Debug, Clone)]
+pub struct Foreground {
+    memory: BackgroundMemory,
+    pixels: usize,
+}
+
+impl Foreground {
+    /// The foreground of a localiser's memory (`None` for an autoencoder localiser).
+    pub fn of(localiser: &AnomalyLocaliser) -> Option<Self> {
+        match &localiser.background {
+            Background::Memory(m) => Some(Foreground {
+                memory: m.clone(),
+                pixels: m.px,
+            }),
+            Background::Autoencoder(_) => None,
+        }
+    }
+
+    /// Appends both eyes' maps (`[2, h, w]`, row-major, in [0, 1]) for the views `left`, `right`
+    /// taken with the head at `head`.
+    pub fn maps(&self, head: [f32; 3], left: &GreyImage, right: &GreyImage, out: &mut Vec<f32>) {
+        let px = self.pixels;
+        let (mut unit, mut err) = (vec![0.0f32; px], vec![0.0f32; px]);
+        for (side, img, pan) in [(Side::Left, left, head[1]), (Side::Right, right, head[2])] {
+            assert_eq!(img.pixels.len(), px, "foreground: the image is not the memory's size");
+            to_unit(img, &mut unit);
+            self.memory.error_map(side, head[0], pan, &unit, &mut err);
+            let peak = err.iter().fold(0.0f32, |m, &e| m.max(e)).sqrt().max(FOREGROUND_FLOOR);
+            out.extend(err.iter().map(|&e| e.sqrt() / peak));
+        }
+    }
+}
+
 /// Settings of the anomaly localiser.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]

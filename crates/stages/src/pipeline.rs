@@ -24,8 +24,8 @@ use within_reach_learn::{Ddpg, LearnError};
 use within_reach_sim::World;
 
 use crate::config::{ConfigError, from_toml_file, to_toml};
-use crate::fixation::{EpisodeMetrics, FixationConfig, FixationPolicy, PolicyState, RewardSource, train};
-use crate::perception::{AnomalyConfig, AnomalyLocaliser, BackgroundModel, ObjectLocaliser};
+use crate::fixation::{ActorInput, EpisodeMetrics, FixationConfig, FixationPolicy, PolicyState, RewardSource, train};
+use crate::perception::{AnomalyConfig, AnomalyLocaliser, BackgroundModel, Foreground, ObjectLocaliser};
 
 /// File names inside a stage directory.
 pub mod files {
@@ -406,6 +406,9 @@ fn fixation_loop(
     successes.reserve(run.fixation.episodes);
     // the episodes' wall clock continues from the checkpoint's last row
     let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
+    // an `anomaly` actor sees through the robot's own memory of the empty scene, whichever
+    // localiser gives the reward
+    let foreground = Foreground::of(&localiser);
     let reward_localiser: &mut dyn ObjectLocaliser = match oracle_reward {
         Some(o) => o,
         None => &mut localiser,
@@ -416,6 +419,7 @@ fn fixation_loop(
         world,
         &run.fixation,
         reward_localiser,
+        foreground,
         &mut rng,
         resume,
         Some(&mut hook),
@@ -481,7 +485,12 @@ pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, Pip
     let localiser = load_localiser(dir, world)?;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.fixation.ddpg)?;
     Ok(FixationArtifacts {
-        policy: FixationPolicy::new(agent, run.fixation.downsample, run.fixation.actor_input),
+        policy: FixationPolicy::new(
+            agent,
+            run.fixation.downsample,
+            run.fixation.actor_input,
+            Foreground::of(&localiser),
+        )?,
         run,
         localiser,
     })
@@ -594,6 +603,16 @@ pub fn train_hand_eye(
     run.hand_eye.validate()?;
     let stage1_dir = resolve_from(dir, &run.from);
     let stage1 = load_fixation(&stage1_dir, world)?;
+    let (input1, input2) = (stage1.run.fixation.actor_input, run.hand_eye.actor_input);
+    if run.hand_eye.init == PolicyInit::Stage1 && input1 != input2 {
+        return Err(PipelineError::Io {
+            path: stage1_dir.join(files::CONFIG).display().to_string(),
+            message: format!(
+                "stage 1's actor reads actor_input = {input1:?}, stage 2's config says {input2:?}: with init = \"stage1\" they must agree (set hand_eye's actor_input)"
+            ),
+        });
+    }
+    let foreground = stage2_foreground(&run.hand_eye, &stage1.localiser);
     create_run_dir(dir)?;
     atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
     let start = std::time::Instant::now();
@@ -611,7 +630,28 @@ pub fn train_hand_eye(
     drop(stage1);
     let rng = ChaCha8Rng::seed_from_u64(run.seed);
     let setup_s = start.elapsed().as_secs_f64();
-    hand_eye_loop(dir, run, world, init, rng, (None, setup_s), on_episode)
+    hand_eye_loop(dir, run, world, (init, foreground), rng, (None, setup_s), on_episode)
+}
+
+/// What stage 2's `anomaly` actor sees through: stage 1's memory of the empty scene (`None` for
+/// the other inputs).
+fn stage2_foreground(cfg: &HandEyeConfig, stage1_localiser: &AnomalyLocaliser) -> Option<Foreground> {
+    (cfg.actor_input == ActorInput::Anomaly)
+        .then(|| Foreground::of(stage1_localiser))
+        .flatten()
+}
+
+/// [`stage2_foreground`] for a stage-2 directory whose stage 1 is at `stage1_dir` (its memory
+/// recorded again from `world`; nothing is loaded for the other inputs).
+fn stage2_foreground_from(
+    cfg: &HandEyeConfig,
+    stage1_dir: &Path,
+    world: &World,
+) -> Result<Option<Foreground>, PipelineError> {
+    if cfg.actor_input != ActorInput::Anomaly {
+        return Ok(None);
+    }
+    Ok(stage2_foreground(cfg, &load_localiser(stage1_dir, world)?))
 }
 
 /// Continues a killed [`train_hand_eye`] in `dir` exactly from its last checkpoint (agent,
@@ -634,7 +674,8 @@ pub fn resume_hand_eye(
         )
     })?;
     let start = (Some((state, collection)), side.setup_s);
-    hand_eye_loop(dir, &run, world, None, side.rng, start, on_episode)
+    let foreground = stage2_foreground_from(&run.hand_eye, &resolve_from(dir, &run.from), world)?;
+    hand_eye_loop(dir, &run, world, (None, foreground), side.rng, start, on_episode)
 }
 
 /// Stage 2's loop into `dir` (its config already written), fresh or resumed.
@@ -643,7 +684,7 @@ fn hand_eye_loop(
     dir: &Path,
     run: &HandEyeRun,
     world: &World,
-    init: Option<Ddpg>,
+    (init, foreground): (Option<Ddpg>, Option<Foreground>),
     mut rng: ChaCha8Rng,
     (resume, setup_s): (Option<(PolicyState, PairCollection)>, f64),
     mut on_episode: impl FnMut(&HandEyeEpisode),
@@ -662,15 +703,24 @@ fn hand_eye_loop(
     let mut hook = |st: &PolicyState, c: &PairCollection, rng: &ChaCha8Rng| {
         save_policy_checkpoint(dir, st, rng, (setup_s, f32::NAN), Some(c))
     };
-    let out: HandEye = crate::hand_eye::train(world, &run.hand_eye, init, &mut rng, resume, Some(&mut hook), |e| {
-        let mut e = e.clone();
-        e.policy.wall_s += wall0;
-        let mut row = fixation_row(&e.policy);
-        row.push(e.pairs.to_string());
-        log.record(row);
-        successes.push(e.policy.perceived_success);
-        on_episode(&e);
-    })?;
+    let out: HandEye = crate::hand_eye::train(
+        world,
+        &run.hand_eye,
+        init,
+        foreground,
+        &mut rng,
+        resume,
+        Some(&mut hook),
+        |e| {
+            let mut e = e.clone();
+            e.policy.wall_s += wall0;
+            let mut row = fixation_row(&e.policy);
+            row.push(e.pairs.to_string());
+            log.record(row);
+            successes.push(e.policy.perceived_success);
+            on_episode(&e);
+        },
+    )?;
     log.finish()?;
     out.policy.agent.save(&dir.join(files::POLICY))?;
     out.f_eta.save(&dir.join(hand_eye_files::F_ETA))?;
@@ -729,8 +779,9 @@ pub struct HandEyeArtifacts {
     pub pairs: Vec<HandEyePair>,
 }
 
-/// Loads what [`train_hand_eye`] wrote.
-pub fn load_hand_eye(dir: &Path) -> Result<HandEyeArtifacts, PipelineError> {
+/// Loads what [`train_hand_eye`] wrote (an `anomaly` policy's foreground is recorded again from
+/// `world`).
+pub fn load_hand_eye(dir: &Path, world: &World) -> Result<HandEyeArtifacts, PipelineError> {
     let stage = "stage-2 (hand-eye)";
     let run: HandEyeRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
     run.hand_eye.validate()?;
@@ -738,9 +789,11 @@ pub fn load_hand_eye(dir: &Path) -> Result<HandEyeArtifacts, PipelineError> {
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &cfg.policy_ddpg())?;
     let f_eta = Regressor::load(&require(dir, hand_eye_files::F_ETA, stage)?, &cfg.f_eta)?;
     let pairs = read_pairs(&require(dir, hand_eye_files::PAIRS, stage)?)?;
+    let stage1_dir = resolve_from(dir, &run.from);
+    let foreground = stage2_foreground_from(cfg, &stage1_dir, world)?;
     Ok(HandEyeArtifacts {
-        stage1_dir: resolve_from(dir, &run.from),
-        policy: FixationPolicy::new(agent, cfg.downsample, cfg.actor_input),
+        stage1_dir,
+        policy: FixationPolicy::new(agent, cfg.downsample, cfg.actor_input, foreground)?,
         f_eta,
         pairs,
         run,
@@ -851,7 +904,7 @@ pub fn train_reach(
 ) -> Result<ReachOutcome, PipelineError> {
     run.reach.validate()?;
     // the stages it starts from must load before anything is written
-    load_hand_eye(&resolve_from(dir, &run.from))?;
+    load_hand_eye(&resolve_from(dir, &run.from), world)?;
     create_run_dir(dir)?;
     atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
     reach_loop(dir, run, world, label, None, on_episode)
@@ -938,7 +991,7 @@ fn reach_loop(
     mut on_episode: impl FnMut(&ReachEpisode),
 ) -> Result<ReachOutcome, PipelineError> {
     let stage2_dir = resolve_from(dir, &run.from);
-    let mut stage2 = load_hand_eye(&stage2_dir)?;
+    let mut stage2 = load_hand_eye(&stage2_dir, world)?;
     let mut stage1 = load_fixation(&stage2.stage1_dir, world)?;
     let start = std::time::Instant::now();
     let metrics = dir.join(files::METRICS);
@@ -1015,7 +1068,7 @@ pub fn load_reach(dir: &Path, world: &World) -> Result<ReachArtifacts, PipelineE
     run.reach.validate()?;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.reach.ddpg)?;
     let re_alpha = BinaryClassifier::load(&require(dir, reach_files::RE_ALPHA, stage)?, &run.reach.re_alpha)?;
-    let stage2 = load_hand_eye(&resolve_from(dir, &run.from))?;
+    let stage2 = load_hand_eye(&resolve_from(dir, &run.from), world)?;
     let stage1 = load_fixation(&stage2.stage1_dir, world)?;
     Ok(ReachArtifacts {
         run,

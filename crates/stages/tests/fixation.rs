@@ -19,6 +19,7 @@ fn observation_is_downsampled_pixels_then_the_perceived_state() {
         2,
         false,
         ActorInput::Pixels,
+        None,
         &mut out,
     );
     assert_eq!(out.len(), 2 * 32 * 32 + CRITIC_OBS);
@@ -48,6 +49,7 @@ fn the_foveae_are_the_image_centres_at_full_resolution() {
         2,
         true,
         ActorInput::Pixels,
+        None,
         &mut out,
     );
     let plane = 32 * 32;
@@ -62,6 +64,7 @@ fn the_foveae_are_the_image_centres_at_full_resolution() {
         2,
         false,
         ActorInput::Pixels,
+        None,
         &mut coarse,
     );
     assert_eq!(&out[..2 * plane], &coarse[..2 * plane]);

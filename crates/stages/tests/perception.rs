@@ -1,5 +1,6 @@
 //! Perception without an oracle, checked against the oracle.
 use rand::{Rng, SeedableRng};
+use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, ObjectSet, Side, SimConfig, World};
 use within_reach_stages::perception::{FingerMotionConfig, largest_blob, locate_hand_by_finger_motion};
@@ -143,4 +144,72 @@ fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
         false_detections <= 5,
         "{false_detections} detections in 200 empty images"
     );
+}
+
+/// Centroid of the map's values above `t`, and how many there are.
+fn bright_centroid(map: &[f32], w: usize, t: f32) -> (usize, [f32; 2]) {
+    let (mut k, mut su, mut sv) = (0usize, 0.0f32, 0.0f32);
+    for (idx, &v) in map.iter().enumerate() {
+        if v > t {
+            k += 1;
+            su += (idx % w) as f32 + 0.5;
+            sv += (idx / w) as f32 + 0.5;
+        }
+    }
+    (k, [su / k.max(1) as f32, sv / k.max(1) as f32])
+}
+
+#[test]
+fn the_foreground_shows_low_and_high_contrast_objects_alike_at_full_scale() {
+    use within_reach_sim::scene::{Colour, Object};
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, Foreground, REST_ARM};
+    let mut w = World::default_robot(SimConfig::default()).expect("robot");
+    w.reset_arm(&REST_ARM);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let cfg = AnomalyConfig {
+        memory_step: 0.03,
+        tilt: [-1.1, -0.3],
+        pan: [-0.8, 0.8],
+        ..Default::default()
+    };
+    let (loc, _) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("records");
+    let fg = Foreground::of(&loc).expect("a memory localiser has a foreground");
+    let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+    let mut maps = Vec::new();
+    let mut checked = 0;
+    while checked < 20 {
+        w.place_random_object(ObjectSet::Seen, &mut rng);
+        let base: Object = oracle(&w).object().expect("placed").clone();
+        let Some(head) = oracle(&w).fixation_angles(Vec3::from_array(base.position)) else {
+            continue;
+        };
+        if !(-1.1..-0.3).contains(&head[0]) {
+            continue;
+        }
+        checked += 1;
+        w.set_head(&head);
+        // green is close to the table's grey (0.51 against about 0.48), white far from it
+        for colour in [Colour::Green, Colour::White] {
+            let mut o = base.clone();
+            o.kind.colour = colour;
+            w.place_object(Some(o));
+            w.render_stereo(&mut l, &mut r);
+            maps.clear();
+            fg.maps(head, &l, &r, &mut maps);
+            assert_eq!(maps.len(), 2 * 64 * 64);
+            for (side, map) in maps.chunks_exact(64 * 64).enumerate() {
+                let peak = map.iter().fold(0.0f32, |m, &v| m.max(v));
+                assert!((peak - 1.0).abs() < 1e-5, "{colour:?} side {side}: peak {peak}");
+                assert!(map.iter().all(|&v| (0.0..=1.0 + 1e-6).contains(&v)));
+                let (n, c) = bright_centroid(map, 64, 0.2);
+                let off = ((c[0] - 32.0).powi(2) + (c[1] - 32.0).powi(2)).sqrt();
+                assert!(
+                    n >= 8 && off < 4.0,
+                    "{colour:?} side {side}: {n} pixels above 0.2, {off:.1} px from the centre"
+                );
+            }
+        }
+    }
+    // (in empty views the normalisation stretches the memory's interpolation error: with this
+    // test's 0.03 rad grid, 18 pixels per view above 0.2 on average; no claim is made there)
 }

@@ -108,7 +108,7 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
     }
     .perceived_actor();
     let (mut localiser, _) = AnomalyLocaliser::train(&world, &fcfg.anomaly, &mut rng).unwrap();
-    let mut policy = FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng).unwrap(), 2, fcfg.actor_input);
+    let mut policy = FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng).unwrap(), 2, fcfg.actor_input, None).unwrap();
     let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
     let mut cfg = ReachConfig::preset("tiny").unwrap();
     cfg.episodes = 12;
@@ -163,7 +163,8 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
     // the same seed gives the same run, whatever the labels say
     let mut rng2 = ChaCha8Rng::seed_from_u64(4);
     let (mut localiser2, _) = AnomalyLocaliser::train(&world, &fcfg.anomaly, &mut rng2).unwrap();
-    let mut policy2 = FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng2).unwrap(), 2, fcfg.actor_input);
+    let mut policy2 =
+        FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng2).unwrap(), 2, fcfg.actor_input, None).unwrap();
     let mut f_eta2 = Regressor::new(&RegressorConfig::default(), &mut rng2).unwrap();
     let mut fixator2 = Fixator {
         config: &fcfg,
