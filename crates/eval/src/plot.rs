@@ -312,11 +312,20 @@ where
     {
         let mut closed = poly.clone();
         closed.push(poly[0]);
+        // white on a black casing: visible on the heat map's dark and bright cells alike, and
+        // drawn the same in the legend's white box
+        chart
+            .draw_series(std::iter::once(PathElement::new(closed.clone(), BLACK.stroke_width(4))))
+            .map_err(|e| e.to_string())?;
         chart
             .draw_series(std::iter::once(PathElement::new(closed, WHITE.stroke_width(2))))
             .map_err(|e| e.to_string())?
             .label("hull of hand positions (stage 2)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+            .legend(|(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (20, 0)], BLACK.stroke_width(4))
+                    + PathElement::new(vec![(0, 0), (20, 0)], WHITE.stroke_width(2))
+            });
     }
     if m.region.is_some() || m.polygon.is_some() {
         chart

@@ -27,7 +27,7 @@
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`.
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
-//! - **Presets**: `Default` and `paper` are Tables I-III; `quick` changes gamma (0.95), eq. (10)'s
+//! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (6000 episodes) changes gamma (0.95), eq. (10)'s
 //!   scale and exponent (0.3, plain distance), the action bound, batch, tau, the critic's
 //!   learning rate (3e-4), noise, N_trans (240 000), N_start and N_D, each measured and explained
 //!   at [`ReachConfig::preset`]. The
@@ -155,8 +155,13 @@ impl ReachConfig {
             "quick" => {
                 // N_max stays the paper's 100: with 50 steps, reaching plateaued near 45% (3000
                 // episodes); with 100, 67% and prediction error 12% at 4000 (`reach_try`)
+                // 6000 episodes (was 4000): with critic lr 3e-4 it still learns at 4000; seed 1
+                // of session 6's pipeline, `train reach --from D/hand_eye --seed 2000007 --set
+                // episodes=6000`: 81% reaching at 3500-4000, 78 / 91 / 90 / 89% over the next four
+                // 500-episode windows, 87.7% and 5.3% prediction error over the last 10%
+                // (4000 episodes: 82.7% and 12.0%)
                 let mut c = ReachConfig {
-                    episodes: 4000,
+                    episodes: 6000,
                     n_start: 1000,
                     n_d: 3000,
                     re_alpha_batches: 4,
