@@ -13,7 +13,9 @@
 //! - **The policy** is stage 1's DDPG setup (asymmetric: pixel actor, critic on the perceived
 //!   offsets and head angles; see [`crate::fixation`]) on the same observation layout, and by
 //!   default starts from stage 1's trained weights (`init = "stage1"`; `"scratch"` for fresh
-//!   ones). The replay buffer starts empty.
+//!   ones). The replay buffer starts empty. The actor reads what stage 1's reads (default the
+//!   foreground maps through stage 1's memory of the empty scene, in which the arm, absent from
+//!   the memory, shows as new); with `init = "stage1"` a different `actor_input` is refused.
 //! - **The hand's point** is what the finger motion localises: the moving index finger, ~9 cm
 //!   beyond the palm centre (measured by `cargo run --release -p within-reach-stages --example
 //!   finger_loc`: 1.5 px median from the index's medial link, 6.3 px from the palm centre). f_eta
