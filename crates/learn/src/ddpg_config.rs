@@ -81,8 +81,9 @@ pub struct DdpgConfig {
     /// Clipped double Q-learning (Fujimoto et al. 2018, TD3's first element), the MLP path only:
     /// a second critic with its own target and Adam, both critics regress on
     /// `y = r + gamma * bootstrap * min(Q1'(s', a'), Q2'(s', a'))`, the actor ascends the first.
-    /// Not in the paper (plain DDPG): the minimum counters the overestimation bursts after which
-    /// stage 3's reaching collapsed. Default false.
+    /// Not in the paper (plain DDPG): meant against the overestimation bursts after which stage
+    /// 3's reaching collapsed; measured there it learned more slowly, and no preset uses it
+    /// (README, stage 3). Default false.
     pub twin_critics: bool,
 }
 

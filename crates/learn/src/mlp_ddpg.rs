@@ -333,13 +333,8 @@ impl MlpDdpg {
             shards,
             act1: actor.workspace(1),
         };
-        let twin = config.twin_critics.then(|| TwinCritic {
-            net: critic.clone(),
-            target: critic.clone(),
-            adam: Adam::new(config.critic_adam, critic.params.len()),
-        });
-        Ok(Self {
-            twin,
+        let mut me = Self {
+            twin: None,
             actor_adam: Adam::new(config.actor_adam, actor.params.len()),
             critic_adam: Adam::new(config.critic_adam, critic.params.len()),
             actor_target: actor.clone(),
@@ -350,7 +345,11 @@ impl MlpDdpg {
             updates: 0,
             ws,
             flush_denormals: true,
-        })
+        };
+        if config.twin_critics {
+            me.set_twin(me.critic.clone());
+        }
+        Ok(me)
     }
 
     /// The config.

@@ -72,6 +72,17 @@ impl Run {
         save_json(&dir.join("rng.json"), &self.rng).unwrap();
     }
 
+    /// 70 steps, saved to `dir` and dropped, loaded back, 50 more: to compare with 120 straight.
+    fn saved_loaded_and_continued(config: &DdpgConfig, dir: &Path) -> Self {
+        let mut first = Run::new(config);
+        first.steps(70);
+        first.save(dir);
+        drop(first);
+        let mut resumed = Run::load(dir, config);
+        resumed.steps(50);
+        resumed
+    }
+
     fn load(dir: &Path, config: &DdpgConfig) -> Self {
         Self {
             agent: MlpDdpg::load(&dir.join("agent.safetensors"), config).unwrap(),
@@ -113,12 +124,7 @@ fn save_load_train_is_bit_identical_to_straight_training() {
         assert_eq!(again.agent.actor.params, straight.agent.actor.params, "determinism");
     }
 
-    let mut first = Run::new(&config);
-    first.steps(70);
-    first.save(&dir);
-    drop(first);
-    let mut resumed = Run::load(&dir, &config);
-    resumed.steps(50);
+    let mut resumed = Run::saved_loaded_and_continued(&config, &dir);
 
     for (a, b) in [
         (&straight.agent.actor.params, &resumed.agent.actor.params),
@@ -151,12 +157,7 @@ fn twin_critics_save_load_train_is_bit_identical() {
     let dir = temp_dir("twin");
     let mut straight = Run::new(&config);
     straight.steps(120);
-    let mut first = Run::new(&config);
-    first.steps(70);
-    first.save(&dir);
-    drop(first);
-    let mut resumed = Run::load(&dir, &config);
-    resumed.steps(50);
+    let resumed = Run::saved_loaded_and_continued(&config, &dir);
     let (a, b) = (
         straight.agent.twin.as_ref().unwrap(),
         resumed.agent.twin.as_ref().unwrap(),

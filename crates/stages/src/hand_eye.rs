@@ -93,8 +93,8 @@ pub struct HandEyeConfig {
     /// 252 pairs, f_eta 1.47 deg, hand fixation 43.5%; `scratch`: 155 pairs, 1.53 deg, 38.5%).
     pub init: PolicyInit,
     /// What the actor reads (default stage 1's: `anomaly`, the foreground maps through stage 1's
-    /// memory of the empty scene, in which the arm shows as new; `pixels`; `perceived`: the finger localiser's
-    /// offsets and the head angles, the fast MLP path, which then needs `init = "scratch"` or a
+    /// memory of the empty scene, in which the arm shows as new; `pixels`; `perceived`: the
+    /// finger localiser's offsets and the head angles, the fast MLP path, which then needs `init = "scratch"` or a
     /// stage-1 run of the same ablation). With `perceived` the DDPG networks are derived from
     /// `ddpg` by [`HandEyeConfig::policy_ddpg`] (no encoder, a 9-value observation).
     pub actor_input: ActorInput,

@@ -605,14 +605,18 @@ pub fn train_hand_eye(
     let stage1 = load_fixation(&stage1_dir, world)?;
     let (input1, input2) = (stage1.run.fixation.actor_input, run.hand_eye.actor_input);
     if run.hand_eye.init == PolicyInit::Stage1 && input1 != input2 {
-        return Err(PipelineError::Io {
-            path: stage1_dir.join(files::CONFIG).display().to_string(),
-            message: format!(
-                "stage 1's actor reads actor_input = {input1:?}, stage 2's config says {input2:?}: with init = \"stage1\" they must agree (set hand_eye's actor_input)"
+        return Err(LearnError::InvalidConfig {
+            field: "hand_eye.actor_input".into(),
+            reason: format!(
+                "{input2:?}, but stage 1's actor ({}) reads {input1:?}: with init = \"stage1\" they must agree",
+                stage1_dir.join(files::CONFIG).display()
             ),
-        });
+        }
+        .into());
     }
+    // refused here, before anything is written, when an `anomaly` actor has no memory to see through
     let foreground = stage2_foreground(&run.hand_eye, &stage1.localiser);
+    crate::fixation::check_foreground(run.hand_eye.actor_input, foreground.as_ref())?;
     create_run_dir(dir)?;
     atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
     let start = std::time::Instant::now();

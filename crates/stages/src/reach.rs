@@ -27,11 +27,10 @@
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`.
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
-//! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (6000 episodes) changes gamma (0.95), eq. (10)'s
-//!   scale and exponent (0.3, plain distance), the action bound, batch, tau, the critic's
-//!   learning rate (3e-4), noise, N_trans (240 000), N_start and N_D, each measured and explained
-//!   at [`ReachConfig::preset`]. The
-//!   paper preset, run as printed (eq. (10) in radians), diverges here: the critic's mean Q rose
+//! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (6000 episodes) changes gamma
+//!   (0.95), eq. (10)'s scale and exponent (0.3, plain distance), the action bound, batch, tau,
+//!   the critic's learning rate (3e-4), noise, N_trans (240 000), N_start and N_D, each measured
+//!   and explained at [`ReachConfig::preset`]. The paper preset, run as printed (eq. (10) in radians), diverges here: the critic's mean Q rose
 //!   from 0.7 to 86 in 1900 episodes (rewards <= 1) and reaching stayed at 2-15%.
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.

@@ -34,30 +34,13 @@ fn an_anomaly_actor_trains_loads_and_carries_its_foreground_into_stage_2() {
     );
     w.render_stereo(&mut l, &mut r);
     let head = w.head_angles();
-    let (mut maps, mut pixels) = (Vec::new(), Vec::new());
     let fg = art.policy.foreground.as_ref();
-    observe(
-        &l,
-        &r,
-        &[None, None],
-        head,
-        2,
-        false,
-        ActorInput::Anomaly,
-        fg,
-        &mut maps,
-    );
-    observe(
-        &l,
-        &r,
-        &[None, None],
-        head,
-        2,
-        false,
-        ActorInput::Pixels,
-        None,
-        &mut pixels,
-    );
+    let observed = |input, fg| {
+        let mut out = Vec::new();
+        observe(&l, &r, &[None, None], head, 2, false, input, fg, &mut out);
+        out
+    };
+    let (maps, pixels) = (observed(ActorInput::Anomaly, fg), observed(ActorInput::Pixels, None));
     assert_eq!(maps.len(), 2 * 32 * 32 + CRITIC_OBS);
     assert_eq!(maps.len(), pixels.len());
     assert!(maps[..2 * 32 * 32].iter().all(|v| (0.0..=1.0).contains(v)));
@@ -66,32 +49,34 @@ fn an_anomaly_actor_trains_loads_and_carries_its_foreground_into_stage_2() {
     assert!(a.iter().all(|v| v.is_finite()));
 
     // stage 2 from it must read the same input
-    let mut hand_eye = HandEyeConfig::preset("tiny").unwrap();
+    let hand_eye = HandEyeConfig::preset("tiny").unwrap();
     assert_eq!(
         hand_eye.actor_input,
         ActorInput::Anomaly,
         "stage 2 follows stage 1's default"
     );
-    hand_eye.actor_input = ActorInput::Pixels;
-    let wrong = HandEyeRun {
+    let stage2 = |actor_input| HandEyeRun {
         seed: 2,
         from: "fixation".into(),
-        hand_eye: hand_eye.clone(),
+        hand_eye: HandEyeConfig {
+            actor_input,
+            ..hand_eye.clone()
+        },
     };
-    let err = train_hand_eye(&tmp.path().join("hand_eye_wrong"), &wrong, &world, |_| {})
-        .expect_err("a pixel stage 2 from an anomaly stage 1")
-        .to_string();
+    let err = train_hand_eye(
+        &tmp.path().join("hand_eye_wrong"),
+        &stage2(ActorInput::Pixels),
+        &world,
+        |_| {},
+    )
+    .expect_err("a pixel stage 2 from an anomaly stage 1")
+    .to_string();
     assert!(err.contains("actor_input"), "{err}");
     assert!(
         !tmp.path().join("hand_eye_wrong").exists(),
         "nothing written on a refused start"
     );
-    hand_eye.actor_input = ActorInput::Anomaly;
-    let run2 = HandEyeRun {
-        seed: 2,
-        from: "fixation".into(),
-        hand_eye,
-    };
+    let run2 = stage2(ActorInput::Anomaly);
     train_hand_eye(&tmp.path().join("hand_eye"), &run2, &world, |_| {}).unwrap();
     let art2 = load_hand_eye(&tmp.path().join("hand_eye"), &world).unwrap();
     assert!(art2.policy.foreground.is_some());
