@@ -1,6 +1,9 @@
 //! Trains the anomaly localiser and measures it against the oracle's projection of the object's
 //! centre on held-out views (seen and unseen objects), with the median error per object kind:
 //! `cargo run --release -p within-reach-stages --example anomaly_loc -- [views] [epochs]`
+//! `ASCII=Cyan` prints, for each view of an object whose kind contains the word, its left-image
+//! window: `#` object and anomalous, `o` object missed, `+` anomalous background, beside the
+//! grey levels (`MAPV=1`: the anomaly map x 1e4; `EMPTY=1`: the empty scene's grey levels).
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
 use within_reach_sim::oracle::oracle;
@@ -113,6 +116,58 @@ fn main() {
             let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
             w.render_stereo(&mut l, &mut r);
             let found = loc.locate(&w, &l, &r);
+            if let Ok(want) = std::env::var("ASCII") {
+                let kind = oracle(&w).object().map(|o| format!("{:?}", o.kind)).unwrap_or_default();
+                if kind.contains(&want) {
+                    let m = loc.anomaly_maps(w.head_angles(), &l, &r);
+                    let labels = oracle(&w).labels(Side::Left);
+                    let obj: Vec<usize> = (0..4096)
+                        .filter(|&i| labels[i] == within_reach_sim::oracle::Label::Object)
+                        .collect();
+                    let mut e2 = w.clone();
+                    e2.place_object(None);
+                    let (mut l2, mut r2) = (GreyImage::default(), GreyImage::default());
+                    e2.render_stereo(&mut l2, &mut r2);
+                    if !obj.is_empty() {
+                        let (i0, i1) = (
+                            obj.iter().map(|i| i % 64).min().unwrap(),
+                            obj.iter().map(|i| i % 64).max().unwrap(),
+                        );
+                        let (j0, j1) = (
+                            obj.iter().map(|i| i / 64).min().unwrap(),
+                            obj.iter().map(|i| i / 64).max().unwrap(),
+                        );
+                        println!("{kind} found {:?}", found[0]);
+                        for j in j0.saturating_sub(2)..(j1 + 3).min(64) {
+                            let row: String = (i0.saturating_sub(2)..(i1 + 3).min(64))
+                                .map(|i| {
+                                    let k = j * 64 + i;
+                                    let o = labels[k] == within_reach_sim::oracle::Label::Object;
+                                    let a = m[k] > 0.0003;
+                                    match (o, a) {
+                                        (true, true) => '#',
+                                        (true, false) => 'o',
+                                        (false, true) => '+',
+                                        _ => '.',
+                                    }
+                                })
+                                .collect();
+                            let grey: String = (i0.saturating_sub(2)..(i1 + 3).min(64))
+                                .map(|i| {
+                                    if std::env::var("EMPTY").is_ok() {
+                                        format!("{:3}", l2.pixels[j * 64 + i])
+                                    } else if std::env::var("MAPV").is_ok() {
+                                        format!("{:3}", ((m[j * 64 + i] * 1e4) as i32).min(999))
+                                    } else {
+                                        format!("{:3}", l.pixels[j * 64 + i])
+                                    }
+                                })
+                                .collect();
+                            println!("  {row}   {grey}");
+                        }
+                    }
+                }
+            }
             for side in Side::BOTH {
                 // the object's image position: the centroid of its visible pixels
                 let labels = oracle(&w).labels(side);

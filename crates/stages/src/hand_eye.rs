@@ -21,10 +21,16 @@
 //!   finger_loc`: 1.5 px median from the index's medial link, 6.3 px from the palm centre). f_eta
 //!   therefore maps to the angles that fixate the finger, not the palm; the evaluation reports
 //!   both.
-//! - **Which pairs train f_eta** (the paper: "collected while it learns"): the final
-//!   `(q_robot, q_cam)` of every episode the robot itself judges a success (both perceived
-//!   offsets within `success_px`) and whose offsets are within `pair_px`, from the moment its running success rate over the last 100
-//!   episodes reaches `collect_from_success`. f_eta is fitted on them after the policy's last
+//! - **Which pairs train f_eta** (the paper: "collected while it learns"): from the moment the
+//!   robot's running success rate over the last 100 episodes reaches `collect_from_success`, the
+//!   final `(q_robot, q_cam)` of every episode that ends with both perceived offsets within
+//!   `refine_from_px`, after the fixation is refined ([`refine_fixation`], not in the paper) and
+//!   if the refined offsets are within `pair_px`. The refinement is a Gauss-Newton step or two
+//!   on the robot's own sensing: it moves each camera joint by a small probe, watches where the
+//!   finger motion finds the hand, and moves the head by the least-squares step that centres
+//!   it in both images. The policy stops within `success_px` (2 px, about 1.5 deg): that residual
+//!   was most of f_eta's error (measured at `HandEyeConfig::refine_from_px`). With
+//!   `refine_steps = 0`, the pairs are the policy's own successes, as in the paper. f_eta is fitted on them after the policy's last
 //!   episode (`f_eta_epochs` passes, a held-out `f_eta_holdout` share of the pairs for a
 //!   validation error in the robot's own terms).
 //! - **The arm's domain**: each joint uniform within `arm_half_width` of [`ARM_CENTRE`], or the
@@ -115,11 +121,28 @@ pub struct HandEyeConfig {
     pub downsample: usize,
     /// Running perceived success rate (last 100 episodes) from which pairs are kept (default 0.5).
     pub collect_from_success: f64,
-    /// A successful episode's pair is kept only if both perceived errors are within this many
-    /// pixels at the end (default 2.0, no tighter than `success_px`. Measured with the
+    /// A pair is kept only if both perceived errors are within this many pixels at the end,
+    /// after the refinement if any (default 2.0. Measured without refinement, with the
     /// perceived-vector actor, 2500 episodes, success_px 2: pair_px 2 kept 1773 pairs, f_eta
     /// median 1.51 deg; 1.0 kept 172, 1.64 deg; 0.7 kept 55, 2.15 deg).
     pub pair_px: f32,
+    /// Gauss-Newton steps that refine a fixation before its pair is kept (default 2; 0: the
+    /// policy's final angles as they are). Each step localises the hand at the current angles
+    /// and after a probe move of each camera joint (`refine_probe_rad`), the robot's own
+    /// finite-difference image Jacobian, and moves the head by its least-squares step to the
+    /// image centres; the angles with the smallest perceived error seen are kept. No geometry:
+    /// the robot wiggles its eyes and watches where its hand goes.
+    pub refine_steps: usize,
+    /// The probe move of each camera joint, radians (default 0.04: about 3 px, above the
+    /// localiser's jitter of about 0.5 px).
+    pub refine_probe_rad: f32,
+    /// With `refine_steps > 0`, the episodes refined are those whose final perceived errors are
+    /// both within this many pixels (default 6: near misses too; their pair is kept if the
+    /// refined errors are within `pair_px`). Measured on session 6's seed-2 stage 1 (`train
+    /// hand-eye --seed 1000005`, `eval hand-eye`): no refinement 251 pairs, f_eta median 1.82
+    /// deg; refining the successes (2 px) 251 pairs, 1.59 deg; from 6 px, 341 pairs, 1.44 deg;
+    /// from 10 px with 3 steps and `collect_from_success = 0`, 709 pairs, 1.43 deg.
+    pub refine_from_px: f32,
     /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32).
     pub f_eta: RegressorConfig,
     /// Passes over the pairs when fitting f_eta (default 8000: the 153-weight net converges
@@ -161,6 +184,9 @@ impl Default for HandEyeConfig {
             downsample: stage1.downsample,
             collect_from_success: 0.5,
             pair_px: 2.0,
+            refine_steps: 2,
+            refine_probe_rad: 0.04,
+            refine_from_px: 6.0,
             f_eta: RegressorConfig {
                 batch_size: 32,
                 ..RegressorConfig::default()
@@ -284,6 +310,18 @@ impl HandEyeConfig {
         if !(self.pair_px > 0.0 && self.pair_px.is_finite()) {
             return Err(bad("pair_px", format!("must be positive, got {}", self.pair_px)));
         }
+        if !(self.refine_probe_rad > 0.0 && self.refine_probe_rad.is_finite()) {
+            return Err(bad(
+                "refine_probe_rad",
+                format!("must be positive, got {}", self.refine_probe_rad),
+            ));
+        }
+        if !(self.refine_from_px > 0.0 && self.refine_from_px.is_finite()) {
+            return Err(bad(
+                "refine_from_px",
+                format!("must be positive, got {}", self.refine_from_px),
+            ));
+        }
         if !(0.0..=1.0).contains(&self.collect_from_success) {
             return Err(bad(
                 "collect_from_success",
@@ -374,6 +412,106 @@ impl FixationTarget for HandTarget {
     fn perceive(&mut self, task: &mut HeadTask) -> Perceived {
         locate_hand_by_finger_motion(&mut task.world, &self.finger)
     }
+}
+
+/// The hand's perceived offsets from both image centres, `[du_l, dv_l, du_r, dv_r]` pixels,
+/// from the finger motion; `None` unless both eyes see it.
+fn hand_offsets(world: &mut World, finger: &FingerMotionConfig) -> Option<[f32; 4]> {
+    let (cx, cy) = (
+        world.config().image_width as f32 / 2.0,
+        world.config().image_height as f32 / 2.0,
+    );
+    match locate_hand_by_finger_motion(world, finger) {
+        [Some([ul, vl]), Some([ur, vr])] => Some([ul - cx, vl - cy, ur - cx, vr - cy]),
+        _ => None,
+    }
+}
+
+/// Refines a fixation of the hand by Gauss-Newton steps on the robot's own sensing (see
+/// `HandEyeConfig::refine_steps`): at the current head angles `q` it localises the hand (the
+/// offsets `r`, 4 pixels), then after a probe move `probe` of each camera joint, giving the
+/// finite-difference Jacobian `J` (4 x 3, pixels per radian), and moves the head by
+/// `-(J^T J)^-1 J^T r`. Returns the visited head angles with the smallest perceived error and
+/// that error per eye (left, right), `None` if the hand is not seen in both eyes at the start.
+/// The world is left at the returned angles.
+pub fn refine_fixation(
+    world: &mut World,
+    finger: &FingerMotionConfig,
+    steps: usize,
+    probe: f32,
+) -> Option<([f32; 3], [f32; 2])> {
+    let errors = |r: &[f32; 4]| [r[0].hypot(r[1]), r[2].hypot(r[3])];
+    let worst = |e: &[f32; 2]| e[0].max(e[1]);
+    let mut q = world.head_angles();
+    let mut r = hand_offsets(world, finger)?;
+    let mut best = (q, errors(&r));
+    for _ in 0..steps {
+        // the robot's own image Jacobian at q, one probe move per camera joint
+        let mut jac = [[0.0f32; 3]; 4];
+        for j in 0..3 {
+            let mut qp = q;
+            qp[j] += probe;
+            world.set_head(&qp);
+            let dq = world.head_angles()[j] - q[j];
+            let Some(rp) = hand_offsets(world, finger).filter(|_| dq.abs() > 1e-6) else {
+                world.set_head(&best.0);
+                return Some(best);
+            };
+            for i in 0..4 {
+                jac[i][j] = (rp[i] - r[i]) / dq;
+            }
+        }
+        // least squares: (J^T J) dq = -J^T r
+        let mut a = [[0.0f32; 3]; 3];
+        let mut b = [0.0f32; 3];
+        for i in 0..4 {
+            for j in 0..3 {
+                b[j] -= jac[i][j] * r[i];
+                for k in 0..3 {
+                    a[j][k] += jac[i][j] * jac[i][k];
+                }
+            }
+        }
+        let Some(step) = solve3(&a, &b) else { break };
+        for j in 0..3 {
+            q[j] += step[j];
+        }
+        world.set_head(&q);
+        q = world.head_angles();
+        match hand_offsets(world, finger) {
+            Some(rn) => {
+                r = rn;
+                if worst(&errors(&r)) < worst(&best.1) {
+                    best = (q, errors(&r));
+                }
+            }
+            None => break,
+        }
+    }
+    world.set_head(&best.0);
+    Some(best)
+}
+
+/// Solves the 3 x 3 system `a x = b` by Cramer's rule; `None` if `a` is (nearly) singular.
+fn solve3(a: &[[f32; 3]; 3], b: &[f32; 3]) -> Option<[f32; 3]> {
+    let det = |m: &[[f32; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    let scale = a.iter().flatten().map(|v| v.abs()).fold(0.0f32, f32::max).powi(3);
+    if !d.is_finite() || d.abs() <= 1e-9 * scale {
+        return None;
+    }
+    let mut x = [0.0f32; 3];
+    for (c, xc) in x.iter_mut().enumerate() {
+        let mut m = *a;
+        for r in 0..3 {
+            m[r][c] = b[r];
+        }
+        *xc = det(&m) / d;
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// One pair of the hand-eye database: the arm angles and the camera angles that fixated the hand.
@@ -525,11 +663,20 @@ pub fn train<R: Rng>(
             let rate = c.recent.iter().filter(|&&s| s).count() as f64 / c.recent.len() as f64;
             c.collecting |= c.recent.len() == 100 && rate >= cfg.collect_from_success;
             // the pair of a fixation the robot judges done: (q_robot, q_cam at fixation)
-            if c.collecting && m.perceived_success && m.perceived_errors_px.iter().all(|&e| e <= cfg.pair_px) {
-                c.pairs.push(HandEyePair {
-                    q_robot: task.world.arm_angles(),
-                    q_cam: task.world.head_angles(),
-                });
+            if c.collecting {
+                let q_robot = task.world.arm_angles();
+                let refined = if cfg.refine_steps == 0 {
+                    m.perceived_success
+                        .then(|| (task.world.head_angles(), m.perceived_errors_px))
+                } else if m.perceived_errors_px.iter().all(|&e| e <= cfg.refine_from_px) {
+                    let mut w = task.world.clone();
+                    refine_fixation(&mut w, &cfg.finger, cfg.refine_steps, cfg.refine_probe_rad)
+                } else {
+                    None
+                };
+                if let Some((q_cam, _)) = refined.filter(|(_, e)| e.iter().all(|&e| e <= cfg.pair_px)) {
+                    c.pairs.push(HandEyePair { q_robot, q_cam });
+                }
             }
             on_episode(&HandEyeEpisode {
                 policy: m.clone(),

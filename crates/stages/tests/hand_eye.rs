@@ -52,6 +52,25 @@ fn the_arm_domain_is_centred_and_clamped_to_the_limits() {
         .validate()
         .is_err()
     );
+    for (cfg, key) in [
+        (
+            HandEyeConfig {
+                refine_probe_rad: 0.0,
+                ..HandEyeConfig::default()
+            },
+            "refine_probe_rad",
+        ),
+        (
+            HandEyeConfig {
+                refine_from_px: f32::NAN,
+                ..HandEyeConfig::default()
+            },
+            "refine_from_px",
+        ),
+    ] {
+        let e = cfg.validate().expect_err(key).to_string();
+        assert!(e.contains(key), "{e}");
+    }
     HandEyeConfig::default().validate().expect("the defaults are valid");
     for p in within_reach_stages::hand_eye::PRESETS {
         HandEyeConfig::preset(p)
@@ -154,4 +173,60 @@ fn f_eta_fits_a_smooth_map_and_reports_its_held_out_error() {
         .sqrt()
         .to_degrees();
     assert!(err_untrained > err, "{err_untrained} vs {err}");
+}
+
+#[test]
+fn refining_a_fixation_brings_the_hand_to_both_centres_by_the_robots_own_probes() {
+    use within_reach_stages::hand_eye::refine_fixation;
+    use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
+    let w0 = World::default_robot(SimConfig::default()).unwrap();
+    let cfg = HandEyeConfig::default();
+    let mut task = HeadTask::new(w0.clone(), cfg.task.clone());
+    let target = HandTarget::new(&cfg, &w0);
+    let finger = FingerMotionConfig::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let worst = |w: &mut World| {
+        let (cx, cy) = (32.0f32, 32.0f32);
+        match locate_hand_by_finger_motion(w, &finger) {
+            [Some(l), Some(r)] => Some((l[0] - cx).hypot(l[1] - cy).max((r[0] - cx).hypot(r[1] - cy))),
+            _ => None,
+        }
+    };
+    let (mut before, mut after, mut angle_before, mut angle_after) = (vec![], vec![], vec![], vec![]);
+    while before.len() < 12 {
+        target.random_arm(&mut task.world, &mut rng);
+        let w = &mut task.world;
+        let point = oracle(w).link_pose("index_medial").unwrap().translation;
+        let Some(exact) = oracle(w).fixation_angles(point) else {
+            continue;
+        };
+        // a fixation a few pixels off, as the policy leaves it
+        let start: [f32; 3] = std::array::from_fn(|i| exact[i] + rng.random_range(-0.05..0.05));
+        w.set_head(&start);
+        let Some(e0) = worst(w) else { continue };
+        let (q, e) = refine_fixation(w, &finger, 2, 0.04).expect("the hand is seen at the start");
+        // the world is left at the returned angles, and the returned error is what it perceives there
+        assert_eq!(w.head_angles(), q);
+        let e1 = worst(w).expect("seen at the best angles");
+        assert!((e1 - e[0].max(e[1])).abs() < 1e-4, "reported {e:?}, perceived {e1}");
+        assert!(e1 <= e0 + 1e-6, "never worse than the start: {e0} -> {e1}");
+        let dist = |a: [f32; 3]| (0..3).map(|i| (a[i] - exact[i]).powi(2)).sum::<f32>().sqrt();
+        before.push(e0);
+        after.push(e1);
+        angle_before.push(dist(start));
+        angle_after.push(dist(q));
+    }
+    let median = |v: &mut Vec<f32>| {
+        v.sort_by(f32::total_cmp);
+        v[v.len() / 2]
+    };
+    let (b, a) = (median(&mut before), median(&mut after));
+    assert!(a < 0.8 && a < b / 2.0, "median perceived error {b} px -> {a} px");
+    let (ab, aa) = (median(&mut angle_before), median(&mut angle_after));
+    // the finger motion's point is not the medial link's origin (1.5 px median apart): the
+    // angles get nearer that link's fixation, not onto it
+    assert!(
+        aa < 0.6 * ab && aa < 0.035,
+        "median angle from the finger's fixation {ab} rad -> {aa} rad"
+    );
 }
