@@ -260,6 +260,16 @@ impl World {
             .render_grey(&cam, &self.poses, &self.scene, &self.robot, true, out);
     }
 
+    /// Renders one robot camera in colour (the same rays and shading as [`Self::render_camera`],
+    /// whose grey is this image's luma). The learner's cameras are grey (DESIGN.md); this is for
+    /// figures and design-time measurements.
+    pub fn render_camera_rgb(&self, side: Side, out: &mut crate::image::RgbImage) {
+        let cam = self.renderer.robot_camera(side, &self.poses);
+        out.resize(self.config.image_width, self.config.image_height);
+        self.renderer
+            .render_rgb(&cam, &self.poses, &self.scene, &self.robot, true, out);
+    }
+
     /// Renders both robot cameras (in parallel on the current rayon pool).
     pub fn render_stereo(&self, left: &mut GreyImage, right: &mut GreyImage) {
         rayon::join(

@@ -24,7 +24,7 @@
 //! - **Which pairs train f_eta** (the paper: "collected while it learns"): from the moment the
 //!   robot's running success rate over the last 100 episodes reaches `collect_from_success`, the
 //!   final `(q_robot, q_cam)` of every episode that ends with both perceived offsets within
-//!   `refine_from_px`, after the fixation is refined ([`refine_fixation`], not in the paper) and
+//!   `refine_from_px` (default: its successes), after the fixation is refined ([`refine_fixation`], not in the paper) and
 //!   if the refined offsets are within `pair_px`. The refinement is a Gauss-Newton step or two
 //!   on the robot's own sensing: it moves each camera joint by a small probe, watches where the
 //!   finger motion finds the hand, and moves the head by the least-squares step that centres
@@ -137,11 +137,14 @@ pub struct HandEyeConfig {
     /// localiser's jitter of about 0.5 px).
     pub refine_probe_rad: f32,
     /// With `refine_steps > 0`, the episodes refined are those whose final perceived errors are
-    /// both within this many pixels (default 6: near misses too; their pair is kept if the
-    /// refined errors are within `pair_px`). Measured on session 6's seed-2 stage 1 (`train
-    /// hand-eye --seed 1000005`, `eval hand-eye`): no refinement 251 pairs, f_eta median 1.82
-    /// deg; refining the successes (2 px) 251 pairs, 1.59 deg; from 6 px, 341 pairs, 1.44 deg;
-    /// from 10 px with 3 steps and `collect_from_success = 0`, 709 pairs, 1.43 deg.
+    /// both within this many pixels (default 2.0, `success_px`: the robot's own successes; their
+    /// pair is kept if the refined errors are within `pair_px`). Measured on session 6's three
+    /// stage 1 runs (`train hand-eye --from RUN/fixation --seed 100000(3+k)`, `eval hand-eye`),
+    /// f_eta median: no refinement 1.22 / 1.82 / 1.53 deg (362 / 251 / 394 pairs); refining from
+    /// 2 px 1.12 / 1.59 / 1.27 deg (same pairs); from 6 px, near misses too, 1.50 / 1.44 / 1.33
+    /// deg (487 / 341 / 535 pairs). Refitting one run's pairs with other seeds moves its median
+    /// by +-0.2 deg (`feta_refit`): the fit's own spread, while the refined pairs' training error
+    /// is half the unrefined ones'.
     pub refine_from_px: f32,
     /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32).
     pub f_eta: RegressorConfig,
@@ -186,7 +189,7 @@ impl Default for HandEyeConfig {
             pair_px: 2.0,
             refine_steps: 2,
             refine_probe_rad: 0.04,
-            refine_from_px: 6.0,
+            refine_from_px: 2.0,
             f_eta: RegressorConfig {
                 batch_size: 32,
                 ..RegressorConfig::default()

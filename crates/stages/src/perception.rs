@@ -455,7 +455,7 @@ pub struct AnomalyLocaliser {
 
 /// The trained model of the empty scene.
 pub enum Background {
-    Autoencoder(ConvAutoencoder),
+    Autoencoder(Box<ConvAutoencoder>),
     Memory(BackgroundMemory),
 }
 
@@ -500,7 +500,7 @@ impl AnomalyLocaliser {
         let mut cfg = config.clone();
         cfg.autoencoder = ae_config;
         cfg.calibrated_floor = None;
-        let mut loc = Self::with_background(cfg, Background::Autoencoder(autoencoder));
+        let mut loc = Self::with_background(cfg, Background::Autoencoder(Box::new(autoencoder)));
         // --- calibration: the largest error an empty view produces ---
         let mut peaks = Vec::with_capacity(2 * config.calibration_views.div_ceil(2));
         for _ in 0..config.calibration_views.div_ceil(2) {
@@ -545,9 +545,11 @@ impl AnomalyLocaliser {
     /// memory is recorded again from `world`.
     pub fn load(path: &Path, config: &AnomalyConfig, world: &World) -> within_reach_learn::Result<Self> {
         let background = match config.model {
-            BackgroundModel::Autoencoder => {
-                Background::Autoencoder(ConvAutoencoder::load(path, &config.autoencoder, DeviceKind::Flex)?)
-            }
+            BackgroundModel::Autoencoder => Background::Autoencoder(Box::new(ConvAutoencoder::load(
+                path,
+                &config.autoencoder,
+                DeviceKind::Flex,
+            )?)),
             BackgroundModel::Memory => Background::Memory(BackgroundMemory::record(world, config)),
         };
         Ok(Self::with_background(config.clone(), background))
@@ -577,30 +579,48 @@ impl AnomalyLocaliser {
                 }
             }
         }
+        let mut map = std::mem::take(&mut self.map);
+        for s in 0..2 {
+            self.filter(&raw[s * w * h..(s + 1) * w * h], &mut map[s * w * h..(s + 1) * w * h]);
+        }
+        self.map = map;
+    }
+
+    /// One eye's raw error map (`h x w`) eroded, smoothed and its border cleared: the map
+    /// [`Self::locate_in`] reads.
+    fn filter(&self, raw: &[f32], map: &mut [f32]) {
+        let (w, h) = (self.config.autoencoder.width, self.config.autoencoder.height);
         let b = self.config.border;
         let mut eroded = vec![0.0f32; w * h];
-        for s in 0..2 {
-            let map = &mut self.map[s * w * h..(s + 1) * w * h];
-            let raw = &raw[s * w * h..(s + 1) * w * h];
-            match self.config.erode {
-                0 | 1 => box_blur3(raw, map, w, h),
-                2 => {
-                    min_filter2(raw, &mut eroded, w, h);
-                    box_blur3(&eroded, map, w, h);
-                }
-                _ => {
-                    min_filter3(raw, &mut eroded, w, h);
-                    box_blur3(&eroded, map, w, h);
-                }
+        match self.config.erode {
+            0 | 1 => box_blur3(raw, map, w, h),
+            2 => {
+                min_filter2(raw, &mut eroded, w, h);
+                box_blur3(&eroded, map, w, h);
             }
-            for j in 0..h {
-                for i in 0..w {
-                    if i < b || j < b || i + b >= w || j + b >= h {
-                        map[j * w + i] = 0.0;
-                    }
+            _ => {
+                min_filter3(raw, &mut eroded, w, h);
+                box_blur3(&eroded, map, w, h);
+            }
+        }
+        for j in 0..h {
+            for i in 0..w {
+                if i < b || j < b || i + b >= w || j + b >= h {
+                    map[j * w + i] = 0.0;
                 }
             }
         }
+    }
+
+    /// The object's position from one eye's raw per-pixel error map (`h x w`, squared error of
+    /// unit intensities), filtered and thresholded as the localiser's own maps are: for
+    /// design-time comparisons of other models of the empty scene (the `anomaly_loc` example).
+    pub fn locate_in_error_map(&self, raw: &[f32]) -> Option<[f32; 2]> {
+        let (w, h) = (self.config.autoencoder.width, self.config.autoencoder.height);
+        assert_eq!(raw.len(), w * h, "one eye's map");
+        let mut map = vec![0.0f32; w * h];
+        self.filter(raw, &mut map);
+        self.locate_in(&map, w, h)
     }
 
     /// The object's position in one smoothed anomaly map.

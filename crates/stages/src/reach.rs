@@ -27,7 +27,7 @@
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`.
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
-//! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (6000 episodes) changes gamma
+//! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (8000 episodes) changes gamma
 //!   (0.95), eq. (10)'s scale and exponent (0.3, plain distance), the action bound, batch, tau,
 //!   the critic's learning rate (3e-4), noise, N_trans (240 000), N_start and N_D, each measured
 //!   and explained at [`ReachConfig::preset`]. The paper preset, run as printed (eq. (10) in radians), diverges here: the critic's mean Q rose
@@ -159,8 +159,11 @@ impl ReachConfig {
                 // episodes=6000`: 81% reaching at 3500-4000, 78 / 91 / 90 / 89% over the next four
                 // 500-episode windows, 87.7% and 5.3% prediction error over the last 10%
                 // (4000 episodes: 82.7% and 12.0%)
+                // 8000 episodes (was 6000): session 6's three seeds were still rising at 6000
+                // (reaching per 500 episodes, last four windows: 78 91 90 89 / 74 78 83 86 78 /
+                // 56 60 70 74%); stage 3 then takes about 10 of its 15 minutes
                 let mut c = ReachConfig {
-                    episodes: 6000,
+                    episodes: 8000,
                     n_start: 1000,
                     n_d: 3000,
                     re_alpha_batches: 4,

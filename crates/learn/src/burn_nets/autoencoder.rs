@@ -388,5 +388,6 @@ fn adam(c: &AdamConfig) -> ModuleOptimizer {
         .with_beta_1(c.beta1)
         .with_beta_2(c.beta2)
         .with_epsilon(c.eps)
+        .with_weight_decay((c.weight_decay != 0.0).then(|| burn::optim::decay::WeightDecayConfig::new(c.weight_decay)))
         .init()
 }

@@ -16,6 +16,9 @@ pub struct AdamConfig {
     pub beta2: f32,
     /// epsilon added to sqrt(v_hat) (default 1e-8, Kingma & Ba).
     pub eps: f32,
+    /// L2 weight decay: `weight_decay * theta` is added to each gradient before the step
+    /// (default 0: none; Lillicrap et al.'s DDPG used 1e-2 on the critic).
+    pub weight_decay: f32,
 }
 
 impl Default for AdamConfig {
@@ -25,6 +28,7 @@ impl Default for AdamConfig {
             beta1: 0.9,
             beta2: 0.999,
             eps: 1e-8,
+            weight_decay: 0.0,
         }
     }
 }
@@ -55,6 +59,12 @@ impl AdamConfig {
             return Err(invalid(
                 &format!("{field}.eps"),
                 format!("must be positive, got {}", self.eps),
+            ));
+        }
+        if !(self.weight_decay >= 0.0 && self.weight_decay.is_finite()) {
+            return Err(invalid(
+                &format!("{field}.weight_decay"),
+                format!("must be zero or positive, got {}", self.weight_decay),
             ));
         }
         Ok(())
@@ -90,7 +100,13 @@ impl Adam {
         assert_eq!(params.len(), self.m.len(), "adam: parameter count changed");
         assert_eq!(grads.len(), self.m.len(), "adam: gradient count differs");
         self.t += 1;
-        let AdamConfig { lr, beta1, beta2, eps } = self.config;
+        let AdamConfig {
+            lr,
+            beta1,
+            beta2,
+            eps,
+            weight_decay,
+        } = self.config;
         // Bias corrections in f64: beta^t underflows gracefully and keeps its precision.
         let t = self.t as f64;
         let c1 = 1.0 - (beta1 as f64).powf(t);
@@ -104,6 +120,7 @@ impl Adam {
             beta2,
             step,
             eps_hat,
+            decay: weight_decay,
         };
         adam_update(k, params, grads, &mut self.m, &mut self.v);
     }
@@ -116,12 +133,15 @@ struct AdamStep {
     beta2: f32,
     step: f32,
     eps_hat: f32,
+    decay: f32,
 }
 
 #[inline(always)]
 fn adam_body(k: AdamStep, params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]) {
     let (ob1, ob2) = (1.0 - k.beta1, 1.0 - k.beta2);
     for ((p, &g), (m, v)) in params.iter_mut().zip(grads).zip(m.iter_mut().zip(v.iter_mut())) {
+        // L2 decay into the gradient; skipped at 0 so that the default gives the same bits
+        let g = if k.decay != 0.0 { g + k.decay * *p } else { g };
         *m = k.beta1 * *m + ob1 * g;
         *v = k.beta2 * *v + ob2 * g * g;
         *p -= k.step * *m / (v.sqrt() + k.eps_hat);
@@ -156,4 +176,44 @@ fn adam_update(k: AdamStep, params: &mut [f32], grads: &[f32], m: &mut [f32], v:
         }
     }
     adam_body(k, params, grads, m, v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weight_decay_pulls_parameters_to_zero_and_is_off_by_default() {
+        let start = vec![0.5f32, -2.0, 1e-3, 0.0];
+        let zero = vec![0.0f32; 4];
+        let mut plain = Adam::new(AdamConfig::default(), 4);
+        let mut p = start.clone();
+        for _ in 0..10 {
+            plain.step(&mut p, &zero);
+        }
+        assert_eq!(p, start, "no gradient, no decay: nothing moves");
+        let cfg = AdamConfig {
+            lr: 1e-2,
+            weight_decay: 1e-2,
+            ..AdamConfig::default()
+        };
+        let mut decayed = Adam::new(cfg, 4);
+        let mut q = start.clone();
+        for _ in 0..10 {
+            decayed.step(&mut q, &zero);
+        }
+        // the large ones shrink (a tiny one overshoots about zero: Adam's step is about lr)
+        assert!(q[0] < start[0] && q[0] > 0.0 && q[1] > start[1] && q[1] < 0.0, "{q:?}");
+        assert_eq!(q[3], 0.0, "zero stays zero");
+        // Adam normalises the step: about lr per step whatever the size of theta
+        assert!((q[1] - start[1] - 0.1).abs() < 0.02, "{} -> {}", start[1], q[1]);
+        let e = AdamConfig {
+            weight_decay: -1.0,
+            ..cfg
+        }
+        .validate("critic_adam")
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("critic_adam.weight_decay"), "{e}");
+    }
 }
