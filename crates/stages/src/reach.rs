@@ -30,7 +30,10 @@
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (8000 episodes) changes gamma
 //!   (0.95), eq. (10)'s scale and exponent (0.3, plain distance), the action bound, batch, tau,
 //!   the critic's learning rate (3e-4), noise, N_trans (240 000), N_start and N_D, each measured
-//!   and explained at [`ReachConfig::preset`]. The paper preset, run as printed (eq. (10) in radians), diverges here: the critic's mean Q rose
+//!   and explained at [`ReachConfig::preset`].
+//! - **DDPG's own settings** (the paper gives none): Lillicrap et al.'s, learning rates 1e-4
+//!   (actor) and 1e-3 (critic), tau 0.001, and their L2 weight decay 1e-2 on the critic. Without
+//!   the decay the paper preset (eq. (10) in radians) diverged here: the critic's mean Q rose
 //!   from 0.7 to 86 in 1900 episodes (rewards <= 1) and reaching stayed at 2-15%.
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
@@ -43,7 +46,7 @@ use std::time::Instant;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use within_reach_learn::{
-    ActionBounds, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, Regressor,
+    ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, Regressor,
     ReplayBuffer,
 };
 use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
@@ -115,6 +118,15 @@ impl Default for ReachConfig {
                 // `bench reach --episodes 30`, alternated twice, machine otherwise idle: 950-1017
                 // steps/s and 463-496 updates/s against 733-748 and 358-365 with one
                 threads: 2,
+                // L2 weight decay 1e-2 on the critic, as in Lillicrap et al.'s DDPG (the paper
+                // gives no DDPG settings): without it the critic diverged here (mean Q 0.7 -> 12
+                // -> 86 at episodes 250 / 1000 / 1925, rewards <= 1); with it, session 5's stage
+                // 2, `train reach --preset paper --set ddpg.threads=1 --set episodes=1500`, mean Q
+                // -0.12 / -0.29 / -0.44 / -0.52 over episodes 0-250 / 250-500 / 500-750 / 750-863
+                critic_adam: AdamConfig {
+                    weight_decay: 1e-2,
+                    ..DdpgConfig::default().critic_adam
+                },
                 ..DdpgConfig::default()
             },
             noise: NoiseConfig {
@@ -197,6 +209,9 @@ impl ReachConfig {
                 // prediction error to 85.7 / 69.0 / 89.5% and 7.5 / 12.3 / 9.5%; seed 3's
                 // collapse at episode 2000 (mean Q -0.68 -> -0.33) did not happen
                 c.ddpg.critic_adam.lr = 3e-4;
+                // no weight decay (the paper preset's 1e-2): every figure above was measured
+                // without it
+                c.ddpg.critic_adam.weight_decay = 0.0;
                 Some(c)
             }
             "tiny" => {

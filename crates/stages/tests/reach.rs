@@ -33,6 +33,11 @@ fn defaults_are_the_papers_tables() {
     assert!((c.shaping_scale - 1.0 / 30.0).abs() < 1e-9);
     assert_eq!(c.ddpg.obs_dim, STATE_DIM);
     assert_eq!(STATE_DIM, 18, "3 camera + 7 arm angles + 8 touch bits");
+    // DDPG's own settings, which the paper does not give: Lillicrap et al.'s
+    assert_eq!((c.ddpg.actor_adam.lr, c.ddpg.critic_adam.lr, c.ddpg.tau), (1e-4, 1e-3, 0.001));
+    assert_eq!(c.ddpg.critic_adam.weight_decay, 1e-2);
+    assert_eq!(c.ddpg.actor_adam.weight_decay, 0.0);
+    assert_eq!(ReachConfig::preset("quick").unwrap().ddpg.critic_adam.weight_decay, 0.0);
     c.validate().expect("the paper's settings are valid");
     for p in within_reach_stages::reach::PRESETS {
         ReachConfig::preset(p)
