@@ -117,7 +117,12 @@ pub struct FixationConfig {
     pub episodes: usize,
     /// Transitions collected before the first update (default 500).
     pub warmup_transitions: usize,
-    /// Perceived distance in pixels under which both eyes count as fixating (default 1.5).
+    /// Perceived distance in pixels under which both eyes count as fixating (default 1.0). The
+    /// robot stops on its own verdict, so the true error is the localiser's bias plus up to this:
+    /// session 7, seeds 1 / 2 / 3 (`train fixation --seed k`, `eval fixation`), unseen objects
+    /// 83.0 / 80.0 / 87.5% with 1.0 against 78.0 / 77.0 / 81.5% with 1.5 (seen 97.0 / 98.0 /
+    /// 98.5% against 97.5 / 95.5 / 96.5%), median 1.23 / 1.17 / 0.98 px against 1.40 / 1.31 /
+    /// 1.30; the episodes are longer (fewer stops within the 16 steps).
     pub success_px: f32,
     /// Perceived distance charged for an eye that does not see the object (default 40).
     pub miss_px: f32,
@@ -196,7 +201,7 @@ impl Default for FixationConfig {
             // 3000 -> 87.5 / 70.5, 3500 -> 86.5 / 65.5, 4000 -> 84.5 / 67.5
             episodes: 3000,
             warmup_transitions: 500,
-            success_px: 1.5,
+            success_px: 1.0,
             miss_px: 40.0,
             success_reward: 0.0,
             downsample: 2,
