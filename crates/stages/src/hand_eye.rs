@@ -24,15 +24,16 @@
 //! - **Which pairs train f_eta** (the paper: "collected while it learns"): from the moment the
 //!   robot's running success rate over the last 100 episodes reaches `collect_from_success`, the
 //!   final `(q_robot, q_cam)` of every episode that ends with both perceived offsets within
-//!   `refine_from_px` (default: its successes), after the fixation is refined ([`refine_fixation`], not in the paper) and
-//!   if the refined offsets are within `pair_px`. The refinement is a Gauss-Newton step or two
-//!   on the robot's own sensing: it moves each camera joint by a small probe, watches where the
-//!   finger motion finds the hand, and moves the head by the least-squares step that centres
-//!   it in both images. The policy stops within `success_px` (2 px, about 1.5 deg): that residual
-//!   was most of f_eta's error (measured at `HandEyeConfig::refine_from_px`). With
-//!   `refine_steps = 0`, the pairs are the policy's own successes, as in the paper. f_eta is fitted on them after the policy's last
-//!   episode (`f_eta_epochs` passes, a held-out `f_eta_holdout` share of the pairs for a
-//!   validation error in the robot's own terms).
+//!   `refine_from_px` (default: its successes), after the fixation is refined
+//!   ([`refine_fixation`], not in the paper) and if the refined offsets are within `pair_px`.
+//!   The refinement is a Gauss-Newton step or two on the robot's own sensing: it moves each
+//!   camera joint by a small probe, watches where the finger motion finds the hand, and moves
+//!   the head by the least-squares step that centres it in both images. The policy stops within
+//!   `success_px` (2 px, about 1.5 deg): that residual was most of f_eta's error (measured at
+//!   `HandEyeConfig::refine_from_px`). With `refine_steps = 0`, the pairs are the policy's own
+//!   successes, as in the paper. f_eta is fitted on them after the policy's last episode
+//!   (`f_eta_epochs` passes, a held-out `f_eta_holdout` share of the pairs for a validation
+//!   error in the robot's own terms).
 //! - **The arm's domain**: each joint uniform within `arm_half_width` of [`ARM_CENTRE`], or the
 //!   explicit `arm_domain`; a draw is kept if the arm touches nothing, and
 //!   the head is redrawn (up to [`START_DRAWS`] times, the arm too) until the finger motion shows
@@ -100,8 +101,8 @@ pub struct HandEyeConfig {
     pub init: PolicyInit,
     /// What the actor reads (default stage 1's: `anomaly`, the foreground maps through stage 1's
     /// memory of the empty scene, in which the arm shows as new; `pixels`; `perceived`: the
-    /// finger localiser's offsets and the head angles, the fast MLP path, which then needs `init = "scratch"` or a
-    /// stage-1 run of the same ablation). With `perceived` the DDPG networks are derived from
+    /// finger localiser's offsets and the head angles, the fast MLP path, which then needs
+    /// `init = "scratch"` or a stage-1 run of the same ablation). With `perceived` the DDPG networks are derived from
     /// `ddpg` by [`HandEyeConfig::policy_ddpg`] (no encoder, a 9-value observation).
     pub actor_input: ActorInput,
     /// Training episodes of the hand-fixation policy.
@@ -142,9 +143,9 @@ pub struct HandEyeConfig {
     /// stage 1 runs (`train hand-eye --from RUN/fixation --seed 100000(3+k)`, `eval hand-eye`),
     /// f_eta median: no refinement 1.22 / 1.82 / 1.53 deg (362 / 251 / 394 pairs); refining from
     /// 2 px 1.12 / 1.59 / 1.27 deg (same pairs); from 6 px, near misses too, 1.50 / 1.44 / 1.33
-    /// deg (487 / 341 / 535 pairs). Refitting one run's pairs with other seeds moves its median
-    /// by +-0.2 deg (`feta_refit`): the fit's own spread, while the refined pairs' training error
-    /// is half the unrefined ones'.
+    /// deg (487 / 341 / 535 pairs). Refitting one run's refined pairs with other seeds moves its
+    /// median by up to 0.4 deg (`feta_refit`: 1.12-1.50 on seed 1's pairs refined from 6 px):
+    /// the fit's own spread, while the refined pairs' training error is half the unrefined ones'.
     pub refine_from_px: f32,
     /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32).
     pub f_eta: RegressorConfig,
@@ -310,20 +311,14 @@ impl HandEyeConfig {
                 return Err(bad("arm_domain", format!("joint {i}: [{lo}, {hi}] is not [low, high]")));
             }
         }
-        if !(self.pair_px > 0.0 && self.pair_px.is_finite()) {
-            return Err(bad("pair_px", format!("must be positive, got {}", self.pair_px)));
-        }
-        if !(self.refine_probe_rad > 0.0 && self.refine_probe_rad.is_finite()) {
-            return Err(bad(
-                "refine_probe_rad",
-                format!("must be positive, got {}", self.refine_probe_rad),
-            ));
-        }
-        if !(self.refine_from_px > 0.0 && self.refine_from_px.is_finite()) {
-            return Err(bad(
-                "refine_from_px",
-                format!("must be positive, got {}", self.refine_from_px),
-            ));
+        for (key, v) in [
+            ("pair_px", self.pair_px),
+            ("refine_probe_rad", self.refine_probe_rad),
+            ("refine_from_px", self.refine_from_px),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(bad(key, format!("must be positive, got {v}")));
+            }
         }
         if !(0.0..=1.0).contains(&self.collect_from_success) {
             return Err(bad(

@@ -34,7 +34,10 @@ fn defaults_are_the_papers_tables() {
     assert_eq!(c.ddpg.obs_dim, STATE_DIM);
     assert_eq!(STATE_DIM, 18, "3 camera + 7 arm angles + 8 touch bits");
     // DDPG's own settings, which the paper does not give: Lillicrap et al.'s
-    assert_eq!((c.ddpg.actor_adam.lr, c.ddpg.critic_adam.lr, c.ddpg.tau), (1e-4, 1e-3, 0.001));
+    assert_eq!(
+        (c.ddpg.actor_adam.lr, c.ddpg.critic_adam.lr, c.ddpg.tau),
+        (1e-4, 1e-3, 0.001)
+    );
     assert_eq!(c.ddpg.critic_adam.weight_decay, 1e-2);
     assert_eq!(c.ddpg.actor_adam.weight_decay, 0.0);
     assert_eq!(ReachConfig::preset("quick").unwrap().ddpg.critic_adam.weight_decay, 0.0);
