@@ -104,6 +104,11 @@ pub struct ReachConfig {
     /// Episodes between checkpoints of everything the loop carries (networks, Adam states,
     /// replay buffer, D, the random stream, counters), for an exact resume (default 500; 0: none).
     pub checkpoint_every: usize,
+    /// How a step the simulator refuses is executed (not in the paper; see [`guarded_step`]):
+    /// 0 (the paper preset) leaves the arm where it was; k > 0 lets the robot's motor layer creep
+    /// towards the contact in k halvings of the command, so that the arm stops at the contact
+    /// and feels it, as Gazebo's arm does.
+    pub guarded_halvings: usize,
 }
 
 impl Default for ReachConfig {
@@ -149,6 +154,7 @@ impl Default for ReachConfig {
             re_alpha: ClassifierConfig::default(),
             re_alpha_batches: 1,
             checkpoint_every: 500,
+            guarded_halvings: 0,
         }
     }
 }
@@ -311,6 +317,39 @@ pub fn reward(cfg: &ReachConfig, out: &ArmOutcome, q_cam_fix: &[f32; 3], q_cam_v
     let d2: f32 = q_cam_fix.iter().zip(q_cam_virt).map(|(a, b)| (a - b).powi(2)).sum();
     let shaping = -cfg.shaping_scale * d2.sqrt().powf(cfg.shaping_exponent);
     (contact + shaping, false)
+}
+
+/// One arm step of the command `a` with `halvings` guarded halvings (`ReachConfig::guarded_halvings`).
+/// The simulator refuses a move that would push a link into something (`blocked`, the arm stays).
+/// Gazebo's arm, in the paper, moves until the contact stops it and its touch sensors feel it;
+/// this is the robot's motor layer doing the same with nothing but the refusal: after a refused
+/// command it tries half of what is left, keeps it if accepted, and halves again, so that after
+/// `k` halvings the arm is within `2^-k` of the command from where the contact stopped it. The
+/// outcome is that of the last accepted move (its touch bits, a palm touch), `blocked` set when
+/// the whole command could not be done, so that Algorithm 1's backward action follows unless the
+/// palm touches the object. No geometry: the refusal is the only signal.
+pub fn guarded_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize) -> ArmOutcome {
+    let out = world.step_arm(a);
+    if !out.blocked || halvings == 0 {
+        return out;
+    }
+    let (mut moved, mut last) = (false, out);
+    // halves of the command the simulator executes (each component within its step bound)
+    let m = world.config().max_arm_delta;
+    let mut rest = a.map(|v| if v.is_finite() { v.clamp(-m, m) } else { 0.0 });
+    for _ in 0..halvings {
+        rest.iter_mut().for_each(|v| *v *= 0.5);
+        let o = world.step_arm(&rest);
+        if !o.blocked {
+            moved = true;
+            last = o;
+        }
+    }
+    if moved {
+        ArmOutcome { blocked: true, ..last }
+    } else {
+        out
+    }
 }
 
 /// Whether an outcome touches nothing (the backward action returns to such configurations).
@@ -507,7 +546,7 @@ pub fn train<R: Rng>(
                 for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
                     *ai = (*ai + j).clamp(bounds.min[i], bounds.max[i]);
                 }
-                out = world.step_arm(&a);
+                out = guarded_step(world, &a, cfg.guarded_halvings);
                 // A1: "compute r_t, sense s_{t+1}; add (s_t, a_t, r_t, s_{t+1}) to T_buf"
                 let q2 = world.arm_angles();
                 let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
@@ -616,7 +655,7 @@ pub fn run_greedy_episode(
             for (i, ai) in a.iter_mut().enumerate() {
                 *ai = ai.clamp(bounds.min[i], bounds.max[i]);
             }
-            out = world.step_arm(&a);
+            out = guarded_step(world, &a, cfg.guarded_halvings);
             if contact_free(&out) {
                 last_free = world.arm_angles();
             }

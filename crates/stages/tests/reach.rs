@@ -6,7 +6,7 @@ use within_reach_learn::{Ddpg, Regressor, RegressorConfig};
 use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
-use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, reward, state, train};
+use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, guarded_step, reward, state, train};
 
 #[test]
 fn defaults_are_the_papers_tables() {
@@ -197,4 +197,89 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         assert_eq!((a.steps, a.success, a.q_cam_fix), (b.steps, b.success, b.q_cam_fix));
         assert_eq!(a.episode_return.to_bits(), b.episode_return.to_bits());
     }
+}
+
+/// A guarded step stops the arm at the contact: over seeded random walks near the table with an
+/// object, every command the simulator refuses is, with `k` halvings, carried out along its own
+/// direction up to a fraction within `2^-k` of where the refusals start (found by a fine line
+/// search with the same refusals), never into a penetration, its outcome the touch report of
+/// where the arm stopped; accepted commands and `k = 0` are plain steps.
+#[test]
+fn guarded_steps_stop_at_the_contact_along_the_command() {
+    use rand::Rng;
+    use within_reach_sim::ObjectSet;
+    use within_reach_sim::bench::REACH_POSE;
+    let k = 6;
+    let mut w = World::default_robot(SimConfig::default()).unwrap();
+    let m = w.config().max_arm_delta;
+    let lim = w.arm_limits();
+    let mut r = ChaCha8Rng::seed_from_u64(21);
+    let (mut refused, mut moved, mut checked) = (0, 0, 0);
+    for _ in 0..40 {
+        w.place_random_object(ObjectSet::Seen, &mut r);
+        if w.reset_arm(&REACH_POSE).blocked {
+            continue; // an object drawn into the arm
+        }
+        for _ in 0..60 {
+            let before = w.arm_angles();
+            let d: [f32; 7] = std::array::from_fn(|_| r.random_range(-0.12f32..0.12));
+            let mut plain = w.clone();
+            let p = plain.step_arm(&d);
+            let mut g0 = w.clone();
+            assert_eq!(guarded_step(&mut g0, &d, 0), p);
+            assert_eq!(g0.arm_angles(), plain.arm_angles());
+            let mut g = w.clone();
+            let out = guarded_step(&mut g, &d, k);
+            if !p.blocked {
+                assert_eq!(out, p, "an accepted command is a plain step");
+                assert_eq!(g.arm_angles(), plain.arm_angles());
+                w = plain;
+                continue;
+            }
+            refused += 1;
+            assert!(out.blocked, "a refused command reports blocked");
+            let dc: [f32; 7] = std::array::from_fn(|i| d[i].clamp(-m, m));
+            if (0..7).any(|i| !(lim[i][0]..=lim[i][1]).contains(&(before[i] + dc[i]))) {
+                continue; // clamped by a joint limit: not a straight segment
+            }
+            let after = g.arm_angles();
+            let i_max = (0..7).max_by(|&a, &b| dc[a].abs().total_cmp(&dc[b].abs())).unwrap();
+            let f = (after[i_max] - before[i_max]) / dc[i_max];
+            for i in 0..7 {
+                assert!(
+                    (after[i] - before[i] - f * dc[i]).abs() < 1e-4,
+                    "joint {i} left the command's direction"
+                );
+            }
+            assert!((0.0..1.0).contains(&f), "fraction {f}");
+            // where it stopped: no penetration, and the outcome is what is felt there
+            let mut probe = w.clone();
+            let felt = probe.reset_arm(&after);
+            assert!(!felt.blocked, "the guarded step ended in a penetration");
+            assert_eq!(ArmOutcome { blocked: true, ..felt }, out);
+            // the first refused fraction on a 1/512 grid
+            let first = (1..=512)
+                .map(|j| j as f32 / 512.0)
+                .find(|&t| {
+                    let mut c = w.clone();
+                    c.move_arm_to(&std::array::from_fn(|i| before[i] + t * dc[i])).blocked
+                })
+                .unwrap();
+            if f > 0.0 {
+                moved += 1;
+            }
+            if f <= first {
+                // a single contact along the segment (the usual case): the creep ends just short of it
+                checked += 1;
+                assert!(
+                    f >= first - 0.5f32.powi(k as i32) - 1.0 / 512.0 - 1e-4,
+                    "stopped at {f}, the refusals start at {first}"
+                );
+            }
+        }
+    }
+    assert!(
+        refused >= 20 && moved >= 10 && checked >= 10,
+        "refused {refused}, moved {moved}, checked {checked}"
+    );
 }

@@ -1,0 +1,133 @@
+//! Design-time check of f_eta's fit spread: fits `K` nets on a stage-2 directory's own pairs from
+//! different initialisations, and measures each, their mean, and one net distilled from their
+//! mean against the oracle's fixation angles of the hand on held-out poses of the arm domain:
+//! `cargo run --release -p within-reach-eval --example feta_ensemble -- STAGE2_DIR [K] [POSES]`.
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+use within_reach_eval::hand_eye::hand_point;
+use within_reach_learn::Regressor;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::roles::ARM_DOF;
+use within_reach_sim::{SimConfig, World};
+use within_reach_stages::hand_eye::{fit_f_eta, predict};
+use within_reach_stages::pipeline::load_hand_eye;
+
+fn err_deg(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f32>()
+        .sqrt()
+        .to_degrees()
+}
+
+fn median(mut v: Vec<f32>) -> f32 {
+    v.sort_by(f32::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = Path::new(&args[1]);
+    let k: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
+    let poses: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let art = load_hand_eye(dir, &world).unwrap();
+    let cfg = art.run.hand_eye.clone();
+    let domain = cfg.domain(&world.arm_limits());
+    // held-out labelled poses (oracle), as `eval hand-eye` draws them
+    let mut rng = ChaCha8Rng::seed_from_u64(1_000_003);
+    let mut w = world.clone();
+    w.place_object(None);
+    let mut test = Vec::new();
+    while test.len() < poses {
+        let q: [f32; ARM_DOF] = std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1]));
+        let out = w.reset_arm(&q);
+        if out.blocked || out.palm_table || out.palm_object || out.touch.iter().any(|&t| t) {
+            continue;
+        }
+        if let Some(a) = oracle(&w).fixation_angles(hand_point(&w, &cfg.finger)) {
+            test.push((q, a));
+        }
+    }
+    // the pairs' own labels against the oracle: their noise and bias
+    let mut lab = Vec::new();
+    let mut bias = [0.0f32; 3];
+    for p in &art.pairs {
+        w.reset_arm(&p.q_robot);
+        if let Some(a) = oracle(&w).fixation_angles(hand_point(&w, &cfg.finger)) {
+            lab.push(err_deg(&p.q_cam, &a));
+            for j in 0..3 {
+                bias[j] += (p.q_cam[j] - a[j]).to_degrees() / art.pairs.len() as f32;
+            }
+        }
+    }
+    let n_lab = lab.len();
+    let mut sorted = lab.clone();
+    sorted.sort_by(f32::total_cmp);
+    println!(
+        "labels: {n_lab} pairs, error median {:.3} deg, p90 {:.3} deg, mean offset (tilt, pan_l, pan_r) {:.3?} deg",
+        sorted[n_lab / 2],
+        sorted[n_lab * 9 / 10],
+        bias
+    );
+    // the same net fitted on the same arm poses with the oracle's labels
+    {
+        let mut oracle_pairs = art.pairs.clone();
+        for p in oracle_pairs.iter_mut() {
+            w.reset_arm(&p.q_robot);
+            if let Some(a) = oracle(&w).fixation_angles(hand_point(&w, &cfg.finger)) {
+                p.q_cam = a;
+            }
+        }
+        let mut r = ChaCha8Rng::seed_from_u64(art.run.seed);
+        let (mut f, _, _) = fit_f_eta(&cfg, &oracle_pairs, &mut r).unwrap();
+        let e = test
+            .iter()
+            .map(|(q, a)| err_deg(&predict(&mut f, q), a))
+            .collect::<Vec<_>>();
+        println!("oracle labels on the same poses: oracle median {:.3} deg", median(e));
+    }
+    let eval =
+        |f: &mut dyn FnMut(&[f32; ARM_DOF]) -> [f32; 3]| median(test.iter().map(|(q, a)| err_deg(&f(q), a)).collect());
+    let mut nets: Vec<Regressor> = Vec::new();
+    for s in 0..k {
+        let mut r = ChaCha8Rng::seed_from_u64(art.run.seed.wrapping_add(s as u64 * 7919));
+        let (mut f, mse, hold) = fit_f_eta(&cfg, &art.pairs, &mut r).unwrap();
+        let e = eval(&mut |q| predict(&mut f, q));
+        println!("fit {s}: train mse {mse:.2e}, held-out rmse {hold:.2} deg, oracle median {e:.3} deg");
+        nets.push(f);
+    }
+    let mut mean = |q: &[f32; ARM_DOF]| {
+        let mut m = [0.0f32; 3];
+        for f in nets.iter_mut() {
+            let p = predict(f, q);
+            for j in 0..3 {
+                m[j] += p[j] / k as f32;
+            }
+        }
+        m
+    };
+    println!("mean of {k}: oracle median {:.3} deg", eval(&mut mean));
+    // distil the mean into one net: the real pairs plus arm poses drawn from the domain,
+    // labelled by the mean
+    let n_syn: usize = std::env::var("SYN").ok().and_then(|s| s.parse().ok()).unwrap_or(3000);
+    let mut r = ChaCha8Rng::seed_from_u64(99);
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for _ in 0..n_syn {
+        let q: [f32; ARM_DOF] = std::array::from_fn(|i| r.random_range(domain[i][0]..=domain[i][1]));
+        x.extend_from_slice(&q);
+        y.extend_from_slice(&mean(&q));
+    }
+    let epochs: usize = std::env::var("DEPOCHS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let mut d = Regressor::new(&cfg.f_eta, &mut r).unwrap();
+    let mse = d.fit(&x, &y, n_syn, epochs, &mut r).unwrap();
+    println!(
+        "distilled ({n_syn} poses, {epochs} epochs, mse to the mean {mse:.2e}): oracle median {:.3} deg",
+        eval(&mut |q| predict(&mut d, q))
+    );
+}

@@ -1,0 +1,100 @@
+//! Design-time look at a trained stage 3 without exploration noise or learning: runs `N` greedy
+//! episodes of the policy of a stage-3 directory (placement and fixation as in training, seen
+//! objects), labels each with the ground truth, and prints the greedy reaching performance and
+//! what the misses look like (object position and kind, steps, steps where the arm did not move, the palm's final
+//! distance to the object's centre, the robot's own final gaze error):
+//! `[GUARD=k] cargo run --release -p within-reach-eval --example reach_greedy -- STAGE3_DIR [N] [SEED]`
+//! (`GUARD=k`: `guarded_halvings = k` instead of the run's own).
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+use within_reach_eval::reach::Labeller;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::{SimConfig, World};
+use within_reach_stages::hand_eye::predict;
+use within_reach_stages::pipeline::{ReachArtifacts, load_reach};
+use within_reach_stages::reach::{Fixator, run_greedy_episode};
+use within_reach_stages::tasks::HeadTask;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = Path::new(&args[1]);
+    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(300);
+    let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(77);
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let ReachArtifacts {
+        mut run,
+        mut stage1,
+        mut stage2,
+        mut agent,
+        ..
+    } = load_reach(dir, &world).unwrap();
+    if let Some(k) = std::env::var("GUARD").ok().and_then(|s| s.parse().ok()) {
+        run.reach.guarded_halvings = k;
+    }
+    let mut labeller = Labeller::new(&world, 5);
+    let mut task = HeadTask::new(world.clone(), stage1.run.fixation.task.clone());
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut reach_n, mut reach_ok, mut unreach_ok) = (0, 0, 0);
+    let mut steps_ok = Vec::new();
+    println!("miss: x y kind steps stalled_steps palm_dist_cm gaze_err_rad");
+    for _ in 0..n {
+        let mut fixator = Fixator {
+            config: &stage1.run.fixation,
+            policy: &mut stage1.policy,
+            localiser: &mut stage1.localiser,
+        };
+        let mut stalled = 0;
+        let mut last_angles = None;
+        let mut q_cam = [0.0f32; 3];
+        let mut first = true;
+        let (ok, steps) = run_greedy_episode(&run.reach, &mut task, &mut fixator, &mut agent, &mut rng, |w| {
+            if first {
+                q_cam = w.head_angles();
+                first = false;
+            }
+            let a = w.arm_angles();
+            if last_angles == Some(a) {
+                stalled += 1;
+            }
+            last_angles = Some(a);
+        })
+        .unwrap();
+        let w = &task.world;
+        let reachable = labeller.label(w);
+        let o = oracle(w).object().unwrap().clone();
+        if reachable {
+            reach_n += 1;
+            if ok {
+                reach_ok += 1;
+                steps_ok.push(steps);
+            } else {
+                let palm = oracle(w).palm_centre();
+                let c = oracle(w).object_centre().unwrap();
+                let virt = predict(&mut stage2.f_eta, &w.arm_angles());
+                let gaze: f32 = virt
+                    .iter()
+                    .zip(&q_cam)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f32>()
+                    .sqrt();
+                println!(
+                    "miss: {:.3} {:.3} {:?} {steps} {stalled} {:.1} {gaze:.3}",
+                    o.position[0],
+                    o.position[1],
+                    o.kind,
+                    (palm - c).length() * 100.0,
+                );
+            }
+        } else if ok {
+            unreach_ok += 1;
+        }
+    }
+    steps_ok.sort();
+    println!(
+        "greedy: {reach_ok}/{reach_n} reachable touched ({:.1}%), median steps {}; {unreach_ok} of {} unreachable touched",
+        100.0 * reach_ok as f64 / reach_n.max(1) as f64,
+        steps_ok.get(steps_ok.len() / 2).copied().unwrap_or(0),
+        n - reach_n
+    );
+}
