@@ -21,6 +21,10 @@
 //!   not move, its reward is charged); the next step is the backward action (`A1: "if blocked:
 //!   apply a backward action"`, one step of the episode's budget): the arm
 //!   returns to the last configuration that touched nothing, no transition, no update.
+//! - **Guarded steps** (`guarded_halvings`, default 0 = off): the simulator refuses a whole step
+//!   that would penetrate, where Gazebo's arm stops at the contact; with k > 0 the robot's motor
+//!   layer creeps to the contact by halving the refused command ([`guarded_step`]). Measured,
+//!   not adopted (see the field).
 //! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
 //!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
 //!   the cameras' view, as in stage 1.
@@ -105,9 +109,12 @@ pub struct ReachConfig {
     /// replay buffer, D, the random stream, counters), for an exact resume (default 500; 0: none).
     pub checkpoint_every: usize,
     /// How a step the simulator refuses is executed (not in the paper; see [`guarded_step`]):
-    /// 0 (the paper preset) leaves the arm where it was; k > 0 lets the robot's motor layer creep
-    /// towards the contact in k halvings of the command, so that the arm stops at the contact
-    /// and feels it, as Gazebo's arm does.
+    /// 0 (default, both presets) leaves the arm where it was; k > 0 lets the robot's motor layer
+    /// creep towards the contact in k halvings of the command, so that the arm stops at the
+    /// contact and feels it, as Gazebo's arm does. Measured, not adopted: the quick preset with
+    /// 6 from seed 1's stage 2 (`train reach --from D/hand_eye --seed 2000007 --set
+    /// guarded_halvings=6`) learned faster (82-87% per 500 episodes at 2500-4000 against 65-80%)
+    /// but ended at 87.3% reaching and 2.6% prediction error against 89.2% and 4.1% without.
     pub guarded_halvings: usize,
 }
 

@@ -41,6 +41,10 @@ fn defaults_are_the_papers_tables() {
     assert_eq!(c.ddpg.critic_adam.weight_decay, 1e-2);
     assert_eq!(c.ddpg.actor_adam.weight_decay, 0.0);
     assert_eq!(ReachConfig::preset("quick").unwrap().ddpg.critic_adam.weight_decay, 0.0);
+    // the simulator's refusal as it is (guarded steps measured, not adopted)
+    for p in ["paper", "quick"] {
+        assert_eq!(ReachConfig::preset(p).unwrap().guarded_halvings, 0, "{p}");
+    }
     c.validate().expect("the paper's settings are valid");
     for p in within_reach_stages::reach::PRESETS {
         ReachConfig::preset(p)
