@@ -33,8 +33,8 @@
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (8000 episodes) changes gamma
 //!   (0.95), eq. (10)'s scale and exponent (0.3, plain distance), the action bound, batch, tau,
-//!   the critic's learning rate (3e-4), noise, N_trans (240 000), N_start and N_D, each measured
-//!   and explained at [`ReachConfig::preset`].
+//!   the critic's learning rate (3e-4), the noise (4x Table III's sigma), N_trans (240 000),
+//!   N_start and N_D, each measured and explained at [`ReachConfig::preset`].
 //! - **DDPG's own settings** (the paper gives none): Lillicrap et al.'s, learning rates 1e-4
 //!   (actor) and 1e-3 (critic), tau 0.001, and their L2 weight decay 1e-2 on the critic. Without
 //!   the decay the paper preset (eq. (10) in radians) diverged here: the critic's mean Q rose
@@ -208,7 +208,15 @@ impl ReachConfig {
                 c.ddpg.threads = 1;
                 c.ddpg.tau = 0.005;
                 c.ddpg.action_bounds = ActionBounds::uniform(ARM_DOF, -0.1, 0.1);
-                c.noise.sigma = vec![0.02, 0.02, 0.02, 0.02, 0.08, 0.08, 0.08];
+                // noise sigma 4x Table III's (was 2x until session 8): the trained policy relies
+                // on its noise to get out of a refused step (without it, seed 1's touched 56% of
+                // the reachable objects against 89% with it: `reach_greedy`); the pipeline's
+                // three stage-2 runs (`train reach --from RUN/hand_eye --seed 200000(6+k)`),
+                // reaching / prediction error over the last 10%: 2x 89.2 / 86.4 / 86.3% and
+                // 4.1 / 5.0 / 3.1%; 3x 89.9 / 93.8 / 90.5% and 3.0 / 2.6 / 4.6%; 4x 92.0 / 93.8 /
+                // 93.0% and 2.6 / 3.5 / 3.5%, learning faster too (88% at episodes 1000-1500 on
+                // seed 1 against 46%)
+                c.noise.sigma = vec![0.04, 0.04, 0.04, 0.04, 0.16, 0.16, 0.16];
                 // N_trans 240 000 instead of Table I's 60 000 (about 720 episodes here): 10 000
                 // episodes of this preset (n_start 2500, n_d 5000, one stage-2 run, seed
                 // 2000007) with 60 000 peaked at 79% reaching (episodes 5500-6000), fell to 32%
