@@ -304,6 +304,13 @@ impl ReachConfig {
                 format!("must be positive, got {}", self.shaping_exponent),
             ));
         }
+        // 2^-20 of a 0.1 rad step is below f32's resolution of an angle: more halvings only cost
+        if self.guarded_halvings > 20 {
+            return Err(bad(
+                "guarded_halvings",
+                format!("must be at most 20, got {}", self.guarded_halvings),
+            ));
+        }
         if self.q0.iter().any(|v| !v.is_finite()) {
             return Err(bad("q0", format!("must be finite, got {:?}", self.q0)));
         }
@@ -334,8 +341,8 @@ pub fn reward(cfg: &ReachConfig, out: &ArmOutcome, q_cam_fix: &[f32; 3], q_cam_v
     (contact + shaping, false)
 }
 
-/// One arm step of the command `a` with `halvings` guarded halvings (`ReachConfig::guarded_halvings`).
-/// The simulator refuses a move that would push a link into something (`blocked`, the arm stays).
+/// One arm step of the command `a` with `halvings` guarded halvings
+/// (`ReachConfig::guarded_halvings`). The simulator refuses a move that would push a link into something (`blocked`, the arm stays).
 /// Gazebo's arm, in the paper, moves until the contact stops it and its touch sensors feel it;
 /// this is the robot's motor layer doing the same with nothing but the refusal: after a refused
 /// command it tries half of what is left, keeps it if accepted, and halves again, so that after

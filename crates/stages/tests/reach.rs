@@ -45,6 +45,14 @@ fn defaults_are_the_papers_tables() {
     for p in ["paper", "quick"] {
         assert_eq!(ReachConfig::preset(p).unwrap().guarded_halvings, 0, "{p}");
     }
+    let e = ReachConfig {
+        guarded_halvings: 21,
+        ..ReachConfig::default()
+    }
+    .validate()
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("guarded_halvings"), "{e}");
     c.validate().expect("the paper's settings are valid");
     for p in within_reach_stages::reach::PRESETS {
         ReachConfig::preset(p)
