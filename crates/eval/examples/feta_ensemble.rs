@@ -5,22 +5,13 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-use within_reach_eval::hand_eye::hand_point;
+use within_reach_eval::hand_eye::{angle_error_deg, hand_point, labelled_pose};
 use within_reach_learn::Regressor;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::roles::ARM_DOF;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::{fit_f_eta, predict};
 use within_reach_stages::pipeline::load_hand_eye;
-
-fn err_deg(a: &[f32; 3], b: &[f32; 3]) -> f32 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f32>()
-        .sqrt()
-        .to_degrees()
-}
 
 fn median(mut v: Vec<f32>) -> f32 {
     v.sort_by(f32::total_cmp);
@@ -43,11 +34,7 @@ fn main() {
     let mut test = Vec::new();
     while test.len() < poses {
         let q: [f32; ARM_DOF] = std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1]));
-        let out = w.reset_arm(&q);
-        if out.blocked || out.palm_table || out.palm_object || out.touch.iter().any(|&t| t) {
-            continue;
-        }
-        if let Some(a) = oracle(&w).fixation_angles(hand_point(&w, &cfg.finger)) {
+        if let Some((a, _palm)) = labelled_pose(&mut w, &q, &cfg.finger) {
             test.push((q, a));
         }
     }
@@ -57,13 +44,14 @@ fn main() {
     for p in &art.pairs {
         w.reset_arm(&p.q_robot);
         if let Some(a) = oracle(&w).fixation_angles(hand_point(&w, &cfg.finger)) {
-            lab.push(err_deg(&p.q_cam, &a));
+            lab.push(angle_error_deg(&p.q_cam, &a));
             for j in 0..3 {
-                bias[j] += (p.q_cam[j] - a[j]).to_degrees() / art.pairs.len() as f32;
+                bias[j] += (p.q_cam[j] - a[j]).to_degrees();
             }
         }
     }
     let n_lab = lab.len();
+    bias.iter_mut().for_each(|b| *b /= n_lab.max(1) as f32);
     let mut sorted = lab.clone();
     sorted.sort_by(f32::total_cmp);
     println!(
@@ -85,12 +73,13 @@ fn main() {
         let (mut f, _, _) = fit_f_eta(&cfg, &oracle_pairs, &mut r).unwrap();
         let e = test
             .iter()
-            .map(|(q, a)| err_deg(&predict(&mut f, q), a))
+            .map(|(q, a)| angle_error_deg(&predict(&mut f, q), a))
             .collect::<Vec<_>>();
         println!("oracle labels on the same poses: oracle median {:.3} deg", median(e));
     }
-    let eval =
-        |f: &mut dyn FnMut(&[f32; ARM_DOF]) -> [f32; 3]| median(test.iter().map(|(q, a)| err_deg(&f(q), a)).collect());
+    let eval = |f: &mut dyn FnMut(&[f32; ARM_DOF]) -> [f32; 3]| {
+        median(test.iter().map(|(q, a)| angle_error_deg(&f(q), a)).collect())
+    };
     let mut nets: Vec<Regressor> = Vec::new();
     for s in 0..k {
         let mut r = ChaCha8Rng::seed_from_u64(art.run.seed.wrapping_add(s as u64 * 7919));

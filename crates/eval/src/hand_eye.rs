@@ -77,7 +77,11 @@ pub struct HandEyeEval {
 
 /// A held-out arm pose: the arm touches nothing and both the hand's point and the palm can be
 /// fixated within the head's limits; with their fixation angles.
-fn labelled_pose(world: &mut World, q: &[f32; ARM_DOF], motion: &FingerMotionConfig) -> Option<([f32; 3], [f32; 3])> {
+pub fn labelled_pose(
+    world: &mut World,
+    q: &[f32; ARM_DOF],
+    motion: &FingerMotionConfig,
+) -> Option<([f32; 3], [f32; 3])> {
     let out = world.reset_arm(q);
     if out.blocked || out.palm_table || out.palm_object || out.touch.iter().any(|&t| t) {
         return None;
@@ -89,7 +93,8 @@ fn labelled_pose(world: &mut World, q: &[f32; ARM_DOF], motion: &FingerMotionCon
     ))
 }
 
-fn angle_error_deg(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+/// The norm of the difference of two camera-angle triples, degrees.
+pub fn angle_error_deg(a: &[f32; 3], b: &[f32; 3]) -> f32 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y).powi(2))
