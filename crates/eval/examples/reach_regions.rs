@@ -1,0 +1,130 @@
+//! Design-time look at where stage 3 misses: reads a stage-3 `metrics.csv` and the stage-2 run it
+//! started from, places each episode's object by its fixation angles (the nearest of the oracle's
+//! fixation angles over a 1 cm grid of the table, at a 3 cm object centre height), and prints the
+//! reaching performance over the last `FRACTION` of the episodes inside and outside the convex
+//! hull of the hand positions seen in stage 2 (Fig. 5's hull, where f_eta has data), and a coarse
+//! map of it:
+//! `cargo run --release -p within-reach-eval --example reach_regions -- STAGE3_DIR STAGE2_DIR [FRACTION]`
+use std::path::Path;
+use within_reach_eval::fixation::csv_column;
+use within_reach_eval::hand_eye::hand_positions;
+use within_reach_eval::plot::convex_hull;
+use within_reach_sim::math::Vec3;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
+use within_reach_sim::{SimConfig, World};
+use within_reach_stages::pipeline::{load_hand_eye, read_csv};
+
+/// Whether `p` is inside the counter-clockwise convex polygon `hull`.
+fn inside(hull: &[(f64, f64)], p: (f64, f64)) -> bool {
+    hull.len() >= 3
+        && (0..hull.len()).all(|i| {
+            let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+            (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0) >= 0.0
+        })
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        eprintln!("usage: reach_regions STAGE3_DIR STAGE2_DIR [FRACTION]");
+        std::process::exit(2);
+    }
+    let (d3, d2) = (Path::new(&args[1]), Path::new(&args[2]));
+    let fraction: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0.1);
+    let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
+    let art2 = load_hand_eye(d2, &world).unwrap_or_else(|e| panic!("{}: {e}", d2.display()));
+    let hands = hand_positions(&world, &art2.pairs, &art2.run.hand_eye.finger);
+    let hull = convex_hull(&hands.iter().map(|p| (p.x as f64, p.y as f64)).collect::<Vec<_>>());
+
+    // the oracle's fixation angles over the table
+    let o = oracle(&world);
+    let mut grid: Vec<((f64, f64), [f32; 3])> = Vec::new();
+    let cell = 0.01f32;
+    let (nx, ny) = (
+        ((TABLE_X[1] - TABLE_X[0]) / cell) as usize,
+        ((TABLE_Y[1] - TABLE_Y[0]) / cell) as usize,
+    );
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let (x, y) = (
+                TABLE_X[0] + (ix as f32 + 0.5) * cell,
+                TABLE_Y[0] + (iy as f32 + 0.5) * cell,
+            );
+            if let Some(q) = o.fixation_angles(Vec3::new(x, y, TABLE_TOP_Z + 0.03)) {
+                grid.push(((x as f64, y as f64), q));
+            }
+        }
+    }
+
+    let path = d3.join("metrics.csv");
+    let (header, rows) = read_csv(&path).unwrap_or_else(|e| panic!("{e}"));
+    let col = |n: &str| csv_column(&header, n, &path).unwrap_or_else(|e| panic!("{e}"));
+    let (cs, cr, ct, cl, cp) = (
+        col("success"),
+        col("reachable"),
+        col("tilt"),
+        col("pan_left"),
+        col("pan_right"),
+    );
+    let first = rows.len() - ((rows.len() as f64 * fraction).round() as usize).min(rows.len());
+    // [inside, outside] x [reachable, touched]
+    let mut tally = [[0usize; 2]; 2];
+    // coarse map: 0.1 m cells, (reachable, touched)
+    let (mx, my) = (16usize, 8usize);
+    let mut map = vec![(0usize, 0usize); mx * my];
+    for row in &rows[first..] {
+        if row[cr] < 0.5 {
+            continue;
+        }
+        let q = [row[ct] as f32, row[cl] as f32, row[cp] as f32];
+        let Some(&(xy, _)) = grid.iter().min_by(|a, b| {
+            let d = |g: &[f32; 3]| g.iter().zip(&q).map(|(u, v)| (u - v).powi(2)).sum::<f32>();
+            d(&a.1).total_cmp(&d(&b.1))
+        }) else {
+            continue;
+        };
+        let ok = row[cs] > 0.5;
+        let k = if inside(&hull, xy) { 0 } else { 1 };
+        tally[k][0] += 1;
+        tally[k][1] += ok as usize;
+        let ix = (((xy.0 - TABLE_X[0] as f64) / 0.1) as usize).min(mx - 1);
+        let iy = (((xy.1 - TABLE_Y[0] as f64) / 0.1) as usize).min(my - 1);
+        map[iy * mx + ix].0 += 1;
+        map[iy * mx + ix].1 += ok as usize;
+    }
+    println!(
+        "{}: episodes {}..{}, stage 2 {} ({} pairs, hull of {} vertices)",
+        d3.display(),
+        first,
+        rows.len(),
+        d2.display(),
+        art2.pairs.len(),
+        hull.len()
+    );
+    for (name, t) in ["inside the hull", "outside the hull"].iter().zip(&tally) {
+        println!(
+            "{name:>17}: {} of {} reachable touched ({:.1}%)",
+            t[1],
+            t[0],
+            100.0 * t[1] as f64 / t[0].max(1) as f64
+        );
+    }
+    println!(
+        "touched / reachable per 10 cm cell (rows y from {:.1} m down, columns x from {:.1} m):",
+        TABLE_Y[1], TABLE_X[0]
+    );
+    for iy in (0..my).rev() {
+        let line: Vec<String> = (0..mx)
+            .map(|ix| {
+                let (n, k) = map[iy * mx + ix];
+                if n == 0 {
+                    "   .  ".into()
+                } else {
+                    format!("{k:>2}/{n:<3}")
+                }
+            })
+            .collect();
+        println!("y {:.1} {}", TABLE_Y[0] + 0.1 * iy as f32, line.join(""));
+    }
+}
