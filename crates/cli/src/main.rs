@@ -200,6 +200,11 @@ enum EvalStage {
         /// Seed of the held-out poses and episodes.
         #[arg(long, default_value_t = 1_000_003)]
         seed: u64,
+        /// Half-width (radians) of the domain to evaluate on, around the run's arm centre,
+        /// instead of the run's own domain (poses and episodes are drawn from it), e.g. 0.5 to
+        /// compare runs trained on different domains on the same poses.
+        #[arg(long)]
+        half_width: Option<f32>,
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
@@ -330,8 +335,9 @@ fn run(cli: Cli) -> Result<()> {
                 episodes,
                 poses,
                 seed,
+                half_width,
                 json,
-            }) => eval_hand_eye(&dir, episodes, poses, seed, json),
+            }) => eval_hand_eye(&dir, episodes, poses, seed, half_width, json),
         },
         Command::Check { robot } => {
             let world = load_world(&robot, None)?;
@@ -677,18 +683,49 @@ fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
-fn eval_hand_eye(dir: &Path, episodes: usize, poses: usize, seed: u64, json: bool) -> Result<()> {
+fn eval_hand_eye(
+    dir: &Path,
+    episodes: usize,
+    poses: usize,
+    seed: u64,
+    half_width: Option<f32>,
+    json: bool,
+) -> Result<()> {
     if episodes == 0 || poses == 0 {
         bail!("--episodes and --poses must be at least 1");
     }
+    if let Some(w) = half_width
+        && !(w > 0.0 && w.is_finite())
+    {
+        bail!("--half-width {w}: must be a positive number of radians");
+    }
     let world = World::default_robot(SimConfig::default())?;
     let mut art = within_reach_stages::pipeline::load_hand_eye(dir, &world)?;
+    let trained = art.run.hand_eye.domain(&world.arm_limits());
+    if let Some(w) = half_width {
+        art.run.hand_eye.arm_half_width = w;
+        art.run.hand_eye.arm_domain = None;
+    }
     let r = within_reach_eval::hand_eye::evaluate_hand_eye(&world, &mut art, episodes, poses, seed);
     if json {
-        println!("{}", serde_json::to_string(&r)?);
+        let mut v = serde_json::to_value(&r)?;
+        if let (Some(w), Some(m)) = (half_width, v.as_object_mut()) {
+            m.insert("evaluated_half_width".into(), serde_json::json!(w));
+        }
+        println!("{v}");
         return Ok(());
     }
     println!("stage 2 (hand-eye) in {}: {} pairs", dir.display(), r.pairs);
+    if let Some(w) = half_width {
+        let widths: Vec<String> = trained
+            .iter()
+            .map(|[lo, hi]| format!("{:.2}", (hi - lo) / 2.0))
+            .collect();
+        println!(
+            "evaluated on the domain of half-width {w} rad around the run's arm centre (trained on half-widths [{}] rad)",
+            widths.join(", ")
+        );
+    }
     println!("f_eta, degrees            poses  median    p90  (palm centre: median, p90)");
     for (name, m) in [("inside the arm domain", &r.inside), ("outside it", &r.outside)] {
         println!(

@@ -344,6 +344,36 @@ fn train_and_eval_hand_eye_from_a_stage1_directory() {
         let x = v[k].as_f64().unwrap_or_else(|| panic!("{k} in {v}"));
         assert!(x.is_finite() && x >= 0.0, "{k} = {x}");
     }
+    // --half-width: the run's own width gives the same figures on the same poses; another
+    // width other poses (and says so); a non-positive one is refused
+    let own = within_reach_stages::hand_eye::HandEyeConfig::default()
+        .arm_half_width
+        .to_string();
+    let eval_at = |w: &str| {
+        let o = run(&[
+            "eval",
+            "hand-eye",
+            s2_s,
+            "--episodes",
+            "2",
+            "--poses",
+            "20",
+            "--json",
+            "--half-width",
+            w,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).expect("JSON")
+    };
+    let same = eval_at(&own);
+    assert_eq!(same["f_eta_median_deg"], v["f_eta_median_deg"], "{same} against {v}");
+    let w = same["evaluated_half_width"].as_f64().expect("evaluated_half_width");
+    assert!((w - own.parse::<f64>().unwrap()).abs() < 1e-6, "{w}");
+    let narrow = eval_at("0.2");
+    assert_ne!(narrow["f_eta_median_deg"], v["f_eta_median_deg"], "{narrow}");
+    let o = run(&["eval", "hand-eye", s2_s, "--half-width=0"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--half-width"), "{}", stderr(&o));
 
     // a truncated f_eta is a clear error naming the file; a second run is refused
     let f_eta = std::fs::read(s2.join("f_eta.safetensors")).unwrap();

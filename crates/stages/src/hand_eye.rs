@@ -84,9 +84,20 @@ pub struct HandEyeConfig {
     /// Centre of the arm poses drawn, radians (default [`ARM_CENTRE`]: the hand above the middle
     /// of the table).
     pub arm_centre: [f32; ARM_DOF],
-    /// Half-width of each joint's range around `arm_centre`, radians (clamped to
-    /// the limits; default 0.5: f_eta fitted on 1500 oracle-labelled pairs of this domain has a
-    /// median error of 0.41 degrees, `feta_fit` example). Ignored when `arm_domain` is given.
+    /// Half-width of each joint's range around `arm_centre`, radians (clamped to the limits,
+    /// which cut joints 1, 2, 3, 5 and 7 to 0.43-0.68 at 0.8). Ignored when `arm_domain` is given.
+    /// Default 0.8 (0.5 until session 9): stage 3 reaches over the whole table, and where f_eta
+    /// has no data its shaping reward is wrong (the paper's own reading of its Fig. 5). The
+    /// pipeline's three stage 1s (`train hand-eye --from RUN/fixation --seed 100000(3+k) --set
+    /// arm_half_width=0.8`, then `train reach --seed 200000(6+k)`): reaching over the last 10%
+    /// 95.0 / 95.6 / 93.2% against 92.0 / 93.8 / 93.0% with 0.5 (the hull of the hand positions
+    /// holds 69 / 51 / 77% of the last quarter's reachable placements against 25 / 23 / 26%,
+    /// `reach_regions` example); f_eta
+    /// 1.80 / 1.83 / 1.76 deg median inside this wider domain, and 1.42 / 1.40 / 1.12 deg inside
+    /// the 0.5 one (`eval hand-eye D --half-width 0.5`) against 1.52 / 1.50 / 1.20 for the
+    /// nets trained on it; 322 / 129 / 258 pairs against 327 / 342 / 323; seed 1 in 151 s beside
+    /// a one-thread stage-3 run (session 8's, alone: 123 s). With oracle labels the wider domain is the harder fit (`feta_fit`: 0.41 deg
+    /// on 0.5, 3.1 deg on the whole range), but the robot's own labels are the limit here.
     pub arm_half_width: f32,
     /// Explicit per-joint ranges `[[low, high]; 7]` of the arm poses, radians.
     pub arm_domain: Option<Vec<[f32; 2]>>,
@@ -173,7 +184,7 @@ impl Default for HandEyeConfig {
             task: stage1.task.clone(),
             finger: FingerMotionConfig::default(),
             arm_centre: ARM_CENTRE,
-            arm_half_width: 0.5,
+            arm_half_width: 0.8,
             arm_domain: None,
             with_object: false,
             ddpg: stage1.ddpg.clone(),
