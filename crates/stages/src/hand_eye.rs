@@ -34,8 +34,10 @@
 //!   successes, as in the paper. f_eta is fitted on them after the policy's last episode
 //!   (`f_eta_epochs` passes, a held-out `f_eta_holdout` share of the pairs for a validation
 //!   error in the robot's own terms).
-//! - **The arm's domain**: each joint uniform within `arm_half_width` of [`ARM_CENTRE`], or the
-//!   explicit `arm_domain`; a draw is kept if the arm touches nothing, and
+//! - **The arm's domain** (not given): each joint uniform within `arm_half_width` (default
+//!   0.8 rad, clamped to the limits) of [`ARM_CENTRE`], or the explicit `arm_domain`. Wide,
+//!   because stage 3 reaches over the whole table on f_eta's word, as the paper's discussion of
+//!   its Fig. 5 suggests (measured at the field). A draw is kept if the arm touches nothing, and
 //!   the head is redrawn (up to [`START_DRAWS`] times, the arm too) until the finger motion shows
 //!   the hand in both images. No object on the table (`with_object = true` puts one there, which
 //!   the finger motion ignores).
