@@ -717,13 +717,10 @@ fn eval_hand_eye(
     }
     println!("stage 2 (hand-eye) in {}: {} pairs", dir.display(), r.pairs);
     if let Some(w) = half_width {
-        let widths: Vec<String> = trained
-            .iter()
-            .map(|[lo, hi]| format!("{:.2}", (hi - lo) / 2.0))
-            .collect();
+        let ranges: Vec<String> = trained.iter().map(|[lo, hi]| format!("[{lo:.2}, {hi:.2}]")).collect();
         println!(
-            "evaluated on the domain of half-width {w} rad around the run's arm centre (trained on half-widths [{}] rad)",
-            widths.join(", ")
+            "evaluated on the domain of half-width {w} rad around the run's arm centre, clamped to the limits (trained on {} rad)",
+            ranges.join(" ")
         );
     }
     println!("f_eta, degrees            poses  median    p90  (palm centre: median, p90)");
