@@ -94,9 +94,8 @@ pub struct HandEyeConfig {
     /// arm_half_width=0.8`, then `train reach --seed 200000(6+k)`): reaching over the last 10%
     /// 95.0 / 95.6 / 93.2% against 92.0 / 93.8 / 93.0% with 0.5 (the hull of the hand positions
     /// holds 69 / 51 / 77% of the last quarter's reachable placements against 25 / 23 / 26%,
-    /// `reach_regions` example); f_eta
-    /// 1.80 / 1.83 / 1.76 deg median inside this wider domain, and 1.42 / 1.40 / 1.12 deg inside
-    /// the 0.5 one (`eval hand-eye D --half-width 0.5`) against 1.52 / 1.50 / 1.20 for the
+    /// `reach_regions` example); f_eta 1.80 / 1.83 / 1.76 deg median inside this wider domain,
+    /// and 1.42 / 1.40 / 1.12 deg inside the 0.5 one (`eval hand-eye D --half-width 0.5`) against 1.52 / 1.50 / 1.20 for the
     /// nets trained on it; 322 / 129 / 258 pairs against 327 / 342 / 323; seed 1 in 151 s beside
     /// a one-thread stage-3 run (session 8's, alone: 123 s); a fresh `run --seed 1` alone spends
     /// the same share of stage 1's time on stage 2 as session 8's did. With oracle labels the
