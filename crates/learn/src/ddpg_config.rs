@@ -85,6 +85,12 @@ pub struct DdpgConfig {
     /// 3's reaching collapsed; measured there it learned more slowly, and no preset uses it
     /// (README, stage 3). Default false.
     pub twin_critics: bool,
+    /// `[y_min, y_max]`: every TD target `y = r + gamma * bootstrap * Q'(s', a')` is clamped to
+    /// this range before the critic regresses on it (Andrychowicz et al. 2017, HER, clip theirs
+    /// to the returns their rewards allow). Not in the paper (which gives no DDPG settings):
+    /// with stage 3's rewards every return is at most r_touch, and without the clip the paper
+    /// preset's critic drifted far above it (README, stage 3). Default `[-inf, inf]`: no clip.
+    pub target_clip: [f32; 2],
 }
 
 /// The implementation of a conv DDPG (see [`DdpgConfig::conv_backend`]).
@@ -122,6 +128,7 @@ impl Default for DdpgConfig {
             threads: 1,
             conv_backend: ConvBackend::Fast,
             twin_critics: false,
+            target_clip: [f32::NEG_INFINITY, f32::INFINITY],
         }
     }
 }
@@ -242,6 +249,13 @@ impl DdpgConfig {
             return Err(invalid(
                 "ddpg.twin_critics",
                 "only the MLP path (no encoder) has a second critic",
+            ));
+        }
+        let [lo, hi] = self.target_clip;
+        if lo.is_nan() || hi.is_nan() || lo >= hi {
+            return Err(invalid(
+                "ddpg.target_clip",
+                format!("must be [y_min, y_max] with y_min < y_max, got [{lo}, {hi}]"),
             ));
         }
         if let Some(e) = &self.encoder {

@@ -115,6 +115,56 @@ fn twin_critics_take_the_smaller_target_and_both_learn_on_it() {
 }
 
 #[test]
+fn td_targets_are_clamped_to_target_clip() {
+    let config = DdpgConfig {
+        target_clip: [-1.5, 0.5],
+        ..config()
+    };
+    let mut agent = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+    let (q_online, q_target) = (0.25f32, 2.0f32);
+    agent.critic = constant(&agent.critic, q_online);
+    agent.critic_target = constant(&agent.critic_target, q_target);
+    let mut batch = Batch::new(3, 3, 2);
+    // unclamped targets 0.8, -3.0 (terminal) and 0.3: the first two are clamped
+    batch.r.copy_from_slice(&[-1.0, -3.0, -1.5]);
+    batch.bootstrap.copy_from_slice(&[1.0, 0.0, 1.0]);
+    let y = [0.5f32, -1.5, -1.5 + 0.9 * q_target];
+    let expected: f32 = y.iter().map(|y| (q_online - y).powi(2)).sum::<f32>() / 3.0;
+    let g = agent.gradients(&batch).unwrap();
+    assert!(
+        (g.critic_loss - expected).abs() < 1e-6,
+        "loss {} vs {expected}",
+        g.critic_loss
+    );
+    // the default clips nothing: the same batch gives the unclamped targets
+    let mut plain = MlpDdpg::new(&self::config(), &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+    plain.critic = constant(&plain.critic, q_online);
+    plain.critic_target = constant(&plain.critic_target, q_target);
+    let y = [-1.0 + 0.9 * q_target, -3.0, -1.5 + 0.9 * q_target];
+    let expected: f32 = y.iter().map(|y| (q_online - y).powi(2)).sum::<f32>() / 3.0;
+    let g = plain.gradients(&batch).unwrap();
+    assert!(
+        (g.critic_loss - expected).abs() < 1e-6,
+        "loss {} vs {expected}",
+        g.critic_loss
+    );
+}
+
+#[test]
+fn target_clip_must_be_an_interval() {
+    for bad in [[1.0, 1.0], [1.0, -1.0], [f32::NAN, 1.0]] {
+        let err = DdpgConfig {
+            target_clip: bad,
+            ..config()
+        }
+        .validate()
+        .expect_err("refused")
+        .to_string();
+        assert!(err.contains("ddpg.target_clip"), "{bad:?}: {err}");
+    }
+}
+
+#[test]
 fn twin_critics_need_the_mlp_path() {
     let conv = DdpgConfig {
         obs_dim: 2 * 64 * 64 + 3,
