@@ -88,8 +88,10 @@ pub struct DdpgConfig {
     /// `[y_min, y_max]`: every TD target `y = r + gamma * bootstrap * Q'(s', a')` is clamped to
     /// this range before the critic regresses on it (Andrychowicz et al. 2017, HER, clip theirs
     /// to the returns their rewards allow). Not in the paper (which gives no DDPG settings):
-    /// with stage 3's rewards every return is at most r_touch, and without the clip the paper
-    /// preset's critic drifted far above it (README, stage 3). Default `[-inf, inf]`: no clip.
+    /// with stage 3's rewards every return is at most r_touch, and with Tables I-III the critic
+    /// drifted far above it. Measured there (README, stage 3): `[-inf, 1]` holds the critic's
+    /// mean Q at 0.7-0.8 but reaching stays at 8-22% in 2000 episodes; no preset uses it.
+    /// Default `[-inf, inf]`: no clip.
     pub target_clip: [f32; 2],
 }
 

@@ -39,6 +39,15 @@
 //!   (actor) and 1e-3 (critic), tau 0.001, and their L2 weight decay 1e-2 on the critic. Without
 //!   the decay the paper preset (eq. (10) in radians) diverged here: the critic's mean Q rose
 //!   from 0.7 to 86 in 1900 episodes (rewards <= 1) and reaching stayed at 2-15%.
+//! - **Why the paper preset does not learn here** (session 10's ablation, README stage 3; 2000
+//!   episodes from one stage 2, 200-episode windows): changing one of quick's values back to the
+//!   paper's, eq. (10) as printed (75-84% against quick's 76-84% at episodes 1600-2000), batch
+//!   256 (81-89%) and the action bound 0.05 (81-87%) cost nothing; gamma 0.99 slows it (51-74%)
+//!   and Table III's sigma halves it (24-42%); gamma 0.99 *with* eq. (10) diverges (mean Q up to
+//!   +3.9, returns <= 1; 0-10%), and so do Tables I-III with quick's DDPG settings (gamma 0.97
+//!   too). What holds the critic (L2 decay 1e-2 or 1e-3, twin critics, `ddpg.target_clip`)
+//!   leaves reaching at 2-22%, a 0.02 action bound only delays the divergence; Lillicrap's
+//!   settings alone (tau 1e-3, critic lr 1e-3, decay 1e-2) stop quick itself (0-8%).
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
 //! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
