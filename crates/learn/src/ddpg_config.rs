@@ -89,10 +89,10 @@ pub struct DdpgConfig {
     /// this range before the critic regresses on it (Andrychowicz et al. 2017, HER, clip theirs
     /// to the returns their rewards allow). Not in the paper (which gives no DDPG settings):
     /// with stage 3's rewards every return is at most r_touch, and with Tables I-III the critic
-    /// drifted far above it. Measured there (README, stage 3): `[-inf, 1]` holds the critic's
+    /// drifted far above it. Measured there (README, stage 3): `[-100, 1]` holds the critic's
     /// mean Q at 0.7-0.8 but reaching stays at 8-22% in 2000 episodes; no preset uses it.
-    /// Default `[-inf, inf]`: no clip.
-    pub target_clip: [f32; 2],
+    /// Default `None`: no clip. Both bounds finite (`--set ddpg.target_clip=[-100.0,1.0]`).
+    pub target_clip: Option<[f32; 2]>,
 }
 
 /// The implementation of a conv DDPG (see [`DdpgConfig::conv_backend`]).
@@ -130,12 +130,17 @@ impl Default for DdpgConfig {
             threads: 1,
             conv_backend: ConvBackend::Fast,
             twin_critics: false,
-            target_clip: [f32::NEG_INFINITY, f32::INFINITY],
+            target_clip: None,
         }
     }
 }
 
 impl DdpgConfig {
+    /// The range TD targets are clamped to: `target_clip`, or the whole line.
+    pub fn target_range(&self) -> [f32; 2] {
+        self.target_clip.unwrap_or([f32::NEG_INFINITY, f32::INFINITY])
+    }
+
     /// Width of the vector part of the observation (all of it without an encoder).
     pub fn vector_dim(&self) -> usize {
         self.obs_dim
@@ -253,11 +258,12 @@ impl DdpgConfig {
                 "only the MLP path (no encoder) has a second critic",
             ));
         }
-        let [lo, hi] = self.target_clip;
-        if lo.is_nan() || hi.is_nan() || lo >= hi {
+        if let Some([lo, hi]) = self.target_clip
+            && !(lo.is_finite() && hi.is_finite() && lo < hi)
+        {
             return Err(invalid(
                 "ddpg.target_clip",
-                format!("must be [y_min, y_max] with y_min < y_max, got [{lo}, {hi}]"),
+                format!("must be [y_min, y_max], finite, with y_min < y_max, got [{lo}, {hi}]"),
             ));
         }
         if let Some(e) = &self.encoder {

@@ -144,7 +144,7 @@ fn critic_pass(me: &MlpDdpg, rows: Rows<'_>, total: usize, sh: &mut Shard) -> f6
         let q2b = twin.target.forward(ci, b, &mut sh.critic);
         y.iter_mut().zip(q2b).for_each(|(q, &q2)| *q = q.min(q2));
     }
-    let [lo, hi] = cfg.target_clip;
+    let [lo, hi] = cfg.target_range();
     for ((y, &r), &boot) in y.iter_mut().zip(rows.r).zip(rows.bootstrap) {
         // Time-outs keep bootstrap = 1: only success is terminal.
         *y = (r + cfg.gamma * boot * *y).clamp(lo, hi);

@@ -117,7 +117,7 @@ fn twin_critics_take_the_smaller_target_and_both_learn_on_it() {
 #[test]
 fn td_targets_are_clamped_to_target_clip() {
     let config = DdpgConfig {
-        target_clip: [-1.5, 0.5],
+        target_clip: Some([-1.5, 0.5]),
         ..config()
     };
     let mut agent = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
@@ -152,9 +152,9 @@ fn td_targets_are_clamped_to_target_clip() {
 
 #[test]
 fn target_clip_must_be_an_interval() {
-    for bad in [[1.0, 1.0], [1.0, -1.0], [f32::NAN, 1.0]] {
+    for bad in [[1.0, 1.0], [1.0, -1.0], [f32::NAN, 1.0], [f32::NEG_INFINITY, 1.0]] {
         let err = DdpgConfig {
-            target_clip: bad,
+            target_clip: Some(bad),
             ..config()
         }
         .validate()
