@@ -28,6 +28,12 @@ fn constant(net: &FastMlp, c: f32) -> FastMlp {
     FastMlp::from_params(net.config(), params).unwrap()
 }
 
+/// The critic's loss is mean (q - y)^2 over the rows' targets `y`, the critic outputting `q`.
+fn assert_critic_loss(loss: f32, q: f32, y: &[f32]) {
+    let expected = y.iter().map(|y| (q - y).powi(2)).sum::<f32>() / y.len() as f32;
+    assert!((loss - expected).abs() < 1e-6, "loss {loss} vs {expected}");
+}
+
 #[test]
 fn td_targets_come_from_the_target_nets_and_only_success_stops_bootstrapping() {
     let config = config();
@@ -51,13 +57,8 @@ fn td_targets_come_from_the_target_nets_and_only_success_stops_bootstrapping() {
         batch.bootstrap[i] = if terminal { 0.0 } else { 1.0 };
     }
     let y = [-1.0 + 0.9 * q_target, -2.0 + 0.9 * q_target, 1.0];
-    let expected: f32 = y.iter().map(|y| (q_online - y).powi(2)).sum::<f32>() / 3.0;
     let g = agent.gradients(&batch).unwrap();
-    assert!(
-        (g.critic_loss - expected).abs() < 1e-6,
-        "loss {} vs {expected}",
-        g.critic_loss
-    );
+    assert_critic_loss(g.critic_loss, q_online, &y);
     // The critic's output-bias gradient is d/dc mean (c - y)^2 = 2 mean (c - y).
     let db = g.critic.last().unwrap();
     let expected_db = 2.0 * y.iter().map(|y| q_online - y).sum::<f32>() / 3.0;
@@ -85,13 +86,8 @@ fn twin_critics_take_the_smaller_target_and_both_learn_on_it() {
     batch.bootstrap.copy_from_slice(&[1.0, 1.0, 0.0]);
     // y from min(Q1', Q2') = 1.5, the terminal row without bootstrap
     let y = [-1.0 + 0.9 * t2, -2.0 + 0.9 * t2, 1.0];
-    let expected: f32 = y.iter().map(|y| (q1 - y).powi(2)).sum::<f32>() / 3.0;
     let g = agent.gradients(&batch).unwrap();
-    assert!(
-        (g.critic_loss - expected).abs() < 1e-6,
-        "loss {} vs {expected}",
-        g.critic_loss
-    );
+    assert_critic_loss(g.critic_loss, q1, &y);
     // one update moves each critic's output bias against its own error to the shared targets
     // (Adam's first step has the gradient's sign)
     let bias = |net: &FastMlp| *net.params.last().unwrap();
@@ -129,25 +125,15 @@ fn td_targets_are_clamped_to_target_clip() {
     batch.r.copy_from_slice(&[-1.0, -3.0, -1.5]);
     batch.bootstrap.copy_from_slice(&[1.0, 0.0, 1.0]);
     let y = [0.5f32, -1.5, -1.5 + 0.9 * q_target];
-    let expected: f32 = y.iter().map(|y| (q_online - y).powi(2)).sum::<f32>() / 3.0;
     let g = agent.gradients(&batch).unwrap();
-    assert!(
-        (g.critic_loss - expected).abs() < 1e-6,
-        "loss {} vs {expected}",
-        g.critic_loss
-    );
+    assert_critic_loss(g.critic_loss, q_online, &y);
     // the default clips nothing: the same batch gives the unclamped targets
     let mut plain = MlpDdpg::new(&self::config(), &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
     plain.critic = constant(&plain.critic, q_online);
     plain.critic_target = constant(&plain.critic_target, q_target);
     let y = [-1.0 + 0.9 * q_target, -3.0, -1.5 + 0.9 * q_target];
-    let expected: f32 = y.iter().map(|y| (q_online - y).powi(2)).sum::<f32>() / 3.0;
     let g = plain.gradients(&batch).unwrap();
-    assert!(
-        (g.critic_loss - expected).abs() < 1e-6,
-        "loss {} vs {expected}",
-        g.critic_loss
-    );
+    assert_critic_loss(g.critic_loss, q_online, &y);
 }
 
 #[test]
