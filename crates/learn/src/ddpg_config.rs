@@ -89,8 +89,9 @@ pub struct DdpgConfig {
     /// this range before the critic regresses on it (Andrychowicz et al. 2017, HER, clip theirs
     /// to the returns their rewards allow). Not in the paper (which gives no DDPG settings):
     /// with stage 3's rewards every return is at most r_touch, and with Tables I-III the critic
-    /// drifted far above it. Measured there (README, stage 3): `[-100, 1]` holds the critic's
-    /// mean Q at 0.7-0.8 but reaching stays at 8-22% in 2000 episodes; no preset uses it.
+    /// drifted far above it. Measured there (README, stage 3): an upper bound of 1 holds the
+    /// critic's mean Q at 0.7-0.8 but reaching stays at 8-10% in 1200 episodes (5-22% with
+    /// eq. (10)'s plain norm, 2000 episodes); no preset uses it.
     /// Default `None`: no clip. Both bounds finite (`--set ddpg.target_clip=[-100.0,1.0]`).
     pub target_clip: Option<[f32; 2]>,
 }

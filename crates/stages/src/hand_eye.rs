@@ -95,16 +95,16 @@ pub struct HandEyeConfig {
     /// 95.0 / 95.6 / 93.2% against 92.0 / 93.8 / 93.0% with 0.5 (the hull of the hand positions
     /// holds 69 / 51 / 77% of the last quarter's reachable placements against 25 / 23 / 26%,
     /// `reach_regions` example); f_eta 1.80 / 1.83 / 1.76 deg median inside this wider domain,
-    /// and 1.42 / 1.40 / 1.12 deg inside the 0.5 one (`eval hand-eye D --half-width 0.5`) against 1.52 / 1.50 / 1.20 for the
-    /// nets trained on it; 322 / 129 / 258 pairs against 327 / 342 / 323; seed 1 in 151 s beside
-    /// a one-thread stage-3 run (session 8's, alone: 123 s); a fresh `run --seed 1` alone spends
-    /// the same share of stage 1's time on stage 2 as session 8's did. With oracle labels the
-    /// wider domain is the harder fit (`feta_fit`: 0.41 deg on 0.5, 3.1 deg on the whole range),
-    /// but the robot's own labels are the limit here. The gain in reaching is within the
-    /// run-to-run spread: the same domain with 1600 stage-2 episodes (`--set episodes=1600`:
-    /// 778 / 600 / 735 pairs, f_eta 1.64 / 1.61 / 1.70 deg inside, 1.24 / 1.29 / 1.30 on the
-    /// 0.5 domain) reached 91.3 / 92.5 / 93.2%; kept for f_eta's coverage of the table, which
-    /// stage 3 relies on.
+    /// and 1.42 / 1.40 / 1.12 deg inside the 0.5 one (`eval hand-eye D --half-width 0.5`)
+    /// against 1.52 / 1.50 / 1.20 for the nets trained on it; 322 / 129 / 258 pairs against
+    /// 327 / 342 / 323; seed 1 in 151 s beside a one-thread stage-3 run (session 8's, alone:
+    /// 123 s); a fresh `run --seed 1` alone spends the same share of stage 1's time on stage 2
+    /// as session 8's did. With oracle labels the wider domain is the harder fit (`feta_fit`:
+    /// 0.41 deg on 0.5, 3.1 deg on the whole range), but the robot's own labels are the limit
+    /// here. The gain in reaching is within the run-to-run spread: the same domain with 1600
+    /// stage-2 episodes (`--set episodes=1600`: 778 / 600 / 735 pairs, f_eta 1.64 / 1.61 / 1.70
+    /// deg inside, 1.24 / 1.29 / 1.30 on the 0.5 domain) reached 91.3 / 92.5 / 93.2%; kept for
+    /// f_eta's coverage of the table, which stage 3 relies on.
     pub arm_half_width: f32,
     /// Explicit per-joint ranges `[[low, high]; 7]` of the arm poses, radians.
     pub arm_domain: Option<Vec<[f32; 2]>>,

@@ -41,8 +41,9 @@
 //!   from 0.7 to 86 in 1900 episodes (rewards <= 1) and reaching stayed at 2-15%.
 //! - **Why the paper preset does not learn here** (session 10's ablation, README stage 3; 2000
 //!   episodes from one stage 2, 200-episode windows): changing one of quick's values back to the
-//!   paper's, eq. (10) as printed (75-84% against quick's 76-84% at episodes 1600-2000), batch
-//!   256 (81-89%) and the action bound 0.05 (81-87%) cost nothing; gamma 0.99 slows it (51-74%)
+//!   paper's, eq. (10) as printed (77-79% against quick's 73-84% at episodes 1600-2000), batch
+//!   256 (81-89%) and the action bound 0.05 (81-87%) cost nothing there (at 8000 episodes the
+//!   bound lost 4-6 points, eq. (10) half a point on five seeds); gamma 0.99 slows it (51-74%)
 //!   and Table III's sigma halves it (24-42%); gamma 0.99 *with* eq. (10) diverges (mean Q up to
 //!   +3.9, returns <= 1; 0-10%), and so do Tables I-III with quick's DDPG settings (gamma 0.97
 //!   too). What holds the critic (L2 decay 1e-2 or 1e-3, twin critics, `ddpg.target_clip`)
