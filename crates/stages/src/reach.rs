@@ -21,6 +21,9 @@
 //!   not move, its reward is charged); the next step is the backward action (`A1: "if blocked:
 //!   apply a backward action"`, one step of the episode's budget): the arm
 //!   returns to the last configuration that touched nothing, no transition, no update.
+//! - **A refused step's s_{t+1}** (`blocked_next`, default `blocked` = the listing: the state
+//!   sensed after the refused step): with `after_backward` the transition stores the state the
+//!   backward action returns the arm to, where the policy acts next ([`BlockedNext`]).
 //! - **Guarded steps** (`guarded_halvings`, default 0 = off): the simulator refuses a whole step
 //!   that would penetrate, where Gazebo's arm stops at the contact; with k > 0 the robot's motor
 //!   layer creeps to the contact by halving the refused command ([`guarded_step`]). Measured,
@@ -126,6 +129,31 @@ pub struct ReachConfig {
     /// guarded_halvings=6`) learned faster (82-87% per 500 episodes at 2500-4000 against 65-80%)
     /// but ended at 87.3% reaching and 2.6% prediction error against 89.2% and 4.1% without.
     pub guarded_halvings: usize,
+    /// What a refused step's transition records as s_{t+1} (not in the paper's words; see
+    /// [`BlockedNext`]): `blocked` (default, both presets: the state sensed after the refused
+    /// step, as Algorithm 1's listing orders it) or `after_backward` (the state the backward action
+    /// returns the arm to, where the policy acts next).
+    pub blocked_next: BlockedNext,
+}
+
+/// The next state stored for a step the simulator refuses (`ReachConfig::blocked_next`).
+///
+/// Algorithm 1 adds `(s_t, a_t, r_t, s_{t+1})` right after the step, and the backward action
+/// comes at the next iteration without a transition: `s_{t+1}` is where the arm was stopped.
+/// Here a refused step leaves the arm where it was, so that `s_{t+1}` is `s_t` (touch bits
+/// aside) and the critic learns that a refused command costs one step's shaping and nothing
+/// more, while the robot is in fact sent back to its last contact-free configuration, possibly
+/// several steps back. `AfterBackward` stores that configuration as `s_{t+1}` instead: the
+/// refused command and its backward action are one transition of the environment the policy
+/// lives in (the blocked step's reward, one discount).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BlockedNext {
+    /// The state after the refused step (Algorithm 1's listing).
+    #[default]
+    Blocked,
+    /// The state after the backward action that follows it.
+    AfterBackward,
 }
 
 impl Default for ReachConfig {
@@ -172,6 +200,7 @@ impl Default for ReachConfig {
             re_alpha_batches: 1,
             checkpoint_every: 500,
             guarded_halvings: 0,
+            blocked_next: BlockedNext::Blocked,
         }
     }
 }
@@ -541,6 +570,7 @@ pub fn train<R: Rng>(
     let mut noise = PaperNoise::new(cfg.noise.clone());
     let mut task = HeadTask::new(world.clone(), fixator.config.task.clone());
     let (mut s, mut s2) = (Vec::with_capacity(STATE_DIM), Vec::with_capacity(STATE_DIM));
+    let mut s_pending = Vec::with_capacity(STATE_DIM);
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;
     let start = Instant::now();
@@ -558,6 +588,8 @@ pub fn train<R: Rng>(
         let mut last_free = cfg.q0;
         noise.reset();
         let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
+        // a refused step's (s, a, r) waiting for the backward action's state (`after_backward`)
+        let mut pending: Option<([f32; ARM_DOF], f32)> = None;
         // A1: "while not cond:"
         for t in 0..cfg.max_steps {
             steps = t + 1;
@@ -569,6 +601,10 @@ pub fn train<R: Rng>(
                     out = world.reset_arm(&last_free);
                 }
                 backward += 1;
+                if let Some((a, r)) = pending.take() {
+                    state(&q_cam, &world.arm_angles(), &out.touch, &mut s2);
+                    st.replay.push(&s_pending, &a, r, &s2, false, t + 1 == cfg.max_steps)?;
+                }
             } else {
                 // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
                 let q = world.arm_angles();
@@ -584,7 +620,13 @@ pub fn train<R: Rng>(
                 let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
                 state(&q_cam, &q2, &out.touch, &mut s2);
                 let timeout = t + 1 == cfg.max_steps;
-                st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;
+                if out.blocked && !done && !timeout && cfg.blocked_next == BlockedNext::AfterBackward {
+                    // stored at the backward action, with the state it returns to
+                    s_pending.clone_from(&s);
+                    pending = Some((a, r));
+                } else {
+                    st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;
+                }
                 ret += r;
                 if contact_free(&out) {
                     last_free = q2;

@@ -147,3 +147,15 @@ fn stage_3_takes_a_target_clip_by_set_and_refuses_an_infinite_one() {
     let e = c.validate().unwrap_err().to_string();
     assert!(e.contains("`ddpg.target_clip`"), "{e}");
 }
+
+#[test]
+fn stage_3_takes_blocked_next_by_set_and_names_it_when_wrong() {
+    use within_reach_stages::reach::{BlockedNext, ReachConfig};
+    let base = ReachConfig::preset("quick").unwrap();
+    let c = resolve(&base, None, &["blocked_next=after_backward".to_string()]).unwrap();
+    assert_eq!(c.blocked_next, BlockedNext::AfterBackward);
+    let e = resolve(&base, None, &["blocked_next=backwards".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("blocked_next") && e.contains("after_backward"), "{e}");
+}

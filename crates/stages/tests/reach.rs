@@ -2,11 +2,11 @@
 //! bookkeeping (database D, Re_alpha, labels that are only written down).
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use within_reach_learn::{Ddpg, Regressor, RegressorConfig};
+use within_reach_learn::{ActionBounds, Ddpg, Regressor, RegressorConfig};
 use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
-use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, guarded_step, reward, state, train};
+use within_reach_stages::reach::{BlockedNext, Fixator, ReachConfig, STATE_DIM, guarded_step, reward, state, train};
 
 #[test]
 fn defaults_are_the_papers_tables() {
@@ -114,11 +114,8 @@ fn reward_is_touch_plus_contact_plus_shaping() {
     assert_eq!((s[10], s[11], s[17]), (1.0, 0.0, 1.0));
 }
 
-#[test]
-fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down() {
-    let world = World::default_robot(SimConfig::default()).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(4);
-    // a cheap pi_fix: the perceived-vector actor, untrained, and a coarse background memory
+/// A cheap pi_fix: the perceived-vector actor, untrained, and a coarse background memory.
+fn cheap_pi_fix(world: &World, rng: &mut ChaCha8Rng) -> (FixationConfig, AnomalyLocaliser, FixationPolicy) {
     let fcfg = FixationConfig {
         anomaly: AnomalyConfig {
             memory_step: 0.1,
@@ -127,8 +124,82 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         ..FixationConfig::default()
     }
     .perceived_actor();
-    let (mut localiser, _) = AnomalyLocaliser::train(&world, &fcfg.anomaly, &mut rng).unwrap();
-    let mut policy = FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng).unwrap(), 2, fcfg.actor_input, None).unwrap();
+    let (localiser, _) = AnomalyLocaliser::train(world, &fcfg.anomaly, rng).unwrap();
+    let policy = FixationPolicy::new(Ddpg::new(&fcfg.ddpg, rng).unwrap(), 2, fcfg.actor_input, None).unwrap();
+    (fcfg, localiser, policy)
+}
+
+/// `blocked_next`: with `after_backward` every stored transition that neither ends nor cuts its
+/// episode lands where the policy acts next (its s' is the next transition's s), also after a
+/// refused step, whose s' is where the backward action put the arm; with `blocked` (Algorithm
+/// 1's listing) the same seeded run breaks that chain at refused steps. The arm thrashes near
+/// the table under a large noise, so that refusals (and refusals after contacts) happen.
+#[test]
+fn after_backward_stores_where_the_backward_action_lands() {
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let run = |blocked_next: BlockedNext| {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
+        let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
+        let mut cfg = ReachConfig::preset("tiny").unwrap();
+        cfg.episodes = 10;
+        cfg.max_steps = 100;
+        cfg.ddpg.replay_capacity = 1000;
+        cfg.noise.sigma = vec![0.3; 7];
+        cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);
+        cfg.blocked_next = blocked_next;
+        let mut fixator = Fixator {
+            config: &fcfg,
+            policy: &mut policy,
+            localiser: &mut localiser,
+        };
+        let (mut refused, mut stored) = (0, 0);
+        let st = train(
+            &world,
+            &cfg,
+            &mut fixator,
+            &mut f_eta,
+            &mut rng,
+            None,
+            None,
+            None,
+            |m| {
+                refused += m.backward;
+                stored += m.steps - m.backward;
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            st.replay.len(),
+            stored,
+            "one transition per policy step, none for backward actions"
+        );
+        let mut breaks = 0;
+        for i in 0..st.replay.len() - 1 {
+            let (_, _, _, s2, terminal, timeout) = st.replay.get(i);
+            let (next_s, ..) = st.replay.get(i + 1);
+            if !terminal && !timeout && s2 != next_s {
+                breaks += 1;
+            }
+        }
+        (refused, breaks)
+    };
+    let (refused, breaks) = run(BlockedNext::AfterBackward);
+    assert!(refused >= 10, "the scenario refuses steps ({refused})");
+    assert_eq!(breaks, 0, "after_backward: every s' is where the policy acts next");
+    let (refused, breaks) = run(BlockedNext::Blocked);
+    assert!(refused >= 10, "the scenario refuses steps ({refused})");
+    assert!(
+        breaks > 0,
+        "blocked: the refused steps' s' are not where the policy acts next"
+    );
+}
+
+#[test]
+fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down() {
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
     let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
     let mut cfg = ReachConfig::preset("tiny").unwrap();
     cfg.episodes = 12;
@@ -182,9 +253,7 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
     assert_eq!(out.database.iter().map(|d| d.0).collect::<Vec<_>>(), last);
     // the same seed gives the same run, whatever the labels say
     let mut rng2 = ChaCha8Rng::seed_from_u64(4);
-    let (mut localiser2, _) = AnomalyLocaliser::train(&world, &fcfg.anomaly, &mut rng2).unwrap();
-    let mut policy2 =
-        FixationPolicy::new(Ddpg::new(&fcfg.ddpg, &mut rng2).unwrap(), 2, fcfg.actor_input, None).unwrap();
+    let (_, mut localiser2, mut policy2) = cheap_pi_fix(&world, &mut rng2);
     let mut f_eta2 = Regressor::new(&RegressorConfig::default(), &mut rng2).unwrap();
     let mut fixator2 = Fixator {
         config: &fcfg,
