@@ -54,6 +54,8 @@ pub enum PipelineError {
     Exists { path: String, file: String },
     #[error("`{path}` is not a finished {stage} directory: {file} is missing")]
     Missing { path: String, stage: String, file: String },
+    #[error("`{path}` holds {found}, not a {stage} directory")]
+    WrongStage { path: String, stage: String, found: String },
     #[error("`{path}` was trained with reward = {found:?}, but this needs {wanted:?}")]
     Reward {
         path: String,
@@ -238,7 +240,7 @@ pub fn resume_fixation(
     on_episode: impl FnMut(&EpisodeMetrics),
 ) -> Result<FixationOutcome, PipelineError> {
     let stage = "stage-1 (fixation)";
-    let run: FixationRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    let run: FixationRun = stage_config(dir, stage, "fixation")?;
     run.fixation.validate()?;
     check_reward(dir, &run, oracle_reward.is_some())?;
     let (state, side) = load_policy_checkpoint(dir, &run.fixation.ddpg)?;
@@ -465,6 +467,44 @@ fn require(dir: &Path, file: &str, stage: &str) -> Result<PathBuf, PipelineError
     }
 }
 
+/// Reads the `config.toml` of a `stage` directory whose stage table is `table` (`fixation`,
+/// `hand_eye`, `reach`); a directory of another stage, or a whole run's (`[pipeline]`), is named as such
+/// rather than reported as a config with unknown fields.
+fn stage_config<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, table: &str) -> Result<T, PipelineError> {
+    let path = require(dir, files::CONFIG, stage)?;
+    if let Some(tables) = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
+    {
+        let has = |k: &str| tables.contains_key(k);
+        let whole = has("pipeline");
+        let found = if whole {
+            Some(format!(
+                "a whole run of `within-reach run` (its stage directories are {0}/fixation, {0}/hand_eye and {0}/reach)",
+                dir.display()
+            ))
+        } else if has(table) {
+            None
+        } else if has("hand_eye") {
+            Some("a stage-2 (hand-eye) run".to_string())
+        } else if has("reach") {
+            Some("a stage-3 (reach) run".to_string())
+        } else if has("fixation") {
+            Some("a stage-1 (fixation) run".to_string())
+        } else {
+            None
+        };
+        if let Some(found) = found {
+            return Err(PipelineError::WrongStage {
+                path: dir.display().to_string(),
+                stage: stage.into(),
+                found,
+            });
+        }
+    }
+    Ok(from_toml_file(&path)?)
+}
+
 /// Loads the anomaly localiser of a stage-1 directory (a background memory is recorded again
 /// from `world`).
 fn load_localiser(dir: &Path, world: &World) -> Result<AnomalyLocaliser, PipelineError> {
@@ -480,7 +520,7 @@ fn load_localiser(dir: &Path, world: &World) -> Result<AnomalyLocaliser, Pipelin
 /// Loads what [`train_fixation`] wrote (a background memory is recorded again from `world`).
 pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, PipelineError> {
     let stage = "stage-1 (fixation)";
-    let run: FixationRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    let run: FixationRun = stage_config(dir, stage, "fixation")?;
     run.fixation.validate()?;
     let localiser = load_localiser(dir, world)?;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.fixation.ddpg)?;
@@ -668,7 +708,7 @@ pub fn resume_hand_eye(
     on_episode: impl FnMut(&HandEyeEpisode),
 ) -> Result<HandEyeOutcome, PipelineError> {
     let stage = "stage-2 (hand-eye)";
-    let run: HandEyeRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    let run: HandEyeRun = stage_config(dir, stage, "hand_eye")?;
     run.hand_eye.validate()?;
     let (state, side) = load_policy_checkpoint(dir, &run.hand_eye.policy_ddpg())?;
     let collection = side.collection.ok_or_else(|| {
@@ -787,7 +827,7 @@ pub struct HandEyeArtifacts {
 /// `world`).
 pub fn load_hand_eye(dir: &Path, world: &World) -> Result<HandEyeArtifacts, PipelineError> {
     let stage = "stage-2 (hand-eye)";
-    let run: HandEyeRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    let run: HandEyeRun = stage_config(dir, stage, "hand_eye")?;
     run.hand_eye.validate()?;
     let cfg = &run.hand_eye;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &cfg.policy_ddpg())?;
@@ -925,7 +965,7 @@ pub fn resume_reach(
     on_episode: impl FnMut(&ReachEpisode),
 ) -> Result<ReachOutcome, PipelineError> {
     let stage = "stage-3 (reach)";
-    let run: ReachRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    let run: ReachRun = stage_config(dir, stage, "reach")?;
     run.reach.validate()?;
     let resume = match within_reach_learn::checkpoint::latest_checkpoint(&dir.join(reach_files::CHECKPOINTS))? {
         Some(ck) => Some(load_reach_checkpoint(&ck, &run.reach)?),
@@ -1068,7 +1108,7 @@ pub struct ReachArtifacts {
 /// Loads what [`train_reach`] wrote, and the stage-2 and stage-1 directories behind it.
 pub fn load_reach(dir: &Path, world: &World) -> Result<ReachArtifacts, PipelineError> {
     let stage = "stage-3 (reach)";
-    let run: ReachRun = from_toml_file(&require(dir, files::CONFIG, stage)?)?;
+    let run: ReachRun = stage_config(dir, stage, "reach")?;
     run.reach.validate()?;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.reach.ddpg)?;
     let re_alpha = BinaryClassifier::load(&require(dir, reach_files::RE_ALPHA, stage)?, &run.reach.re_alpha)?;

@@ -159,3 +159,45 @@ fn stage_3_takes_blocked_next_by_set_and_names_it_when_wrong() {
         .to_string();
     assert!(e.contains("blocked_next") && e.contains("after_backward"), "{e}");
 }
+
+/// A stage directory of the wrong stage, or a whole run's directory, is named as such when a
+/// stage loads it, instead of failing as a config with unknown fields.
+#[test]
+fn a_directory_of_another_stage_is_named_as_such() {
+    use within_reach_sim::{SimConfig, World};
+    use within_reach_stages::pipeline::{
+        FixationRun, PipelineConfig, PipelineRun, load_fixation, load_hand_eye, load_reach,
+    };
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("config.toml");
+    let stage1 = FixationRun {
+        seed: 1,
+        fixation: FixationConfig::default(),
+    };
+    std::fs::write(&f, within_reach_stages::config::to_toml(&stage1).unwrap()).unwrap();
+    let e = load_hand_eye(dir.path(), &world).err().unwrap().to_string();
+    assert!(
+        e.contains("holds a stage-1 (fixation) run, not a stage-2 (hand-eye) directory"),
+        "{e}"
+    );
+    let e = load_reach(dir.path(), &world).err().unwrap().to_string();
+    assert!(
+        e.contains("holds a stage-1 (fixation) run, not a stage-3 (reach) directory"),
+        "{e}"
+    );
+    let whole = PipelineRun {
+        seed: 1,
+        pipeline: PipelineConfig::default(),
+    };
+    std::fs::write(&f, within_reach_stages::config::to_toml(&whole).unwrap()).unwrap();
+    let e = load_fixation(dir.path(), &world).err().unwrap().to_string();
+    assert!(
+        e.contains("holds a whole run of `within-reach run`") && e.contains("fixation"),
+        "{e}"
+    );
+    // the right stage still goes on to its own checks (here: the missing localiser)
+    std::fs::write(&f, within_reach_stages::config::to_toml(&stage1).unwrap()).unwrap();
+    let e = load_fixation(dir.path(), &world).err().unwrap().to_string();
+    assert!(e.contains("is not a finished stage-1 (fixation) directory"), "{e}");
+}
