@@ -27,7 +27,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use within_reach_learn::checkpoint::{atomic_write, load_json, save_json};
 use within_reach_sim::World;
-use within_reach_stages::config::{from_toml_file, to_toml};
+use within_reach_stages::config::to_toml;
 use within_reach_stages::fixation::RewardSource;
 use within_reach_stages::pipeline::{
     FixationRun, HandEyeRun, PipelineError, PipelineRun, ReachRun, create_run_dir, files, hand_eye_files,
@@ -171,7 +171,8 @@ pub fn resume_pipeline(
     eval: &EvalOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary, EvalError> {
-    let run: PipelineRun = from_toml_file(&dir.join(files::CONFIG)).map_err(PipelineError::from)?;
+    let run: PipelineRun =
+        within_reach_stages::pipeline::stage_config(dir, "whole-run (`within-reach run`)", "pipeline")?;
     run.pipeline.validate()?;
     // an unfinished stage with a checkpoint continues from it (in `train_stages`); one without is
     // moved aside and trained again from its seed
@@ -337,7 +338,8 @@ fn train_stages(
 /// Recomputes the summary, Fig. 4 and Fig. 5 of a finished run directory without retraining.
 pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summary, EvalError> {
     let start = Instant::now();
-    let run: PipelineRun = from_toml_file(&dir.join(files::CONFIG)).map_err(PipelineError::from)?;
+    let run: PipelineRun =
+        within_reach_stages::pipeline::stage_config(dir, "whole-run (`within-reach run`)", "pipeline")?;
     let (d1, d2, d3) = (
         dir.join(run_dirs::FIXATION),
         dir.join(run_dirs::HAND_EYE),

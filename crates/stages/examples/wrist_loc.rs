@@ -14,7 +14,8 @@ fn main() {
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let lim = w.arm_limits();
-    let (mut e_finger, mut e_wrist, mut miss_f, mut miss_w, mut n) = (Vec::new(), Vec::new(), 0, 0, 0);
+    let (iw, ih) = (w.config().image_width, w.config().image_height);
+    let (mut e_finger, mut e_wrist, mut miss_f, mut miss_w, mut n, mut views) = (Vec::new(), Vec::new(), 0, 0, 0, 0);
     while n < 300 {
         w.place_random_object(ObjectSet::Seen, &mut rng);
         let q: [f32; 7] =
@@ -32,7 +33,8 @@ fn main() {
         w.set_head(&head);
         n += 1;
         let found = locate_hand_by_finger_motion(&mut w, &FingerMotionConfig::default());
-        // the wrist motion: q, q + amp, q - amp, q on one joint (a refused pose shows no motion)
+        // the wrist motion: q, q + amp, q - amp, q on one joint (a pose that would penetrate
+        // something is not photographed)
         let grab = |w: &World| {
             let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
             w.render_stereo(&mut l, &mut r);
@@ -52,14 +54,15 @@ fn main() {
             let Some(p) = oracle(&w).project(side, palm) else {
                 continue;
             };
-            let mut map = vec![0.0f32; 4096];
+            views += 1;
+            let mut map = vec![0.0f32; iw * ih];
             for pair in frames.windows(2) {
                 for (k, m) in map.iter_mut().enumerate() {
                     *m = m.max((pair[0][s].pixels[k] as f32 - pair[1][s].pixels[k] as f32).abs());
                 }
             }
             let d = |f: [f32; 2]| ((f[0] - p[0]).powi(2) + (f[1] - p[1]).powi(2)).sqrt();
-            match weighted_centroid(&map, 64, 12.0).filter(|b| b.pixels >= 3) {
+            match weighted_centroid(&map, iw, 12.0).filter(|b| b.pixels >= 3) {
                 Some(b) => e_wrist.push(d(b.centroid)),
                 None => miss_w += 1,
             }
@@ -71,9 +74,11 @@ fn main() {
     }
     let q = |v: &mut Vec<f32>, p: f32| {
         v.sort_by(f32::total_cmp);
-        v[((v.len() - 1) as f32 * p) as usize]
+        v.get(((v.len().max(1) - 1) as f32 * p) as usize)
+            .copied()
+            .unwrap_or(f32::NAN)
     };
-    println!("{} views; against the palm centre's projection:", 2 * n);
+    println!("{views} views of {n} poses; against the palm centre's projection:");
     println!(
         "  index flexion: median {:.2} px, p90 {:.2} px, {miss_f} missed",
         q(&mut e_finger, 0.5),

@@ -467,24 +467,22 @@ fn require(dir: &Path, file: &str, stage: &str) -> Result<PathBuf, PipelineError
     }
 }
 
-/// Reads the `config.toml` of a `stage` directory whose stage table is `table` (`fixation`,
-/// `hand_eye`, `reach`); a directory of another stage, or a whole run's (`[pipeline]`), is named as such
-/// rather than reported as a config with unknown fields.
-fn stage_config<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, table: &str) -> Result<T, PipelineError> {
+/// Reads the `config.toml` of a `stage` directory whose top-level table is `table` (`fixation`,
+/// `hand_eye`, `reach`, or `pipeline` for a whole run); a directory of another stage, or a whole
+/// run's, is named as such rather than reported as a config with unknown fields.
+pub fn stage_config<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, table: &str) -> Result<T, PipelineError> {
     let path = require(dir, files::CONFIG, stage)?;
     if let Some(tables) = std::fs::read_to_string(&path)
         .ok()
         .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
+        && !tables.contains_key(table)
     {
         let has = |k: &str| tables.contains_key(k);
-        let whole = has("pipeline");
-        let found = if whole {
+        let found = if has("pipeline") {
             Some(format!(
                 "a whole run of `within-reach run` (its stage directories are {0}/fixation, {0}/hand_eye and {0}/reach)",
                 dir.display()
             ))
-        } else if has(table) {
-            None
         } else if has("hand_eye") {
             Some("a stage-2 (hand-eye) run".to_string())
         } else if has("reach") {

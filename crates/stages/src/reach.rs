@@ -570,7 +570,6 @@ pub fn train<R: Rng>(
     let mut noise = PaperNoise::new(cfg.noise.clone());
     let mut task = HeadTask::new(world.clone(), fixator.config.task.clone());
     let (mut s, mut s2) = (Vec::with_capacity(STATE_DIM), Vec::with_capacity(STATE_DIM));
-    let mut s_pending = Vec::with_capacity(STATE_DIM);
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;
     let start = Instant::now();
@@ -588,7 +587,7 @@ pub fn train<R: Rng>(
         let mut last_free = cfg.q0;
         noise.reset();
         let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
-        // a refused step's (s, a, r) waiting for the backward action's state (`after_backward`)
+        // a refused step's (a, r) waiting for the backward action's state (`after_backward`)
         let mut pending: Option<([f32; ARM_DOF], f32)> = None;
         // A1: "while not cond:"
         for t in 0..cfg.max_steps {
@@ -603,7 +602,8 @@ pub fn train<R: Rng>(
                 backward += 1;
                 if let Some((a, r)) = pending.take() {
                     state(&q_cam, &world.arm_angles(), &out.touch, &mut s2);
-                    st.replay.push(&s_pending, &a, r, &s2, false, t + 1 == cfg.max_steps)?;
+                    // `s` still holds the refused step's s_t: only a policy step overwrites it
+                    st.replay.push(&s, &a, r, &s2, false, t + 1 == cfg.max_steps)?;
                 }
             } else {
                 // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
@@ -622,7 +622,6 @@ pub fn train<R: Rng>(
                 let timeout = t + 1 == cfg.max_steps;
                 if out.blocked && !done && !timeout && cfg.blocked_next == BlockedNext::AfterBackward {
                     // stored at the backward action, with the state it returns to
-                    s_pending.clone_from(&s);
                     pending = Some((a, r));
                 } else {
                     st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;

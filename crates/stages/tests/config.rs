@@ -196,6 +196,20 @@ fn a_directory_of_another_stage_is_named_as_such() {
         e.contains("holds a whole run of `within-reach run`") && e.contains("fixation"),
         "{e}"
     );
+    let e = within_reach_stages::pipeline::stage_config::<PipelineRun>(dir.path(), "whole-run", "pipeline").unwrap();
+    assert_eq!(e, whole, "a whole run's directory read as one");
+    // a stage's directory where a whole run is wanted (`run --resume`, `eval DIR`)
+    std::fs::write(&f, "seed = 1\nfrom = \"x\"\n[hand_eye]\n").unwrap();
+    let e = within_reach_stages::pipeline::stage_config::<PipelineRun>(dir.path(), "whole-run", "pipeline")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("holds a stage-2 (hand-eye) run, not a whole-run directory"),
+        "{e}"
+    );
+    std::fs::write(&f, "seed = 1\nfrom = \"x\"\n[reach]\n").unwrap();
+    let e = load_fixation(dir.path(), &world).err().unwrap().to_string();
+    assert!(e.contains("holds a stage-3 (reach) run"), "{e}");
     // the right stage still goes on to its own checks (here: the missing localiser)
     std::fs::write(&f, within_reach_stages::config::to_toml(&stage1).unwrap()).unwrap();
     let e = load_fixation(dir.path(), &world).err().unwrap().to_string();

@@ -131,29 +131,44 @@ fn cheap_pi_fix(world: &World, rng: &mut ChaCha8Rng) -> (FixationConfig, Anomaly
 
 /// `blocked_next`: with `after_backward` every stored transition that neither ends nor cuts its
 /// episode lands where the policy acts next (its s' is the next transition's s), also after a
-/// refused step, whose s' is where the backward action put the arm; with `blocked` (Algorithm
-/// 1's listing) the same seeded run breaks that chain at refused steps. The arm thrashes near
-/// the table under a large noise, so that refusals (and refusals after contacts) happen.
+/// refused step, whose s' is where the backward action put the arm; each episode that does not
+/// succeed is cut by exactly one transition flagged as a time-out (also when it ends on a backward
+/// action), each success by one terminal transition worth r_touch. With `blocked` (Algorithm 1's
+/// listing) the same seeded run breaks that chain at the steps refused from a configuration in
+/// contact. Short episodes from a pose near the table, under a large noise, so that refusals,
+/// refusals after contacts and backward actions on the last step all happen.
 #[test]
 fn after_backward_stores_where_the_backward_action_lands() {
+    use within_reach_sim::bench::REACH_POSE;
     let world = World::default_robot(SimConfig::default()).unwrap();
-    let run = |blocked_next: BlockedNext| {
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
+    #[derive(Debug, Default)]
+    struct Counts {
+        refused: usize,
+        breaks: usize,
+        timeouts: usize,
+        failures: usize,
+        terminals: usize,
+        successes: usize,
+    }
+    let run = |blocked_next: BlockedNext, guarded_halvings: usize| {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
         let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
         let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
         let mut cfg = ReachConfig::preset("tiny").unwrap();
-        cfg.episodes = 10;
-        cfg.max_steps = 100;
+        cfg.episodes = 30;
+        cfg.max_steps = 12;
+        cfg.q0 = REACH_POSE;
         cfg.ddpg.replay_capacity = 1000;
         cfg.noise.sigma = vec![0.3; 7];
         cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);
         cfg.blocked_next = blocked_next;
+        cfg.guarded_halvings = guarded_halvings;
         let mut fixator = Fixator {
             config: &fcfg,
             policy: &mut policy,
             localiser: &mut localiser,
         };
-        let (mut refused, mut stored) = (0, 0);
+        let (mut c, mut stored) = (Counts::default(), 0);
         let st = train(
             &world,
             &cfg,
@@ -164,8 +179,11 @@ fn after_backward_stores_where_the_backward_action_lands() {
             None,
             None,
             |m| {
-                refused += m.backward;
+                c.refused += m.backward;
                 stored += m.steps - m.backward;
+                c.successes += m.success as usize;
+                // an object drawn into the arm at q0 blocks the whole episode: no transition at all
+                c.failures += (!m.success && m.backward < m.steps) as usize;
             },
         )
         .unwrap();
@@ -174,25 +192,39 @@ fn after_backward_stores_where_the_backward_action_lands() {
             stored,
             "one transition per policy step, none for backward actions"
         );
-        let mut breaks = 0;
-        for i in 0..st.replay.len() - 1 {
-            let (_, _, _, s2, terminal, timeout) = st.replay.get(i);
-            let (next_s, ..) = st.replay.get(i + 1);
-            if !terminal && !timeout && s2 != next_s {
-                breaks += 1;
+        for i in 0..st.replay.len() {
+            let (_, _, r, s2, terminal, timeout) = st.replay.get(i);
+            c.terminals += terminal as usize;
+            c.timeouts += timeout as usize;
+            if terminal {
+                assert_eq!(r, cfg.touch_reward, "a terminal transition is the touch");
+            }
+            if !terminal && !timeout && i + 1 < st.replay.len() && s2 != st.replay.get(i + 1).0 {
+                c.breaks += 1;
             }
         }
-        (refused, breaks)
+        c
     };
-    let (refused, breaks) = run(BlockedNext::AfterBackward);
-    assert!(refused >= 10, "the scenario refuses steps ({refused})");
-    assert_eq!(breaks, 0, "after_backward: every s' is where the policy acts next");
-    let (refused, breaks) = run(BlockedNext::Blocked);
-    assert!(refused >= 10, "the scenario refuses steps ({refused})");
+    for guarded in [0, 6] {
+        let c = run(BlockedNext::AfterBackward, guarded);
+        assert!(c.refused >= 20, "the scenario refuses steps: {c:?}");
+        assert_eq!(
+            c.breaks, 0,
+            "after_backward: every s' is where the policy acts next: {c:?}"
+        );
+        assert_eq!(
+            c.timeouts, c.failures,
+            "one time-out per episode without success: {c:?}"
+        );
+        assert_eq!(c.terminals, c.successes, "one terminal transition per success: {c:?}");
+    }
+    let c = run(BlockedNext::Blocked, 0);
     assert!(
-        breaks > 0,
-        "blocked: the refused steps' s' are not where the policy acts next"
+        c.breaks >= 5,
+        "blocked: the steps refused from a contact store s' where the policy does not act next: {c:?}"
     );
+    // an episode whose last step is a backward action has no time-out transition here
+    assert!(c.timeouts < c.failures, "{c:?}");
 }
 
 #[test]
