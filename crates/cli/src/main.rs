@@ -115,6 +115,10 @@ enum Command {
         /// Where to write fig4.png/.svg/.csv (created if missing).
         #[arg(long)]
         out: PathBuf,
+        /// Also the figures over each run's episodes from this one on (0-based): many more
+        /// placements than the last 10%, for comparing settings once learning has levelled off.
+        #[arg(long)]
+        from_episode: Option<usize>,
     },
     /// Validate a robot (URDF + roles) and simulator settings.
     Check {
@@ -316,7 +320,7 @@ fn run(cli: Cli) -> Result<()> {
                 quiet,
             ),
         },
-        Command::Report { runs, out } => report(&runs, &out),
+        Command::Report { runs, out, from_episode } => report(&runs, &out, from_episode),
         Command::Eval { dir, fast, stage } => match stage {
             None => eval_run(
                 &dir.context(
@@ -986,7 +990,7 @@ fn run_pipeline(
         print_summary(&dir, &s);
         dirs.push(dir);
     }
-    report(&dirs, out)
+    report(&dirs, out, None)
 }
 
 fn resume_run(dir: &Path, quiet: bool) -> Result<()> {
@@ -1026,29 +1030,45 @@ fn eval_run(dir: &Path, fast: bool) -> Result<()> {
     Ok(())
 }
 
-fn report(runs: &[PathBuf], out: &Path) -> Result<()> {
-    let figures = within_reach_eval::run::report(runs, out)?;
-    println!("run                                      reaching performance  prediction error  (last 10% of episodes)");
-    for (dir, f) in &figures {
-        println!(
-            "{:<40} {:>19.1}% {:>16.1}%",
-            dir.display(),
-            100.0 * f.reaching_performance,
-            100.0 * f.prediction_error
-        );
+fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Result<()> {
+    let figures = within_reach_eval::run::report(runs, out, from_episode)?;
+    let pct = |v: f64| 100.0 * v;
+    let mut header = format!("{:<40} {:>20} {:>17}", "run", "reaching performance", "prediction error");
+    if let Some(k) = from_episode {
+        header += &format!("   from episode {k}: {:>9} {:>10}", "reaching", "pred. err");
     }
-    let (pm, ph) = within_reach_eval::plot::mean_ci95(
-        &figures
-            .iter()
-            .map(|f| 100.0 * f.1.reaching_performance)
-            .collect::<Vec<_>>(),
-    );
-    let (em, eh) =
-        within_reach_eval::plot::mean_ci95(&figures.iter().map(|f| 100.0 * f.1.prediction_error).collect::<Vec<_>>());
-    println!(
+    println!("{header}   (first two: last 10% of episodes)");
+    for f in &figures {
+        let mut line = format!(
+            "{:<40} {:>19.1}% {:>16.1}%",
+            f.dir.display(),
+            pct(f.last10.reaching_performance),
+            pct(f.last10.prediction_error)
+        );
+        if let Some(g) = &f.from {
+            line += &format!(
+                "   {:>16}{:>9.1}% {:>9.1}%",
+                "",
+                pct(g.reaching_performance),
+                pct(g.prediction_error)
+            );
+        }
+        println!("{line}");
+    }
+    let ci = |v: Vec<f64>| within_reach_eval::plot::mean_ci95(&v);
+    let (pm, ph) = ci(figures.iter().map(|f| pct(f.last10.reaching_performance)).collect());
+    let (em, eh) = ci(figures.iter().map(|f| pct(f.last10.prediction_error)).collect());
+    let mut line = format!(
         "{:<40} {pm:>12.1} +- {ph:.1}% {em:>9.1} +- {eh:.1}%",
         format!("mean and 95% interval ({} runs)", figures.len())
     );
+    if from_episode.is_some() {
+        let from: Vec<_> = figures.iter().filter_map(|f| f.from.clone()).collect();
+        let (qm, qh) = ci(from.iter().map(|g| pct(g.reaching_performance)).collect());
+        let (rm, rh) = ci(from.iter().map(|g| pct(g.prediction_error)).collect());
+        line += &format!("   {:>9}{qm:>7.1} +- {qh:.1}% {rm:>5.1} +- {rh:.1}%", "");
+    }
+    println!("{line}");
     println!("wrote fig4.png/.svg/.csv in {}", out.display());
     Ok(())
 }

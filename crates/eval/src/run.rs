@@ -462,9 +462,21 @@ pub fn write_fig4(dir: &Path, logs: &[ReachLog]) -> Result<PathBuf, EvalError> {
     Ok(stem.with_extension("png"))
 }
 
+/// One run's figures in `within-reach report`.
+#[derive(Debug, Clone)]
+pub struct RunFigures {
+    pub dir: PathBuf,
+    /// Over the last 10% of its episodes (the paper's figure).
+    pub last10: crate::reach::ReachFigures,
+    /// Over its episodes from `--from-episode` on, if asked: many more placements than the last
+    /// 10%, so a steadier figure for comparing settings once learning has levelled off.
+    pub from: Option<crate::reach::ReachFigures>,
+}
+
 /// Merges the stage-3 logs of several run directories into one Fig. 4 (`within-reach report`),
-/// written to `out`; returns the figures of each run's last 10% and their mean and interval.
-pub fn report(runs: &[PathBuf], out: &Path) -> Result<Vec<(PathBuf, crate::reach::ReachFigures)>, EvalError> {
+/// written to `out`; returns each run's figures over its last 10% and, with `from_episode`, over
+/// its episodes from there on (an error names a run with no episode there).
+pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Result<Vec<RunFigures>, EvalError> {
     let mut logs = Vec::new();
     let mut figures = Vec::new();
     for r in runs {
@@ -474,7 +486,22 @@ pub fn report(runs: &[PathBuf], out: &Path) -> Result<Vec<(PathBuf, crate::reach
             r.clone()
         };
         let log = read_reach_log(&d3)?;
-        figures.push((r.clone(), log.last10()));
+        let n = log.success.len();
+        let from = match from_episode {
+            Some(k) if k >= n => {
+                return Err(EvalError::Data {
+                    path: d3.display().to_string(),
+                    message: format!("--from-episode {k}: the run has {n} episodes (0 to {})", n.saturating_sub(1)),
+                });
+            }
+            Some(k) => Some(log.figures(k..n)),
+            None => None,
+        };
+        figures.push(RunFigures {
+            dir: r.clone(),
+            last10: log.last10(),
+            from,
+        });
         logs.push(log);
     }
     std::fs::create_dir_all(out).map_err(|e| EvalError::Data {
