@@ -320,7 +320,11 @@ fn run(cli: Cli) -> Result<()> {
                 quiet,
             ),
         },
-        Command::Report { runs, out, from_episode } => report(&runs, &out, from_episode),
+        Command::Report {
+            runs,
+            out,
+            from_episode,
+        } => report(&runs, &out, from_episode),
         Command::Eval { dir, fast, stage } => match stage {
             None => eval_run(
                 &dir.context(
@@ -1033,7 +1037,10 @@ fn eval_run(dir: &Path, fast: bool) -> Result<()> {
 fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Result<()> {
     let figures = within_reach_eval::run::report(runs, out, from_episode)?;
     let pct = |v: f64| 100.0 * v;
-    let mut header = format!("{:<40} {:>20} {:>17}", "run", "reaching performance", "prediction error");
+    let mut header = format!(
+        "{:<40} {:>20} {:>17}",
+        "run", "reaching performance", "prediction error"
+    );
     if let Some(k) = from_episode {
         header += &format!("   from episode {k}: {:>9} {:>10}", "reaching", "pred. err");
     }

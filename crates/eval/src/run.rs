@@ -491,7 +491,10 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
             Some(k) if k >= n => {
                 return Err(EvalError::Data {
                     path: d3.display().to_string(),
-                    message: format!("--from-episode {k}: the run has {n} episodes (0 to {})", n.saturating_sub(1)),
+                    message: format!(
+                        "--from-episode {k}: the run has {n} episodes (0 to {})",
+                        n.saturating_sub(1)
+                    ),
                 });
             }
             Some(k) => Some(log.figures(k..n)),

@@ -24,6 +24,9 @@
 //! - **A refused step's s_{t+1}** (`blocked_next`, default `blocked` = the listing: the state
 //!   sensed after the refused step): with `after_backward` the transition stores the state the
 //!   backward action returns the arm to, where the policy acts next ([`BlockedNext`]).
+//! - **The refused bit** (`refused_bit`, default false = the paper's 18-value state): one more
+//!   state value, 1 when the policy's previous command was refused, so that after the backward
+//!   action the state differs from the one the refused command was chosen in.
 //! - **Guarded steps** (`guarded_halvings`, default 0 = off): the simulator refuses a whole step
 //!   that would penetrate, where Gazebo's arm stops at the contact; with k > 0 the robot's motor
 //!   layer creeps to the contact by halving the refused command ([`guarded_step`]). Measured,
@@ -134,6 +137,12 @@ pub struct ReachConfig {
     /// step, as Algorithm 1's listing orders it) or `after_backward` (the state the backward action
     /// returns the arm to, where the policy acts next).
     pub blocked_next: BlockedNext,
+    /// Append to the state one bit saying that the policy's previous command was refused (not in
+    /// the paper, whose state is the 18 values of [`state`]; default false). A refused command
+    /// followed by the backward action returns the arm to where it chose that command, with the
+    /// same state, so that a deterministic policy asks again and only the noise gets it out
+    /// (`reach_greedy`); with the bit it can learn another answer. Needs `ddpg.obs_dim` 19.
+    pub refused_bit: bool,
 }
 
 /// The next state stored for a step the simulator refuses (`ReachConfig::blocked_next`).
@@ -201,6 +210,7 @@ impl Default for ReachConfig {
             checkpoint_every: 500,
             guarded_halvings: 0,
             blocked_next: BlockedNext::Blocked,
+            refused_bit: false,
         }
     }
 }
@@ -301,10 +311,21 @@ impl ReachConfig {
             reason,
         };
         self.ddpg.validate()?;
-        if self.ddpg.encoder.is_some() || self.ddpg.obs_dim != STATE_DIM || self.ddpg.action_dim != ARM_DOF {
+        if self.ddpg.encoder.is_some() || self.ddpg.action_dim != ARM_DOF {
             return Err(bad(
                 "ddpg",
-                format!("stage 3's DDPG has no encoder, obs_dim {STATE_DIM} and action_dim {ARM_DOF}"),
+                format!("stage 3's DDPG has no encoder and action_dim {ARM_DOF}"),
+            ));
+        }
+        if self.ddpg.obs_dim != self.state_dim() {
+            return Err(bad(
+                "ddpg.obs_dim",
+                format!(
+                    "must be the state's width, {} (refused_bit = {}), got {}",
+                    self.state_dim(),
+                    self.refused_bit,
+                    self.ddpg.obs_dim
+                ),
             ));
         }
         self.noise.validate("noise", ARM_DOF)?;
@@ -354,6 +375,28 @@ impl ReachConfig {
             return Err(bad("q0", format!("must be finite, got {:?}", self.q0)));
         }
         Ok(())
+    }
+}
+
+impl ReachConfig {
+    /// Width of the policy's state: [`STATE_DIM`], plus one with `refused_bit`.
+    pub fn state_dim(&self) -> usize {
+        STATE_DIM + self.refused_bit as usize
+    }
+}
+
+/// The policy's state: [`state`], then the refused bit if the config asks for it.
+fn sense(
+    cfg: &ReachConfig,
+    q_cam: &[f32; 3],
+    q_robot: &[f32; ARM_DOF],
+    touch: &[bool; TOUCH_AREAS],
+    refused: bool,
+    out: &mut Vec<f32>,
+) {
+    state(q_cam, q_robot, touch, out);
+    if cfg.refused_bit {
+        out.push(refused as u8 as f32);
     }
 }
 
@@ -569,7 +612,7 @@ pub fn train<R: Rng>(
     };
     let mut noise = PaperNoise::new(cfg.noise.clone());
     let mut task = HeadTask::new(world.clone(), fixator.config.task.clone());
-    let (mut s, mut s2) = (Vec::with_capacity(STATE_DIM), Vec::with_capacity(STATE_DIM));
+    let (mut s, mut s2) = (Vec::with_capacity(cfg.state_dim()), Vec::with_capacity(cfg.state_dim()));
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;
     let start = Instant::now();
@@ -589,6 +632,8 @@ pub fn train<R: Rng>(
         let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
         // a refused step's (a, r) waiting for the backward action's state (`after_backward`)
         let mut pending: Option<([f32; ARM_DOF], f32)> = None;
+        // whether the policy's last command was refused (`refused_bit`)
+        let mut refused = false;
         // A1: "while not cond:"
         for t in 0..cfg.max_steps {
             steps = t + 1;
@@ -601,14 +646,14 @@ pub fn train<R: Rng>(
                 }
                 backward += 1;
                 if let Some((a, r)) = pending.take() {
-                    state(&q_cam, &world.arm_angles(), &out.touch, &mut s2);
+                    sense(cfg, &q_cam, &world.arm_angles(), &out.touch, refused, &mut s2);
                     // `s` still holds the refused step's s_t: only a policy step overwrites it
                     st.replay.push(&s, &a, r, &s2, false, t + 1 == cfg.max_steps)?;
                 }
             } else {
                 // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
                 let q = world.arm_angles();
-                state(&q_cam, &q, &out.touch, &mut s);
+                sense(cfg, &q_cam, &q, &out.touch, refused, &mut s);
                 let mut a = [0.0f32; ARM_DOF];
                 st.agent.act(&s, &mut a)?;
                 for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
@@ -618,7 +663,8 @@ pub fn train<R: Rng>(
                 // A1: "compute r_t, sense s_{t+1}; add (s_t, a_t, r_t, s_{t+1}) to T_buf"
                 let q2 = world.arm_angles();
                 let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
-                state(&q_cam, &q2, &out.touch, &mut s2);
+                refused = out.blocked;
+                sense(cfg, &q_cam, &q2, &out.touch, refused, &mut s2);
                 let timeout = t + 1 == cfg.max_steps;
                 if out.blocked && !done && !timeout && cfg.blocked_next == BlockedNext::AfterBackward {
                     // stored at the backward action, with the state it returns to
@@ -713,7 +759,8 @@ pub fn run_greedy_episode(
     let mut out = world.reset_arm(&cfg.q0);
     let mut last_free = cfg.q0;
     let bounds = &cfg.ddpg.action_bounds;
-    let mut s = Vec::with_capacity(STATE_DIM);
+    let mut s = Vec::with_capacity(cfg.state_dim());
+    let mut refused = false;
     on_step(world);
     for t in 0..cfg.max_steps {
         if out.blocked {
@@ -722,13 +769,14 @@ pub fn run_greedy_episode(
                 out = world.reset_arm(&last_free);
             }
         } else {
-            state(&q_cam, &world.arm_angles(), &out.touch, &mut s);
+            sense(cfg, &q_cam, &world.arm_angles(), &out.touch, refused, &mut s);
             let mut a = [0.0f32; ARM_DOF];
             agent.act(&s, &mut a)?;
             for (i, ai) in a.iter_mut().enumerate() {
                 *ai = ai.clamp(bounds.min[i], bounds.max[i]);
             }
             out = guarded_step(world, &a, cfg.guarded_halvings);
+            refused = out.blocked;
             if contact_free(&out) {
                 last_free = world.arm_angles();
             }

@@ -227,6 +227,81 @@ fn after_backward_stores_where_the_backward_action_lands() {
     assert!(c.timeouts < c.failures, "{c:?}");
 }
 
+/// `refused_bit`: the state gains one value, 1 in the s' of a refused step (where the arm did not
+/// move) and in the state the policy next acts from, after the backward action; 0 after an
+/// accepted step. Without it the state is the paper's 18 values, and the config must say which.
+#[test]
+fn the_refused_bit_marks_the_step_after_a_refusal() {
+    use within_reach_sim::bench::REACH_POSE;
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
+    let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
+    let mut cfg = ReachConfig::preset("tiny").unwrap();
+    cfg.episodes = 20;
+    cfg.max_steps = 12;
+    cfg.q0 = REACH_POSE;
+    cfg.ddpg.replay_capacity = 1000;
+    cfg.noise.sigma = vec![0.3; 7];
+    cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);
+    cfg.refused_bit = true;
+    // every episode's last transition is then flagged (a time-out or the touch), even one that
+    // ends on a backward action, so that the chain below stays inside episodes
+    cfg.blocked_next = BlockedNext::AfterBackward;
+    let e = cfg.validate().unwrap_err().to_string();
+    assert!(e.contains("ddpg.obs_dim") && e.contains("19"), "{e}");
+    cfg.ddpg.obs_dim = 19;
+    assert_eq!(cfg.state_dim(), 19);
+    let mut fixator = Fixator {
+        config: &fcfg,
+        policy: &mut policy,
+        localiser: &mut localiser,
+    };
+    let mut backward = 0;
+    let st = train(
+        &world,
+        &cfg,
+        &mut fixator,
+        &mut f_eta,
+        &mut rng,
+        None,
+        None,
+        None,
+        |m| {
+            // an object drawn into the arm at q0 blocks a whole episode: backward actions, no refusal
+            if m.backward < m.steps {
+                backward += m.backward
+            }
+        },
+    )
+    .unwrap();
+    let (mut refused, mut accepted, mut carried) = (0, 0, 0);
+    for i in 0..st.replay.len() {
+        let (s, _, _, s2, terminal, timeout) = st.replay.get(i);
+        assert_eq!((s.len(), s2.len()), (19, 19));
+        if s2[18] == 1.0 {
+            refused += 1;
+            if !terminal && !timeout && i + 1 < st.replay.len() {
+                assert_eq!(st.replay.get(i + 1).0[18], 1.0, "the next policy step still carries it");
+                carried += 1;
+            }
+        } else {
+            assert_eq!(s2[18], 0.0);
+            assert!(s[3..10] != s2[3..10], "transition {i}: an accepted step moves the arm");
+            accepted += 1;
+        }
+    }
+    // each refusal is followed by one backward action, but one on an episode's last step
+    assert!(
+        backward <= refused && refused <= backward + cfg.episodes,
+        "{backward} backward actions, {refused} refusals"
+    );
+    assert!(
+        refused >= 10 && carried >= 10 && accepted >= 10,
+        "{refused} {carried} {accepted}"
+    );
+}
+
 #[test]
 fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down() {
     let world = World::default_robot(SimConfig::default()).unwrap();
