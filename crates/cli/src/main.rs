@@ -1070,7 +1070,7 @@ fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Result<(
         format!("mean and 95% interval ({} runs)", figures.len())
     );
     if from_episode.is_some() {
-        let from: Vec<_> = figures.iter().filter_map(|f| f.from.clone()).collect();
+        let from: Vec<_> = figures.iter().filter_map(|f| f.from).collect();
         let (qm, qh) = ci(from.iter().map(|g| pct(g.reaching_performance)).collect());
         let (rm, rh) = ci(from.iter().map(|g| pct(g.prediction_error)).collect());
         line += &format!("   {:>9}{qm:>7.1} +- {qh:.1}% {rm:>5.1} +- {rh:.1}%", "");
