@@ -142,6 +142,10 @@ pub struct ReachConfig {
     /// followed by the backward action returns the arm to where it chose that command, with the
     /// same state, so that a deterministic policy asks again and only the noise gets it out
     /// (`reach_greedy`); with the bit it can learn another answer. Needs `ddpg.obs_dim` 19.
+    /// Measured, not adopted (session 11, the quick preset on five seeds' stage 2s, `train reach
+    /// --set refused_bit=true --set ddpg.obs_dim=19`): 92.9 +- 2.2% reaching over the last 10%
+    /// against 93.1 +- 2.3%, but the policy without noise (`reach_greedy -- D 300`) touches 77.2%
+    /// of the reachable objects against 58.7%.
     pub refused_bit: bool,
 }
 
@@ -154,7 +158,10 @@ pub struct ReachConfig {
 /// more, while the robot is in fact sent back to its last contact-free configuration, possibly
 /// several steps back. `AfterBackward` stores that configuration as `s_{t+1}` instead: the
 /// refused command and its backward action are one transition of the environment the policy
-/// lives in (the blocked step's reward, one discount).
+/// lives in (the blocked step's reward, one discount). Measured, not adopted (session 11, the
+/// quick preset on five seeds' stage 2s, `--set blocked_next=after_backward`): 94.5 +- 1.7%
+/// reaching over the last 10% against 93.1 +- 2.3%, 91.9 +- 1.0% against 91.5 +- 1.3% over
+/// episodes 2000-8000.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BlockedNext {
