@@ -6,7 +6,9 @@ use within_reach_learn::{ActionBounds, Ddpg, Regressor, RegressorConfig};
 use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
-use within_reach_stages::reach::{BlockedNext, Fixator, ReachConfig, STATE_DIM, guarded_step, reward, state, train};
+use within_reach_stages::reach::{
+    BlockedNext, Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state, train,
+};
 
 #[test]
 fn defaults_are_the_papers_tables() {
@@ -129,6 +131,43 @@ fn cheap_pi_fix(world: &World, rng: &mut ChaCha8Rng) -> (FixationConfig, Anomaly
     (fcfg, localiser, policy)
 }
 
+/// The tiny preset for `episodes` short episodes (12 steps) from a pose near the table, under a
+/// large noise: refusals, refusals after contacts and backward actions on the last step happen.
+fn near_table(episodes: usize) -> ReachConfig {
+    let mut cfg = ReachConfig::preset("tiny").unwrap();
+    cfg.episodes = episodes;
+    cfg.max_steps = 12;
+    cfg.q0 = within_reach_sim::bench::REACH_POSE;
+    cfg.ddpg.replay_capacity = 1000;
+    cfg.noise.sigma = vec![0.3; 7];
+    cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);
+    cfg
+}
+
+/// Algorithm 1 with `cfg` from a fixed seed, with the cheap pi_fix and an untrained f_eta.
+fn train_near_table(world: &World, cfg: &ReachConfig, on_episode: impl FnMut(&ReachEpisode)) -> ReachState {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let (fcfg, mut localiser, mut policy) = cheap_pi_fix(world, &mut rng);
+    let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
+    let mut fixator = Fixator {
+        config: &fcfg,
+        policy: &mut policy,
+        localiser: &mut localiser,
+    };
+    train(
+        world,
+        cfg,
+        &mut fixator,
+        &mut f_eta,
+        &mut rng,
+        None,
+        None,
+        None,
+        on_episode,
+    )
+    .unwrap()
+}
+
 /// `blocked_next`: with `after_backward` every stored transition that neither ends nor cuts its
 /// episode lands where the policy acts next (its s' is the next transition's s), also after a
 /// refused step, whose s' is where the backward action put the arm; each episode that does not
@@ -139,7 +178,6 @@ fn cheap_pi_fix(world: &World, rng: &mut ChaCha8Rng) -> (FixationConfig, Anomaly
 /// refusals after contacts and backward actions on the last step all happen.
 #[test]
 fn after_backward_stores_where_the_backward_action_lands() {
-    use within_reach_sim::bench::REACH_POSE;
     let world = World::default_robot(SimConfig::default()).unwrap();
     #[derive(Debug, Default)]
     struct Counts {
@@ -151,42 +189,17 @@ fn after_backward_stores_where_the_backward_action_lands() {
         successes: usize,
     }
     let run = |blocked_next: BlockedNext, guarded_halvings: usize| {
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
-        let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
-        let mut cfg = ReachConfig::preset("tiny").unwrap();
-        cfg.episodes = 30;
-        cfg.max_steps = 12;
-        cfg.q0 = REACH_POSE;
-        cfg.ddpg.replay_capacity = 1000;
-        cfg.noise.sigma = vec![0.3; 7];
-        cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);
+        let mut cfg = near_table(30);
         cfg.blocked_next = blocked_next;
         cfg.guarded_halvings = guarded_halvings;
-        let mut fixator = Fixator {
-            config: &fcfg,
-            policy: &mut policy,
-            localiser: &mut localiser,
-        };
         let (mut c, mut stored) = (Counts::default(), 0);
-        let st = train(
-            &world,
-            &cfg,
-            &mut fixator,
-            &mut f_eta,
-            &mut rng,
-            None,
-            None,
-            None,
-            |m| {
-                c.refused += m.backward;
-                stored += m.steps - m.backward;
-                c.successes += m.success as usize;
-                // an object drawn into the arm at q0 blocks the whole episode: no transition at all
-                c.failures += (!m.success && m.backward < m.steps) as usize;
-            },
-        )
-        .unwrap();
+        let st = train_near_table(&world, &cfg, |m| {
+            c.refused += m.backward;
+            stored += m.steps - m.backward;
+            c.successes += m.success as usize;
+            // an object drawn into the arm at q0 blocks the whole episode: no transition at all
+            c.failures += (!m.success && m.backward < m.steps) as usize;
+        });
         assert_eq!(
             st.replay.len(),
             stored,
@@ -232,18 +245,8 @@ fn after_backward_stores_where_the_backward_action_lands() {
 /// accepted step. Without it the state is the paper's 18 values, and the config must say which.
 #[test]
 fn the_refused_bit_marks_the_step_after_a_refusal() {
-    use within_reach_sim::bench::REACH_POSE;
     let world = World::default_robot(SimConfig::default()).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
-    let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
-    let mut cfg = ReachConfig::preset("tiny").unwrap();
-    cfg.episodes = 20;
-    cfg.max_steps = 12;
-    cfg.q0 = REACH_POSE;
-    cfg.ddpg.replay_capacity = 1000;
-    cfg.noise.sigma = vec![0.3; 7];
-    cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);
+    let mut cfg = near_table(20);
     cfg.refused_bit = true;
     // every episode's last transition is then flagged (a time-out or the touch), even one that
     // ends on a backward action, so that the chain below stays inside episodes
@@ -252,29 +255,13 @@ fn the_refused_bit_marks_the_step_after_a_refusal() {
     assert!(e.contains("ddpg.obs_dim") && e.contains("19"), "{e}");
     cfg.ddpg.obs_dim = 19;
     assert_eq!(cfg.state_dim(), 19);
-    let mut fixator = Fixator {
-        config: &fcfg,
-        policy: &mut policy,
-        localiser: &mut localiser,
-    };
     let mut backward = 0;
-    let st = train(
-        &world,
-        &cfg,
-        &mut fixator,
-        &mut f_eta,
-        &mut rng,
-        None,
-        None,
-        None,
-        |m| {
-            // an object drawn into the arm at q0 blocks a whole episode: backward actions, no refusal
-            if m.backward < m.steps {
-                backward += m.backward
-            }
-        },
-    )
-    .unwrap();
+    let st = train_near_table(&world, &cfg, |m| {
+        // an object drawn into the arm at q0 blocks a whole episode: backward actions, no refusal
+        if m.backward < m.steps {
+            backward += m.backward
+        }
+    });
     let (mut refused, mut accepted, mut carried) = (0, 0, 0);
     for i in 0..st.replay.len() {
         let (s, _, _, s2, terminal, timeout) = st.replay.get(i);
