@@ -31,8 +31,8 @@ use within_reach_stages::config::to_toml;
 use within_reach_stages::fixation::RewardSource;
 use within_reach_stages::pipeline::{
     FixationRun, HandEyeRun, PipelineError, PipelineRun, ReachRun, create_run_dir, files, hand_eye_files,
-    load_hand_eye, load_reach, reach_files, resume_fixation, resume_hand_eye, resume_reach, run_dirs, train_fixation,
-    train_hand_eye, train_reach,
+    load_hand_eye, load_reach, reach_files, resume_fixation, resume_hand_eye, resume_reach, run_dirs, stage_config,
+    train_fixation, train_hand_eye, train_reach,
 };
 
 use crate::fixation::{EvalError, OracleLocaliser, evaluate_fixation, write_policy_curves};
@@ -163,6 +163,9 @@ pub fn run_pipeline(
     evaluate_run(dir, world, eval)
 }
 
+/// What a run directory of `within-reach run` is called in errors.
+const WHOLE_RUN: &str = "whole-run (`within-reach run`)";
+
 /// Continues a killed `run_pipeline` in `dir`: finished stages are kept, the first unfinished one
 /// is moved aside and trained again, then the rest and the evaluation.
 pub fn resume_pipeline(
@@ -171,8 +174,7 @@ pub fn resume_pipeline(
     eval: &EvalOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary, EvalError> {
-    let run: PipelineRun =
-        within_reach_stages::pipeline::stage_config(dir, "whole-run (`within-reach run`)", "pipeline")?;
+    let run: PipelineRun = stage_config(dir, WHOLE_RUN, "pipeline")?;
     run.pipeline.validate()?;
     // an unfinished stage with a checkpoint continues from it (in `train_stages`); one without is
     // moved aside and trained again from its seed
@@ -338,8 +340,7 @@ fn train_stages(
 /// Recomputes the summary, Fig. 4 and Fig. 5 of a finished run directory without retraining.
 pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summary, EvalError> {
     let start = Instant::now();
-    let run: PipelineRun =
-        within_reach_stages::pipeline::stage_config(dir, "whole-run (`within-reach run`)", "pipeline")?;
+    let run: PipelineRun = stage_config(dir, WHOLE_RUN, "pipeline")?;
     let (d1, d2, d3) = (
         dir.join(run_dirs::FIXATION),
         dir.join(run_dirs::HAND_EYE),

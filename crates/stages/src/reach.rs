@@ -383,9 +383,7 @@ impl ReachConfig {
         }
         Ok(())
     }
-}
 
-impl ReachConfig {
     /// Width of the policy's state: [`STATE_DIM`], plus one with `refused_bit`.
     pub fn state_dim(&self) -> usize {
         STATE_DIM + self.refused_bit as usize
