@@ -8,7 +8,6 @@ use within_reach_eval::fixation::fixation_error;
 use within_reach_sim::{ObjectSet, SimConfig, World};
 use within_reach_stages::fixation::run_policy_episode;
 use within_reach_stages::pipeline::load_fixation;
-use within_reach_stages::tasks::HeadTask;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -18,7 +17,7 @@ fn main() {
     let mut art = load_fixation(&dir, &world).expect("a stage-1 run");
     for (set, seed) in [(ObjectSet::Seen, 11u64), (ObjectSet::Unseen, 12)] {
         let cfg = art.run.fixation.clone();
-        let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+        let mut task = cfg.head_task(&world);
         task.config.object_set = set;
         task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);

@@ -8,7 +8,6 @@ use within_reach_sim::oracle::oracle;
 use within_reach_sim::{ObjectSet, Side, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, run_policy_episode, train};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
-use within_reach_stages::tasks::HeadTask;
 
 /// Worse eye's distance of the object's visible-pixel centroid from the image centre.
 fn mask_error(w: &World) -> f32 {
@@ -98,7 +97,7 @@ fn main() {
     .expect("trains");
     if std::env::var("DEBUG").is_ok() {
         use within_reach_stages::perception::ObjectLocaliser;
-        let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+        let mut task = cfg.head_task(&world);
         task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
         let mut erng = rand_chacha::ChaCha8Rng::seed_from_u64(1000);
         let mut shown = 0;
@@ -134,7 +133,7 @@ fn main() {
         }
     }
     for set in [ObjectSet::Seen, ObjectSet::Unseen] {
-        let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+        let mut task = cfg.head_task(&world);
         task.config.object_set = set;
         task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
         let mut errs = Vec::new();

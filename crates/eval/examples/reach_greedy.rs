@@ -14,7 +14,6 @@ use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::predict;
 use within_reach_stages::pipeline::{ReachArtifacts, load_reach};
 use within_reach_stages::reach::{Fixator, run_greedy_episode};
-use within_reach_stages::tasks::HeadTask;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -33,7 +32,7 @@ fn main() {
         run.reach.guarded_halvings = k;
     }
     let mut labeller = Labeller::new(&world, 5);
-    let mut task = HeadTask::new(world.clone(), stage1.run.fixation.task.clone());
+    let mut task = stage1.run.fixation.head_task(&world);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut reach_n, mut reach_ok, mut unreach_ok) = (0, 0, 0);
     let mut steps_ok = Vec::new();

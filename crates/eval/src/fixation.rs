@@ -12,7 +12,6 @@ use within_reach_sim::{GreyImage, ObjectSet, Side, World};
 use within_reach_stages::fixation::run_policy_episode;
 use within_reach_stages::perception::{ObjectLocaliser, REST_ARM};
 use within_reach_stages::pipeline::{FixationArtifacts, PipelineError, files, read_csv};
-use within_reach_stages::tasks::HeadTask;
 
 use crate::plot::{LinePlot, PlotError, Series, write_line_plot};
 
@@ -113,7 +112,7 @@ pub fn quantile(sorted: &[f32], q: f64) -> f64 {
 /// placements: the stream of `seed`, not the training one) and measures the end of each.
 pub fn evaluate_set(world: &World, art: &mut FixationArtifacts, set: ObjectSet, episodes: usize, seed: u64) -> SetEval {
     let cfg = &art.run.fixation;
-    let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+    let mut task = cfg.head_task(world);
     task.config.object_set = set;
     task.world.reset_arm(&REST_ARM);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

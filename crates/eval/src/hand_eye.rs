@@ -13,7 +13,6 @@ use within_reach_stages::fixation::run_target_episode;
 use within_reach_stages::hand_eye::{HandEyePair, HandTarget, predict};
 use within_reach_stages::perception::FingerMotionConfig;
 use within_reach_stages::pipeline::HandEyeArtifacts;
-use within_reach_stages::tasks::HeadTask;
 
 use crate::fixation::{MISS_PX, quantile};
 
@@ -179,7 +178,7 @@ pub fn evaluate_hand_eye(
             }
         }
     });
-    let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+    let mut task = cfg.head_task(world, art.policy.foreground.as_ref());
     let mut target = HandTarget::new(&cfg, world);
     let rule = cfg.reward_rule();
     let mut err = Vec::with_capacity(episodes);

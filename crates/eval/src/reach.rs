@@ -12,7 +12,6 @@ use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::{Colour, ObjectKind, ObjectShape, TABLE_X, TABLE_Y};
 use within_reach_stages::pipeline::{ReachArtifacts, files, read_csv};
 use within_reach_stages::reach::{Fixator, predict_reachable};
-use within_reach_stages::tasks::HeadTask;
 
 use crate::fixation::{EvalError, csv_column};
 use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
@@ -216,7 +215,7 @@ pub fn reach_map(world: &World, art: &mut ReachArtifacts, labeller: &Labeller, c
     let truth = ReachabilityGrid::compute(&labeller.gt, world, kind, size, cell, seed);
     let (nx, ny) = (truth.nx, truth.ny);
     let fix_cfg = art.stage1.run.fixation.clone();
-    let mut task = HeadTask::new(world.clone(), fix_cfg.task.clone());
+    let mut task = fix_cfg.head_task(world);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut probability = Vec::with_capacity(nx * ny);
     for iy in 0..ny {
@@ -407,7 +406,7 @@ pub fn bench_reach(
         arm.push(t.elapsed().as_secs_f64() * 1e6 / 200.0);
     }
     arm.sort_by(f64::total_cmp);
-    let mut task = HeadTask::new(world.clone(), fcfg.task.clone());
+    let mut task = fcfg.head_task(world);
     let t = Instant::now();
     let n_fix = 50;
     for _ in 0..n_fix {

@@ -9,7 +9,6 @@ use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, RgbImage, World};
 use within_reach_stages::pipeline::{ReachArtifacts, load_reach};
 use within_reach_stages::reach::{Fixator, run_greedy_episode};
-use within_reach_stages::tasks::HeadTask;
 
 use crate::fixation::EvalError;
 
@@ -55,7 +54,7 @@ pub fn render_episode(dir: &Path, world: &World, seed: u64, out: &Path) -> Resul
         mut agent,
         ..
     } = load_reach(dir, world)?;
-    let mut task = HeadTask::new(world.clone(), stage1.run.fixation.task.clone());
+    let mut task = stage1.run.fixation.head_task(world);
     let mut fixator = Fixator {
         config: &stage1.run.fixation,
         policy: &mut stage1.policy,

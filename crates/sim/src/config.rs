@@ -30,6 +30,10 @@ pub struct SimConfig {
     pub overview_width: usize,
     /// Overview camera image height in pixels (default 360).
     pub overview_height: usize,
+    /// The robot cameras also give colour (default false: DESIGN.md's grey cameras). With it
+    /// every robot camera image carries the R, G, B values its grey is the luma of
+    /// ([`crate::GreyImage::rgb`]); the grey is the same to the bit either way.
+    pub colour_cameras: bool,
 }
 
 impl Default for SimConfig {
@@ -44,6 +48,7 @@ impl Default for SimConfig {
             max_head_delta: 0.2,
             overview_width: 480,
             overview_height: 360,
+            colour_cameras: false,
         }
     }
 }

@@ -5,12 +5,15 @@ use std::path::Path;
 
 use crate::error::SimError;
 
-/// An 8-bit grey image, row-major, top row first.
+/// An 8-bit grey image, row-major, top row first; from colour cameras
+/// ([`crate::SimConfig::colour_cameras`]) also the colour its grey is the luma of.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct GreyImage {
     pub width: usize,
     pub height: usize,
     pub pixels: Vec<u8>,
+    /// `3 * width * height` bytes, R G B per pixel, from colour cameras; empty otherwise.
+    pub rgb: Vec<u8>,
 }
 
 /// An 8-bit RGB image, row-major, top row first.
@@ -29,14 +32,21 @@ impl GreyImage {
             width,
             height,
             pixels: vec![0; width * height],
+            rgb: Vec::new(),
         }
     }
 
-    /// Resizes (contents unspecified afterwards) if the size differs.
+    /// Resizes (contents unspecified afterwards) if the size differs; the colour is dropped.
     pub fn resize(&mut self, width: usize, height: usize) {
         self.width = width;
         self.height = height;
         self.pixels.resize(width * height, 0);
+        self.rgb.clear();
+    }
+
+    /// Whether the image carries its colour ([`GreyImage::rgb`]).
+    pub fn has_colour(&self) -> bool {
+        !self.rgb.is_empty() && self.rgb.len() == 3 * self.pixels.len()
     }
 
     /// The pixel at column `x`, row `y`.

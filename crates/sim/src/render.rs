@@ -305,21 +305,36 @@ impl Renderer {
             .for_each(|(j, row)| self.trace(cam, items, j, row, &write));
     }
 
+    /// A robot camera's grey image (the links hidden from the robot's cameras left out), with
+    /// its colour too when `colour`.
     pub(crate) fn render_grey(
         &self,
         cam: &Camera,
         poses: &[Pose],
         scene: &Scene,
         robot: &Robot,
-        robot_camera: bool,
+        colour: bool,
         out: &mut GreyImage,
     ) {
-        let items = self.prepare(cam, robot, poses, scene, robot_camera);
+        let items = self.prepare(cam, robot, poses, scene, true);
         out.resize(cam.width, cam.height);
-        self.render_rows(cam, &items, &mut out.pixels, |px: &mut u8, rgb, _| {
+        let luma = |rgb: [f32; 3]| {
             let g = 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2];
-            *px = (g.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+            (g.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+        };
+        if !colour {
+            self.render_rows(cam, &items, &mut out.pixels, |px: &mut u8, rgb, _| *px = luma(rgb));
+            return;
+        }
+        let mut both = vec![(0u8, [0u8; 3]); cam.width * cam.height];
+        self.render_rows(cam, &items, &mut both, |px: &mut (u8, [u8; 3]), rgb, _| {
+            *px = (luma(rgb), rgb.map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8));
         });
+        out.rgb.resize(3 * both.len(), 0);
+        for ((g, dst), (luma, rgb)) in out.pixels.iter_mut().zip(out.rgb.chunks_exact_mut(3)).zip(&both) {
+            *g = *luma;
+            dst.copy_from_slice(rgb);
+        }
     }
 
     pub(crate) fn render_rgb(

@@ -252,12 +252,21 @@ impl World {
         &self.config
     }
 
-    /// Renders one robot camera into `out` (resized to the configured size if needed).
+    /// Renders one robot camera into `out` (resized to the configured size if needed), with its
+    /// colour in [`GreyImage::rgb`] when the cameras are colour ones
+    /// ([`SimConfig::colour_cameras`]).
     pub fn render_camera(&self, side: Side, out: &mut GreyImage) {
         let cam = self.renderer.robot_camera(side, &self.poses);
         out.resize(self.config.image_width, self.config.image_height);
+        let colour = self.config.colour_cameras;
         self.renderer
-            .render_grey(&cam, &self.poses, &self.scene, &self.robot, true, out);
+            .render_grey(&cam, &self.poses, &self.scene, &self.robot, colour, out);
+    }
+
+    /// Makes the robot cameras colour ones (or grey ones again): the sensor a stage chooses,
+    /// [`SimConfig::colour_cameras`].
+    pub fn set_colour_cameras(&mut self, on: bool) {
+        self.config.colour_cameras = on;
     }
 
     /// Renders one robot camera in colour (the same rays and shading as [`Self::render_camera`],

@@ -130,6 +130,40 @@ fn the_same_seed_gives_identical_images() {
 }
 
 #[test]
+fn colour_cameras_give_the_same_grey_and_the_colour_it_is_the_luma_of() {
+    let mut r = rng(21);
+    let mut coloured = 0;
+    for _ in 0..20 {
+        let mut w = world();
+        w.place_random_object(ObjectSet::Unseen, &mut r);
+        free_arm(&mut w, &mut r);
+        let lim = w.head_limits();
+        w.set_head(&std::array::from_fn(|i| r.random_range(lim[i][0]..lim[i][1])));
+        let (mut g, mut c) = (GreyImage::default(), GreyImage::default());
+        w.render_camera(Side::Left, &mut g);
+        assert!(g.rgb.is_empty() && !g.has_colour(), "grey cameras carry no colour");
+        w.set_colour_cameras(true);
+        w.render_camera(Side::Left, &mut c);
+        assert!(c.has_colour());
+        assert_eq!(c.pixels, g.pixels, "the grey is the same to the bit");
+        let mut rgb = within_reach_sim::RgbImage::default();
+        w.render_camera_rgb(Side::Left, &mut rgb);
+        assert_eq!(c.rgb, rgb.pixels, "the colour is the colour camera's");
+        for (k, &grey) in c.pixels.iter().enumerate() {
+            let p = &c.rgb[3 * k..3 * k + 3];
+            let luma = 0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32;
+            assert!((luma - grey as f32).abs() <= 1.0, "pixel {k}: luma {luma}, grey {grey}");
+            coloured += usize::from(p[0] != p[1] || p[1] != p[2]);
+        }
+        // back to grey: the colour is dropped
+        w.set_colour_cameras(false);
+        w.render_camera(Side::Left, &mut c);
+        assert!(!c.has_colour());
+    }
+    assert!(coloured > 1000, "the scene has colour: {coloured} coloured pixels");
+}
+
+#[test]
 fn analytic_ray_casts_agree_with_parry() {
     use parry3d::query::Ray;
     let mut r = rng(13);

@@ -78,6 +78,7 @@ fn main() {
                     width: 64,
                     height: 64,
                     pixels: px,
+                    rgb: Vec::new(),
                 }
                 .save_png(std::path::Path::new(&format!("/tmp/dump_{n}_map.png")))
                 .unwrap();

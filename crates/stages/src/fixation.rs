@@ -276,6 +276,15 @@ impl FixationConfig {
     }
 
     /// Range checks; the error names the key.
+    /// A head task on `world` with this stage's task settings, its cameras the ones the
+    /// localiser and the actor's foreground read (colour ones with `anomaly.colour`). Every task
+    /// pi_fix runs in is made here.
+    pub fn head_task(&self, world: &World) -> HeadTask {
+        let mut task = HeadTask::new(world.clone(), self.task.clone());
+        task.world.set_colour_cameras(self.anomaly.colour);
+        task
+    }
+
     pub fn validate(&self) -> within_reach_learn::Result<()> {
         use within_reach_learn::LearnError;
         let bad = |key: &str, reason: String| LearnError::InvalidConfig {
@@ -843,7 +852,7 @@ pub fn train<R: Rng>(
     cfg.validate()?;
     let mut world = world.clone();
     world.reset_arm(&REST_ARM);
-    let mut task = HeadTask::new(world, cfg.task.clone());
+    let mut task = cfg.head_task(&world);
     let mut state = match resume {
         Some(st) => st,
         None => {

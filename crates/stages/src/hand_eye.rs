@@ -286,6 +286,16 @@ impl HandEyeConfig {
     }
 
     /// Range checks; the error names the key.
+    /// A head task on `world` with this stage's task settings, its cameras the ones the actor's
+    /// `foreground` (stage 1's memory) reads: colour ones if it remembers colour. The finger
+    /// motion reads the grey either way.
+    pub fn head_task(&self, world: &World, foreground: Option<&Foreground>) -> HeadTask {
+        let mut task = HeadTask::new(world.clone(), self.task.clone());
+        task.world
+            .set_colour_cameras(foreground.is_some_and(Foreground::colour));
+        task
+    }
+
     pub fn validate(&self) -> within_reach_learn::Result<()> {
         use within_reach_learn::LearnError;
         let bad = |key: &str, reason: String| LearnError::InvalidConfig {
@@ -632,7 +642,7 @@ pub fn train<R: Rng>(
 ) -> within_reach_learn::Result<HandEye> {
     cfg.validate()?;
     check_foreground(cfg.actor_input, foreground.as_ref())?;
-    let mut task = HeadTask::new(world.clone(), cfg.task.clone());
+    let mut task = cfg.head_task(world, foreground.as_ref());
     let (mut state, mut collection) = match resume {
         Some(r) => r,
         None => {

@@ -198,31 +198,38 @@ pub struct BackgroundMemory {
     nt: usize,
     np: usize,
     px: usize,
-    /// `[eye][tilt][pan][pixel]`, grey bytes.
+    /// 1 (grey) or 3 (colour: R, G, B per pixel, [`AnomalyConfig::colour`]).
+    channels: usize,
+    /// `[eye][tilt][pan][pixel][channel]`, bytes.
     views: Vec<u8>,
 }
 
 impl BackgroundMemory {
-    /// Looks around `world` (object removed, arm at rest) on the grid of `config`.
+    /// Looks around `world` (object removed, arm at rest) on the grid of `config`, in colour
+    /// when `config.colour`.
     pub fn record(world: &World, config: &AnomalyConfig) -> Self {
         let mut scene = world.clone();
         scene.place_object(None);
         scene.reset_arm(&REST_ARM);
+        scene.set_colour_cameras(config.colour);
         let step = config.memory_step;
         let count = |r: [f32; 2]| ((r[1] - r[0]) / step).ceil() as usize + 1;
         let (nt, np) = (count(config.tilt), count(config.pan));
         let px = world.config().image_width * world.config().image_height;
-        let mut views = vec![0u8; 2 * nt * np * px];
+        let channels = config.channels();
+        let n = px * channels;
+        let mut views = vec![0u8; 2 * nt * np * n];
         let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+        let bytes = |img: &GreyImage| if channels == 3 { &img.rgb } else { &img.pixels }.clone();
         for ti in 0..nt {
             for pj in 0..np {
                 let (t, p) = (config.tilt[0] + ti as f32 * step, config.pan[0] + pj as f32 * step);
                 scene.set_head(&[t, p, p]); // one render gives both eyes at (t, p)
                 scene.render_stereo(&mut l, &mut r);
                 let k = ti * np + pj;
-                views[k * px..(k + 1) * px].copy_from_slice(&l.pixels);
+                views[k * n..(k + 1) * n].copy_from_slice(&bytes(&l));
                 let k = nt * np + k;
-                views[k * px..(k + 1) * px].copy_from_slice(&r.pixels);
+                views[k * n..(k + 1) * n].copy_from_slice(&bytes(&r));
             }
         }
         BackgroundMemory {
@@ -232,52 +239,69 @@ impl BackgroundMemory {
             nt,
             np,
             px,
+            channels,
             views,
         }
     }
 
-    /// What eye `side` should see at `tilt`, `pan` without the object, in [0, 1]: bilinear
-    /// interpolation of the 4 nearest remembered views (angles outside the grid are clamped).
-    pub fn expected(&self, side: Side, tilt: f32, pan: f32, out: &mut [f32]) {
+    /// The 4 remembered views around (`tilt`, `pan`) of eye `side` and the bilinear weights of
+    /// each, divided by 255: (t0, p0), (t0, p1), (t1, p0), (t1, p1); angles outside the grid are
+    /// clamped.
+    fn around(&self, side: Side, tilt: f32, pan: f32) -> ([&[u8]; 4], [f32; 4]) {
         let ft = ((tilt - self.tilt0) / self.step).clamp(0.0, (self.nt - 1) as f32);
         let fp = ((pan - self.pan0) / self.step).clamp(0.0, (self.np - 1) as f32);
         let (t0, p0) = (ft.floor() as usize, fp.floor() as usize);
         let (t1, p1) = ((t0 + 1).min(self.nt - 1), (p0 + 1).min(self.np - 1));
         let (a, b) = (ft - t0 as f32, fp - p0 as f32);
         let eye = side as usize * self.nt * self.np;
+        let n = self.px * self.channels;
         let view = |t: usize, p: usize| {
             let k = eye + t * self.np + p;
-            &self.views[k * self.px..(k + 1) * self.px]
+            &self.views[k * n..(k + 1) * n]
         };
-        let (v00, v01, v10, v11) = (view(t0, p0), view(t0, p1), view(t1, p0), view(t1, p1));
         let w = [(1.0 - a) * (1.0 - b), (1.0 - a) * b, a * (1.0 - b), a * b].map(|w| w / 255.0);
-        for (i, o) in out.iter_mut().enumerate().take(self.px) {
+        ([view(t0, p0), view(t0, p1), view(t1, p0), view(t1, p1)], w)
+    }
+
+    /// Values per pixel of the remembered views: 1 (grey) or 3 (colour).
+    pub fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// What eye `side` should see at `tilt`, `pan` without the object, in [0, 1]
+    /// (`channels()` values per pixel): bilinear interpolation of the 4 nearest remembered views
+    /// (angles outside the grid are clamped).
+    pub fn expected(&self, side: Side, tilt: f32, pan: f32, out: &mut [f32]) {
+        let ([v00, v01, v10, v11], w) = self.around(side, tilt, pan);
+        for (i, o) in out.iter_mut().enumerate().take(self.px * self.channels) {
             *o = w[0] * v00[i] as f32 + w[1] * v01[i] as f32 + w[2] * v10[i] as f32 + w[3] * v11[i] as f32;
         }
     }
 
-    /// The squared error of `image` (in [0, 1]) against the memory at `tilt`, `pan`: per pixel,
-    /// the smallest over the 4 nearest remembered views and their interpolation. An edge that
-    /// lies between two remembered positions matches one of them on either side, where a blend
-    /// alone would leave a ghost edge; an object matches none.
+    /// The squared error of `image` (in [0, 1], `channels()` values per pixel) against the
+    /// memory at `tilt`, `pan`: per pixel, the smallest over the 4 nearest remembered views and
+    /// their interpolation, of the squared difference (in colour, its mean over R, G, B). An
+    /// edge that lies between two remembered positions matches one of them on either side, where
+    /// a blend alone would leave a ghost edge; an object matches none. `out` has one value per
+    /// pixel.
     pub fn error_map(&self, side: Side, tilt: f32, pan: f32, image: &[f32], out: &mut [f32]) {
-        self.expected(side, tilt, pan, out);
-        let ft = ((tilt - self.tilt0) / self.step).clamp(0.0, (self.nt - 1) as f32);
-        let fp = ((pan - self.pan0) / self.step).clamp(0.0, (self.np - 1) as f32);
-        let (t0, p0) = (ft.floor() as usize, fp.floor() as usize);
-        let (t1, p1) = ((t0 + 1).min(self.nt - 1), (p0 + 1).min(self.np - 1));
-        let eye = side as usize * self.nt * self.np;
-        let view = |t: usize, p: usize| {
-            let k = eye + t * self.np + p;
-            &self.views[k * self.px..(k + 1) * self.px]
-        };
-        let vs = [view(t0, p0), view(t0, p1), view(t1, p0), view(t1, p1)];
-        for (i, (o, &x)) in out.iter_mut().zip(image).enumerate().take(self.px) {
-            let mut e = (x - *o).powi(2);
-            for v in &vs {
-                e = e.min((x - v[i] as f32 / 255.0).powi(2));
+        let (vs, w) = self.around(side, tilt, pan);
+        let c = self.channels;
+        let norm = 1.0 / c as f32;
+        for (i, o) in out.iter_mut().enumerate().take(self.px) {
+            let x = &image[c * i..c * (i + 1)];
+            let mut blend = 0.0f32;
+            let mut each = [0.0f32; 4];
+            for (ch, &x) in x.iter().enumerate() {
+                let j = c * i + ch;
+                let b =
+                    w[0] * vs[0][j] as f32 + w[1] * vs[1][j] as f32 + w[2] * vs[2][j] as f32 + w[3] * vs[3][j] as f32;
+                blend += (x - b).powi(2);
+                for (e, v) in each.iter_mut().zip(&vs) {
+                    *e += (x - v[j] as f32 / 255.0).powi(2);
+                }
             }
-            *o = e;
+            *o = each.iter().fold(blend, |m, &e| m.min(e)) * norm;
         }
     }
 
@@ -321,14 +345,20 @@ impl Foreground {
         }
     }
 
+    /// Whether it reads the cameras' colour ([`AnomalyConfig::colour`]).
+    pub fn colour(&self) -> bool {
+        self.memory.channels == 3
+    }
+
     /// Appends both eyes' maps (`[2, h, w]`, row-major, in [0, 1]) for the views `left`, `right`
     /// taken with the head at `head`.
     pub fn maps(&self, head: [f32; 3], left: &GreyImage, right: &GreyImage, out: &mut Vec<f32>) {
         let px = self.pixels;
-        let (mut unit, mut err) = (vec![0.0f32; px], vec![0.0f32; px]);
+        let colour = self.memory.channels == 3;
+        let (mut unit, mut err) = (vec![0.0f32; px * self.memory.channels], vec![0.0f32; px]);
         for (side, img, pan) in [(Side::Left, left, head[1]), (Side::Right, right, head[2])] {
             assert_eq!(img.pixels.len(), px, "foreground: the image is not the memory's size");
-            to_unit(img, &mut unit);
+            unit_view(img, colour, &mut unit);
             self.memory.error_map(side, head[0], pan, &unit, &mut err);
             let peak = err.iter().fold(0.0f32, |m, &e| m.max(e)).sqrt().max(FOREGROUND_FLOOR);
             out.extend(err.iter().map(|&e| e.sqrt() / peak));
@@ -383,6 +413,13 @@ pub struct AnomalyConfig {
     /// shaded object whose grey crosses the table's has, in almost every 3x3 window, a pixel that
     /// matches the background, and whole objects vanished.
     pub erode: usize,
+    /// The memory and the anomaly maps read the cameras' colour (default false: DESIGN.md's grey
+    /// cameras). Needs `model = "memory"`; every task whose images the localiser or its
+    /// [`Foreground`] reads makes the robot's cameras colour ones (`World::set_colour_cameras`). Under grey cameras the orange and cyan boxes' faces
+    /// are within a few grey levels of the table and the localiser is biased on them (the
+    /// `colour_loc` example); the per-pixel error is then the mean over R, G, B, so `min_error`
+    /// keeps its meaning.
+    pub colour: bool,
     /// Extra empty views rendered after training to calibrate a detection floor (default 0: off).
     /// Measured with the `anomaly_loc` example (2000 views, 6 epochs, heads within 0.5 rad of
     /// fixation): without a floor, 72 of 79 images without the object still give a detection
@@ -416,6 +453,7 @@ impl Default for AnomalyConfig {
             autoencoder: AutoencoderConfig::default(),
             erode: 2,
             uniform_centroid: true,
+            colour: false,
             calibration_views: 0,
             calibration_quantile: 0.995,
             calibrated_floor: None,
@@ -424,6 +462,11 @@ impl Default for AnomalyConfig {
 }
 
 impl AnomalyConfig {
+    /// Values per pixel the localiser reads: 3 with `colour`, else 1.
+    pub fn channels(&self) -> usize {
+        if self.colour { 3 } else { 1 }
+    }
+
     /// Random head angles within the training ranges (tilt, pan_left, pan_right).
     pub fn random_head(&self, rng: &mut impl Rng) -> [f32; 3] {
         [
@@ -466,6 +509,24 @@ pub fn to_unit(img: &GreyImage, out: &mut [f32]) {
     }
 }
 
+/// The grey (or, with `colour`, the R G B) bytes of a camera image as [0, 1] floats.
+///
+/// # Panics
+/// With `colour`, when the image carries none: the world's cameras were not made colour ones
+/// (`World::set_colour_cameras`), a wiring error.
+pub fn unit_view(img: &GreyImage, colour: bool, out: &mut [f32]) {
+    if !colour {
+        return to_unit(img, out);
+    }
+    assert!(
+        img.has_colour(),
+        "a colour localiser got a grey image: the world's cameras must be colour ones (World::set_colour_cameras)"
+    );
+    for (o, &p) in out.iter_mut().zip(&img.rgb) {
+        *o = p as f32 / 255.0;
+    }
+}
+
 impl AnomalyLocaliser {
     /// Trains the autoencoder on `background_views` views of `world` without its object (the
     /// world is left as it was). Returns the localiser and the last epoch's mean error.
@@ -475,6 +536,12 @@ impl AnomalyLocaliser {
         ae_config.height = h;
         ae_config.width = w;
         ae_config.channels = 1;
+        if config.colour && config.model != BackgroundModel::Memory {
+            return Err(within_reach_learn::LearnError::InvalidConfig {
+                field: "anomaly.colour".into(),
+                reason: "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\"".into(),
+            });
+        }
         if config.model == BackgroundModel::Memory {
             let mut cfg = config.clone();
             cfg.autoencoder = ae_config;
@@ -525,10 +592,10 @@ impl AnomalyLocaliser {
     pub fn with_background(config: AnomalyConfig, background: Background) -> Self {
         let px = config.autoencoder.height * config.autoencoder.width;
         AnomalyLocaliser {
+            input: vec![0.0; 2 * px * config.channels()],
+            map: vec![0.0; 2 * px],
             config,
             background,
-            input: vec![0.0; 2 * px],
-            map: vec![0.0; 2 * px],
         }
     }
 
@@ -564,8 +631,9 @@ impl AnomalyLocaliser {
 
     fn compute_maps(&mut self, head: [f32; 3], left: &GreyImage, right: &GreyImage) {
         let (w, h) = (self.config.autoencoder.width, self.config.autoencoder.height);
-        to_unit(left, &mut self.input[..w * h]);
-        to_unit(right, &mut self.input[w * h..]);
+        let (colour, n) = (self.config.colour, w * h * self.config.channels());
+        unit_view(left, colour, &mut self.input[..n]);
+        unit_view(right, colour, &mut self.input[n..]);
         let mut raw = vec![0.0f32; 2 * w * h];
         match &mut self.background {
             Background::Autoencoder(ae) => ae
@@ -575,7 +643,7 @@ impl AnomalyLocaliser {
                 for (side, pan) in [(Side::Left, head[1]), (Side::Right, head[2])] {
                     let s = side as usize;
                     let out = &mut raw[s * w * h..(s + 1) * w * h];
-                    m.error_map(side, head[0], pan, &self.input[s * w * h..(s + 1) * w * h], out);
+                    m.error_map(side, head[0], pan, &self.input[s * n..(s + 1) * n], out);
                 }
             }
         }

@@ -616,7 +616,7 @@ pub fn train<R: Rng>(
         None => ReachState::new(cfg, rng)?,
     };
     let mut noise = PaperNoise::new(cfg.noise.clone());
-    let mut task = HeadTask::new(world.clone(), fixator.config.task.clone());
+    let mut task = fixator.config.head_task(world);
     let (mut s, mut s2) = (Vec::with_capacity(cfg.state_dim()), Vec::with_capacity(cfg.state_dim()));
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;

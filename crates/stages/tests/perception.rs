@@ -146,6 +146,110 @@ fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
     );
 }
 
+#[test]
+fn a_colour_memory_finds_the_objects_whose_grey_is_the_tables() {
+    use within_reach_sim::scene::Colour;
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, Foreground, ObjectLocaliser, REST_ARM};
+    let mut w = World::default_robot(SimConfig::default()).expect("robot");
+    w.reset_arm(&REST_ARM);
+    let cfg = AnomalyConfig {
+        memory_step: 0.03,
+        tilt: [-1.1, -0.3],
+        pan: [-0.8, 0.8],
+        ..Default::default()
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let (mut grey, _) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("records");
+    let colour_cfg = AnomalyConfig { colour: true, ..cfg };
+    let (mut colour, _) = AnomalyLocaliser::train(&w, &colour_cfg, &mut rng).expect("records");
+    let fg = Foreground::of(&colour).expect("a memory");
+    assert!(fg.colour() && !Foreground::of(&grey).expect("a memory").colour());
+    w.set_colour_cameras(true);
+    let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+    // per localiser: errors against the projected centre on the low-contrast kinds, on all
+    let (mut low, mut all) = ([Vec::new(), Vec::new()], [Vec::new(), Vec::new()]);
+    let mut views = 0;
+    while views < 50 {
+        w.place_random_object(ObjectSet::Unseen, &mut rng);
+        let o = oracle(&w);
+        let c = o.object_centre().expect("placed");
+        let kind = o.object().expect("placed").kind;
+        let Some(mut head) = o.fixation_angles(c) else { continue };
+        for (h, s) in head.iter_mut().zip([0.1, 0.2, 0.2]) {
+            *h += rng.random_range(-s..s);
+        }
+        head[0] = head[0].clamp(-1.1, -0.3);
+        w.set_head(&head);
+        w.render_stereo(&mut l, &mut r);
+        let found = [grey.locate(&w, &l, &r), colour.locate(&w, &l, &r)];
+        for side in Side::BOTH {
+            let Some(p) = oracle(&w).project(side, c) else { continue };
+            if !(4.0..60.0).contains(&p[0]) || !(4.0..60.0).contains(&p[1]) {
+                continue;
+            }
+            for (m, f) in found.iter().enumerate() {
+                // a miss counts as a large error
+                let e = f[side as usize].map_or(64.0, |g| (g[0] - p[0]).hypot(g[1] - p[1]));
+                all[m].push(e);
+                if matches!(kind.colour, Colour::Orange | Colour::Cyan) {
+                    low[m].push(e);
+                }
+            }
+        }
+        views += 1;
+    }
+    let median = |v: &mut Vec<f32>| {
+        v.sort_by(f32::total_cmp);
+        v[v.len() / 2]
+    };
+    let (g_low, c_low) = (median(&mut low[0]), median(&mut low[1]));
+    let (g_all, c_all) = (median(&mut all[0]), median(&mut all[1]));
+    assert!(low[0].len() >= 10, "{} low-contrast views", low[0].len());
+    assert!(
+        c_low < 0.5 && c_low < 0.6 * g_low,
+        "orange/cyan: colour {c_low} px, grey {g_low} px"
+    );
+    assert!(
+        c_all < 0.5 && c_all <= g_all,
+        "all unseen: colour {c_all} px, grey {g_all} px"
+    );
+    // the colour foreground is as large as the image, in [0, 1], brightest on the object
+    let mut maps = Vec::new();
+    fg.maps(w.head_angles(), &l, &r, &mut maps);
+    assert_eq!(maps.len(), 2 * 64 * 64);
+    assert!(maps.iter().all(|v| (0.0..=1.0).contains(v)));
+    // the empty scene in colour: (almost) never a detection
+    w.place_object(None);
+    let mut false_detections = 0;
+    for _ in 0..60 {
+        let head = [
+            rng.random_range(-1.1..-0.3),
+            rng.random_range(-0.8..0.8),
+            rng.random_range(-0.8..0.8),
+        ];
+        w.set_head(&head);
+        w.render_stereo(&mut l, &mut r);
+        false_detections += colour.locate(&w, &l, &r).iter().filter(|p| p.is_some()).count();
+    }
+    assert!(
+        false_detections <= 3,
+        "{false_detections} detections in 120 empty images"
+    );
+    // a colour localiser given grey images is a wiring error, named
+    w.set_colour_cameras(false);
+    w.render_stereo(&mut l, &mut r);
+    let refused = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| colour.locate(&w, &l, &r)));
+    assert!(refused.is_err());
+    // and the autoencoder has no colour
+    let ae = AnomalyConfig {
+        colour: true,
+        model: within_reach_stages::perception::BackgroundModel::Autoencoder,
+        ..Default::default()
+    };
+    let err = AnomalyLocaliser::train(&w, &ae, &mut rng).err().expect("refused");
+    assert!(err.to_string().contains("anomaly.colour"), "{err}");
+}
+
 /// Centroid of the map's values above `t`, and how many there are.
 fn bright_centroid(map: &[f32], w: usize, t: f32) -> (usize, [f32; 2]) {
     let (mut k, mut su, mut sv) = (0usize, 0.0f32, 0.0f32);
