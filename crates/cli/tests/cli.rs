@@ -207,6 +207,8 @@ fn train_and_eval_fixation_write_and_read_a_run_directory() {
         "--set",
         "anomaly.model=autoencoder",
         "--set",
+        "anomaly.colour=false",
+        "--set",
         "actor_input=pixels",
         "--set",
         "anomaly.background_views=8",

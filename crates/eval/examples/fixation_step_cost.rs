@@ -1,5 +1,5 @@
 //! Where a stage-1 training step's time goes: render, localise, act, update (medians of timed
-//! repetitions at the default config). `cargo run --release -p within-reach-eval --example fixation_step_cost`
+//! repetitions at the default config), with grey and with colour cameras. `cargo run --release -p within-reach-eval --example fixation_step_cost`
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -21,37 +21,48 @@ fn median_ms(mut f: impl FnMut(), n: usize) -> f64 {
 }
 
 fn main() {
-    let cfg = FixationConfig::default();
-    let mut world = World::default_robot(SimConfig::default()).expect("robot");
-    world.reset_arm(&REST_ARM);
+    let mut cfg = FixationConfig::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let t = Instant::now();
-    let (mut loc, _) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("memory");
-    println!("record the memory: {:.2} s", t.elapsed().as_secs_f64());
-    world.place_random_object(ObjectSet::Seen, &mut rng);
-    world.set_head(&[-0.6, 0.0, 0.0]);
-    let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
-    let render = median_ms(|| world.render_stereo(&mut l, &mut r), 200);
-    let mut p = [None, None];
-    let locate = median_ms(|| p = loc.locate(&world, &l, &r), 200);
     let mut obs = Vec::new();
-    let fg = within_reach_stages::perception::Foreground::of(&loc);
-    let observe_ms = median_ms(
-        || {
-            observe(
-                &l,
-                &r,
-                &p,
-                world.head_angles(),
-                cfg.downsample,
-                within_reach_stages::fixation::uses_fovea(&cfg.ddpg),
-                cfg.actor_input,
-                fg.as_ref(),
-                &mut obs,
-            )
-        },
-        200,
-    );
+    let mut perception = 0.0;
+    // the grey cameras and the colour ones (`anomaly.colour`), measured in one run
+    for colour in [false, true] {
+        cfg.anomaly.colour = colour;
+        let mut world = World::default_robot(SimConfig::default()).expect("robot");
+        world.reset_arm(&REST_ARM);
+        world.set_colour_cameras(colour);
+        let t = Instant::now();
+        let (mut loc, _) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("memory");
+        let record = t.elapsed().as_secs_f64();
+        world.place_random_object(ObjectSet::Seen, &mut rng);
+        world.set_head(&[-0.6, 0.0, 0.0]);
+        let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+        let render = median_ms(|| world.render_stereo(&mut l, &mut r), 200);
+        let mut p = [None, None];
+        let locate = median_ms(|| p = loc.locate(&world, &l, &r), 200);
+        let fg = within_reach_stages::perception::Foreground::of(&loc);
+        let observe_ms = median_ms(
+            || {
+                observe(
+                    &l,
+                    &r,
+                    &p,
+                    world.head_angles(),
+                    cfg.downsample,
+                    within_reach_stages::fixation::uses_fovea(&cfg.ddpg),
+                    cfg.actor_input,
+                    fg.as_ref(),
+                    &mut obs,
+                )
+            },
+            200,
+        );
+        let cameras = if colour { "colour" } else { "grey" };
+        println!(
+            "{cameras} cameras: record the memory {record:.2} s; per step (median ms): render {render:.2}, localise {locate:.2}, observe {observe_ms:.2}"
+        );
+        perception = render + locate + observe_ms;
+    }
     let mut agent = Ddpg::new(&cfg.ddpg, &mut rng).expect("agent");
     let mut a = [0.0f32; 3];
     let act = median_ms(|| agent.act(&obs, &mut a).expect("act"), 200);
@@ -65,8 +76,8 @@ fn main() {
         },
         100,
     );
-    let total = render + locate + observe_ms + act + update;
+    let total = perception + act + update;
     println!(
-        "per step (median ms): render {render:.2}, localise {locate:.2}, observe {observe_ms:.2}, act {act:.2}, update {update:.2}; sum {total:.1}"
+        "per step (median ms): act {act:.2}, update {update:.2}; sum with the colour cameras' perception {total:.1}"
     );
 }

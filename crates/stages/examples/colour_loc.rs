@@ -2,7 +2,8 @@
 //! fixation (seen and unseen objects), the object's position from the error against the empty
 //! scene rendered at the very same head angles (a perfect memory, the upper bound of any model
 //! of the empty scene), in grey (the robot's cameras) and in colour, through the localiser's own
-//! filtering and threshold; and from the robot's real grey memory for reference. Errors against
+//! filtering and threshold; and from the robot's real memories, grey and colour
+//! (`anomaly.colour`), for reference. Errors against
 //! the oracle's projection of the object's centre (what `eval fixation` scores), per object kind:
 //! `cargo run --release -p within-reach-stages --example colour_loc -- [views per set]`
 use rand::{Rng, SeedableRng};
@@ -16,12 +17,23 @@ fn main() {
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     w.reset_arm(&REST_ARM);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let (mut loc, _) = AnomalyLocaliser::train(&w, &AnomalyConfig::default(), &mut rng).expect("trains");
-    const MODELS: [&str; 4] = [
+    let grey_cfg = AnomalyConfig {
+        colour: false,
+        ..Default::default()
+    };
+    let (mut loc, _) = AnomalyLocaliser::train(&w, &grey_cfg, &mut rng).expect("trains");
+    let colour_cfg = AnomalyConfig {
+        colour: true,
+        ..grey_cfg
+    };
+    let (mut colour_loc, _) = AnomalyLocaliser::train(&w, &colour_cfg, &mut rng).expect("trains");
+    w.set_colour_cameras(true); // the grey is the same to the bit
+    const MODELS: [&str; 5] = [
         "memory (grey)",
         "perfect grey",
         "perfect colour (mean)",
         "perfect colour (max)",
+        "memory (colour)",
     ];
     for set in [ObjectSet::Seen, ObjectSet::Unseen] {
         // per model: errors, misses; per model and kind: errors
@@ -45,6 +57,7 @@ fn main() {
             let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
             w.render_stereo(&mut l, &mut r);
             let real = loc.locate(&w, &l, &r);
+            let real_colour = colour_loc.locate(&w, &l, &r);
             let mut empty = w.clone();
             empty.place_object(None);
             for side in Side::BOTH {
@@ -78,6 +91,7 @@ fn main() {
                     loc.locate_in_error_map(&grey),
                     loc.locate_in_error_map(&mean),
                     loc.locate_in_error_map(&max),
+                    real_colour[side as usize],
                 ];
                 for (m, f) in found.iter().enumerate() {
                     match f {

@@ -43,6 +43,17 @@
 //!   shows at full scale. Seed 1, 3000 episodes: 97.5% / 78.0% seen / unseen success against
 //!   87.5% / 70.5% on the raw images (`actor_input = "pixels"`), which failed most on those
 //!   colours (seen green spheres 5 of 11, unseen orange boxes 25 of 51).
+//! - **Colour cameras** (`anomaly.colour`): the memory of the empty scene, the anomaly map and
+//!   the actor's foreground read each pixel's R, G, B (the error is the mean over the three)
+//!   instead of its grey; the simulator's cameras are grey by default (DESIGN.md) and become
+//!   colour ones for every task pi_fix runs in ([`FixationConfig::head_task`]). The paper does
+//!   not say; ref. [11] trained and tested on objects "of various shapes and colours". Under the
+//!   grey cameras the unseen orange and cyan boxes' faces are within a few grey levels of the
+//!   table and the localiser's error on them is 1.24 / 1.47 px median against 0.16 / 0.15 px in
+//!   colour (`cargo run --release -p within-reach-stages --example colour_loc -- 300`, 300 views
+//!   near fixation per set: unseen median 0.69 against 0.14 px, p90 2.14 against 0.27 px).
+//!   Trained policies (seeds 1 / 2, 3000 episodes): unseen success 99.0 / 99.5% in colour
+//!   against 83.0 / 80.0% in grey.
 //! - **Ablation** `actor_input = "perceived"`: the actor reads the critic's vector instead of the
 //!   pixels (the fast MLP path): a check of the RL part independent of the pixels.
 //! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
@@ -102,7 +113,8 @@ pub enum ActorInput {
 pub struct FixationConfig {
     /// The task: episode length, action bound, initial head range, objects.
     pub task: FixationTaskConfig,
-    /// The anomaly localiser that gives the reward.
+    /// The anomaly localiser that gives the reward (default: the memory of the empty scene, in
+    /// colour: `anomaly.colour = true`; `false` gives DESIGN.md's grey cameras).
     pub anomaly: AnomalyConfig,
     /// DDPG (asymmetric): actor on `[2, 32, 32]` pixels, critic on the 9-value perceived state;
     /// it runs on the learning core's fast conv path (`ddpg.conv_backend = "fast"`; `"burn"` is
@@ -195,7 +207,12 @@ impl Default for FixationConfig {
                 sigma: vec![0.03, 0.03, 0.03],
             },
             task,
-            anomaly: AnomalyConfig::default(),
+            // colour cameras (session 12, seeds 1 / 2): unseen success 99.0 / 99.5% against
+            // 83.0 / 80.0% in grey; the simulator's default camera stays grey (DESIGN.md)
+            anomaly: AnomalyConfig {
+                colour: true,
+                ..AnomalyConfig::default()
+            },
             // 3000 episodes: one run of 4000 (seed 1, 2 update threads) evaluated at its
             // checkpoints, seen / unseen success: 2000 -> 80.5 / 56.5%, 2500 -> 86.5 / 63.5,
             // 3000 -> 87.5 / 70.5, 3500 -> 86.5 / 65.5, 4000 -> 84.5 / 67.5
@@ -275,7 +292,6 @@ impl FixationConfig {
         self
     }
 
-    /// Range checks; the error names the key.
     /// A head task on `world` with this stage's task settings, its cameras the ones the
     /// localiser and the actor's foreground read (colour ones with `anomaly.colour`). Every task
     /// pi_fix runs in is made here.
@@ -285,6 +301,7 @@ impl FixationConfig {
         task
     }
 
+    /// Range checks; the error names the key.
     pub fn validate(&self) -> within_reach_learn::Result<()> {
         use within_reach_learn::LearnError;
         let bad = |key: &str, reason: String| LearnError::InvalidConfig {
@@ -355,6 +372,14 @@ impl FixationConfig {
                 ));
             }
             return Ok(());
+        }
+        if self.anomaly.colour && self.anomaly.model != BackgroundModel::Memory {
+            return Err(bad(
+                "anomaly.colour",
+                "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\" \
+                 or anomaly.colour = false"
+                    .into(),
+            ));
         }
         if self.actor_input == ActorInput::Anomaly && self.anomaly.model != BackgroundModel::Memory {
             return Err(bad(

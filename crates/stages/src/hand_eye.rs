@@ -285,7 +285,6 @@ impl HandEyeConfig {
         }
     }
 
-    /// Range checks; the error names the key.
     /// A head task on `world` with this stage's task settings, its cameras the ones the actor's
     /// `foreground` (stage 1's memory) reads: colour ones if it remembers colour. The finger
     /// motion reads the grey either way.
@@ -296,6 +295,7 @@ impl HandEyeConfig {
         task
     }
 
+    /// Range checks; the error names the key.
     pub fn validate(&self) -> within_reach_learn::Result<()> {
         use within_reach_learn::LearnError;
         let bad = |key: &str, reason: String| LearnError::InvalidConfig {

@@ -539,7 +539,9 @@ impl AnomalyLocaliser {
         if config.colour && config.model != BackgroundModel::Memory {
             return Err(within_reach_learn::LearnError::InvalidConfig {
                 field: "anomaly.colour".into(),
-                reason: "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\"".into(),
+                reason: "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\" \
+                         or anomaly.colour = false"
+                    .into(),
             });
         }
         if config.model == BackgroundModel::Memory {

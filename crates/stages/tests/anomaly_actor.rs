@@ -26,7 +26,9 @@ fn an_anomaly_actor_trains_loads_and_carries_its_foreground_into_stage_2() {
 
     // the actor's channels are the foreground maps: in [0, 1], unlike the raw images' layout
     let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
-    let mut w = world.clone();
+    // the cameras the stage reads (colour ones by default)
+    let mut w = art.run.fixation.head_task(&world).world;
+    assert!(w.config().colour_cameras);
     w.reset_arm(&within_reach_stages::perception::REST_ARM);
     w.place_random_object(
         within_reach_sim::ObjectSet::Seen,
@@ -90,8 +92,16 @@ fn an_anomaly_actor_needs_a_memory_and_a_foreground() {
     };
     cfg.validate().expect("the default memory localiser");
     cfg.anomaly.model = BackgroundModel::Autoencoder;
+    cfg.anomaly.colour = false;
     let err = cfg.validate().expect_err("an autoencoder has no memory").to_string();
     assert!(err.contains("actor_input"), "{err}");
+    // nor any colour
+    cfg.anomaly.colour = true;
+    let err = cfg.validate().expect_err("an autoencoder reads grey").to_string();
+    assert!(
+        err.contains("anomaly.colour") && err.contains("anomaly.colour = false"),
+        "{err}"
+    );
     let tiny = FixationConfig::preset("tiny").unwrap();
     let agent = Ddpg::new(&tiny.ddpg, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1)).unwrap();
     let err = FixationPolicy::new(agent, 2, ActorInput::Anomaly, None::<Foreground>)
