@@ -52,8 +52,9 @@
 //!   table and the localiser's error on them is 1.24 / 1.47 px median against 0.16 / 0.15 px in
 //!   colour (`cargo run --release -p within-reach-stages --example colour_loc -- 300`, 300 views
 //!   near fixation per set: unseen median 0.69 against 0.14 px, p90 2.14 against 0.27 px).
-//!   Trained policies (seeds 1 / 2, 3000 episodes): unseen success 99.0 / 99.5% in colour
-//!   against 83.0 / 80.0% in grey.
+//!   Trained policies (3000 episodes, seeds 1-5): unseen success 99.0 / 99.5 / 99.0 / 99.5 /
+//!   99.0% in colour against 83.0 / 80.0 / 87.5 / 83.5 / 77.5% in grey; the oracle reward's
+//!   policy (seed 1) 99.0%. The default since session 12; `anomaly.colour = false` is grey.
 //! - **Ablation** `actor_input = "perceived"`: the actor reads the critic's vector instead of the
 //!   pixels (the fast MLP path): a check of the RL part independent of the pixels.
 //! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
