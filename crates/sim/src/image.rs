@@ -1,4 +1,5 @@
-//! Images: grey (the robot cameras) and RGB (the overview), with PNG output.
+//! Images: grey (the robot cameras, with their R, G, B too when they are colour ones) and RGB
+//! (the overview), with PNG output.
 
 use std::io::Write;
 use std::path::Path;

@@ -270,8 +270,9 @@ impl World {
     }
 
     /// Renders one robot camera in colour (the same rays and shading as [`Self::render_camera`],
-    /// whose grey is this image's luma). The learner's cameras are grey (DESIGN.md); this is for
-    /// figures and design-time measurements.
+    /// whose grey is this image's luma), as an RGB image: for figures and design-time
+    /// measurements. The simulator's cameras are grey by default; colour ones
+    /// ([`Self::set_colour_cameras`]) give the same colour in [`GreyImage::rgb`].
     pub fn render_camera_rgb(&self, side: Side, out: &mut crate::image::RgbImage) {
         let cam = self.renderer.robot_camera(side, &self.poses);
         out.resize(self.config.image_width, self.config.image_height);

@@ -365,6 +365,14 @@ impl FixationConfig {
         if self.ddpg.action_dim != 3 {
             return Err(bad("ddpg.action_dim", "must be 3 (tilt, pan_left, pan_right)".into()));
         }
+        if self.anomaly.colour && self.anomaly.model != BackgroundModel::Memory {
+            return Err(bad(
+                "anomaly.colour",
+                "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\" \
+                 or anomaly.colour = false"
+                    .into(),
+            ));
+        }
         if self.actor_input == ActorInput::Perceived {
             if self.ddpg.encoder.is_some() || self.ddpg.obs_dim != CRITIC_OBS {
                 return Err(bad(
@@ -373,14 +381,6 @@ impl FixationConfig {
                 ));
             }
             return Ok(());
-        }
-        if self.anomaly.colour && self.anomaly.model != BackgroundModel::Memory {
-            return Err(bad(
-                "anomaly.colour",
-                "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\" \
-                 or anomaly.colour = false"
-                    .into(),
-            ));
         }
         if self.actor_input == ActorInput::Anomaly && self.anomaly.model != BackgroundModel::Memory {
             return Err(bad(

@@ -220,16 +220,18 @@ impl BackgroundMemory {
         let n = px * channels;
         let mut views = vec![0u8; 2 * nt * np * n];
         let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
-        let bytes = |img: &GreyImage| if channels == 3 { &img.rgb } else { &img.pixels }.clone();
+        fn bytes(img: &GreyImage, colour: bool) -> &[u8] {
+            if colour { &img.rgb } else { &img.pixels }
+        }
         for ti in 0..nt {
             for pj in 0..np {
                 let (t, p) = (config.tilt[0] + ti as f32 * step, config.pan[0] + pj as f32 * step);
                 scene.set_head(&[t, p, p]); // one render gives both eyes at (t, p)
                 scene.render_stereo(&mut l, &mut r);
                 let k = ti * np + pj;
-                views[k * n..(k + 1) * n].copy_from_slice(&bytes(&l));
+                views[k * n..(k + 1) * n].copy_from_slice(bytes(&l, config.colour));
                 let k = nt * np + k;
-                views[k * n..(k + 1) * n].copy_from_slice(&bytes(&r));
+                views[k * n..(k + 1) * n].copy_from_slice(bytes(&r, config.colour));
             }
         }
         BackgroundMemory {
@@ -316,7 +318,8 @@ impl BackgroundMemory {
     }
 }
 
-/// Floor of the normalisation of [`Foreground`] maps, in grey levels of [0, 1]: a view whose
+/// Floor of the normalisation of [`Foreground`] maps, in intensities of [0, 1] (in colour, the
+/// root of the mean squared difference over R, G, B): a view whose
 /// largest difference from the memory is below it (nothing new in sight, only the memory's
 /// interpolation noise) is not stretched to full scale.
 pub const FOREGROUND_FLOOR: f32 = 0.05;
@@ -502,6 +505,19 @@ pub enum Background {
     Memory(BackgroundMemory),
 }
 
+/// Colour is read by the memory only: the error names `anomaly.colour`.
+fn check_colour(config: &AnomalyConfig) -> within_reach_learn::Result<()> {
+    if config.colour && config.model != BackgroundModel::Memory {
+        return Err(within_reach_learn::LearnError::InvalidConfig {
+            field: "anomaly.colour".into(),
+            reason: "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\" \
+                     or anomaly.colour = false"
+                .into(),
+        });
+    }
+    Ok(())
+}
+
 /// Grey bytes to [0, 1] floats.
 pub fn to_unit(img: &GreyImage, out: &mut [f32]) {
     for (o, &p) in out.iter_mut().zip(&img.pixels) {
@@ -536,14 +552,7 @@ impl AnomalyLocaliser {
         ae_config.height = h;
         ae_config.width = w;
         ae_config.channels = 1;
-        if config.colour && config.model != BackgroundModel::Memory {
-            return Err(within_reach_learn::LearnError::InvalidConfig {
-                field: "anomaly.colour".into(),
-                reason: "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\" \
-                         or anomaly.colour = false"
-                    .into(),
-            });
-        }
+        check_colour(config)?;
         if config.model == BackgroundModel::Memory {
             let mut cfg = config.clone();
             cfg.autoencoder = ae_config;
@@ -613,6 +622,7 @@ impl AnomalyLocaliser {
     /// Loads what [`AnomalyLocaliser::save`] wrote, for `config` (as resolved at training); a
     /// memory is recorded again from `world`.
     pub fn load(path: &Path, config: &AnomalyConfig, world: &World) -> within_reach_learn::Result<Self> {
+        check_colour(config)?;
         let background = match config.model {
             BackgroundModel::Autoencoder => Background::Autoencoder(Box::new(ConvAutoencoder::load(
                 path,
