@@ -102,6 +102,13 @@ fn an_anomaly_actor_needs_a_memory_and_a_foreground() {
         err.contains("anomaly.colour") && err.contains("anomaly.colour = false"),
         "{err}"
     );
+    // whatever the actor reads
+    let err = cfg
+        .clone()
+        .perceived_actor()
+        .validate()
+        .expect_err("an autoencoder reads grey");
+    assert!(err.to_string().contains("anomaly.colour"), "{err}");
     let tiny = FixationConfig::preset("tiny").unwrap();
     let agent = Ddpg::new(&tiny.ddpg, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1)).unwrap();
     let err = FixationPolicy::new(agent, 2, ActorInput::Anomaly, None::<Foreground>)
