@@ -128,18 +128,7 @@ fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
     assert!(median < 1.2, "median {median} px");
     assert!(p90 < 4.0, "p90 {p90} px");
     // the empty scene: (almost) never a detection
-    w.place_object(None);
-    let mut false_detections = 0;
-    for _ in 0..100 {
-        let head = [
-            rng.random_range(-1.1..-0.3),
-            rng.random_range(-0.8..0.8),
-            rng.random_range(-0.8..0.8),
-        ];
-        w.set_head(&head);
-        w.render_stereo(&mut l, &mut r);
-        false_detections += loc.locate(&w, &l, &r).iter().filter(|p| p.is_some()).count();
-    }
+    let false_detections = empty_scene_detections(&mut w, &mut loc, &mut rng, 100);
     assert!(
         false_detections <= 5,
         "{false_detections} detections in 200 empty images"
@@ -219,18 +208,7 @@ fn a_colour_memory_finds_the_objects_whose_grey_is_the_tables() {
     assert_eq!(maps.len(), 2 * 64 * 64);
     assert!(maps.iter().all(|v| (0.0..=1.0).contains(v)));
     // the empty scene in colour: (almost) never a detection
-    w.place_object(None);
-    let mut false_detections = 0;
-    for _ in 0..60 {
-        let head = [
-            rng.random_range(-1.1..-0.3),
-            rng.random_range(-0.8..0.8),
-            rng.random_range(-0.8..0.8),
-        ];
-        w.set_head(&head);
-        w.render_stereo(&mut l, &mut r);
-        false_detections += colour.locate(&w, &l, &r).iter().filter(|p| p.is_some()).count();
-    }
+    let false_detections = empty_scene_detections(&mut w, &mut colour, &mut rng, 60);
     assert!(
         false_detections <= 3,
         "{false_detections} detections in 120 empty images"
@@ -248,6 +226,31 @@ fn a_colour_memory_finds_the_objects_whose_grey_is_the_tables() {
     };
     let err = AnomalyLocaliser::train(&w, &ae, &mut rng).err().expect("refused");
     assert!(err.to_string().contains("anomaly.colour"), "{err}");
+}
+
+/// Detections of `loc` in `views` stereo views of the empty scene from random head angles (the
+/// object removed from `w`).
+fn empty_scene_detections(
+    w: &mut World,
+    loc: &mut within_reach_stages::perception::AnomalyLocaliser,
+    rng: &mut impl Rng,
+    views: usize,
+) -> usize {
+    use within_reach_stages::perception::ObjectLocaliser;
+    w.place_object(None);
+    let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+    let mut detections = 0;
+    for _ in 0..views {
+        let head = [
+            rng.random_range(-1.1..-0.3),
+            rng.random_range(-0.8..0.8),
+            rng.random_range(-0.8..0.8),
+        ];
+        w.set_head(&head);
+        w.render_stereo(&mut l, &mut r);
+        detections += loc.locate(w, &l, &r).iter().filter(|p| p.is_some()).count();
+    }
+    detections
 }
 
 /// Centroid of the map's values above `t`, and how many there are.
