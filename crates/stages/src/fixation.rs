@@ -365,14 +365,7 @@ impl FixationConfig {
         if self.ddpg.action_dim != 3 {
             return Err(bad("ddpg.action_dim", "must be 3 (tilt, pan_left, pan_right)".into()));
         }
-        if self.anomaly.colour && self.anomaly.model != BackgroundModel::Memory {
-            return Err(bad(
-                "anomaly.colour",
-                "colour is read by the memory of the empty scene only: set anomaly.model = \"memory\" \
-                 or anomaly.colour = false"
-                    .into(),
-            ));
-        }
+        crate::perception::check_colour(&self.anomaly)?;
         if self.actor_input == ActorInput::Perceived {
             if self.ddpg.encoder.is_some() || self.ddpg.obs_dim != CRITIC_OBS {
                 return Err(bad(

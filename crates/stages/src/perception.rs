@@ -416,12 +416,13 @@ pub struct AnomalyConfig {
     /// shaded object whose grey crosses the table's has, in almost every 3x3 window, a pixel that
     /// matches the background, and whole objects vanished.
     pub erode: usize,
-    /// The memory and the anomaly maps read the cameras' colour (default false: DESIGN.md's grey
-    /// cameras). Needs `model = "memory"`; every task whose images the localiser or its
-    /// [`Foreground`] reads makes the robot's cameras colour ones (`World::set_colour_cameras`). Under grey cameras the orange and cyan boxes' faces
-    /// are within a few grey levels of the table and the localiser is biased on them (the
-    /// `colour_loc` example); the per-pixel error is then the mean over R, G, B, so `min_error`
-    /// keeps its meaning.
+    /// The memory and the anomaly maps read the cameras' colour (`AnomalyConfig::default()`:
+    /// false, DESIGN.md's grey cameras; stage 1's preset sets it). Needs `model = "memory"`;
+    /// every task whose images the localiser or its [`Foreground`] reads makes the robot's
+    /// cameras colour ones (`World::set_colour_cameras`). Under grey cameras the orange and cyan
+    /// boxes' faces are within a few grey levels of the table and the localiser is biased on
+    /// them (the `colour_loc` example); the per-pixel error is the mean over R, G, B, so
+    /// `min_error` keeps its meaning.
     pub colour: bool,
     /// Extra empty views rendered after training to calibrate a detection floor (default 0: off).
     /// Measured with the `anomaly_loc` example (2000 views, 6 epochs, heads within 0.5 rad of
@@ -505,8 +506,9 @@ pub enum Background {
     Memory(BackgroundMemory),
 }
 
-/// Colour is read by the memory only: the error names `anomaly.colour`.
-fn check_colour(config: &AnomalyConfig) -> within_reach_learn::Result<()> {
+/// Colour is read by the memory only: the error names `anomaly.colour` (stage 1's validation
+/// and the localiser's training and loading all ask this).
+pub fn check_colour(config: &AnomalyConfig) -> within_reach_learn::Result<()> {
     if config.colour && config.model != BackgroundModel::Memory {
         return Err(within_reach_learn::LearnError::InvalidConfig {
             field: "anomaly.colour".into(),

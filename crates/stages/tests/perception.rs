@@ -202,7 +202,7 @@ fn a_colour_memory_finds_the_objects_whose_grey_is_the_tables() {
         c_all < 0.5 && c_all <= g_all,
         "all unseen: colour {c_all} px, grey {g_all} px"
     );
-    // the colour foreground is as large as the image, in [0, 1], brightest on the object
+    // the colour foreground is one map per eye, as large as the image, in [0, 1]
     let mut maps = Vec::new();
     fg.maps(w.head_angles(), &l, &r, &mut maps);
     assert_eq!(maps.len(), 2 * 64 * 64);
