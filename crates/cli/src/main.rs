@@ -53,6 +53,11 @@ enum Command {
         /// Robot camera size, WxH (default 64x64).
         #[arg(long)]
         size: Option<String>,
+        /// Save the camera views in grey (the simulator's own default) instead of the colour
+        /// that stage 1's preset cameras give. Not used with --episode, whose views are the
+        /// run's own.
+        #[arg(long)]
+        grey: bool,
         #[command(flatten)]
         robot: RobotArgs,
     },
@@ -282,8 +287,13 @@ fn run(cli: Cli) -> Result<()> {
             ..
         } => render_episode(&run_dir, &out, seed),
         Command::Render {
-            out, seed, size, robot, ..
-        } => render(&out, seed, size.as_deref(), &robot),
+            out,
+            seed,
+            size,
+            grey,
+            robot,
+            ..
+        } => render(&out, seed, size.as_deref(), !grey, &robot),
         Command::Bench { what } => match what {
             BenchWhat::Sim { json, seconds, robot } => bench_sim(json, seconds, &robot),
             BenchWhat::Learn { json, iters, fast_only } => bench_learn(json, iters, fast_only),
@@ -391,9 +401,10 @@ fn parse_size(s: &str) -> Result<(usize, usize)> {
     Ok((w, h))
 }
 
-fn render(out: &Path, seed: u64, size: Option<&str>, args: &RobotArgs) -> Result<()> {
+fn render(out: &Path, seed: u64, size: Option<&str>, colour: bool, args: &RobotArgs) -> Result<()> {
     let size = size.map(parse_size).transpose()?;
     let mut world = load_world(args, size)?;
+    world.set_colour_cameras(colour);
     if out.exists() && !out.is_dir() {
         bail!("--out {}: exists and is not a directory", out.display());
     }
@@ -415,9 +426,10 @@ fn render(out: &Path, seed: u64, size: Option<&str>, args: &RobotArgs) -> Result
     overview.save_png(&out.join("overview.png"))?;
     let obj = oracle(&world).object().cloned().expect("an object was just placed");
     println!(
-        "wrote left.png, right.png ({}x{}) and overview.png ({}x{}) to {}; object: {:?} {:?} at ({:.2}, {:.2})",
+        "wrote left.png, right.png ({}x{}, {}) and overview.png ({}x{}) to {}; object: {:?} {:?} at ({:.2}, {:.2})",
         left.width,
         left.height,
+        if colour { "colour" } else { "grey" },
         overview.width,
         overview.height,
         out.display(),
@@ -619,6 +631,7 @@ fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
             files::CONFIG
         );
     }
+    within_reach_stages::pipeline::check_fixation_dir(from)?;
     let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
     let run = HandEyeRun {
         seed: args.seed,
@@ -767,6 +780,7 @@ fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
             within_reach_stages::pipeline::hand_eye_files::F_ETA
         );
     }
+    within_reach_stages::pipeline::check_hand_eye_dir(from)?;
     let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
     let run = ReachRun {
         seed: args.seed,

@@ -40,6 +40,8 @@ fn render_writes_three_pngs_of_the_requested_size() {
             let w = u32::from_be_bytes(bytes[16..20].try_into().expect("4 bytes"));
             let h = u32::from_be_bytes(bytes[20..24].try_into().expect("4 bytes"));
             assert_eq!((w, h), (48, 32));
+            // IHDR's colour type (byte 25): 2 = RGB, the colour cameras of stage 1's preset
+            assert_eq!(bytes[25], 2, "{name} is in colour");
         }
     }
     // the same seed writes the same images
@@ -58,6 +60,23 @@ fn render_writes_three_pngs_of_the_requested_size() {
         std::fs::read(out.join("left.png")).expect("read"),
         std::fs::read(again.join("left.png")).expect("read")
     );
+    // --grey: the simulator's grey cameras (colour type 0)
+    let grey = dir.path().join("grey");
+    let o = run(&[
+        "render",
+        "--out",
+        grey.to_str().expect("utf-8 path"),
+        "--seed",
+        "4",
+        "--size",
+        "48x32",
+        "--grey",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["left.png", "right.png"] {
+        let bytes = std::fs::read(grey.join(name)).expect("written");
+        assert_eq!(bytes[25], 0, "{name} is grey");
+    }
 }
 
 #[test]
@@ -268,6 +287,53 @@ fn train_fixation_rejects_bad_configs_before_any_work() {
         assert!(!o.status.success(), "{args:?} must fail");
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
         assert!(!out.exists(), "{args:?}: nothing created");
+    }
+}
+
+#[test]
+fn train_hand_eye_and_reach_refuse_an_unfinished_from_before_announcing_work() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    // a stage-1 directory with a valid config but no localiser or policy
+    let s1 = dir.path().join("s1");
+    std::fs::create_dir(&s1).unwrap();
+    std::fs::write(s1.join("config.toml"), "seed = 1\n[fixation]\n").unwrap();
+    // a stage-2 directory whose files are all there, started from that stage 1
+    let s2 = dir.path().join("s2");
+    std::fs::create_dir(&s2).unwrap();
+    let from = s1.to_str().expect("utf-8 path");
+    std::fs::write(
+        s2.join("config.toml"),
+        format!("seed = 1\nfrom = {from:?}\n[hand_eye]\n"),
+    )
+    .unwrap();
+    for f in ["f_eta.safetensors", "policy.safetensors", "pairs.csv"] {
+        std::fs::write(s2.join(f), "").unwrap();
+    }
+    let out = dir.path().join("never");
+    let out_s = out.to_str().expect("utf-8 path");
+    for stage in ["hand-eye", "reach"] {
+        let src = if stage == "hand-eye" { &s1 } else { &s2 };
+        let o = run(&[
+            "train",
+            stage,
+            "--quiet",
+            "--from",
+            src.to_str().unwrap(),
+            "--out",
+            out_s,
+        ]);
+        assert!(!o.status.success(), "{stage} must fail");
+        assert!(
+            stderr(&o).contains("localiser.json is missing"),
+            "{stage}: {}",
+            stderr(&o)
+        );
+        assert!(
+            o.stdout.is_empty(),
+            "{stage}: nothing announced: {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        assert!(!out.exists(), "{stage}: nothing created");
     }
 }
 

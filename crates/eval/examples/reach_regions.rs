@@ -3,8 +3,9 @@
 //! fixation angles over a 1 cm grid of the table, at a 3 cm object centre height), and prints the
 //! reaching performance over the last `FRACTION` of the episodes inside and outside the convex
 //! hull of the hand positions seen in stage 2 (Fig. 5's hull, where f_eta has data), and a coarse
-//! map of it:
-//! `cargo run --release -p within-reach-eval --example reach_regions -- STAGE3_DIR STAGE2_DIR [FRACTION]`
+//! map of it. Given a run's `fig5.csv` too (its ground-truth grid), it also splits them by the
+//! distance from each placement to the nearest cell the ground truth says is out of reach:
+//! `cargo run --release -p within-reach-eval --example reach_regions -- STAGE3_DIR STAGE2_DIR [FRACTION] [FIG5_CSV]`
 use std::path::Path;
 use within_reach_eval::fixation::csv_column;
 use within_reach_eval::hand_eye::hand_positions;
@@ -27,11 +28,22 @@ fn inside(hull: &[(f64, f64)], p: (f64, f64)) -> bool {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 3 {
-        eprintln!("usage: reach_regions STAGE3_DIR STAGE2_DIR [FRACTION]");
+        eprintln!("usage: reach_regions STAGE3_DIR STAGE2_DIR [FRACTION] [FIG5_CSV]");
         std::process::exit(2);
     }
     let (d3, d2) = (Path::new(&args[1]), Path::new(&args[2]));
     let fraction: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0.1);
+    // the ground truth's out-of-reach cells (x, y), from a run's fig5.csv
+    let out_of_reach: Vec<(f64, f64)> = args.get(4).map_or_else(Vec::new, |f| {
+        let path = Path::new(f);
+        let (header, rows) = read_csv(path).unwrap_or_else(|e| panic!("{e}"));
+        let col = |n: &str| csv_column(&header, n, path).unwrap_or_else(|e| panic!("{e}"));
+        let (cx, cy, cr) = (col("x"), col("y"), col("reachable"));
+        rows.iter().filter(|r| r[cr] < 0.5).map(|r| (r[cx], r[cy])).collect()
+    });
+    // touched / reachable by distance to the nearest out-of-reach cell centre
+    let bands = [0.05, 0.10, 0.15, f64::INFINITY];
+    let mut by_band = [(0usize, 0usize); 4];
     let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
     let art2 = load_hand_eye(d2, &world).unwrap_or_else(|e| panic!("{}: {e}", d2.display()));
     let hands = hand_positions(&world, &art2.pairs, &art2.run.hand_eye.finger);
@@ -92,6 +104,15 @@ fn main() {
         let iy = (((xy.1 - TABLE_Y[0] as f64) / 0.1) as usize).min(my - 1);
         map[iy * mx + ix].0 += 1;
         map[iy * mx + ix].1 += ok as usize;
+        if !out_of_reach.is_empty() {
+            let d = out_of_reach
+                .iter()
+                .map(|c| ((c.0 - xy.0).powi(2) + (c.1 - xy.1).powi(2)).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            let b = bands.iter().position(|&e| d < e).unwrap_or(bands.len() - 1);
+            by_band[b].0 += 1;
+            by_band[b].1 += ok as usize;
+        }
     }
     println!(
         "{}: episodes {}..{}, stage 2 {} ({} pairs, hull of {} vertices)",
@@ -109,6 +130,25 @@ fn main() {
             t[0],
             100.0 * t[1] as f64 / t[0].max(1) as f64
         );
+    }
+    if !out_of_reach.is_empty() {
+        let mut lo = 0.0;
+        for (e, (n, k)) in bands.iter().zip(by_band) {
+            println!(
+                "{:>17}: {k} of {n} reachable touched ({:.1}%)",
+                format!(
+                    "{:.0}-{} cm from the border",
+                    100.0 * lo,
+                    if e.is_finite() {
+                        format!("{:.0}", 100.0 * e)
+                    } else {
+                        "".into()
+                    }
+                ),
+                100.0 * k as f64 / n.max(1) as f64
+            );
+            lo = *e;
+        }
     }
     println!(
         "touched / reachable per 10 cm cell (rows y from {:.1} m down, columns x from {:.1} m):",

@@ -23,7 +23,7 @@ pub struct EpisodeGif {
 }
 
 /// Composes one frame: the overview, and on its right the left and right camera views scaled
-/// to fill its height (stacked).
+/// to fill its height (stacked), in colour when the cameras give it.
 fn compose(overview: &RgbImage, left: &GreyImage, right: &GreyImage) -> (usize, usize, Vec<u8>) {
     let h = overview.height;
     let side = h / 2;
@@ -36,9 +36,9 @@ fn compose(overview: &RgbImage, left: &GreyImage, right: &GreyImage) -> (usize, 
     for (k, img) in [left, right].into_iter().enumerate() {
         for y in 0..side {
             for x in 0..side {
-                let v = img.get(x * img.width / side, y * img.height / side);
+                let v = img.get_rgb(x * img.width / side, y * img.height / side);
                 let o = 3 * ((k * side + y) * w + overview.width + x);
-                px[o..o + 3].copy_from_slice(&[v, v, v]);
+                px[o..o + 3].copy_from_slice(&v);
             }
         }
     }

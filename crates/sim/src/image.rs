@@ -55,9 +55,25 @@ impl GreyImage {
         self.pixels[y * self.width + x]
     }
 
-    /// Writes a PNG file atomically (temporary file, fsync, rename).
+    /// The colour of the pixel at column `x`, row `y`: its R, G, B when the image has them, else
+    /// the grey three times.
+    pub fn get_rgb(&self, x: usize, y: usize) -> [u8; 3] {
+        let k = y * self.width + x;
+        if self.has_colour() {
+            [self.rgb[3 * k], self.rgb[3 * k + 1], self.rgb[3 * k + 2]]
+        } else {
+            [self.pixels[k]; 3]
+        }
+    }
+
+    /// Writes a PNG file atomically (temporary file, fsync, rename): RGB when the image carries
+    /// its colour, else grey.
     pub fn save_png(&self, path: &Path) -> Result<(), SimError> {
-        write_png(path, self.width, self.height, png::ColorType::Grayscale, &self.pixels)
+        if self.has_colour() {
+            write_png(path, self.width, self.height, png::ColorType::Rgb, &self.rgb)
+        } else {
+            write_png(path, self.width, self.height, png::ColorType::Grayscale, &self.pixels)
+        }
     }
 }
 

@@ -515,6 +515,22 @@ fn load_localiser(dir: &Path, world: &World) -> Result<AnomalyLocaliser, Pipelin
     Ok(AnomalyLocaliser::load(&loc_path, &loc_cfg, world)?)
 }
 
+/// Checks, without loading the weights or recording a memory, that `dir` looks like a finished
+/// stage-1 directory: its config parses and validates, and the localiser's settings and the
+/// policy are there. Lets a command refuse a wrong `--from` before it announces any work;
+/// [`load_fixation`] still checks everything it reads.
+pub fn check_fixation_dir(dir: &Path) -> Result<FixationRun, PipelineError> {
+    let stage = "stage-1 (fixation)";
+    let run: FixationRun = stage_config(dir, stage, "fixation")?;
+    run.fixation.validate()?;
+    let loc_cfg: AnomalyConfig = load_json(&require(dir, files::LOCALISER_CONFIG, stage)?)?;
+    if loc_cfg.model == BackgroundModel::Autoencoder {
+        require(dir, files::LOCALISER, stage)?;
+    }
+    require(dir, files::POLICY, stage)?;
+    Ok(run)
+}
+
 /// Loads what [`train_fixation`] wrote (a background memory is recorded again from `world`).
 pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, PipelineError> {
     let stage = "stage-1 (fixation)";
@@ -819,6 +835,19 @@ pub struct HandEyeArtifacts {
     pub policy: FixationPolicy,
     pub f_eta: Regressor,
     pub pairs: Vec<HandEyePair>,
+}
+
+/// Checks, without loading weights or recording a memory, that `dir` looks like a finished
+/// stage-2 directory whose stage 1 does too (see [`check_fixation_dir`]).
+pub fn check_hand_eye_dir(dir: &Path) -> Result<HandEyeRun, PipelineError> {
+    let stage = "stage-2 (hand-eye)";
+    let run: HandEyeRun = stage_config(dir, stage, "hand_eye")?;
+    run.hand_eye.validate()?;
+    for file in [files::POLICY, hand_eye_files::F_ETA, hand_eye_files::PAIRS] {
+        require(dir, file, stage)?;
+    }
+    check_fixation_dir(&resolve_from(dir, &run.from))?;
+    Ok(run)
 }
 
 /// Loads what [`train_hand_eye`] wrote (an `anomaly` policy's foreground is recorded again from
