@@ -1,0 +1,99 @@
+//! Design-time look at what touching takes near the ground truth's border: for random placements
+//! that the ground truth calls reachable, its witness configuration (how far from stage 3's q0,
+//! how near the joint limits, which way the palm faces) and whether the straight joint-space path
+//! from q0 to it, in steps of at most 0.1 rad, passes no configuration the simulator refuses (a
+//! refused step leaves the arm where it was; the later ones go on); grouped by
+//! the placement's distance to the nearest out-of-reach cell of a run's `fig5.csv`:
+//! `cargo run --release -p within-reach-eval --example border_witness -- FIG5_CSV [PLACEMENTS]`
+use std::path::Path;
+
+use rand::SeedableRng;
+use within_reach_eval::fixation::csv_column;
+use within_reach_eval::ground_truth::{GroundTruth, GroundTruthConfig};
+use within_reach_sim::math::Vec3;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::scene::Object;
+use within_reach_sim::{ObjectSet, SimConfig, World};
+use within_reach_stages::hand_eye::ARM_CENTRE;
+use within_reach_stages::pipeline::read_csv;
+
+#[derive(Default)]
+struct Band {
+    n: usize,
+    travel: f32,
+    at_limit: usize,
+    palm_down: f32,
+    free: usize,
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let fig5 = Path::new(args.get(1).expect("usage: border_witness FIG5_CSV [PLACEMENTS]"));
+    let placements: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(600);
+    let (header, rows) = read_csv(fig5).unwrap_or_else(|e| panic!("{e}"));
+    let col = |n: &str| csv_column(&header, n, fig5).unwrap_or_else(|e| panic!("{e}"));
+    let (cx, cy, cr) = (col("x"), col("y"), col("reachable"));
+    let out_of_reach: Vec<(f32, f32)> = rows
+        .iter()
+        .filter(|r| r[cr] < 0.5)
+        .map(|r| (r[cx] as f32, r[cy] as f32))
+        .collect();
+
+    let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let gt = GroundTruth::build(&world, &GroundTruthConfig::default(), &mut rng);
+    let limits = world.arm_limits();
+    let edges = [0.05f32, 0.10, f32::INFINITY];
+    let mut bands: Vec<Band> = (0..edges.len()).map(|_| Band::default()).collect();
+    let mut w = world.clone();
+    for _ in 0..placements {
+        let object = Object::random(ObjectSet::Seen, &mut rng);
+        let Some(q) = gt.witness(&world, &object, &mut rng) else {
+            continue;
+        };
+        let (x, y) = (object.position[0], object.position[1]);
+        let d = out_of_reach
+            .iter()
+            .map(|c| ((c.0 - x).powi(2) + (c.1 - y).powi(2)).sqrt())
+            .fold(f32::INFINITY, f32::min);
+        let b = &mut bands[edges.iter().position(|&e| d < e).unwrap_or(edges.len() - 1)];
+        b.n += 1;
+        b.travel += (0..7).map(|i| (q[i] - ARM_CENTRE[i]).abs()).fold(0.0, f32::max);
+        let margin = (0..7)
+            .map(|i| (q[i] - limits[i][0]).min(limits[i][1] - q[i]))
+            .fold(f32::INFINITY, f32::min);
+        b.at_limit += (margin < 0.05) as usize;
+        w.place_object(Some(object.clone()));
+        w.reset_arm(&q);
+        // the palm pad is on the hand's -z side
+        b.palm_down += -(oracle(&w).palm_pose().rotation * Vec3::new(0.0, 0.0, -1.0)).z;
+        // the straight path from q0 in steps of at most 0.1 rad
+        w.reset_arm(&ARM_CENTRE);
+        let span = (0..7).map(|i| (q[i] - ARM_CENTRE[i]).abs()).fold(0.0, f32::max);
+        let steps = (span / 0.1).ceil().max(1.0) as usize;
+        let mut refused = 0;
+        for k in 1..=steps {
+            let t = k as f32 / steps as f32;
+            let next: [f32; 7] = std::array::from_fn(|i| ARM_CENTRE[i] + t * (q[i] - ARM_CENTRE[i]));
+            let out = w.move_arm_to(&next);
+            refused += out.blocked as usize;
+        }
+        b.free += (refused == 0) as usize;
+    }
+    let mut lo = 0.0;
+    for (e, b) in edges.iter().zip(&bands) {
+        let n = b.n.max(1) as f32;
+        println!(
+            "{:>12}: {} reachable placements; witness up to {:.2} rad from q0 (mean largest joint change), \
+             {:.0}% within 0.05 rad of a limit, palm facing down {:.2} (mean cosine); straight path from q0 \
+             free of refusals {:.0}%",
+            format!("{:.0}-{} cm", 100.0 * lo, if e.is_finite() { format!("{:.0}", 100.0 * e) } else { "".into() }),
+            b.n,
+            b.travel / n,
+            100.0 * b.at_limit as f32 / n,
+            b.palm_down / n,
+            100.0 * b.free as f32 / n,
+        );
+        lo = *e;
+    }
+}
