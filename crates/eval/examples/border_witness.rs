@@ -87,7 +87,15 @@ fn main() {
             "{:>12}: {} reachable placements; witness up to {:.2} rad from q0 (mean largest joint change), \
              {:.0}% within 0.05 rad of a limit, palm facing down {:.2} (mean cosine); straight path from q0 \
              free of refusals {:.0}%",
-            format!("{:.0}-{} cm", 100.0 * lo, if e.is_finite() { format!("{:.0}", 100.0 * e) } else { "".into() }),
+            format!(
+                "{:.0}-{} cm",
+                100.0 * lo,
+                if e.is_finite() {
+                    format!("{:.0}", 100.0 * e)
+                } else {
+                    "".into()
+                }
+            ),
             b.n,
             b.travel / n,
             100.0 * b.at_limit as f32 / n,

@@ -166,7 +166,44 @@ pub fn save_safetensors(path: &Path, tensors: Vec<TensorOut<'_>>, metadata: Hash
         ));
     }
     let bytes = safetensors::serialize(views, Some(metadata)).map_err(|e| safe_err(e.to_string()))?;
-    atomic_write(path, &bytes)
+    atomic_write(path, &canonical_header(bytes))
+}
+
+/// safetensors writes the metadata from a `HashMap`, in an order that changes from one map to
+/// the next: the header is rewritten with every object's keys sorted, at the same length
+/// (padded with spaces, as safetensors pads it), so that the same tensors and metadata always
+/// give the same bytes. The tensors' offsets are relative to the data after the header, which
+/// does not move. Bytes that do not parse are returned as they are.
+fn canonical_header(mut bytes: Vec<u8>) -> Vec<u8> {
+    fn sorted(v: serde_json::Value) -> serde_json::Value {
+        match v {
+            serde_json::Value::Object(m) => {
+                let mut entries: Vec<(String, serde_json::Value)> = m.into_iter().collect();
+                entries.sort_by(|a, b| a.0.cmp(&b.0));
+                serde_json::Value::Object(entries.into_iter().map(|(k, v)| (k, sorted(v))).collect())
+            }
+            other => other,
+        }
+    }
+    let Some(n) = bytes
+        .get(..8)
+        .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize)
+        .filter(|&n| bytes.len() >= 8 + n)
+    else {
+        return bytes;
+    };
+    let Ok(header) = serde_json::from_slice::<serde_json::Value>(&bytes[8..8 + n]) else {
+        return bytes;
+    };
+    let Ok(text) = serde_json::to_string(&sorted(header)) else {
+        return bytes;
+    };
+    if text.len() > n {
+        return bytes;
+    }
+    bytes[8..8 + text.len()].copy_from_slice(text.as_bytes());
+    bytes[8 + text.len()..8 + n].fill(b' ');
+    bytes
 }
 
 /// A safetensors file read into memory, with checked accessors.

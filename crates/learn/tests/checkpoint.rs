@@ -356,3 +356,38 @@ fn checkpoint_sets_commit_together() {
     assert!(latest_checkpoint(&root).is_err());
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn the_same_tensors_and_metadata_always_give_the_same_bytes() {
+    use std::collections::HashMap;
+    use within_reach_learn::checkpoint::{SafeFile, TensorOut, save_safetensors};
+    let dir = temp_dir("canonical");
+    let values: Vec<f32> = (0..12).map(|k| k as f32 * 0.25).collect();
+    // each HashMap iterates its keys in its own order: without a canonical header the files
+    // differ between saves with high probability (6 keys, 8 saves)
+    let meta = || -> HashMap<String, String> { (0..6).map(|k| (format!("key{k}"), format!("value {k}"))).collect() };
+    let save = |name: &str| {
+        let path = dir.join(name);
+        save_safetensors(
+            &path,
+            vec![
+                TensorOut::F32("b".into(), vec![3, 4], &values),
+                TensorOut::F32("a".into(), vec![12], &values),
+            ],
+            meta(),
+        )
+        .unwrap();
+        path
+    };
+    let first = std::fs::read(save("0.safetensors")).unwrap();
+    for k in 1..8 {
+        let path = save(&format!("{k}.safetensors"));
+        assert_eq!(std::fs::read(&path).unwrap(), first, "save {k} differs from the first");
+    }
+    // and the file still reads back: tensors and metadata
+    let f = SafeFile::open(&dir.join("0.safetensors")).unwrap();
+    let mut a = vec![0.0f32; 12];
+    f.read_f32_into("a", &[12], &mut a).unwrap();
+    assert_eq!(a, values);
+    assert_eq!(f.metadata(), meta());
+}
