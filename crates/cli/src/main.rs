@@ -54,9 +54,9 @@ enum Command {
         #[arg(long)]
         size: Option<String>,
         /// Save the camera views in grey (the simulator's own default) instead of the colour
-        /// that stage 1's preset cameras give. Not used with --episode, whose views are the
-        /// run's own.
-        #[arg(long)]
+        /// that stage 1's preset cameras give (colour otherwise, whatever `--sim-config` says).
+        /// Not with --episode, whose views are the run's own.
+        #[arg(long, conflicts_with = "episode")]
         grey: bool,
         #[command(flatten)]
         robot: RobotArgs,
@@ -631,8 +631,8 @@ fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
             files::CONFIG
         );
     }
-    within_reach_stages::pipeline::check_fixation_dir(from)?;
     let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
+    within_reach_stages::pipeline::check_fixation_dir(&from_abs)?;
     let run = HandEyeRun {
         seed: args.seed,
         from: from_abs.display().to_string(),
@@ -780,8 +780,9 @@ fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
             within_reach_stages::pipeline::hand_eye_files::F_ETA
         );
     }
-    within_reach_stages::pipeline::check_hand_eye_dir(from)?;
     let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
+    // the canonical path, as the loader gets it: stage 1 is found beside it (`resolve_from`)
+    within_reach_stages::pipeline::check_hand_eye_dir(&from_abs)?;
     let run = ReachRun {
         seed: args.seed,
         from: from_abs.display().to_string(),

@@ -541,6 +541,16 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
         fig5.starts_with("x,y,probability,reachable") && fig5.lines().count() > 4,
         "{fig5}"
     );
+    // the run's stage 2 as `--from .`: its stage 1 (`from = "fixation"`) is found beside it
+    let again3 = dir.path().join("reach-again");
+    let o = Command::new(env!("CARGO_BIN_EXE_within-reach"))
+        .current_dir(out.join("hand_eye"))
+        .args(["train", "reach", "--preset", "tiny", "--quiet", "--from", "."])
+        .args(["--out", again3.to_str().expect("utf-8 path")])
+        .output()
+        .expect("the binary runs");
+    assert!(o.status.success(), "--from .: {}", stderr(&o));
+    assert!(again3.join("policy.safetensors").exists());
 
     // a second run into it is refused and changes nothing
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();

@@ -3,7 +3,8 @@
 //! how near the joint limits, which way the palm faces) and whether the straight joint-space path
 //! from q0 to it, in steps of at most 0.1 rad, passes no configuration the simulator refuses (a
 //! refused step leaves the arm where it was; the later ones go on); grouped by
-//! the placement's distance to the nearest out-of-reach cell of a run's `fig5.csv`:
+//! the placement's distance to the centre of the nearest out-of-reach cell of a run's
+//! `fig5.csv` (5 cm cells: "0-5 cm" is about one cell along the border):
 //! `cargo run --release -p within-reach-eval --example border_witness -- FIG5_CSV [PLACEMENTS]`
 use std::path::Path;
 

@@ -3,8 +3,10 @@
 //! of a chosen point instead of the robot's own fixations. `hand` is the point the finger motion
 //! localises (what stage 2 learns: only its labels' noise is removed); `palm` is the palm centre
 //! (what stage 3 must bring to the object: the hand point's offset is removed too). Then
-//! `within-reach train reach --from OUT` runs stage 3 on it as on any stage 2. OUT is made beside
-//! STAGE2_DIR (the copy's config names stage 1 relative to its parent) and must not exist:
+//! `within-reach train reach --from OUT` runs stage 3 on it as on any stage 2. The copy's config
+//! names STAGE2_DIR's stage 1 by its absolute path, its `pairs.csv` holds the oracle's labels (the
+//! poses the oracle cannot fixate dropped) and it has no `summary.json` (that was the robot's
+//! f_eta). OUT must not exist:
 //! `cargo run --release -p within-reach-eval --example feta_oracle -- STAGE2_DIR OUT hand|palm [SEED]`
 use std::path::Path;
 
@@ -13,7 +15,7 @@ use within_reach_eval::hand_eye::{angle_error_deg, hand_point};
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::{HandEyePair, fit_f_eta, predict};
-use within_reach_stages::pipeline::{hand_eye_files, load_hand_eye};
+use within_reach_stages::pipeline::{files, hand_eye_files, load_hand_eye, write_pairs};
 
 fn median(mut v: Vec<f32>) -> f32 {
     v.sort_by(f32::total_cmp);
@@ -72,10 +74,19 @@ fn main() {
     std::fs::create_dir_all(out).expect("create OUT");
     for entry in std::fs::read_dir(d2).expect("read STAGE2_DIR") {
         let entry = entry.expect("entry");
-        if entry.file_type().expect("type").is_file() {
-            std::fs::copy(entry.path(), out.join(entry.file_name())).expect("copy");
+        let name = entry.file_name();
+        if entry.file_type().expect("type").is_file() && name != files::SUMMARY && name != files::CONFIG {
+            std::fs::copy(entry.path(), out.join(&name)).expect("copy");
         }
     }
+    let mut run = art.run.clone();
+    run.from = std::fs::canonicalize(&art.stage1_dir)
+        .expect("stage 1 exists")
+        .display()
+        .to_string();
+    let text = within_reach_stages::config::to_toml(&run).expect("config");
+    std::fs::write(out.join(files::CONFIG), text).expect("write config");
+    write_pairs(&out.join(hand_eye_files::PAIRS), &pairs).expect("write pairs");
     f.save(&out.join(hand_eye_files::F_ETA)).expect("save f_eta");
     println!(
         "{}: {} pairs ({} skipped), target {}; the robot's labels are {:.2} deg (median) from it; \

@@ -137,7 +137,7 @@ fn main() {
             println!(
                 "{:>17}: {k} of {n} reachable touched ({:.1}%)",
                 format!(
-                    "{:.0}-{} cm from the border",
+                    "{:.0}-{} cm to an out-of-reach cell centre",
                     100.0 * lo,
                     if e.is_finite() {
                         format!("{:.0}", 100.0 * e)

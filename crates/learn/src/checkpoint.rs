@@ -188,7 +188,7 @@ fn canonical_header(mut bytes: Vec<u8>) -> Vec<u8> {
     let Some(n) = bytes
         .get(..8)
         .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize)
-        .filter(|&n| bytes.len() >= 8 + n)
+        .filter(|&n| n.checked_add(8).is_some_and(|end| bytes.len() >= end))
     else {
         return bytes;
     };

@@ -797,7 +797,8 @@ fn hand_eye_loop(
     Ok(outcome)
 }
 
-fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), PipelineError> {
+/// Writes stage 2's `pairs.csv` (what [`read_pairs`] reads).
+pub fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), PipelineError> {
     let mut text = String::from("q0,q1,q2,q3,q4,q5,q6,tilt,pan_left,pan_right\n");
     for p in pairs {
         let cells: Vec<String> = p.q_robot.iter().chain(&p.q_cam).map(|v| format!("{v:.6}")).collect();

@@ -133,7 +133,7 @@ pub struct ReachConfig {
     /// but ended at 87.3% reaching and 2.6% prediction error against 89.2% and 4.1% without.
     /// Session 13, five seeds of the quick preset: 94.0 +- 1.7% over the last 10% against 94.1
     /// +- 1.1%, 90.9 +- 1.7% over episodes 2000-8000 against 90.0 +- 1.9%; the objects within 5 cm
-    /// of the ground truth's border are touched more (70.7% against 57.6%), those near the body
+    /// of the centre of a cell the ground truth calls out of reach are touched more (70.7% against 57.6%), those near the body
     /// less; without noise the policy touches 83.5% of the reachable objects against 60.8%
     /// (README, stage 3).
     pub guarded_halvings: usize,
