@@ -27,10 +27,10 @@
 //! - **The refused bit** (`refused_bit`, default false = the paper's 18-value state): one more
 //!   state value, 1 when the policy's previous command was refused, so that after the backward
 //!   action the state differs from the one the refused command was chosen in.
-//! - **Guarded steps** (`guarded_halvings`, default 0 = off): the simulator refuses a whole step
-//!   that would penetrate, where Gazebo's arm stops at the contact; with k > 0 the robot's motor
-//!   layer creeps to the contact by halving the refused command ([`guarded_step`]). Measured,
-//!   not adopted (see the field).
+//! - **Guarded steps** (`guarded_halvings`, default 0 = off, the quick preset 2): the simulator
+//!   refuses a whole step that would penetrate, where Gazebo's arm stops at the contact; with
+//!   k > 0 the robot's motor layer creeps to the contact by halving the refused command
+//!   ([`guarded_step`]). The quick preset uses 2 since session 13 (see the field and the preset).
 //! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
 //!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
 //!   the cameras' view, as in stage 1.
@@ -125,17 +125,18 @@ pub struct ReachConfig {
     /// replay buffer, D, the random stream, counters), for an exact resume (default 500; 0: none).
     pub checkpoint_every: usize,
     /// How a step the simulator refuses is executed (not in the paper; see [`guarded_step`]):
-    /// 0 (default, both presets) leaves the arm where it was; k > 0 lets the robot's motor layer
+    /// 0 (default, the paper preset) leaves the arm where it was; k > 0 lets the robot's motor layer
     /// creep towards the contact in k halvings of the command, so that the arm stops at the
     /// contact and feels it, as Gazebo's arm does. Measured, not adopted: the quick preset with
     /// 6 from seed 1's stage 2 (`train reach --from D/hand_eye --seed 2000007 --set
     /// guarded_halvings=6`) learned faster (82-87% per 500 episodes at 2500-4000 against 65-80%)
     /// but ended at 87.3% reaching and 2.6% prediction error against 89.2% and 4.1% without.
-    /// Session 13, five seeds of the quick preset: 94.0 +- 1.7% over the last 10% against 94.1
-    /// +- 1.1%, 90.9 +- 1.7% over episodes 2000-8000 against 90.0 +- 1.9%; the objects within 5 cm
-    /// of the centre of a cell the ground truth calls out of reach are touched more (70.7% against 57.6%), those near the body
-    /// less; without noise the policy touches 83.5% of the reachable objects against 60.8%
-    /// (README, stage 3).
+    /// Session 13, five seeds of the quick preset with 6: 94.0 +- 1.7% over the last 10% against
+    /// 94.1 +- 1.1% with 0, 90.9 +- 1.7% over episodes 2000-8000 against 90.0 +- 1.9%; the objects
+    /// within 5 cm of the centre of a cell the ground truth calls out of reach are touched more
+    /// (70.7% against 57.6%), those near the body less; without noise the policy touches 83.5% of
+    /// the reachable objects against 60.8%. With 2, the quick preset's since then: 94.3 +- 1.1%
+    /// and 92.3 +- 1.8%, the border's objects 73.3%, without noise 74.0% (README, stage 3).
     pub guarded_halvings: usize,
     /// What a refused step's transition records as s_{t+1} (not in the paper's words; see
     /// [`BlockedNext`]): `blocked` (default, both presets: the state sensed after the refused
@@ -294,6 +295,17 @@ impl ReachConfig {
                 // no weight decay (the paper preset's 1e-2): every figure above was measured
                 // without it
                 c.ddpg.critic_adam.weight_decay = 0.0;
+                // guarded steps with 2 halvings (session 13; was 0): a refused command is tried
+                // again at 1/2 and 1/4 of itself, so the arm stops nearer a contact, as Gazebo's
+                // does. Five seeds from session 12's stage 2s (`train reach --from
+                // RUN/hand_eye --seed 200000(6+k) --set guarded_halvings=2`): 94.3 +- 1.1%
+                // reaching over the last 10% (0: 94.1 +- 1.1%), 92.3 +- 1.8% over episodes
+                // 2000-8000 (90.0 +- 1.9%), prediction error 2.3 +- 0.5% (2.6 +- 0.7%); objects
+                // within about a 5 cm cell of the ground truth's border touched 73.3% of the
+                // time (57.6%), the policy without noise 74.0% of the reachable ones (60.8%),
+                // at the same steps/s. 6 halvings: 94.0 +- 1.7% and 90.9 +- 1.7%, losing near
+                // the body what it gains at the border (README, stage 3)
+                c.guarded_halvings = 2;
                 Some(c)
             }
             "tiny" => {

@@ -43,10 +43,10 @@ fn defaults_are_the_papers_tables() {
     assert_eq!(c.ddpg.critic_adam.weight_decay, 1e-2);
     assert_eq!(c.ddpg.actor_adam.weight_decay, 0.0);
     assert_eq!(ReachConfig::preset("quick").unwrap().ddpg.critic_adam.weight_decay, 0.0);
-    // the simulator's refusal as it is (guarded steps measured, not adopted)
-    for p in ["paper", "quick"] {
-        assert_eq!(ReachConfig::preset(p).unwrap().guarded_halvings, 0, "{p}");
-    }
+    // the paper preset takes the simulator's refusal as it is; the quick preset creeps to the
+    // contact in 2 halvings (session 13)
+    assert_eq!(ReachConfig::preset("paper").unwrap().guarded_halvings, 0);
+    assert_eq!(ReachConfig::preset("quick").unwrap().guarded_halvings, 2);
     let e = ReachConfig {
         guarded_halvings: 21,
         ..ReachConfig::default()
