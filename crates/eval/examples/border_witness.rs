@@ -9,14 +9,13 @@
 use std::path::Path;
 
 use rand::SeedableRng;
-use within_reach_eval::fixation::csv_column;
 use within_reach_eval::ground_truth::{GroundTruth, GroundTruthConfig};
+use within_reach_eval::reach::{nearest_distance, read_out_of_reach_cells};
 use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::Object;
 use within_reach_sim::{ObjectSet, SimConfig, World};
 use within_reach_stages::hand_eye::ARM_CENTRE;
-use within_reach_stages::pipeline::read_csv;
 
 #[derive(Default)]
 struct Band {
@@ -31,20 +30,14 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let fig5 = Path::new(args.get(1).expect("usage: border_witness FIG5_CSV [PLACEMENTS]"));
     let placements: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(600);
-    let (header, rows) = read_csv(fig5).unwrap_or_else(|e| panic!("{e}"));
-    let col = |n: &str| csv_column(&header, n, fig5).unwrap_or_else(|e| panic!("{e}"));
-    let (cx, cy, cr) = (col("x"), col("y"), col("reachable"));
-    let out_of_reach: Vec<(f32, f32)> = rows
-        .iter()
-        .filter(|r| r[cr] < 0.5)
-        .map(|r| (r[cx] as f32, r[cy] as f32))
-        .collect();
+    let out_of_reach = read_out_of_reach_cells(fig5).unwrap_or_else(|e| panic!("{e}"));
 
     let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let gt = GroundTruth::build(&world, &GroundTruthConfig::default(), &mut rng);
     let limits = world.arm_limits();
-    let edges = [0.05f32, 0.10, f32::INFINITY];
+    let edges = [0.05, 0.10, f64::INFINITY];
+    const BANDS: [&str; 3] = ["0-5 cm", "5-10 cm", "10 cm or more"];
     let mut bands: Vec<Band> = (0..edges.len()).map(|_| Band::default()).collect();
     let mut w = world.clone();
     for _ in 0..placements {
@@ -53,10 +46,7 @@ fn main() {
             continue;
         };
         let (x, y) = (object.position[0], object.position[1]);
-        let d = out_of_reach
-            .iter()
-            .map(|c| ((c.0 - x).powi(2) + (c.1 - y).powi(2)).sqrt())
-            .fold(f32::INFINITY, f32::min);
+        let d = nearest_distance(&out_of_reach, (x as f64, y as f64));
         let b = &mut bands[edges.iter().position(|&e| d < e).unwrap_or(edges.len() - 1)];
         b.n += 1;
         b.travel += (0..7).map(|i| (q[i] - ARM_CENTRE[i]).abs()).fold(0.0, f32::max);
@@ -81,28 +71,17 @@ fn main() {
         }
         b.free += (refused == 0) as usize;
     }
-    let mut lo = 0.0;
-    for (e, b) in edges.iter().zip(&bands) {
+    for (label, b) in BANDS.iter().zip(&bands) {
         let n = b.n.max(1) as f32;
         println!(
-            "{:>12}: {} reachable placements; witness up to {:.2} rad from q0 (mean largest joint change), \
+            "{label}: {} reachable placements; witness up to {:.2} rad from q0 (mean largest joint change), \
              {:.0}% within 0.05 rad of a limit, palm facing down {:.2} (mean cosine); straight path from q0 \
              free of refusals {:.0}%",
-            format!(
-                "{:.0}-{} cm",
-                100.0 * lo,
-                if e.is_finite() {
-                    format!("{:.0}", 100.0 * e)
-                } else {
-                    "".into()
-                }
-            ),
             b.n,
             b.travel / n,
             100.0 * b.at_limit as f32 / n,
             b.palm_down / n,
             100.0 * b.free as f32 / n,
         );
-        lo = *e;
     }
 }

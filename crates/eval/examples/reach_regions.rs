@@ -4,12 +4,14 @@
 //! reaching performance over the last `FRACTION` of the episodes inside and outside the convex
 //! hull of the hand positions seen in stage 2 (Fig. 5's hull, where f_eta has data), and a coarse
 //! map of it. Given a run's `fig5.csv` too (its ground-truth grid), it also splits them by the
-//! distance from each placement to the nearest cell the ground truth says is out of reach:
+//! distance from each placement to the centre of the nearest cell the ground truth says is out
+//! of reach (5 cm cells: "0-5 cm" is about one cell along the border):
 //! `cargo run --release -p within-reach-eval --example reach_regions -- STAGE3_DIR STAGE2_DIR [FRACTION] [FIG5_CSV]`
 use std::path::Path;
 use within_reach_eval::fixation::csv_column;
 use within_reach_eval::hand_eye::hand_positions;
 use within_reach_eval::plot::convex_hull;
+use within_reach_eval::reach::{nearest_distance, read_out_of_reach_cells};
 use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
@@ -34,15 +36,12 @@ fn main() {
     let (d3, d2) = (Path::new(&args[1]), Path::new(&args[2]));
     let fraction: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0.1);
     // the ground truth's out-of-reach cells (x, y), from a run's fig5.csv
-    let out_of_reach: Vec<(f64, f64)> = args.get(4).map_or_else(Vec::new, |f| {
-        let path = Path::new(f);
-        let (header, rows) = read_csv(path).unwrap_or_else(|e| panic!("{e}"));
-        let col = |n: &str| csv_column(&header, n, path).unwrap_or_else(|e| panic!("{e}"));
-        let (cx, cy, cr) = (col("x"), col("y"), col("reachable"));
-        rows.iter().filter(|r| r[cr] < 0.5).map(|r| (r[cx], r[cy])).collect()
+    let out_of_reach = args.get(4).map_or_else(Vec::new, |f| {
+        read_out_of_reach_cells(Path::new(f)).unwrap_or_else(|e| panic!("{e}"))
     });
     // touched / reachable by distance to the nearest out-of-reach cell centre
     let bands = [0.05, 0.10, 0.15, f64::INFINITY];
+    const BANDS: [&str; 4] = ["0-5 cm", "5-10 cm", "10-15 cm", "15 cm or more"];
     let mut by_band = [(0usize, 0usize); 4];
     let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
     let art2 = load_hand_eye(d2, &world).unwrap_or_else(|e| panic!("{}: {e}", d2.display()));
@@ -105,10 +104,7 @@ fn main() {
         map[iy * mx + ix].0 += 1;
         map[iy * mx + ix].1 += ok as usize;
         if !out_of_reach.is_empty() {
-            let d = out_of_reach
-                .iter()
-                .map(|c| ((c.0 - xy.0).powi(2) + (c.1 - xy.1).powi(2)).sqrt())
-                .fold(f64::INFINITY, f64::min);
+            let d = nearest_distance(&out_of_reach, xy);
             let b = bands.iter().position(|&e| d < e).unwrap_or(bands.len() - 1);
             by_band[b].0 += 1;
             by_band[b].1 += ok as usize;
@@ -132,22 +128,11 @@ fn main() {
         );
     }
     if !out_of_reach.is_empty() {
-        let mut lo = 0.0;
-        for (e, (n, k)) in bands.iter().zip(by_band) {
+        for (label, (n, k)) in BANDS.iter().zip(by_band) {
             println!(
-                "{:>17}: {k} of {n} reachable touched ({:.1}%)",
-                format!(
-                    "{:.0}-{} cm to an out-of-reach cell centre",
-                    100.0 * lo,
-                    if e.is_finite() {
-                        format!("{:.0}", 100.0 * e)
-                    } else {
-                        "".into()
-                    }
-                ),
+                "{label} to an out-of-reach cell centre: {k} of {n} reachable touched ({:.1}%)",
                 100.0 * k as f64 / n.max(1) as f64
             );
-            lo = *e;
         }
     }
     println!(

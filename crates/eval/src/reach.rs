@@ -76,6 +76,28 @@ pub fn read_reach_log(dir: &Path) -> Result<ReachLog, EvalError> {
     Ok(log)
 }
 
+/// The centres (x, y) of the cells that a run's `fig5.csv` (as [`write_reach_map`] writes it)
+/// calls out of reach: the ground truth's border, for the diagnostics that split stage 3's
+/// placements by their distance to it (the `reach_regions` and `border_witness` examples).
+pub fn read_out_of_reach_cells(path: &Path) -> Result<Vec<(f64, f64)>, EvalError> {
+    let (header, rows) = read_csv(path)?;
+    let col = |name: &str| csv_column(&header, name, path);
+    let (x, y, r) = (col("x")?, col("y")?, col("reachable")?);
+    Ok(rows
+        .iter()
+        .filter(|row| row.get(r).is_some_and(|&v| v < 0.5))
+        .map(|row| (row[x], row[y]))
+        .collect())
+}
+
+/// Distance from `p` to the nearest of `cells`, in their units (infinite when there are none).
+pub fn nearest_distance(cells: &[(f64, f64)], p: (f64, f64)) -> f64 {
+    cells
+        .iter()
+        .map(|c| ((c.0 - p.0).powi(2) + (c.1 - p.1).powi(2)).sqrt())
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The paper's two figures over a span of episodes.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ReachFigures {

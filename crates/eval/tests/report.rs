@@ -41,3 +41,24 @@ fn report_gives_the_last_tenth_and_a_span_from_an_episode() {
     assert!(e.contains("--from-episode 40") && e.contains("40 episodes"), "{e}");
     assert!(!out2.exists(), "nothing written");
 }
+
+#[test]
+fn the_out_of_reach_cells_of_a_fig5_csv_and_the_distance_to_them() {
+    use within_reach_eval::reach::{nearest_distance, read_out_of_reach_cells};
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("fig5.csv");
+    std::fs::write(
+        &path,
+        "x,y,probability,reachable\n-0.775,0.425,0.0052,1\n-0.725,0.425,0.9807,0\n-0.675,0.475,0.5,0\n",
+    )
+    .unwrap();
+    let cells = read_out_of_reach_cells(&path).unwrap();
+    assert_eq!(cells, vec![(-0.725, 0.425), (-0.675, 0.475)]);
+    // the reachable cell's centre is one 5 cm cell from the nearest out-of-reach one
+    assert!((nearest_distance(&cells, (-0.775, 0.425)) - 0.05).abs() < 1e-9);
+    assert_eq!(nearest_distance(&[], (0.0, 0.0)), f64::INFINITY);
+    // a file without the column is an error naming it
+    std::fs::write(&path, "x,y,probability\n0,0,1\n").unwrap();
+    let e = read_out_of_reach_cells(&path).unwrap_err().to_string();
+    assert!(e.contains("reachable") && e.contains("fig5.csv"), "{e}");
+}

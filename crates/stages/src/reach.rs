@@ -127,9 +127,9 @@ pub struct ReachConfig {
     /// How a step the simulator refuses is executed (not in the paper; see [`guarded_step`]):
     /// 0 (default, the paper preset) leaves the arm where it was; k > 0 lets the robot's motor layer
     /// creep towards the contact in k halvings of the command, so that the arm stops at the
-    /// contact and feels it, as Gazebo's arm does. Measured, not adopted: the quick preset with
-    /// 6 from seed 1's stage 2 (`train reach --from D/hand_eye --seed 2000007 --set
-    /// guarded_halvings=6`) learned faster (82-87% per 500 episodes at 2500-4000 against 65-80%)
+    /// contact and feels it, as Gazebo's arm does. Session 8, not adopted then: the quick preset
+    /// of the time with 6 from seed 1's stage 2 (`train reach --from D/hand_eye --seed 2000007
+    /// --set guarded_halvings=6`) learned faster (82-87% per 500 episodes at 2500-4000 against 65-80%)
     /// but ended at 87.3% reaching and 2.6% prediction error against 89.2% and 4.1% without.
     /// Session 13, five seeds of the quick preset with 6: 94.0 +- 1.7% over the last 10% against
     /// 94.1 +- 1.1% with 0, 90.9 +- 1.7% over episodes 2000-8000 against 90.0 +- 1.9%; the objects
