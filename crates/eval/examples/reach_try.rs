@@ -1,6 +1,7 @@
 //! Stage-3 experiments in one process: `cargo run --release -p within-reach-eval --example
 //! reach_try -- STAGE2_DIR [episodes] [key=value ...]` (keys as `--set`), printing the robot's
-//! and the ground truth's figures every 10% of the episodes.
+//! and the ground truth's figures every 10% of the episodes. `PRESET=paper` starts from the
+//! paper preset instead of the quick one.
 use rand::SeedableRng;
 use std::path::Path;
 use within_reach_eval::reach::Labeller;
@@ -16,7 +17,8 @@ fn main() {
     let world = World::default_robot(SimConfig::default()).unwrap();
     let mut s2 = load_hand_eye(dir, &world).unwrap();
     let mut s1 = load_fixation(&s2.stage1_dir, &world).unwrap();
-    let mut base = ReachConfig::preset("quick").unwrap();
+    let preset = std::env::var("PRESET").unwrap_or_else(|_| "quick".into());
+    let mut base = ReachConfig::preset(&preset).unwrap_or_else(|| panic!("PRESET={preset}: no such preset"));
     base.episodes = episodes;
     let cfg: ReachConfig = within_reach_stages::config::resolve(&base, None, &sets).unwrap();
     let mut fixator = Fixator {

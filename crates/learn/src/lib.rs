@@ -26,5 +26,5 @@ pub use fast::{Adam, AdamConfig, FastMlp, MlpConfig, soft_update};
 pub use inverting::{ActionBounds, invert_gradient, invert_gradients};
 pub use mlp_ddpg::{DdpgGradients, MlpDdpg, UpdateStats};
 pub use noise::{NoiseConfig, PaperNoise};
-pub use replay::{Batch, ReplayBuffer};
+pub use replay::{Batch, NStepWriter, ReplayBuffer};
 pub use supervised::{BinaryClassifier, ClassifierConfig, Regressor, RegressorConfig};

@@ -3,6 +3,11 @@
 //! Terminal (success) and time-out (episode cut at N_max) are stored apart: a time-out is not a
 //! terminal state, so its target still bootstraps from `s'` (`bootstrap = !terminal`).
 //!
+//! n-step returns ([`NStepWriter`], not in the paper): a row may hold `m` consecutive steps,
+//! `r = r_t + gamma r_{t+1} + ... + gamma^(m-1) r_{t+m-1}` and `s' = s_{t+m}`; its `discount`
+//! `gamma^(m-1)` multiplies the DDPG target's `gamma Q'(s', a')`, so that a one-step row
+//! (`discount` 1, all that [`ReplayBuffer::push`] stores) gives TD(0) unchanged.
+//!
 //! Image observations: [`ReplayBuffer::with_pixels`] stores the first `pixels` values of `s` and
 //! `s'` as bytes (`round(255 x)`, `x` clamped to [0, 1]) and hands them back as `byte / 255`:
 //! a 2x64x64 stereo observation takes 8 KB instead of 32 KB. Grey levels rendered as bytes
@@ -33,6 +38,8 @@ pub struct ReplayBuffer {
     a: Vec<f32>,
     r: Vec<f32>,
     s2: Vec<f32>,
+    /// The factor on `gamma Q'(s', a')` (`gamma^(m-1)` for an m-step row; 1 for TD(0)).
+    discount: Vec<f32>,
     terminal: Vec<u8>,
     timeout: Vec<u8>,
     len: usize,
@@ -53,7 +60,8 @@ pub struct Batch {
     pub r: Vec<f32>,
     /// s', `[size, obs_dim]`.
     pub s2: Vec<f32>,
-    /// 1 where the target bootstraps from s' (not terminal), 0 at a terminal, `[size]`.
+    /// The factor on `gamma Q'(s', a')`: 0 at a terminal, else the row's discount (1 for a
+    /// one-step row, `gamma^(m-1)` for an m-step one), `[size]`.
     pub bootstrap: Vec<f32>,
     /// The sampled indices, `[size]`.
     pub indices: Vec<usize>,
@@ -113,6 +121,7 @@ impl ReplayBuffer {
             a: vec![0.0; capacity * act_dim],
             r: vec![0.0; capacity],
             s2: vec![0.0; capacity * (obs_dim - pixels)],
+            discount: vec![1.0; capacity],
             terminal: vec![0; capacity],
             timeout: vec![0; capacity],
             len: 0,
@@ -153,6 +162,25 @@ impl ReplayBuffer {
     /// Stores one transition, overwriting the oldest when full. `terminal`: the episode ended in
     /// a terminal state (success); `timeout`: it was cut at N_max (still bootstraps).
     pub fn push(&mut self, s: &[f32], a: &[f32], r: f32, s2: &[f32], terminal: bool, timeout: bool) -> Result<()> {
+        self.push_discounted(s, a, r, s2, terminal, timeout, 1.0)
+    }
+
+    /// [`ReplayBuffer::push`] of a row whose target bootstraps with `discount * gamma Q'(s', a')`
+    /// (an m-step row from [`NStepWriter`]: `gamma^(m-1)`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_discounted(
+        &mut self,
+        s: &[f32],
+        a: &[f32],
+        r: f32,
+        s2: &[f32],
+        terminal: bool,
+        timeout: bool,
+        discount: f32,
+    ) -> Result<()> {
+        if !(discount.is_finite() && (0.0..=1.0).contains(&discount)) {
+            return Err(invalid("replay push: discount", format!("{discount} is not in [0, 1]")));
+        }
         check_len("replay push: s", self.obs_dim, s.len())?;
         check_len("replay push: a", self.act_dim, a.len())?;
         check_len("replay push: s'", self.obs_dim, s2.len())?;
@@ -163,6 +191,7 @@ impl ReplayBuffer {
         self.s[i * o..(i + 1) * o].copy_from_slice(&s[p..]);
         self.a[i * n..(i + 1) * n].copy_from_slice(a);
         self.r[i] = r;
+        self.discount[i] = discount;
         self.s2[i * o..(i + 1) * o].copy_from_slice(&s2[p..]);
         self.terminal[i] = terminal as u8;
         self.timeout[i] = timeout as u8;
@@ -187,6 +216,12 @@ impl ReplayBuffer {
             self.terminal[i] != 0,
             self.timeout[i] != 0,
         )
+    }
+
+    /// Row `i`'s discount (storage order): 1 for a one-step row, `gamma^(m-1)` for an m-step one.
+    pub fn discount(&self, i: usize) -> f32 {
+        assert!(i < self.len, "replay index {i} out of {} stored", self.len);
+        self.discount[i]
     }
 
     /// Writes row `i`'s s and s' (full width) into `s` and `s2`.
@@ -214,7 +249,7 @@ impl ReplayBuffer {
             self.read_obs(i, &mut batch.s[k * o..(k + 1) * o], &mut batch.s2[k * o..(k + 1) * o]);
             batch.a[k * n..(k + 1) * n].copy_from_slice(&self.a[i * n..(i + 1) * n]);
             batch.r[k] = self.r[i];
-            batch.bootstrap[k] = if self.terminal[i] != 0 { 0.0 } else { 1.0 };
+            batch.bootstrap[k] = if self.terminal[i] != 0 { 0.0 } else { self.discount[i] };
         }
         Ok(())
     }
@@ -239,6 +274,7 @@ impl ReplayBuffer {
                 TensorOut::F32("a".into(), vec![l, n], &self.a[..l * n]),
                 TensorOut::F32("r".into(), vec![l], &self.r[..l]),
                 TensorOut::F32("s2".into(), vec![l, o], &self.s2[..l * o]),
+                TensorOut::F32("discount".into(), vec![l], &self.discount[..l]),
                 TensorOut::U8("terminal".into(), vec![l], &self.terminal[..l]),
                 TensorOut::U8("timeout".into(), vec![l], &self.timeout[..l]),
                 TensorOut::U8("s_px".into(), vec![l, p], &self.s_px[..l * p]),
@@ -274,12 +310,117 @@ impl ReplayBuffer {
         f.read_f32_into("a", &[l, n], &mut b.a[..l * n])?;
         f.read_f32_into("r", &[l], &mut b.r[..l])?;
         f.read_f32_into("s2", &[l, o], &mut b.s2[..l * o])?;
+        // buffers saved before n-step rows existed hold one-step rows only
+        if f.has_tensor("discount") {
+            f.read_f32_into("discount", &[l], &mut b.discount[..l])?;
+        }
         b.terminal[..l].copy_from_slice(&f.read_u8("terminal", &[l])?);
         b.timeout[..l].copy_from_slice(&f.read_u8("timeout", &[l])?);
         b.len = l;
         b.next = next;
         b.pushed = pushed;
         Ok(b)
+    }
+}
+
+/// n-step returns in front of a [`ReplayBuffer`] (not in the paper; `n = 1` is TD(0)).
+///
+/// Feed it an episode's transitions in order with [`NStepWriter::push`]; it holds the last
+/// `n - 1` and stores, for each step t once `n` steps have followed, the row
+/// `(s_t, a_t, r_t + gamma r_{t+1} + ... + gamma^(n-1) r_{t+n-1}, s_{t+n})` with discount
+/// `gamma^(n-1)`. A terminal or time-out transition flushes the queue, each held step with the
+/// steps that follow it (the terminal's flag on all of them: none bootstraps past a success);
+/// [`NStepWriter::finish`] flushes what is left when an episode ends otherwise. Between episodes
+/// it is empty, so checkpoints taken there need not save it.
+#[derive(Debug, Clone)]
+pub struct NStepWriter {
+    n: usize,
+    gamma: f32,
+    held: std::collections::VecDeque<(Vec<f32>, Vec<f32>, f32)>,
+    last_s2: Vec<f32>,
+}
+
+impl NStepWriter {
+    /// A writer of `n`-step rows for the discount factor `gamma`.
+    pub fn new(n: usize, gamma: f32) -> Result<Self> {
+        if n == 0 {
+            return Err(invalid("n_step", "must be at least 1 (1: one-step TD targets)"));
+        }
+        if !(gamma.is_finite() && gamma > 0.0 && gamma <= 1.0) {
+            return Err(invalid("n_step: gamma", format!("{gamma} is not in (0, 1]")));
+        }
+        Ok(Self {
+            n,
+            gamma,
+            held: std::collections::VecDeque::with_capacity(n),
+            last_s2: Vec::new(),
+        })
+    }
+
+    /// Steps per row.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Steps held, waiting for the ones that follow.
+    pub fn held(&self) -> usize {
+        self.held.len()
+    }
+
+    /// One transition of the episode, in order (the arguments of [`ReplayBuffer::push`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &mut self,
+        replay: &mut ReplayBuffer,
+        s: &[f32],
+        a: &[f32],
+        r: f32,
+        s2: &[f32],
+        terminal: bool,
+        timeout: bool,
+    ) -> Result<()> {
+        if self.n == 1 {
+            return replay.push(s, a, r, s2, terminal, timeout);
+        }
+        check_len("n-step push: s", replay.obs_dim(), s.len())?;
+        check_len("n-step push: a", replay.act_dim(), a.len())?;
+        check_len("n-step push: s'", replay.obs_dim(), s2.len())?;
+        self.held.push_back((s.to_vec(), a.to_vec(), r));
+        self.last_s2.clear();
+        self.last_s2.extend_from_slice(s2);
+        if terminal || timeout {
+            self.flush(replay, terminal, timeout)
+        } else if self.held.len() == self.n {
+            self.store_oldest(replay, false, false)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Stores every held step (bootstrapping from the last s'), as at a time-out; call it when an
+    /// episode ends on a step that pushed nothing (a backward action at N_max).
+    pub fn finish(&mut self, replay: &mut ReplayBuffer) -> Result<()> {
+        self.flush(replay, false, true)
+    }
+
+    fn flush(&mut self, replay: &mut ReplayBuffer, terminal: bool, timeout: bool) -> Result<()> {
+        while !self.held.is_empty() {
+            self.store_oldest(replay, terminal, timeout)?;
+        }
+        Ok(())
+    }
+
+    /// The oldest held step with all the held steps after it; removes it.
+    fn store_oldest(&mut self, replay: &mut ReplayBuffer, terminal: bool, timeout: bool) -> Result<()> {
+        let (mut ret, mut g) = (0.0f32, 1.0f32);
+        for (k, (_, _, r)) in self.held.iter().enumerate() {
+            if k > 0 {
+                g *= self.gamma;
+            }
+            ret += g * r;
+        }
+        let (s, a, _) = self.held.pop_front().expect("store_oldest on an empty queue");
+        replay.push_discounted(&s, &a, ret, &self.last_s2, terminal, timeout, g)
     }
 }
 

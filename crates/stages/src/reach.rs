@@ -31,6 +31,9 @@
 //!   refuses a whole step that would penetrate, where Gazebo's arm stops at the contact; with
 //!   k > 0 the robot's motor layer creeps to the contact by halving the refused command
 //!   ([`guarded_step`]). The quick preset uses 2 since session 13 (see the field and the preset).
+//! - **n-step rows** (`n_step`, default 1 = the listing's `(s_t, a_t, r_t, s_{t+1})`): with
+//!   n > 1, T_buf holds n consecutive steps per row and the critic's targets bootstrap with
+//!   gamma^n ([`ReachConfig::n_step`]).
 //! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
 //!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
 //!   the cameras' view, as in stage 1.
@@ -66,8 +69,8 @@ use std::time::Instant;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use within_reach_learn::{
-    ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, Regressor,
-    ReplayBuffer,
+    ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NStepWriter, NoiseConfig,
+    PaperNoise, Regressor, ReplayBuffer,
 };
 use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
 use within_reach_sim::scene::Object;
@@ -153,6 +156,13 @@ pub struct ReachConfig {
     /// against 93.1 +- 2.3%, but the policy without noise (`reach_greedy -- D 300`) touches 77.2%
     /// of the reachable objects against 58.7%.
     pub refused_bit: bool,
+    /// Steps per stored transition (not in the paper, whose DDPG is one-step; default 1, both
+    /// presets): with n > 1 each row holds n consecutive steps of an episode, their discounted
+    /// rewards and the state n steps on, and its target bootstraps with gamma^n
+    /// ([`within_reach_learn::NStepWriter`]), so that a touch reaches the critic's estimate of
+    /// the states n steps before it in one update instead of n. Rows follow the episode as the
+    /// robot lived it, backward actions included.
+    pub n_step: usize,
 }
 
 /// The next state stored for a step the simulator refuses (`ReachConfig::blocked_next`).
@@ -224,6 +234,7 @@ impl Default for ReachConfig {
             guarded_halvings: 0,
             blocked_next: BlockedNext::Blocked,
             refused_bit: false,
+            n_step: 1,
         }
     }
 }
@@ -393,6 +404,12 @@ impl ReachConfig {
             return Err(bad(
                 "guarded_halvings",
                 format!("must be at most 20, got {}", self.guarded_halvings),
+            ));
+        }
+        if self.n_step == 0 || self.n_step > self.max_steps {
+            return Err(bad(
+                "n_step",
+                format!("must be in 1..=max_steps = {}, got {}", self.max_steps, self.n_step),
             ));
         }
         if self.q0.iter().any(|v| !v.is_finite()) {
@@ -633,6 +650,8 @@ pub fn train<R: Rng>(
         None => ReachState::new(cfg, rng)?,
     };
     let mut noise = PaperNoise::new(cfg.noise.clone());
+    // T_buf's writer: one-step rows as the listing has them, or n-step ones (`n_step`)
+    let mut writer = NStepWriter::new(cfg.n_step, cfg.ddpg.gamma)?;
     let mut task = fixator.config.head_task(world);
     let (mut s, mut s2) = (Vec::with_capacity(cfg.state_dim()), Vec::with_capacity(cfg.state_dim()));
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
@@ -670,7 +689,7 @@ pub fn train<R: Rng>(
                 if let Some((a, r)) = pending.take() {
                     sense(cfg, &q_cam, &world.arm_angles(), &out.touch, refused, &mut s2);
                     // `s` still holds the refused step's s_t: only a policy step overwrites it
-                    st.replay.push(&s, &a, r, &s2, false, t + 1 == cfg.max_steps)?;
+                    writer.push(&mut st.replay, &s, &a, r, &s2, false, t + 1 == cfg.max_steps)?;
                 }
             } else {
                 // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
@@ -692,7 +711,7 @@ pub fn train<R: Rng>(
                     // stored at the backward action, with the state it returns to
                     pending = Some((a, r));
                 } else {
-                    st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;
+                    writer.push(&mut st.replay, &s, &a, r, &s2, done, timeout && !done)?;
                 }
                 ret += r;
                 if contact_free(&out) {
@@ -711,6 +730,8 @@ pub fn train<R: Rng>(
                 break;
             }
         }
+        // n-step rows still held when the episode ended on a backward action (none with n = 1)
+        writer.finish(&mut st.replay)?;
         // A1: "if n_eps >= N_start: append (q_cam, success) to D" (circular: the oldest goes)
         let d = &mut st.database;
         if n_eps >= cfg.n_start {

@@ -458,3 +458,58 @@ fn guarded_steps_stop_at_the_contact_along_the_command() {
         "refused {refused}, moved {moved}, checked {checked}"
     );
 }
+
+/// `n_step`: Algorithm 1 with 3-step rows stores one row per policy step, as with one-step
+/// rows; each episode ends with its last min(2, steps) rows shorter than 3 steps (flushed at the
+/// success, the time-out or the episode's end), the others bootstrap with gamma^3 (discount
+/// gamma^2), and a success makes its last min(3, steps) rows terminal. The config refuses 0 and
+/// more steps than an episode has.
+#[test]
+fn n_step_rows_cover_every_policy_step_and_flush_at_each_episode_end() {
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let episodes = 30;
+    let mut cfg = near_table(episodes);
+    cfg.n_step = 3;
+    cfg.blocked_next = BlockedNext::AfterBackward;
+    let gamma = cfg.ddpg.gamma;
+    let (mut stored, mut short, mut terminal, mut successes) = (0, 0, 0, 0);
+    let st = train_near_table(&world, &cfg, |m| {
+        let policy_steps = m.steps - m.backward;
+        stored += policy_steps;
+        short += policy_steps.min(2);
+        successes += m.success as usize;
+        if m.success {
+            terminal += policy_steps.min(3);
+        }
+    });
+    // (no success in this short scenario: the terminal flush is checked in the learning core's
+    // tests/n_step.rs; here it must not mark anything)
+    assert!(successes < episodes);
+    assert_eq!(st.replay.len(), stored, "one row per policy step");
+    let (mut got_short, mut got_terminal) = (0, 0);
+    for i in 0..st.replay.len() {
+        let d = st.replay.discount(i);
+        if (d - gamma * gamma).abs() > 1e-6 {
+            got_short += 1;
+            assert!(
+                (d - gamma).abs() < 1e-6 || d == 1.0,
+                "row {i}: discount {d} is not gamma^(m-1), m <= 3"
+            );
+        }
+        got_terminal += st.replay.get(i).4 as usize;
+    }
+    assert_eq!(got_short, short, "rows shorter than 3 steps sit at episode ends");
+    assert_eq!(got_terminal, terminal, "none bootstraps past a success");
+    for n_step in [0, cfg.max_steps + 1] {
+        let e = ReachConfig { n_step, ..cfg.clone() }
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("n_step"), "{e}");
+    }
+    assert_eq!(
+        ReachConfig::preset("paper").unwrap().n_step,
+        1,
+        "the paper's DDPG is one-step"
+    );
+}
