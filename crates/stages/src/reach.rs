@@ -161,7 +161,10 @@ pub struct ReachConfig {
     /// rewards and the state n steps on, and its target bootstraps with gamma^n
     /// ([`within_reach_learn::NStepWriter`]), so that a touch reaches the critic's estimate of
     /// the states n steps before it in one update instead of n. Rows follow the episode as the
-    /// robot lived it, backward actions included.
+    /// robot lived it, backward actions included. Measured, not adopted (session 14,
+    /// `reach_try`, one stage 2): the quick preset with 5 reached 83.8% at episodes 1800-2000
+    /// against 93.8% with 1; the paper preset with 10 or 30 stayed at 0-5% (with 10 and no critic
+    /// decay its mean Q still climbed to +1.25 with nothing touched).
     pub n_step: usize,
 }
 
