@@ -37,7 +37,8 @@
 //! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
 //!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
 //!   the cameras' view, as in stage 1.
-//! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`.
+//! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`, the
+//!   angles' unit (not given) `shaping_unit`, radians by default.
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (8000 episodes) changes gamma
@@ -112,6 +113,10 @@ pub struct ReachConfig {
     pub shaping_scale: f32,
     /// Exponent of the norm in r_shaping (eq. 10 read as squared: 2).
     pub shaping_exponent: f32,
+    /// The unit of the camera angles in eq. (10)'s norm (the paper gives none): `radians`
+    /// (default, both presets; the simulator's and the networks' unit) or `degrees` (the
+    /// distance multiplied by 180/pi before the exponent; the state stays in radians).
+    pub shaping_unit: AngleUnit,
     /// Transitions before the first update (default N_b).
     pub warmup_transitions: usize,
     /// N_start: first episode whose pair enters D (Table II: 20 000).
@@ -181,6 +186,27 @@ pub struct ReachConfig {
 /// quick preset on five seeds' stage 2s, `--set blocked_next=after_backward`): 94.5 +- 1.7%
 /// reaching over the last 10% against 93.1 +- 2.3%, 91.9 +- 1.0% against 91.5 +- 1.3% over
 /// episodes 2000-8000.
+/// The unit eq. (10) measures the gaze distance in (`ReachConfig::shaping_unit`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AngleUnit {
+    /// Radians, the simulator's unit.
+    #[default]
+    Radians,
+    /// Degrees: 180/pi times the distance in radians.
+    Degrees,
+}
+
+impl AngleUnit {
+    /// Units per radian.
+    pub fn per_radian(self) -> f32 {
+        match self {
+            AngleUnit::Radians => 1.0,
+            AngleUnit::Degrees => 180.0 / std::f32::consts::PI,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BlockedNext {
@@ -227,6 +253,7 @@ impl Default for ReachConfig {
             contact_reward: -0.01,
             shaping_scale: 1.0 / 30.0,
             shaping_exponent: 2.0,
+            shaping_unit: AngleUnit::Radians,
             warmup_transitions: 256,
             n_start: 20_000,
             n_upd: 200,
@@ -459,9 +486,10 @@ pub fn reward(cfg: &ReachConfig, out: &ArmOutcome, q_cam_fix: &[f32; 3], q_cam_v
     }
     // eq. (9): r_contact
     let contact = if out.finger_table { cfg.contact_reward } else { 0.0 };
-    // eq. (10): r_shaping = -(1/30) ||q_cam_fix - f_eta(q_robot)||^2
+    // eq. (10): r_shaping = -(1/30) ||q_cam_fix - f_eta(q_robot)||^2 (distance in `shaping_unit`)
     let d2: f32 = q_cam_fix.iter().zip(q_cam_virt).map(|(a, b)| (a - b).powi(2)).sum();
-    let shaping = -cfg.shaping_scale * d2.sqrt().powf(cfg.shaping_exponent);
+    let d = d2.sqrt() * cfg.shaping_unit.per_radian();
+    let shaping = -cfg.shaping_scale * d.powf(cfg.shaping_exponent);
     (contact + shaping, false)
 }
 

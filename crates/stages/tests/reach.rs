@@ -7,7 +7,8 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    BlockedNext, Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state, train,
+    AngleUnit, BlockedNext, Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state,
+    train,
 };
 
 #[test]
@@ -102,6 +103,16 @@ fn reward_is_touch_plus_contact_plus_shaping() {
         ..ReachConfig::default()
     };
     assert!((reward(&lin, &free, &fix, &virt).0 + 0.5 / 30.0).abs() < 1e-6);
+    // and so is the unit: in degrees the plain distance is 180/pi times larger, the squared
+    // one (180/pi)^2
+    let deg = |exponent: f32| ReachConfig {
+        shaping_exponent: exponent,
+        shaping_unit: AngleUnit::Degrees,
+        ..ReachConfig::default()
+    };
+    let k = 180.0 / std::f32::consts::PI;
+    assert!((reward(&deg(1.0), &free, &fix, &virt).0 + 0.5 * k / 30.0).abs() < 1e-4);
+    assert!((reward(&deg(2.0), &free, &fix, &virt).0 + 0.25 * k * k / 30.0).abs() < 1e-2);
     // at the fixation itself there is nothing to pay
     assert_eq!(reward(&c, &free, &fix, &fix), (0.0, false));
     let mut s = Vec::new();
