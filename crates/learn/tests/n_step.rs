@@ -191,3 +191,50 @@ fn bad_settings_are_errors() {
     );
     assert_eq!(replay.len(), 0);
 }
+
+/// A buffer saved before n-step rows existed (no `discount` tensor, as session 13 wrote it)
+/// loads as one-step rows, so that an older run's checkpoint resumes.
+#[test]
+fn buffers_saved_without_discounts_load_as_one_step_rows() {
+    use std::collections::HashMap;
+    use within_reach_learn::checkpoint::{TensorOut, save_safetensors};
+    let dir = std::env::temp_dir().join(format!("wr-learn-nstep-old-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("replay.safetensors");
+    let meta = HashMap::from(
+        [
+            ("capacity", 4),
+            ("pixels", 0),
+            ("obs_dim", 2),
+            ("act_dim", 1),
+            ("len", 2),
+            ("next", 2),
+            ("pushed", 2),
+        ]
+        .map(|(k, v)| (k.to_string(), v.to_string())),
+    );
+    let (s, a, r, s2) = ([0.0, 1.0, 2.0, 3.0], [0.5, -0.5], [-1.0, 1.0], [1.0, 2.0, 3.0, 4.0]);
+    let flags = ([0u8, 1], [0u8, 0]);
+    save_safetensors(
+        &path,
+        vec![
+            TensorOut::F32("s".into(), vec![2, 2], &s),
+            TensorOut::F32("a".into(), vec![2, 1], &a),
+            TensorOut::F32("r".into(), vec![2], &r),
+            TensorOut::F32("s2".into(), vec![2, 2], &s2),
+            TensorOut::U8("terminal".into(), vec![2], &flags.0),
+            TensorOut::U8("timeout".into(), vec![2], &flags.1),
+            TensorOut::U8("s_px".into(), vec![2, 0], &[]),
+            TensorOut::U8("s2_px".into(), vec![2, 0], &[]),
+        ],
+        meta,
+    )
+    .unwrap();
+    let old = ReplayBuffer::load(&path).unwrap();
+    let mut now = ReplayBuffer::new(4, 2, 1).unwrap();
+    now.push(&[0.0, 1.0], &[0.5], -1.0, &[1.0, 2.0], false, false).unwrap();
+    now.push(&[2.0, 3.0], &[-0.5], 1.0, &[3.0, 4.0], true, false).unwrap();
+    assert_eq!(old, now);
+    assert_eq!((old.discount(0), old.discount(1)), (1.0, 1.0));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
