@@ -65,6 +65,21 @@ fn td_targets_come_from_the_target_nets_and_only_success_stops_bootstrapping() {
     assert!((db - expected_db).abs() < 1e-6, "bias gradient {db} vs {expected_db}");
 }
 
+/// An n-step row's discount (`gamma^(m-1)`, in the batch's `bootstrap`) multiplies gamma Q'.
+#[test]
+fn td_targets_bootstrap_with_gamma_times_the_rows_discount() {
+    let mut agent = MlpDdpg::new(&config(), &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+    let (q_online, q_target) = (0.5f32, 2.0f32);
+    agent.critic = constant(&agent.critic, q_online);
+    agent.critic_target = constant(&agent.critic_target, q_target);
+    let mut batch = Batch::new(3, 3, 2);
+    batch.r.copy_from_slice(&[-1.0, 0.5, 1.0]);
+    // a 3-step row of gamma 0.9 (discount 0.81), a one-step row, a terminal one
+    batch.bootstrap.copy_from_slice(&[0.81, 1.0, 0.0]);
+    let y = [-1.0 + 0.9 * 0.81 * q_target, 0.5 + 0.9 * q_target, 1.0];
+    assert_critic_loss(agent.gradients(&batch).unwrap().critic_loss, q_online, &y);
+}
+
 #[test]
 fn twin_critics_take_the_smaller_target_and_both_learn_on_it() {
     let config = DdpgConfig {

@@ -1,9 +1,10 @@
 //! n-step rows (`NStepWriter`): against a brute-force reading of the definition over seeded
-//! random episodes; n = 1 is the one-step buffer exactly; the discount reaches the TD target.
+//! random episodes; n = 1 is the one-step buffer exactly; the discount reaches the sampled batch
+//! (and the TD target: `ddpg_targets.rs`).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use within_reach_learn::{ActionBounds, Batch, DdpgConfig, FastMlp, MlpDdpg, NStepWriter, ReplayBuffer};
+use within_reach_learn::{Batch, NStepWriter, ReplayBuffer};
 
 /// How an episode ends: on a success, at the time-out, or on a step that pushed nothing.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,39 +138,6 @@ fn sampled_bootstrap_carries_the_discount_and_survives_a_save() {
     replay.save(&path).unwrap();
     assert_eq!(ReplayBuffer::load(&path).unwrap(), replay);
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
-fn the_td_target_bootstraps_with_gamma_times_the_discount() {
-    let config = DdpgConfig {
-        obs_dim: 2,
-        action_dim: 1,
-        actor_hidden: vec![4],
-        critic_hidden: vec![4],
-        batch_size: 2,
-        replay_capacity: 10,
-        gamma: 0.9,
-        action_bounds: ActionBounds::uniform(1, -1.0, 1.0),
-        ..DdpgConfig::default()
-    };
-    let mut agent = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
-    let constant = |net: &FastMlp, c: f32| {
-        let mut params = vec![0.0; net.params.len()];
-        let last = *net.layers().last().unwrap();
-        params[last.b_off..].iter_mut().for_each(|b| *b = c);
-        FastMlp::from_params(net.config(), params).unwrap()
-    };
-    let (q_online, q_target) = (0.5f32, 2.0f32);
-    agent.critic = constant(&agent.critic, q_online);
-    agent.critic_target = constant(&agent.critic_target, q_target);
-    let mut batch = Batch::new(2, 2, 1);
-    batch.r.copy_from_slice(&[-1.0, 0.5]);
-    // a 3-step row of gamma 0.9 (discount 0.81) and a one-step row
-    batch.bootstrap.copy_from_slice(&[0.81, 1.0]);
-    let y = [-1.0 + 0.9 * 0.81 * q_target, 0.5 + 0.9 * q_target];
-    let loss = agent.gradients(&batch).unwrap().critic_loss;
-    let expected = y.iter().map(|y| (q_online - y).powi(2)).sum::<f32>() / 2.0;
-    assert!((loss - expected).abs() < 1e-5, "loss {loss} vs {expected}");
 }
 
 #[test]
