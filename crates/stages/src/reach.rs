@@ -173,19 +173,6 @@ pub struct ReachConfig {
     pub n_step: usize,
 }
 
-/// The next state stored for a step the simulator refuses (`ReachConfig::blocked_next`).
-///
-/// Algorithm 1 adds `(s_t, a_t, r_t, s_{t+1})` right after the step, and the backward action
-/// comes at the next iteration without a transition: `s_{t+1}` is where the arm was stopped.
-/// Here a refused step leaves the arm where it was, so that `s_{t+1}` is `s_t` (touch bits
-/// aside) and the critic learns that a refused command costs one step's shaping and nothing
-/// more, while the robot is in fact sent back to its last contact-free configuration, possibly
-/// several steps back. `AfterBackward` stores that configuration as `s_{t+1}` instead: the
-/// refused command and its backward action are one transition of the environment the policy
-/// lives in (the blocked step's reward, one discount). Measured, not adopted (session 11, the
-/// quick preset on five seeds' stage 2s, `--set blocked_next=after_backward`): 94.5 +- 1.7%
-/// reaching over the last 10% against 93.1 +- 2.3%, 91.9 +- 1.0% against 91.5 +- 1.3% over
-/// episodes 2000-8000.
 /// The unit eq. (10) measures the gaze distance in (`ReachConfig::shaping_unit`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -207,6 +194,19 @@ impl AngleUnit {
     }
 }
 
+/// The next state stored for a step the simulator refuses (`ReachConfig::blocked_next`).
+///
+/// Algorithm 1 adds `(s_t, a_t, r_t, s_{t+1})` right after the step, and the backward action
+/// comes at the next iteration without a transition: `s_{t+1}` is where the arm was stopped.
+/// Here a refused step leaves the arm where it was, so that `s_{t+1}` is `s_t` (touch bits
+/// aside) and the critic learns that a refused command costs one step's shaping and nothing
+/// more, while the robot is in fact sent back to its last contact-free configuration, possibly
+/// several steps back. `AfterBackward` stores that configuration as `s_{t+1}` instead: the
+/// refused command and its backward action are one transition of the environment the policy
+/// lives in (the blocked step's reward, one discount). Measured, not adopted (session 11, the
+/// quick preset on five seeds' stage 2s, `--set blocked_next=after_backward`): 94.5 +- 1.7%
+/// reaching over the last 10% against 93.1 +- 2.3%, 91.9 +- 1.0% against 91.5 +- 1.3% over
+/// episodes 2000-8000.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BlockedNext {
