@@ -148,11 +148,26 @@ struct TrainArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Run directory to create (refused if it already holds a run).
-    #[arg(long)]
-    out: PathBuf,
+    #[arg(long, required_unless_present = "resume")]
+    out: Option<PathBuf>,
+    /// Continue a killed run of this command in this directory, exactly from its last checkpoint
+    /// (every `checkpoint_every` episodes; `metrics.csv` is cut back to it). Refused for a
+    /// finished run and for one killed before its first checkpoint: nothing there is changed.
+    #[arg(long, conflicts_with_all = ["out", "config", "sets", "preset", "seed"])]
+    resume: Option<PathBuf>,
     /// No progress bar (plain lines every 10% instead).
     #[arg(long)]
     quiet: bool,
+}
+
+impl TrainArgs {
+    /// The directory trained into: `--out`, or `--resume`'s.
+    fn dir(&self) -> &Path {
+        match (&self.resume, &self.out) {
+            (Some(d), _) | (None, Some(d)) => d,
+            (None, None) => unreachable!("clap requires --out without --resume"),
+        }
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -165,16 +180,16 @@ enum TrainStage {
     /// Stage 2: fixating the own hand (finger-motion reward) and the hand-eye map f_eta.
     HandEye {
         /// The stage-1 directory to start from (`within-reach train fixation --out ...`).
-        #[arg(long)]
-        from: PathBuf,
+        #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+        from: Option<PathBuf>,
         #[command(flatten)]
         args: TrainArgs,
     },
     /// Stage 3: touching objects and predicting reachability (Algorithm 1).
     Reach {
         /// The stage-2 directory to start from (`within-reach train hand-eye --out ...`).
-        #[arg(long)]
-        from: PathBuf,
+        #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+        from: Option<PathBuf>,
         #[command(flatten)]
         args: TrainArgs,
     },
@@ -306,8 +321,8 @@ fn run(cli: Cli) -> Result<()> {
         },
         Command::Train { stage } => match stage {
             TrainStage::Fixation { args } => train_fixation(&args),
-            TrainStage::HandEye { from, args } => train_hand_eye(&from, &args),
-            TrainStage::Reach { from, args } => train_reach(&from, &args),
+            TrainStage::HandEye { from, args } => train_hand_eye(from.as_deref(), &args),
+            TrainStage::Reach { from, args } => train_reach(from.as_deref(), &args),
         },
         Command::Run {
             preset,
@@ -521,18 +536,25 @@ fn progress(n: usize, quiet: bool) -> indicatif::ProgressBar {
 fn train_fixation(args: &TrainArgs) -> Result<()> {
     use within_reach_stages::fixation::{FixationConfig, PRESETS, RewardSource};
     use within_reach_stages::pipeline::{FixationRun, files};
-    let base = FixationConfig::preset(&args.preset).with_context(|| {
-        format!(
-            "--preset `{}`: unknown, expected one of {}",
-            args.preset,
-            PRESETS.join(", ")
-        )
-    })?;
-    let fixation = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
-    fixation.validate()?;
-    let run = FixationRun {
-        seed: args.seed,
-        fixation,
+    let out = args.dir();
+    let run: FixationRun = if args.resume.is_some() {
+        let run = within_reach_stages::pipeline::stage_config(out, "stage-1 (fixation)", "fixation")?;
+        check_resumable(out)?;
+        run
+    } else {
+        let base = FixationConfig::preset(&args.preset).with_context(|| {
+            format!(
+                "--preset `{}`: unknown, expected one of {}",
+                args.preset,
+                PRESETS.join(", ")
+            )
+        })?;
+        let fixation = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
+        fixation.validate()?;
+        FixationRun {
+            seed: args.seed,
+            fixation,
+        }
     };
     let world = World::default_robot(SimConfig::default())?;
     let n = run.fixation.episodes;
@@ -542,12 +564,14 @@ fn train_fixation(args: &TrainArgs) -> Result<()> {
     let oracle_reward: Option<&mut dyn within_reach_stages::perception::ObjectLocaliser> =
         (run.fixation.reward == RewardSource::Oracle).then_some(&mut oracle_loc as _);
     println!(
-        "training stage 1 (fixation) into {} ({} episodes, reward {:?})",
-        args.out.display(),
+        "{} stage 1 (fixation) {} {} ({} episodes, reward {:?})",
+        if args.resume.is_some() { "resuming" } else { "training" },
+        if args.resume.is_some() { "in" } else { "into" },
+        out.display(),
         n,
         run.fixation.reward
     );
-    let outcome = within_reach_stages::pipeline::train_fixation(&args.out, &run, &world, oracle_reward, |m| {
+    let on_episode = |m: &within_reach_stages::fixation::EpisodeMetrics| {
         recent.push_back(m.perceived_success);
         if recent.len() > 100 {
             recent.pop_front();
@@ -563,9 +587,14 @@ fn train_fixation(args: &TrainArgs) -> Result<()> {
                 m.wall_s
             );
         }
-    })?;
+    };
+    let outcome = if args.resume.is_some() {
+        within_reach_stages::pipeline::resume_fixation(out, &world, oracle_reward, on_episode)?
+    } else {
+        within_reach_stages::pipeline::train_fixation(out, &run, &world, oracle_reward, on_episode)?
+    };
     bar.finish_and_clear();
-    let curve = within_reach_eval::fixation::write_fixation_curves(&args.out)?;
+    let curve = within_reach_eval::fixation::write_fixation_curves(out)?;
     println!(
         "done in {:.0} s: perceived success {:.1}% over the last 10% of episodes; wrote {}, {}, {}, {}",
         outcome.wall_s,
@@ -578,7 +607,7 @@ fn train_fixation(args: &TrainArgs) -> Result<()> {
             .map(|f| f.to_string_lossy().to_string())
             .unwrap_or_default()
     );
-    println!("next: within-reach eval fixation {}", args.out.display());
+    println!("next: within-reach eval fixation {}", out.display());
     Ok(())
 }
 
@@ -612,44 +641,54 @@ fn eval_fixation(dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<(
     Ok(())
 }
 
-fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
+fn train_hand_eye(from: Option<&Path>, args: &TrainArgs) -> Result<()> {
     use within_reach_stages::hand_eye::{HandEyeConfig, PRESETS};
     use within_reach_stages::pipeline::{HandEyeRun, files, hand_eye_files};
-    let base = HandEyeConfig::preset(&args.preset).with_context(|| {
-        format!(
-            "--preset `{}`: unknown, expected one of {}",
-            args.preset,
-            PRESETS.join(", ")
-        )
-    })?;
-    let hand_eye = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
-    hand_eye.validate()?;
-    if !from.join(files::CONFIG).exists() {
-        bail!(
-            "--from {}: not a stage-1 directory (no {}); train one with `within-reach train fixation --out DIR`",
-            from.display(),
-            files::CONFIG
-        );
-    }
-    let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
-    within_reach_stages::pipeline::check_fixation_dir(&from_abs)?;
-    let run = HandEyeRun {
-        seed: args.seed,
-        from: from_abs.display().to_string(),
-        hand_eye,
+    let out = args.dir();
+    let run: HandEyeRun = if args.resume.is_some() {
+        let run = within_reach_stages::pipeline::stage_config(out, "stage-2 (hand-eye)", "hand_eye")?;
+        check_resumable(out)?;
+        run
+    } else {
+        let from = from.expect("clap requires --from without --resume");
+        let base = HandEyeConfig::preset(&args.preset).with_context(|| {
+            format!(
+                "--preset `{}`: unknown, expected one of {}",
+                args.preset,
+                PRESETS.join(", ")
+            )
+        })?;
+        let hand_eye = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
+        hand_eye.validate()?;
+        if !from.join(files::CONFIG).exists() {
+            bail!(
+                "--from {}: not a stage-1 directory (no {}); train one with `within-reach train fixation --out DIR`",
+                from.display(),
+                files::CONFIG
+            );
+        }
+        let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
+        within_reach_stages::pipeline::check_fixation_dir(&from_abs)?;
+        HandEyeRun {
+            seed: args.seed,
+            from: from_abs.display().to_string(),
+            hand_eye,
+        }
     };
     let world = World::default_robot(SimConfig::default())?;
     let n = run.hand_eye.episodes;
     let bar = progress(n, args.quiet);
     let mut recent = std::collections::VecDeque::new();
     println!(
-        "training stage 2 (hand-eye) into {} from {} ({} episodes, policy from {:?})",
-        args.out.display(),
-        from.display(),
+        "{} stage 2 (hand-eye) {} {} from {} ({} episodes, policy from {:?})",
+        if args.resume.is_some() { "resuming" } else { "training" },
+        if args.resume.is_some() { "in" } else { "into" },
+        out.display(),
+        run.from,
         n,
         run.hand_eye.init
     );
-    let outcome = within_reach_stages::pipeline::train_hand_eye(&args.out, &run, &world, |e| {
+    let on_episode = |e: &within_reach_stages::hand_eye::HandEyeEpisode| {
         let m = &e.policy;
         recent.push_back(m.perceived_success);
         if recent.len() > 100 {
@@ -671,10 +710,15 @@ fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
                 m.wall_s
             );
         }
-    })?;
+    };
+    let outcome = if args.resume.is_some() {
+        within_reach_stages::pipeline::resume_hand_eye(out, &world, on_episode)?
+    } else {
+        within_reach_stages::pipeline::train_hand_eye(out, &run, &world, on_episode)?
+    };
     bar.finish_and_clear();
     let curve = within_reach_eval::fixation::write_policy_curves(
-        &args.out,
+        out,
         "Stage 2: hand fixation while learning (the robot's own perception)",
     )?;
     println!(
@@ -700,7 +744,7 @@ fn train_hand_eye(from: &Path, args: &TrainArgs) -> Result<()> {
             (100.0 * run.hand_eye.collect_from_success).round()
         );
     }
-    println!("next: within-reach eval hand-eye {}", args.out.display());
+    println!("next: within-reach eval hand-eye {}", out.display());
     Ok(())
 }
 
@@ -761,48 +805,60 @@ fn eval_hand_eye(
     Ok(())
 }
 
-fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
+fn train_reach(from: Option<&Path>, args: &TrainArgs) -> Result<()> {
     use within_reach_stages::pipeline::{ReachRun, files, reach_files};
     use within_reach_stages::reach::{PRESETS, ReachConfig};
-    let base = ReachConfig::preset(&args.preset).with_context(|| {
-        format!(
-            "--preset `{}`: unknown, expected one of {}",
-            args.preset,
-            PRESETS.join(", ")
-        )
-    })?;
-    let reach = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
-    reach.validate()?;
-    if !from.join(within_reach_stages::pipeline::hand_eye_files::F_ETA).exists() {
-        bail!(
-            "--from {}: not a finished stage-2 directory (no {}); train one with `within-reach train hand-eye --from STAGE1 --out DIR`",
-            from.display(),
-            within_reach_stages::pipeline::hand_eye_files::F_ETA
-        );
-    }
-    let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
-    // the canonical path, as the loader gets it: stage 1 is found beside it (`resolve_from`)
-    within_reach_stages::pipeline::check_hand_eye_dir(&from_abs)?;
-    let run = ReachRun {
-        seed: args.seed,
-        from: from_abs.display().to_string(),
-        reach,
+    let out = args.dir();
+    let run: ReachRun = if args.resume.is_some() {
+        let run = within_reach_stages::pipeline::stage_config(out, "stage-3 (reach)", "reach")?;
+        check_resumable(out)?;
+        run
+    } else {
+        let from = from.expect("clap requires --from without --resume");
+        let base = ReachConfig::preset(&args.preset).with_context(|| {
+            format!(
+                "--preset `{}`: unknown, expected one of {}",
+                args.preset,
+                PRESETS.join(", ")
+            )
+        })?;
+        let reach = within_reach_stages::config::resolve(&base, args.config.as_deref(), &args.sets)?;
+        reach.validate()?;
+        if !from.join(within_reach_stages::pipeline::hand_eye_files::F_ETA).exists() {
+            bail!(
+                "--from {}: not a finished stage-2 directory (no {}); train one with `within-reach train hand-eye --from STAGE1 --out DIR`",
+                from.display(),
+                within_reach_stages::pipeline::hand_eye_files::F_ETA
+            );
+        }
+        let from_abs = std::fs::canonicalize(from).with_context(|| format!("--from {}", from.display()))?;
+        // the canonical path, as the loader gets it: stage 1 is found beside it (`resolve_from`)
+        within_reach_stages::pipeline::check_hand_eye_dir(&from_abs)?;
+        ReachRun {
+            seed: args.seed,
+            from: from_abs.display().to_string(),
+            reach,
+        }
     };
     let world = World::default_robot(SimConfig::default())?;
     let n = run.reach.episodes;
     println!(
-        "training stage 3 (reach) into {} from {} ({} episodes of at most {} steps)",
-        args.out.display(),
-        from.display(),
+        "{} stage 3 (reach) {} {} from {} ({} episodes of at most {} steps)",
+        if args.resume.is_some() { "resuming" } else { "training" },
+        if args.resume.is_some() { "in" } else { "into" },
+        out.display(),
+        run.from,
         n,
         run.reach.max_steps
     );
-    // the ground truth goes into metrics.csv beside the robot's own figures; it never reaches the learner
-    let mut labeller = within_reach_eval::reach::Labeller::new(&world, args.seed ^ 0x6774);
+    // the ground truth goes into metrics.csv beside the robot's own figures; it never reaches the
+    // learner (its seed is the run's, so a resumed run labels as the uninterrupted one)
+    let mut labeller = within_reach_eval::reach::Labeller::for_run(&world, run.seed);
     let mut label = |w: &World| labeller.label(w);
     let bar = progress(n, args.quiet);
     let mut log = within_reach_eval::reach::ReachLog::default();
-    let outcome = within_reach_stages::pipeline::train_reach(&args.out, &run, &world, Some(&mut label), |m| {
+    // (resumed: the "last 200" figures count from the checkpoint's episode)
+    let on_episode = |m: &within_reach_stages::reach::ReachEpisode| {
         log.push(m);
         let k = log.success.len();
         let f = log.figures(k.saturating_sub(200)..k);
@@ -820,10 +876,15 @@ fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
                 m.wall_s
             );
         }
-    })?;
+    };
+    let outcome = if args.resume.is_some() {
+        within_reach_stages::pipeline::resume_reach(out, &world, Some(&mut label), on_episode)?
+    } else {
+        within_reach_stages::pipeline::train_reach(out, &run, &world, Some(&mut label), on_episode)?
+    };
     bar.finish_and_clear();
-    let fig = within_reach_eval::reach::write_reach_curves(&args.out)?;
-    let log = within_reach_eval::reach::read_reach_log(&args.out)?;
+    let fig = within_reach_eval::reach::write_reach_curves(out)?;
+    let log = within_reach_eval::reach::read_reach_log(out)?;
     let f = log.last10();
     println!(
         "done in {:.0} s ({} steps, {:.0} steps/s): over the last 10% of episodes, reaching performance {:.1}% ({} reachable), prediction error {:.1}%",
@@ -845,6 +906,28 @@ fn train_reach(from: &Path, args: &TrainArgs) -> Result<()> {
             .map(|f| f.to_string_lossy().to_string())
             .unwrap_or_default()
     );
+    Ok(())
+}
+
+/// Refuses `train ... --resume DIR` (its config already read) unless DIR holds an unfinished
+/// run with a checkpoint; nothing is changed when it refuses.
+fn check_resumable(dir: &Path) -> Result<()> {
+    use within_reach_stages::pipeline::files;
+    if dir.join(files::SUMMARY).exists() {
+        bail!(
+            "--resume {}: this run is finished ({} is there); nothing to resume, nothing was changed",
+            dir.display(),
+            files::SUMMARY
+        );
+    }
+    if within_reach_learn::checkpoint::latest_checkpoint(&dir.join(files::CHECKPOINTS))?.is_none() {
+        bail!(
+            "--resume {}: no checkpoint there (the run was stopped before its first, which comes every \
+             `checkpoint_every` episodes); nothing was changed: train it again into a new directory \
+             (the same seed gives the same run)",
+            dir.display()
+        );
+    }
     Ok(())
 }
 

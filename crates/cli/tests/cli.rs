@@ -623,3 +623,210 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
     assert!(stderr(&o).contains("f_eta.safetensors"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }
+
+/// `train reach --resume` and `train hand-eye --resume`: a run stopped after a checkpoint (here
+/// killed inside the library's loop, as a killed process leaves it) continues from it and ends as
+/// the uninterrupted run of the same command; finished runs, runs without a checkpoint and other
+/// stages' directories are refused and left as they were.
+#[test]
+fn train_resume_continues_a_killed_stage_exactly_and_refuses_what_it_cannot() {
+    use std::panic::{AssertUnwindSafe, catch_unwind};
+    use within_reach_sim::{SimConfig, World};
+    use within_reach_stages::pipeline::{HandEyeRun, ReachRun, stage_config};
+    fn without_wall_time(csv: &str) -> Vec<Vec<String>> {
+        let wall = csv
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == "wall_s")
+            .unwrap();
+        let cells = |l: &str| {
+            l.split(',')
+                .enumerate()
+                .filter(|&(i, _)| i != wall)
+                .map(|(_, c)| c.into())
+                .collect()
+        };
+        csv.lines().map(cells).collect()
+    }
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let path = |name: &str| dir.path().join(name);
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let (s1, s2, straight) = (path("fixation"), path("hand_eye"), path("straight"));
+    let o = run(&["train", "fixation", "--preset", "tiny", "--quiet", "--out", &s(&s1)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    // stage 2: straight through, then killed after its checkpoint at episode 2 and resumed
+    let o = run(&[
+        "train",
+        "hand-eye",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--from",
+        &s(&s1),
+        "--seed",
+        "4",
+        "--out",
+        &s(&s2),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let he_run: HandEyeRun = stage_config(&s2, "stage-2", "hand_eye").unwrap();
+    assert_eq!(
+        he_run.hand_eye.checkpoint_every, 2,
+        "the tiny preset checkpoints every 2"
+    );
+    let killed2 = path("hand_eye_killed");
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        within_reach_stages::pipeline::train_hand_eye(&killed2, &he_run, &world, |e| {
+            assert!(e.policy.episode < 3, "killed at episode 3");
+        })
+    }));
+    assert!(r.is_err(), "the first stage-2 run was killed");
+    let o = run(&["train", "hand-eye", "--quiet", "--resume", &s(&killed2)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        without_wall_time(&read(&s2.join("metrics.csv"))),
+        without_wall_time(&read(&killed2.join("metrics.csv")))
+    );
+    assert_eq!(read(&s2.join("pairs.csv")), read(&killed2.join("pairs.csv")));
+    assert_eq!(
+        std::fs::read(s2.join("f_eta.safetensors")).unwrap(),
+        std::fs::read(killed2.join("f_eta.safetensors")).unwrap(),
+        "the same f_eta"
+    );
+
+    // stage 3: 8 episodes, a checkpoint every 3, straight through with the command
+    let o = run(&[
+        "train",
+        "reach",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--from",
+        &s(&s2),
+        "--seed",
+        "5",
+        "--set",
+        "episodes=8",
+        "--set",
+        "checkpoint_every=3",
+        "--out",
+        &s(&straight),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reach_run: ReachRun = stage_config(&straight, "stage-3", "reach").unwrap();
+    let kill = |dir: &Path, at: usize| {
+        let mut labeller = within_reach_eval::reach::Labeller::for_run(&world, reach_run.seed);
+        let mut label = |w: &World| labeller.label(w);
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            within_reach_stages::pipeline::train_reach(dir, &reach_run, &world, Some(&mut label), |m| {
+                assert!(m.episode < at, "killed at episode {at}");
+            })
+        }));
+        assert!(r.is_err(), "the run was killed");
+    };
+    // killed at episode 4, one past the checkpoint at 3: resumed, it is the straight run
+    let killed3 = path("reach_killed");
+    kill(&killed3, 4);
+    let o = run(&["train", "reach", "--quiet", "--resume", &s(&killed3)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("resuming stage 3"));
+    assert_eq!(
+        without_wall_time(&read(&straight.join("metrics.csv"))),
+        without_wall_time(&read(&killed3.join("metrics.csv"))),
+        "the same episodes, ground-truth labels included"
+    );
+    for f in ["policy.safetensors", "re_alpha.safetensors", "database.csv"] {
+        assert_eq!(
+            std::fs::read(straight.join(f)).unwrap(),
+            std::fs::read(killed3.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+
+    // refused, and nothing changed: a finished run, a run stopped before its first checkpoint,
+    // another stage's directory, a directory that is no run, --resume with --out or --set
+    let early = path("reach_early");
+    kill(&early, 1);
+    let early_metrics = read(&early.join("metrics.csv"));
+    let straight_metrics = read(&straight.join("metrics.csv"));
+    let nothing = path("nothing");
+    std::fs::create_dir(&nothing).unwrap();
+    for (args, needle) in [
+        (
+            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&straight)],
+            "finished",
+        ),
+        (
+            vec!["train".to_string(), "hand-eye".into(), "--resume".into(), s(&s2)],
+            "finished",
+        ),
+        (
+            vec!["train".to_string(), "fixation".into(), "--resume".into(), s(&s1)],
+            "finished",
+        ),
+        (
+            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&early)],
+            "no checkpoint",
+        ),
+        (
+            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&s2)],
+            "stage-2 (hand-eye) run",
+        ),
+        (
+            vec!["train".to_string(), "fixation".into(), "--resume".into(), s(&straight)],
+            "stage-3 (reach) run",
+        ),
+        (
+            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&nothing)],
+            "config.toml",
+        ),
+        (
+            vec![
+                "train".to_string(),
+                "reach".into(),
+                "--resume".into(),
+                s(&early),
+                "--out".into(),
+                s(&nothing),
+            ],
+            "--out",
+        ),
+        (
+            vec![
+                "train".to_string(),
+                "reach".into(),
+                "--resume".into(),
+                s(&early),
+                "--set".into(),
+                "episodes=9".into(),
+            ],
+            "--set",
+        ),
+        (
+            vec![
+                "train".to_string(),
+                "reach".into(),
+                "--resume".into(),
+                s(&early),
+                "--from".into(),
+                s(&s2),
+            ],
+            "--from",
+        ),
+    ] {
+        let mut a: Vec<&str> = args.iter().map(String::as_str).collect();
+        a.push("--quiet");
+        let o = run(&a);
+        assert!(!o.status.success(), "{args:?} must fail");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+    assert_eq!(early_metrics, read(&early.join("metrics.csv")), "left as it was");
+    assert_eq!(straight_metrics, read(&straight.join("metrics.csv")), "left as it was");
+    assert_eq!(std::fs::read_dir(&nothing).unwrap().count(), 0);
+}

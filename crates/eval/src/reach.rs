@@ -34,6 +34,13 @@ impl Labeller {
         Labeller { gt, seed }
     }
 
+    /// The labeller of a stage-3 run trained from the stream `run_seed` (its seed, drawn apart
+    /// from the run's own stream): `train reach`, its `--resume` and the pipeline's stage 3 label
+    /// with it, so a resumed run's labels are the uninterrupted one's.
+    pub fn for_run(world: &World, run_seed: u64) -> Self {
+        Labeller::new(world, run_seed ^ 0x6774)
+    }
+
     /// Whether the object on the table of `world` is within reach (`false` without an object).
     pub fn label(&mut self, world: &World) -> bool {
         match oracle(world).object() {

@@ -310,7 +310,7 @@ fn train_stages(
             name: &stage_name("stage 3: reach", &d3),
             episodes: r3.reach.episodes,
         });
-        let mut labeller = Labeller::new(world, run.stage_seed(3) ^ 0x6774);
+        let mut labeller = Labeller::for_run(world, run.stage_seed(3));
         let mut label = |w: &World| labeller.label(w);
         let mut log = ReachLog::default();
         let on_episode = |m: &within_reach_stages::reach::ReachEpisode| {
