@@ -579,7 +579,7 @@ fn train_fixation(args: &TrainArgs) -> Result<()> {
         let rate = recent.iter().filter(|&&s| s).count() as f64 / recent.len() as f64;
         bar.set_position(m.episode as u64 + 1);
         bar.set_message(format!("perceived success {:.0}% (last 100)", 100.0 * rate));
-        if bar.is_hidden() && (m.episode + 1) % (n / 10).max(1) == 0 {
+        if bar.is_hidden() && (m.episode + 1).is_multiple_of((n / 10).max(1)) {
             println!(
                 "episode {}/{n}: perceived success {:.0}% (last 100), {:.0} s",
                 m.episode + 1,
@@ -701,7 +701,7 @@ fn train_hand_eye(from: Option<&Path>, args: &TrainArgs) -> Result<()> {
             100.0 * rate,
             e.pairs
         ));
-        if bar.is_hidden() && (m.episode + 1) % (n / 10).max(1) == 0 {
+        if bar.is_hidden() && (m.episode + 1).is_multiple_of((n / 10).max(1)) {
             println!(
                 "episode {}/{n}: perceived success {:.0}% (last 100), {} pairs, {:.0} s",
                 m.episode + 1,
@@ -868,7 +868,7 @@ fn train_reach(from: Option<&Path>, args: &TrainArgs) -> Result<()> {
             "reaching {perf:.0}%, prediction error {err:.0}% (last 200), |D| {}",
             m.d_size
         ));
-        if bar.is_hidden() && (m.episode + 1) % (n / 10).max(1) == 0 {
+        if bar.is_hidden() && (m.episode + 1).is_multiple_of((n / 10).max(1)) {
             println!(
                 "episode {}/{n}: reaching performance {perf:.1}%, prediction error {err:.1}% (last 200), |D| {}, {:.0} s",
                 m.episode + 1,

@@ -34,7 +34,7 @@ fn report_gives_the_last_tenth_and_a_span_from_an_episode() {
     assert!((fb.reaching_performance - 10.0 / 30.0).abs() < 1e-12);
     assert!(out.join("fig4.png").exists() && out.join("fig4.csv").exists());
     // without the option, no span
-    assert!(report(&[a.clone()], &out, None).unwrap()[0].from.is_none());
+    assert!(report(std::slice::from_ref(&a), &out, None).unwrap()[0].from.is_none());
     // a span past a run's last episode names the run and writes nothing
     let out2 = tmp.path().join("out2");
     let e = report(&[a, b.clone()], &out2, Some(40)).unwrap_err().to_string();
