@@ -77,7 +77,7 @@ enum Command {
         /// Preset: quick (default), paper (Tables I-III for stage 3), tiny (seconds, for tests).
         #[arg(long, default_value = "quick")]
         preset: String,
-        /// Config file (TOML) over the preset: tables [fixation], [hand_eye], [reach].
+        /// Config file (TOML) over the preset: tables `[fixation]`, `[hand_eye]`, `[reach]`.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Override one key, e.g. `--set reach.episodes=2000 --set fixation.episodes=1500`.

@@ -1,6 +1,6 @@
 //! Stage 1 measured with the simulator's geometry: where the object really is in both images at
 //! the end of a fixation, on the seen objects and on the held-out shapes/colours; the oracle
-//! localiser for the noiseless-reward comparison of ref. [11]; the learning-curve figure.
+//! localiser for the noiseless-reward comparison of ref. \[11\]; the learning-curve figure.
 
 use std::path::{Path, PathBuf};
 
@@ -20,7 +20,7 @@ use crate::plot::{LinePlot, PlotError, Series, write_line_plot};
 pub const MISS_PX: f32 = 45.25;
 
 /// The noiseless localiser: the projection of the object's centre into each image, `None` when
-/// it falls outside the image or behind the camera. Only for the comparison of ref. [11] and for
+/// it falls outside the image or behind the camera. Only for the comparison of ref. \[11\] and for
 /// tests; the method's localiser is [`within_reach_stages::perception::AnomalyLocaliser`].
 #[derive(Debug, Clone, Copy, Default)]
 pub struct OracleLocaliser;

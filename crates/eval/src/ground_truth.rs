@@ -231,7 +231,7 @@ fn damped_least_squares(jac: &[Vec3; 7], dp: Vec3, lambda: f32) -> [f32; 7] {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReachabilityGrid {
     /// Cell width, metres; cell (ix, iy) is centred at
-    /// (TABLE_X[0] + (ix + 0.5) cell, TABLE_Y[0] + (iy + 0.5) cell).
+    /// (`TABLE_X[0]` + (ix + 0.5) cell, `TABLE_Y[0]` + (iy + 0.5) cell).
     pub cell: f32,
     pub nx: usize,
     pub ny: usize,

@@ -1,12 +1,12 @@
 //! # Stage 1: learning to fixate objects from stereo pixels
 //!
-//! The paper's Section II.C and its ref. [11]: the robot moves its 3 camera joints (a common
+//! The paper's Section II.C and its ref. \[11\]: the robot moves its 3 camera joints (a common
 //! tilt, two pans) until the object is at the centre of both images. The reward is weakly
 //! supervised: an anomaly-detection localiser ([`crate::perception::AnomalyLocaliser`]) says where
 //! the object is in each image; nothing comes from the simulator's geometry. After fixation the
 //! camera angles `q_cam_fix` encode the object's position for stages 2-3.
 //!
-//! ## Deviations from the paper (and from ref. [11])
+//! ## Deviations from the paper (and from ref. \[11\])
 //! - **Asymmetric critic.** The actor sees pixels only (both images, downsampled 2x to 32x32);
 //!   the critic sees the robot's own perceived object offsets in both images (from the anomaly
 //!   localiser) and the head angles, not pixels. A conv DDPG update with pixel critics costs
@@ -47,7 +47,7 @@
 //!   the actor's foreground read each pixel's R, G, B (the error is the mean over the three)
 //!   instead of its grey; the simulator's cameras are grey by default (DESIGN.md) and become
 //!   colour ones for every task pi_fix runs in ([`FixationConfig::head_task`]). The paper does
-//!   not say; ref. [11] trained and tested on objects "of various shapes and colours". Under the
+//!   not say; ref. \[11\] trained and tested on objects "of various shapes and colours". Under the
 //!   grey cameras the unseen orange and cyan boxes' faces are within a few grey levels of the
 //!   table and the localiser's error on them is 1.24 / 1.47 px median against 0.16 / 0.15 px in
 //!   colour (`cargo run --release -p within-reach-stages --example colour_loc -- 300`, 300 views
@@ -88,7 +88,7 @@ pub const CRITIC_OBS: usize = 9;
 pub enum RewardSource {
     /// The robot's own anomaly localiser (the method).
     Anomaly,
-    /// The simulator's noiseless projection of the object (the comparison of ref. [11]; built by
+    /// The simulator's noiseless projection of the object (the comparison of ref. \[11\]; built by
     /// the evaluation crate, never by stage code).
     Oracle,
 }
@@ -144,7 +144,7 @@ pub struct FixationConfig {
     pub success_reward: f32,
     /// Downsampling of the camera images for the actor (default 2: 64x64 -> 32x32).
     pub downsample: usize,
-    /// The reward's localiser (default `anomaly`; `oracle` for the comparison of ref. [11]).
+    /// The reward's localiser (default `anomaly`; `oracle` for the comparison of ref. \[11\]).
     pub reward: RewardSource,
     /// The actor's input (default `anomaly`: the foreground maps of both images; `pixels`: the
     /// raw images; `perceived` for the ablation, which also needs `ddpg.encoder` unset and
@@ -854,7 +854,7 @@ pub fn train_policy<T: FixationTarget, R: Rng>(
 
 /// Stage 1's training loop, from the start or (`resume`) from a checkpoint's state with `rng`
 /// restored to the checkpoint's stream. `localiser` gives the reward (the anomaly localiser; the
-/// evaluation crate passes an oracle one for the comparison of ref. [11]). `checkpoint` is called
+/// evaluation crate passes an oracle one for the comparison of ref. \[11\]). `checkpoint` is called
 /// every `checkpoint_every` episodes; `on_episode` sees each episode's metrics (progress bars,
 /// CSV rows).
 #[allow(clippy::too_many_arguments)]

@@ -1,6 +1,6 @@
 //! # Stage 2: hand-eye coordination: fixating the own hand, and the map f_eta
 //!
-//! The paper's Section II.D and its ref. [6]. Each episode puts the arm in a random configuration
+//! The paper's Section II.D and its ref. \[6\]. Each episode puts the arm in a random configuration
 //! of a domain of joint angles and the head at random angles; the robot moves its 3 camera joints
 //! until its hand is at the centre of both images. Where the hand is comes from a pre-defined
 //! finger motion ([`crate::perception::locate_hand_by_finger_motion`]: the index flexes and
@@ -9,7 +9,7 @@
 //! `f_eta(q_robot) -> q_cam_virt` (eq. 6; 7 -> 10 -> 5 -> 3): the camera angles that would fixate
 //! the hand, which stands in for forward kinematics in stage 3's shaping reward (eq. 10).
 //!
-//! ## Deviations from the paper (and from ref. [6])
+//! ## Deviations from the paper (and from ref. \[6\])
 //! - **The policy** is stage 1's DDPG setup (asymmetric: pixel actor, critic on the perceived
 //!   offsets and head angles; see [`crate::fixation`]) on the same observation layout, and by
 //!   default starts from stage 1's trained weights (`init = "stage1"`; `"scratch"` for fresh

@@ -1,6 +1,6 @@
 //! Perception from pixels: localising things in the robot's own images, with no oracle.
 //!
-//! - End-effector localisation through a pre-defined finger motion (the paper's ref. [6]): the
+//! - End-effector localisation through a pre-defined finger motion (the paper's ref. \[6\]): the
 //!   driven finger joint moves back and forth while the arm and head stay still; the pixels that
 //!   change are the finger's, and their centroid is the hand's pixel position in each camera.
 //!   Nothing else moves in the scene (objects are static), so the object does not disturb it.
@@ -179,7 +179,7 @@ pub trait ObjectLocaliser {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BackgroundModel {
-    /// A convolutional autoencoder trained on views without the object (ref. [11]): the view is
+    /// A convolutional autoencoder trained on views without the object (ref. \[11\]): the view is
     /// reconstructed, the object should not be.
     Autoencoder,
     /// A memory of the empty scene indexed by the robot's own head angles: each eye's view
@@ -402,7 +402,7 @@ pub struct AnomalyConfig {
     /// its borders worst, and they would pass for objects.
     pub border: usize,
     /// The model of the empty scene whose prediction error is the anomaly map (default
-    /// `memory`; `autoencoder` is the paper's, ref. [11]).
+    /// `memory`; `autoencoder` is the paper's, ref. \[11\]).
     pub model: BackgroundModel,
     /// `memory`: spacing of the grid of head angles it remembers, radians (default 0.02, about
     /// 1.6 px of a 64 px, 45 degree image; views in between are interpolated).

@@ -1,4 +1,4 @@
-//! A convolutional autoencoder for the perception of the fixation stages (ref. [11]): trained
+//! A convolutional autoencoder for the perception of the fixation stages (ref. \[11\]): trained
 //! with MSE on views without the object, its per-pixel reconstruction error is the anomaly map
 //! whose centroid locates the object.
 

@@ -22,7 +22,7 @@ pub struct ConvEncoderConfig {
     /// Image width in pixels (default 64).
     pub width: usize,
     /// Output channels per conv layer (default 17, 32, 32; the paper's fixation CNNs are not
-    /// described, ref. [11]). 17 rather than the usual 16: burn-flex sends convolutions with at
+    /// described, ref. \[11\]). 17 rather than the usual 16: burn-flex sends convolutions with at
     /// most 4 input and 16 output channels to a direct "small channel" kernel that is slower
     /// here than its im2col + GEMM path; with 17 a whole conv DDPG update was about 13% faster.
     pub conv_channels: Vec<usize>,
