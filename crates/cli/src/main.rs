@@ -538,9 +538,7 @@ fn train_fixation(args: &TrainArgs) -> Result<()> {
     use within_reach_stages::pipeline::{FixationRun, files};
     let out = args.dir();
     let run: FixationRun = if args.resume.is_some() {
-        let run = within_reach_stages::pipeline::stage_config(out, "stage-1 (fixation)", "fixation")?;
-        check_resumable(out)?;
-        run
+        resumable_run(out, "stage-1 (fixation)", "fixation")?
     } else {
         let base = FixationConfig::preset(&args.preset).with_context(|| {
             format!(
@@ -646,9 +644,7 @@ fn train_hand_eye(from: Option<&Path>, args: &TrainArgs) -> Result<()> {
     use within_reach_stages::pipeline::{HandEyeRun, files, hand_eye_files};
     let out = args.dir();
     let run: HandEyeRun = if args.resume.is_some() {
-        let run = within_reach_stages::pipeline::stage_config(out, "stage-2 (hand-eye)", "hand_eye")?;
-        check_resumable(out)?;
-        run
+        resumable_run(out, "stage-2 (hand-eye)", "hand_eye")?
     } else {
         let from = from.expect("clap requires --from without --resume");
         let base = HandEyeConfig::preset(&args.preset).with_context(|| {
@@ -810,9 +806,7 @@ fn train_reach(from: Option<&Path>, args: &TrainArgs) -> Result<()> {
     use within_reach_stages::reach::{PRESETS, ReachConfig};
     let out = args.dir();
     let run: ReachRun = if args.resume.is_some() {
-        let run = within_reach_stages::pipeline::stage_config(out, "stage-3 (reach)", "reach")?;
-        check_resumable(out)?;
-        run
+        resumable_run(out, "stage-3 (reach)", "reach")?
     } else {
         let from = from.expect("clap requires --from without --resume");
         let base = ReachConfig::preset(&args.preset).with_context(|| {
@@ -909,10 +903,11 @@ fn train_reach(from: Option<&Path>, args: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
-/// Refuses `train ... --resume DIR` (its config already read) unless DIR holds an unfinished
-/// run with a checkpoint; nothing is changed when it refuses.
-fn check_resumable(dir: &Path) -> Result<()> {
+/// The config of `train ... --resume DIR`, a `stage` directory whose config table is `table`;
+/// refused unless DIR holds an unfinished run with a checkpoint (nothing is changed then).
+fn resumable_run<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, table: &str) -> Result<T> {
     use within_reach_stages::pipeline::files;
+    let run = within_reach_stages::pipeline::stage_config(dir, stage, table)?;
     if dir.join(files::SUMMARY).exists() {
         bail!(
             "--resume {}: this run is finished ({} is there); nothing to resume, nothing was changed",
@@ -928,7 +923,7 @@ fn check_resumable(dir: &Path) -> Result<()> {
             dir.display()
         );
     }
-    Ok(())
+    Ok(run)
 }
 
 /// Progress of a pipeline run: one bar per stage (or plain lines when quiet).
