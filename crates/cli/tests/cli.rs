@@ -749,77 +749,28 @@ fn train_resume_continues_a_killed_stage_exactly_and_refuses_what_it_cannot() {
     }
 
     // refused, and nothing changed: a finished run, a run stopped before its first checkpoint,
-    // another stage's directory, a directory that is no run, --resume with --out or --set
+    // another stage's directory, a directory that is no run, --resume with --out, --set or --from
     let early = path("reach_early");
     kill(&early, 1);
     let early_metrics = read(&early.join("metrics.csv"));
     let straight_metrics = read(&straight.join("metrics.csv"));
     let nothing = path("nothing");
     std::fs::create_dir(&nothing).unwrap();
+    let (s1_s, s2_s, straight_s, early_s, nothing_s) = (s(&s1), s(&s2), s(&straight), s(&early), s(&nothing));
     for (args, needle) in [
-        (
-            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&straight)],
-            "finished",
-        ),
-        (
-            vec!["train".to_string(), "hand-eye".into(), "--resume".into(), s(&s2)],
-            "finished",
-        ),
-        (
-            vec!["train".to_string(), "fixation".into(), "--resume".into(), s(&s1)],
-            "finished",
-        ),
-        (
-            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&early)],
-            "no checkpoint",
-        ),
-        (
-            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&s2)],
-            "stage-2 (hand-eye) run",
-        ),
-        (
-            vec!["train".to_string(), "fixation".into(), "--resume".into(), s(&straight)],
-            "stage-3 (reach) run",
-        ),
-        (
-            vec!["train".to_string(), "reach".into(), "--resume".into(), s(&nothing)],
-            "config.toml",
-        ),
-        (
-            vec![
-                "train".to_string(),
-                "reach".into(),
-                "--resume".into(),
-                s(&early),
-                "--out".into(),
-                s(&nothing),
-            ],
-            "--out",
-        ),
-        (
-            vec![
-                "train".to_string(),
-                "reach".into(),
-                "--resume".into(),
-                s(&early),
-                "--set".into(),
-                "episodes=9".into(),
-            ],
-            "--set",
-        ),
-        (
-            vec![
-                "train".to_string(),
-                "reach".into(),
-                "--resume".into(),
-                s(&early),
-                "--from".into(),
-                s(&s2),
-            ],
-            "--from",
-        ),
+        (vec!["reach", "--resume", &straight_s], "finished"),
+        (vec!["hand-eye", "--resume", &s2_s], "finished"),
+        (vec!["fixation", "--resume", &s1_s], "finished"),
+        (vec!["reach", "--resume", &early_s], "no checkpoint"),
+        (vec!["reach", "--resume", &s2_s], "stage-2 (hand-eye) run"),
+        (vec!["fixation", "--resume", &straight_s], "stage-3 (reach) run"),
+        (vec!["reach", "--resume", &nothing_s], "config.toml"),
+        (vec!["reach", "--resume", &early_s, "--out", &nothing_s], "--out"),
+        (vec!["reach", "--resume", &early_s, "--set", "episodes=9"], "--set"),
+        (vec!["reach", "--resume", &early_s, "--from", &s2_s], "--from"),
     ] {
-        let mut a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let mut a = vec!["train"];
+        a.extend(args.iter().copied());
         a.push("--quiet");
         let o = run(&a);
         assert!(!o.status.success(), "{args:?} must fail");
