@@ -632,7 +632,7 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
 fn train_resume_continues_a_killed_stage_exactly_and_refuses_what_it_cannot() {
     use std::panic::{AssertUnwindSafe, catch_unwind};
     use within_reach_sim::{SimConfig, World};
-    use within_reach_stages::pipeline::{HandEyeRun, ReachRun, stage_config};
+    use within_reach_stages::run_dir::{HandEyeRun, ReachRun, stage_config};
     fn without_wall_time(csv: &str) -> Vec<Vec<String>> {
         let wall = csv
             .lines()
@@ -681,7 +681,7 @@ fn train_resume_continues_a_killed_stage_exactly_and_refuses_what_it_cannot() {
     );
     let killed2 = path("hand_eye_killed");
     let r = catch_unwind(AssertUnwindSafe(|| {
-        within_reach_stages::pipeline::train_hand_eye(&killed2, &he_run, &world, |e| {
+        within_reach_stages::run_dir::train_hand_eye(&killed2, &he_run, &world, |e| {
             assert!(e.policy.episode < 3, "killed at episode 3");
         })
     }));
@@ -723,7 +723,7 @@ fn train_resume_continues_a_killed_stage_exactly_and_refuses_what_it_cannot() {
         let mut labeller = within_reach_eval::reach::Labeller::for_run(&world, reach_run.seed);
         let mut label = |w: &World| labeller.label(w);
         let r = catch_unwind(AssertUnwindSafe(|| {
-            within_reach_stages::pipeline::train_reach(dir, &reach_run, &world, Some(&mut label), |m| {
+            within_reach_stages::run_dir::train_reach(dir, &reach_run, &world, Some(&mut label), |m| {
                 assert!(m.episode < at, "killed at episode {at}");
             })
         }));

@@ -11,7 +11,7 @@ use within_reach_sim::oracle::{Label, oracle};
 use within_reach_sim::{GreyImage, ObjectSet, Side, World};
 use within_reach_stages::fixation::run_policy_episode;
 use within_reach_stages::perception::{ObjectLocaliser, REST_ARM};
-use within_reach_stages::pipeline::{FixationArtifacts, PipelineError, files, read_csv};
+use within_reach_stages::run_dir::{FixationArtifacts, RunDirError, files, read_csv};
 
 use crate::plot::{LinePlot, PlotError, Series, write_line_plot};
 
@@ -161,7 +161,7 @@ pub fn evaluate_fixation(world: &World, art: &mut FixationArtifacts, episodes: u
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
     #[error(transparent)]
-    Pipeline(#[from] PipelineError),
+    RunDir(#[from] RunDirError),
     #[error(transparent)]
     Plot(#[from] PlotError),
     #[error("{path}: {message}")]

@@ -12,7 +12,7 @@ use within_reach_sim::{Side, World};
 use within_reach_stages::fixation::run_target_episode;
 use within_reach_stages::hand_eye::{HandEyePair, HandTarget, predict};
 use within_reach_stages::perception::FingerMotionConfig;
-use within_reach_stages::pipeline::HandEyeArtifacts;
+use within_reach_stages::run_dir::HandEyeArtifacts;
 
 use crate::fixation::{MISS_PX, quantile};
 
@@ -214,4 +214,11 @@ pub fn hand_positions(world: &World, pairs: &[HandEyePair], motion: &FingerMotio
             hand_point(&w, motion)
         })
         .collect()
+}
+
+/// Makes `art` evaluate on the domain of half-width `w` (radians) around the run's arm centre,
+/// clamped to the limits, instead of the run's own domain (`eval hand-eye --half-width`).
+pub fn evaluate_on_half_width(art: &mut HandEyeArtifacts, w: f32) {
+    art.run.hand_eye.arm_half_width = w;
+    art.run.hand_eye.arm_domain = None;
 }

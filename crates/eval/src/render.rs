@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, RgbImage, World};
-use within_reach_stages::pipeline::{ReachArtifacts, load_reach};
+use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
 use within_reach_stages::reach::{Fixator, run_greedy_episode};
 
 use crate::fixation::EvalError;
@@ -68,7 +68,7 @@ pub fn render_episode(dir: &Path, world: &World, seed: u64, out: &Path) -> Resul
         w.render_stereo(&mut left, &mut right);
         frames.push(compose(&overview, &left, &right));
     })
-    .map_err(|e| EvalError::Pipeline(e.into()))?;
+    .map_err(|e| EvalError::RunDir(e.into()))?;
     let (w, h) = (frames[0].0, frames[0].1);
     let data_err = |e: String| EvalError::Data {
         path: out.display().to_string(),

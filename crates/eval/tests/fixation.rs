@@ -6,7 +6,7 @@ use within_reach_eval::fixation::{OracleLocaliser, evaluate_set, fixation_error}
 use within_reach_sim::{ObjectSet, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, RewardSource, train};
 use within_reach_stages::perception::{AnomalyLocaliser, REST_ARM};
-use within_reach_stages::pipeline::{FixationArtifacts, FixationRun};
+use within_reach_stages::run_dir::{FixationArtifacts, FixationRun};
 
 #[test]
 fn fixation_ddpg_learns_to_fixate_with_the_oracle_reward() {

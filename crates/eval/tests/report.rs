@@ -1,7 +1,7 @@
 //! `within-reach report`: each run's figures over its last 10% and, with `--from-episode`, over
 //! its episodes from there on; a span past a run's end is refused before anything is written.
 use std::path::Path;
-use within_reach_eval::run::report;
+use within_reach_eval::summary::report;
 
 /// A stage-3 `metrics.csv` of `n` episodes, all reachable, touched from episode `touched_from`
 /// on, with Re_alpha predicting `predicted` throughout.

@@ -7,7 +7,8 @@
 //! [`World`] is the learner's view: joint angles ([`World::arm_angles`], [`World::head_angles`]),
 //! pixels ([`World::render_stereo`]) and the touch report of each arm step ([`ArmOutcome`]).
 //! Geometry (link poses, the object's position, projections, the camera angles that fixate a
-//! point) lives in [`oracle`] only, for evaluation and tests. Stage code must not import it.
+//! point) lives in `oracle` only, behind the cargo feature `oracle`, which only the evaluation,
+//! tests and experiments enable: the learner's crates build without it.
 //!
 //! ## Deviations from the paper's Gazebo world
 //! - Objects never move: there are no dynamics, contacts are geometric queries.
@@ -30,6 +31,7 @@ pub mod config;
 pub mod error;
 pub mod image;
 pub mod math;
+#[cfg(feature = "oracle")]
 pub mod oracle;
 pub mod render;
 pub mod robot;

@@ -357,6 +357,7 @@ impl Renderer {
         }
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn render_labels(
         &self,
         cam: &Camera,

@@ -526,35 +526,43 @@ impl World {
         (penetrating, out)
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn robot(&self) -> &Robot {
         &self.robot
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn robot_arc(&self) -> Arc<Robot> {
         self.robot.clone()
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn roles(&self) -> &Roles {
         &self.roles
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn poses(&self) -> &[Pose] {
         &self.poses
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn scene(&self) -> &Scene {
         &self.scene
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn q(&self) -> &[f32] {
         &self.q
     }
 
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn renderer(&self) -> &Renderer {
         &self.renderer
     }
 
     /// The robot camera for `side` with the head at `q` (all joints): for the oracle.
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn camera_at(&self, side: Side, q: &[f32]) -> Camera {
         let mut poses = vec![Pose::IDENTITY; self.robot.links.len()];
         self.robot.forward_kinematics(q, &mut poses);
@@ -562,18 +570,21 @@ impl World {
     }
 
     /// Renders an arbitrary camera (the overview) in colour, the head included.
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn render_rgb(&self, cam: &Camera, out: &mut crate::image::RgbImage) {
         self.renderer
             .render_rgb(cam, &self.poses, &self.scene, &self.robot, false, out);
     }
 
     /// What each pixel of `cam` sees; `robot_camera` hides the head as the robot cameras do.
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn render_labels(&self, cam: &Camera, robot_camera: bool) -> Vec<crate::render::PixelLabel> {
         self.renderer
             .render_labels(cam, &self.poses, &self.scene, &self.robot, robot_camera)
     }
 
     /// World centre of shape `shape` of link `link`.
+    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn centre_of(&self, link: usize, shape: usize) -> Vec3 {
         let s = &self.robot.links[link].shapes[shape];
         (self.poses[link] * s.pose_in_link).translation

@@ -30,6 +30,8 @@ pub enum ConfigError {
     },
     #[error("{origin}: `--set` expects key=value, got `{arg}`")]
     SetSyntax { origin: String, arg: String },
+    #[error("--preset `{name}`: unknown, expected one of {expected}")]
+    UnknownPreset { name: String, expected: String },
     #[error("invalid config: {0}")]
     Invalid(String),
 }
@@ -216,4 +218,54 @@ pub fn from_toml_file<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError
         origin: path.display().to_string(),
         message: e.to_string(),
     })
+}
+
+/// The named presets of every stage and of the whole run (`--preset`), one typed list.
+///
+/// Each stage's `Default` is its [`Preset::Paper`]: the paper's values where it gives them
+/// (Tables I-III are stage 3's), this implementation's readings where it does not. The product's
+/// default, `within-reach run` with no `--preset`, is [`Preset::Quick`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// The same method at a scale that finishes on a laptop (the product's default).
+    Quick,
+    /// The paper's settings (Tables I-III for stage 3; longer training for stages 1-2).
+    Paper,
+    /// Seconds, for tests: nothing is learned.
+    Tiny,
+}
+
+impl Preset {
+    /// Every preset, in the order the help lists them.
+    pub const ALL: [Preset; 3] = [Preset::Quick, Preset::Paper, Preset::Tiny];
+
+    /// The preset's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Quick => "quick",
+            Preset::Paper => "paper",
+            Preset::Tiny => "tiny",
+        }
+    }
+}
+
+impl std::fmt::Display for Preset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Preset {
+    type Err = ConfigError;
+
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| ConfigError::UnknownPreset {
+                name: s.to_string(),
+                expected: Preset::ALL.map(Preset::name).join(", "),
+            })
+    }
 }

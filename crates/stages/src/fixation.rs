@@ -73,6 +73,7 @@ use within_reach_learn::burn_nets::ConvEncoderConfig;
 use within_reach_learn::{ActionBounds, AdamConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, ReplayBuffer};
 use within_reach_sim::{GreyImage, World};
 
+use crate::config::Preset;
 use crate::perception::{AnomalyConfig, BackgroundModel, Foreground, ObjectLocaliser, REST_ARM};
 use crate::tasks::{FixationTaskConfig, HeadTask};
 
@@ -159,7 +160,16 @@ pub struct FixationConfig {
 }
 
 impl Default for FixationConfig {
+    /// The `paper` preset (the paper gives no stage-1 settings: the quick preset's readings,
+    /// trained longer).
     fn default() -> Self {
+        FixationConfig::preset(Preset::Paper)
+    }
+}
+
+impl FixationConfig {
+    /// The quick preset, which the others derive from.
+    fn quick() -> Self {
         let task = FixationTaskConfig::default();
         let side = 32;
         let b = task.action_bound;
@@ -230,18 +240,15 @@ impl Default for FixationConfig {
     }
 }
 
-/// The presets of `--preset`.
-pub const PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
-
 impl FixationConfig {
-    /// A named preset: `quick` (the default: fits a laptop's 10 minutes), `paper` (longer
-    /// training; the paper gives no stage-1 settings), `tiny` (seconds, for tests).
-    pub fn preset(name: &str) -> Option<Self> {
-        let d = FixationConfig::default();
-        match name {
-            "quick" => Some(d),
-            "paper" => Some(FixationConfig { episodes: 8000, ..d }),
-            "tiny" => {
+    /// A named preset: `quick` (fits a laptop's 10 minutes), `paper` (longer training; the paper
+    /// gives no stage-1 settings), `tiny` (seconds, for tests).
+    pub fn preset(preset: Preset) -> Self {
+        let d = FixationConfig::quick();
+        match preset {
+            Preset::Quick => d,
+            Preset::Paper => FixationConfig { episodes: 8000, ..d },
+            Preset::Tiny => {
                 let mut c = FixationConfig {
                     episodes: 3,
                     warmup_transitions: 8,
@@ -254,9 +261,8 @@ impl FixationConfig {
                 };
                 c.task.max_steps = 4;
                 c.ddpg.batch_size = 4;
-                Some(c)
+                c
             }
-            _ => None,
         }
     }
 

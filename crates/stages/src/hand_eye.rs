@@ -51,12 +51,17 @@ use within_reach_learn::{Ddpg, DdpgConfig, NoiseConfig, Regressor, RegressorConf
 use within_reach_sim::World;
 use within_reach_sim::roles::ARM_DOF;
 
+use crate::config::Preset;
 use crate::fixation::{
     ActorInput, EpisodeMetrics, FixationConfig, FixationPolicy, FixationReward, FixationTarget, Perceived, PolicyLoop,
     PolicyState, START_DRAWS, check_foreground, train_policy,
 };
 use crate::perception::{FingerMotionConfig, Foreground, locate_hand_by_finger_motion};
 use crate::tasks::{FixationTaskConfig, HeadTask};
+
+/// Fewer stage-2 pairs than this and f_eta, which stage 3's shaping reward reads, is fitted on
+/// little (the quick preset collects 200-270): the run warns.
+pub const FEW_PAIRS: usize = 50;
 
 /// The centre of stage 2's arm domain and stage 3's `q0`: the palm above the middle of the table
 /// (about (-0.1, 0.68, 0.2) m), facing down, the hand seen by the finger motion. Found at design
@@ -185,8 +190,17 @@ pub struct HandEyeConfig {
 }
 
 impl Default for HandEyeConfig {
+    /// The `paper` preset (the paper gives no stage-2 settings: the quick preset's readings,
+    /// trained longer).
     fn default() -> Self {
-        let stage1 = FixationConfig::default();
+        HandEyeConfig::preset(Preset::Paper)
+    }
+}
+
+impl HandEyeConfig {
+    /// The quick preset, which the others derive from.
+    fn quick() -> Self {
+        let stage1 = FixationConfig::preset(Preset::Quick);
         HandEyeConfig {
             task: stage1.task.clone(),
             finger: FingerMotionConfig::default(),
@@ -221,17 +235,14 @@ impl Default for HandEyeConfig {
     }
 }
 
-/// The presets of `--preset`.
-pub const PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
-
 impl HandEyeConfig {
-    /// A named preset: `quick` (the default), `paper` (longer), `tiny` (seconds, for tests).
-    pub fn preset(name: &str) -> Option<Self> {
-        let d = HandEyeConfig::default();
-        match name {
-            "quick" => Some(d),
-            "paper" => Some(HandEyeConfig { episodes: 4000, ..d }),
-            "tiny" => {
+    /// A named preset: `quick`, `paper` (longer), `tiny` (seconds, for tests).
+    pub fn preset(preset: Preset) -> Self {
+        let d = HandEyeConfig::quick();
+        match preset {
+            Preset::Quick => d,
+            Preset::Paper => HandEyeConfig { episodes: 4000, ..d },
+            Preset::Tiny => {
                 let mut c = HandEyeConfig {
                     episodes: 4,
                     warmup_transitions: 8,
@@ -242,9 +253,8 @@ impl HandEyeConfig {
                 };
                 c.task.max_steps = 4;
                 c.ddpg.batch_size = 4;
-                Some(c)
+                c
             }
-            _ => None,
         }
     }
 

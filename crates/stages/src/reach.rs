@@ -21,24 +21,20 @@
 //!   not move, its reward is charged); the next step is the backward action (`A1: "if blocked:
 //!   apply a backward action"`, one step of the episode's budget): the arm
 //!   returns to the last configuration that touched nothing, no transition, no update.
-//! - **A refused step's s_{t+1}** (`blocked_next`, default `blocked` = the listing: the state
-//!   sensed after the refused step): with `after_backward` the transition stores the state the
-//!   backward action returns the arm to, where the policy acts next ([`BlockedNext`]).
-//! - **The refused bit** (`refused_bit`, default false = the paper's 18-value state): one more
-//!   state value, 1 when the policy's previous command was refused, so that after the backward
-//!   action the state differs from the one the refused command was chosen in.
+//! - **A refused step's s_{t+1}** is the state sensed after the refused step, as the listing
+//!   orders it; the state is the paper's 18 values (a bit for "refused" and storing the state
+//!   after the backward action instead were measured and not adopted: EXPERIMENTS.md).
 //! - **Guarded steps** (`guarded_halvings`, default 0 = off, the quick preset 2): the simulator
 //!   refuses a whole step that would penetrate, where Gazebo's arm stops at the contact; with
 //!   k > 0 the robot's motor layer creeps to the contact by halving the refused command
-//!   ([`guarded_step`]). The quick preset uses 2 since session 13 (see the field and the preset).
-//! - **n-step rows** (`n_step`, default 1 = the listing's `(s_t, a_t, r_t, s_{t+1})`): with
-//!   n > 1, T_buf holds n consecutive steps per row and the critic's targets bootstrap with
-//!   gamma^n ([`ReachConfig::n_step`]).
+//!   ([`guarded_step`]). The quick preset uses 2 (EXPERIMENTS.md, "Stage 3: guarded steps").
+//! - **T_buf's rows** are one-step, as the listing's `(s_t, a_t, r_t, s_{t+1})` (n-step rows
+//!   were measured and not adopted: EXPERIMENTS.md).
 //! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
 //!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
 //!   the cameras' view, as in stage 1.
-//! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`, the
-//!   angles' unit (not given) `shaping_unit`, radians by default.
+//! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`; the
+//!   angles' unit (not given) is radians, the simulator's.
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (8000 episodes) changes gamma
@@ -70,13 +66,14 @@ use std::time::Instant;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use within_reach_learn::{
-    ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NStepWriter, NoiseConfig,
+    ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig,
     PaperNoise, Regressor, ReplayBuffer,
 };
 use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
 use within_reach_sim::scene::Object;
 use within_reach_sim::{ArmOutcome, ObjectSet, World};
 
+use crate::config::Preset;
 use crate::fixation::{
     FixationConfig, FixationPolicy, FixationTarget, Perceived, checkpoint_due, run_policy_episode, run_target_episode,
     saccade_until_seen,
@@ -113,10 +110,6 @@ pub struct ReachConfig {
     pub shaping_scale: f32,
     /// Exponent of the norm in r_shaping (eq. 10 read as squared: 2).
     pub shaping_exponent: f32,
-    /// The unit of the camera angles in eq. (10)'s norm (the paper gives none): `radians`
-    /// (default, both presets; the simulator's and the networks' unit) or `degrees` (the
-    /// distance multiplied by 180/pi before the exponent; the state stays in radians).
-    pub shaping_unit: AngleUnit,
     /// Transitions before the first update (default N_b).
     pub warmup_transitions: usize,
     /// N_start: first episode whose pair enters D (Table II: 20 000).
@@ -146,79 +139,19 @@ pub struct ReachConfig {
     /// the reachable objects against 60.8%. With 2, the quick preset's since then: 94.3 +- 1.1%
     /// and 92.3 +- 1.8%, the border's objects 73.3%, without noise 74.0% (README, stage 3).
     pub guarded_halvings: usize,
-    /// What a refused step's transition records as s_{t+1} (not in the paper's words; see
-    /// [`BlockedNext`]): `blocked` (default, both presets: the state sensed after the refused
-    /// step, as Algorithm 1's listing orders it) or `after_backward` (the state the backward action
-    /// returns the arm to, where the policy acts next).
-    pub blocked_next: BlockedNext,
-    /// Append to the state one bit saying that the policy's previous command was refused (not in
-    /// the paper, whose state is the 18 values of [`state`]; default false). A refused command
-    /// followed by the backward action returns the arm to where it chose that command, with the
-    /// same state, so that a deterministic policy asks again and only the noise gets it out
-    /// (`reach_greedy`); with the bit it can learn another answer. Needs `ddpg.obs_dim` 19.
-    /// Measured, not adopted (session 11, the quick preset on five seeds' stage 2s, `train reach
-    /// --set refused_bit=true --set ddpg.obs_dim=19`): 92.9 +- 2.2% reaching over the last 10%
-    /// against 93.1 +- 2.3%, but the policy without noise (`reach_greedy -- D 300`) touches 77.2%
-    /// of the reachable objects against 58.7%.
-    pub refused_bit: bool,
-    /// Steps per stored transition (not in the paper, whose DDPG is one-step; default 1, both
-    /// presets): with n > 1 each row holds n consecutive steps of an episode, their discounted
-    /// rewards and the state n steps on, and its target bootstraps with gamma^n
-    /// ([`within_reach_learn::NStepWriter`]), so that a touch reaches the critic's estimate of
-    /// the states n steps before it in one update instead of n. Rows follow the episode as the
-    /// robot lived it, backward actions included. Measured, not adopted (session 14,
-    /// `reach_try`, one stage 2): the quick preset with 5 reached 83.8% at episodes 1800-2000
-    /// against 93.8% with 1; the paper preset with 10 or 30 stayed at 0-5% (with 10 and no critic
-    /// decay its mean Q still climbed to +1.25 with nothing touched).
-    pub n_step: usize,
 }
 
-/// The unit eq. (10) measures the gaze distance in (`ReachConfig::shaping_unit`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AngleUnit {
-    /// Radians, the simulator's unit.
-    #[default]
-    Radians,
-    /// Degrees: 180/pi times the distance in radians.
-    Degrees,
-}
 
-impl AngleUnit {
-    /// Units per radian.
-    pub fn per_radian(self) -> f32 {
-        match self {
-            AngleUnit::Radians => 1.0,
-            AngleUnit::Degrees => 180.0 / std::f32::consts::PI,
-        }
+impl Default for ReachConfig {
+    /// The `paper` preset: Tables I-III.
+    fn default() -> Self {
+        ReachConfig::preset(Preset::Paper)
     }
 }
 
-/// The next state stored for a step the simulator refuses (`ReachConfig::blocked_next`).
-///
-/// Algorithm 1 adds `(s_t, a_t, r_t, s_{t+1})` right after the step, and the backward action
-/// comes at the next iteration without a transition: `s_{t+1}` is where the arm was stopped.
-/// Here a refused step leaves the arm where it was, so that `s_{t+1}` is `s_t` (touch bits
-/// aside) and the critic learns that a refused command costs one step's shaping and nothing
-/// more, while the robot is in fact sent back to its last contact-free configuration, possibly
-/// several steps back. `AfterBackward` stores that configuration as `s_{t+1}` instead: the
-/// refused command and its backward action are one transition of the environment the policy
-/// lives in (the blocked step's reward, one discount). Measured, not adopted (session 11, the
-/// quick preset on five seeds' stage 2s, `--set blocked_next=after_backward`): 94.5 +- 1.7%
-/// reaching over the last 10% against 93.1 +- 2.3%, 91.9 +- 1.0% against 91.5 +- 1.3% over
-/// episodes 2000-8000.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BlockedNext {
-    /// The state after the refused step (Algorithm 1's listing).
-    #[default]
-    Blocked,
-    /// The state after the backward action that follows it.
-    AfterBackward,
-}
-
-impl Default for ReachConfig {
-    fn default() -> Self {
+impl ReachConfig {
+    /// The paper preset, Tables I-III, which the others derive from.
+    fn paper() -> Self {
         let action_bound = 0.05;
         ReachConfig {
             ddpg: DdpgConfig {
@@ -253,7 +186,6 @@ impl Default for ReachConfig {
             contact_reward: -0.01,
             shaping_scale: 1.0 / 30.0,
             shaping_exponent: 2.0,
-            shaping_unit: AngleUnit::Radians,
             warmup_transitions: 256,
             n_start: 20_000,
             n_upd: 200,
@@ -262,24 +194,18 @@ impl Default for ReachConfig {
             re_alpha_batches: 1,
             checkpoint_every: 500,
             guarded_halvings: 0,
-            blocked_next: BlockedNext::Blocked,
-            refused_bit: false,
-            n_step: 1,
         }
     }
 }
 
-/// The presets of `--preset`.
-pub const PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
-
 impl ReachConfig {
     /// A named preset: `paper` (Tables I-III), `quick` (the same method at a laptop's scale),
     /// `tiny` (seconds, for tests).
-    pub fn preset(name: &str) -> Option<Self> {
-        let paper = ReachConfig::default();
-        match name {
-            "paper" => Some(paper),
-            "quick" => {
+    pub fn preset(preset: Preset) -> Self {
+        let paper = ReachConfig::paper();
+        match preset {
+            Preset::Paper => paper,
+            Preset::Quick => {
                 // N_max stays the paper's 100: with 50 steps, reaching plateaued near 45% (3000
                 // episodes); with 100, 67% and prediction error 12% at 4000 (`reach_try`)
                 // 6000 episodes (was 4000): with critic lr 3e-4 it still learns at 4000; seed 1
@@ -347,9 +273,9 @@ impl ReachConfig {
                 // at the same steps/s. 6 halvings: 94.0 +- 1.7% and 90.9 +- 1.7%, losing near
                 // the body what it gains at the border (README, stage 3)
                 c.guarded_halvings = 2;
-                Some(c)
+                c
             }
-            "tiny" => {
+            Preset::Tiny => {
                 let mut c = ReachConfig {
                     episodes: 6,
                     max_steps: 5,
@@ -362,9 +288,8 @@ impl ReachConfig {
                 };
                 c.ddpg.batch_size = 8;
                 c.ddpg.replay_capacity = 100;
-                Some(c)
+                c
             }
-            _ => None,
         }
     }
 
@@ -382,15 +307,10 @@ impl ReachConfig {
                 format!("stage 3's DDPG has no encoder and action_dim {ARM_DOF}"),
             ));
         }
-        if self.ddpg.obs_dim != self.state_dim() {
+        if self.ddpg.obs_dim != STATE_DIM {
             return Err(bad(
                 "ddpg.obs_dim",
-                format!(
-                    "must be the state's width, {} (refused_bit = {}), got {}",
-                    self.state_dim(),
-                    self.refused_bit,
-                    self.ddpg.obs_dim
-                ),
+                format!("must be the state's width, {STATE_DIM}, got {}", self.ddpg.obs_dim),
             ));
         }
         self.noise.validate("noise", ARM_DOF)?;
@@ -436,36 +356,10 @@ impl ReachConfig {
                 format!("must be at most 20, got {}", self.guarded_halvings),
             ));
         }
-        if self.n_step == 0 || self.n_step > self.max_steps {
-            return Err(bad(
-                "n_step",
-                format!("must be in 1..=max_steps = {}, got {}", self.max_steps, self.n_step),
-            ));
-        }
         if self.q0.iter().any(|v| !v.is_finite()) {
             return Err(bad("q0", format!("must be finite, got {:?}", self.q0)));
         }
         Ok(())
-    }
-
-    /// Width of the policy's state: [`STATE_DIM`], plus one with `refused_bit`.
-    pub fn state_dim(&self) -> usize {
-        STATE_DIM + self.refused_bit as usize
-    }
-}
-
-/// The policy's state: [`state`], then the refused bit if the config asks for it.
-fn sense(
-    cfg: &ReachConfig,
-    q_cam: &[f32; 3],
-    q_robot: &[f32; ARM_DOF],
-    touch: &[bool; TOUCH_AREAS],
-    refused: bool,
-    out: &mut Vec<f32>,
-) {
-    state(q_cam, q_robot, touch, out);
-    if cfg.refused_bit {
-        out.push(refused as u8 as f32);
     }
 }
 
@@ -486,9 +380,9 @@ pub fn reward(cfg: &ReachConfig, out: &ArmOutcome, q_cam_fix: &[f32; 3], q_cam_v
     }
     // eq. (9): r_contact
     let contact = if out.finger_table { cfg.contact_reward } else { 0.0 };
-    // eq. (10): r_shaping = -(1/30) ||q_cam_fix - f_eta(q_robot)||^2 (distance in `shaping_unit`)
+    // eq. (10): r_shaping = -(1/30) ||q_cam_fix - f_eta(q_robot)||^2 (camera angles in radians)
     let d2: f32 = q_cam_fix.iter().zip(q_cam_virt).map(|(a, b)| (a - b).powi(2)).sum();
-    let d = d2.sqrt() * cfg.shaping_unit.per_radian();
+    let d = d2.sqrt();
     let shaping = -cfg.shaping_scale * d.powf(cfg.shaping_exponent);
     (contact + shaping, false)
 }
@@ -681,10 +575,8 @@ pub fn train<R: Rng>(
         None => ReachState::new(cfg, rng)?,
     };
     let mut noise = PaperNoise::new(cfg.noise.clone());
-    // T_buf's writer: one-step rows as the listing has them, or n-step ones (`n_step`)
-    let mut writer = NStepWriter::new(cfg.n_step, cfg.ddpg.gamma)?;
     let mut task = fixator.config.head_task(world);
-    let (mut s, mut s2) = (Vec::with_capacity(cfg.state_dim()), Vec::with_capacity(cfg.state_dim()));
+    let (mut s, mut s2) = (Vec::with_capacity(STATE_DIM), Vec::with_capacity(STATE_DIM));
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;
     let start = Instant::now();
@@ -702,10 +594,6 @@ pub fn train<R: Rng>(
         let mut last_free = cfg.q0;
         noise.reset();
         let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
-        // a refused step's (a, r) waiting for the backward action's state (`after_backward`)
-        let mut pending: Option<([f32; ARM_DOF], f32)> = None;
-        // whether the policy's last command was refused (`refused_bit`)
-        let mut refused = false;
         // A1: "while not cond:"
         for t in 0..cfg.max_steps {
             steps = t + 1;
@@ -717,15 +605,10 @@ pub fn train<R: Rng>(
                     out = world.reset_arm(&last_free);
                 }
                 backward += 1;
-                if let Some((a, r)) = pending.take() {
-                    sense(cfg, &q_cam, &world.arm_angles(), &out.touch, refused, &mut s2);
-                    // `s` still holds the refused step's s_t: only a policy step overwrites it
-                    writer.push(&mut st.replay, &s, &a, r, &s2, false, t + 1 == cfg.max_steps)?;
-                }
             } else {
                 // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
                 let q = world.arm_angles();
-                sense(cfg, &q_cam, &q, &out.touch, refused, &mut s);
+                state(&q_cam, &q, &out.touch, &mut s);
                 let mut a = [0.0f32; ARM_DOF];
                 st.agent.act(&s, &mut a)?;
                 for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
@@ -735,15 +618,11 @@ pub fn train<R: Rng>(
                 // A1: "compute r_t, sense s_{t+1}; add (s_t, a_t, r_t, s_{t+1}) to T_buf"
                 let q2 = world.arm_angles();
                 let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
-                refused = out.blocked;
-                sense(cfg, &q_cam, &q2, &out.touch, refused, &mut s2);
+                state(&q_cam, &q2, &out.touch, &mut s2);
+                // a refused step is a transition too: s_{t+1} is the state sensed after it, where
+                // the arm was stopped (the listing's order: the backward action comes next)
                 let timeout = t + 1 == cfg.max_steps;
-                if out.blocked && !done && !timeout && cfg.blocked_next == BlockedNext::AfterBackward {
-                    // stored at the backward action, with the state it returns to
-                    pending = Some((a, r));
-                } else {
-                    writer.push(&mut st.replay, &s, &a, r, &s2, done, timeout && !done)?;
-                }
+                st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;
                 ret += r;
                 if contact_free(&out) {
                     last_free = q2;
@@ -761,8 +640,6 @@ pub fn train<R: Rng>(
                 break;
             }
         }
-        // n-step rows still held when the episode ended on a backward action (none with n = 1)
-        writer.finish(&mut st.replay)?;
         // A1: "if n_eps >= N_start: append (q_cam, success) to D" (circular: the oldest goes)
         let d = &mut st.database;
         if n_eps >= cfg.n_start {
@@ -833,8 +710,7 @@ pub fn run_greedy_episode(
     let mut out = world.reset_arm(&cfg.q0);
     let mut last_free = cfg.q0;
     let bounds = &cfg.ddpg.action_bounds;
-    let mut s = Vec::with_capacity(cfg.state_dim());
-    let mut refused = false;
+    let mut s = Vec::with_capacity(STATE_DIM);
     on_step(world);
     for t in 0..cfg.max_steps {
         if out.blocked {
@@ -843,14 +719,13 @@ pub fn run_greedy_episode(
                 out = world.reset_arm(&last_free);
             }
         } else {
-            sense(cfg, &q_cam, &world.arm_angles(), &out.touch, refused, &mut s);
+            state(&q_cam, &world.arm_angles(), &out.touch, &mut s);
             let mut a = [0.0f32; ARM_DOF];
             agent.act(&s, &mut a)?;
             for (i, ai) in a.iter_mut().enumerate() {
                 *ai = ai.clamp(bounds.min[i], bounds.max[i]);
             }
             out = guarded_step(world, &a, cfg.guarded_halvings);
-            refused = out.blocked;
             if contact_free(&out) {
                 last_free = world.arm_angles();
             }

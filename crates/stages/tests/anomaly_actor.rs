@@ -6,7 +6,7 @@ use within_reach_sim::{GreyImage, SimConfig, World};
 use within_reach_stages::fixation::{ActorInput, CRITIC_OBS, FixationConfig, FixationPolicy, observe};
 use within_reach_stages::hand_eye::HandEyeConfig;
 use within_reach_stages::perception::{BackgroundModel, Foreground};
-use within_reach_stages::pipeline::{
+use within_reach_stages::run_dir::{
     FixationRun, HandEyeRun, load_fixation, load_hand_eye, train_fixation, train_hand_eye,
 };
 
@@ -14,7 +14,7 @@ use within_reach_stages::pipeline::{
 fn an_anomaly_actor_trains_loads_and_carries_its_foreground_into_stage_2() {
     let world = World::default_robot(SimConfig::default()).unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let mut fixation = FixationConfig::preset("tiny").unwrap();
+    let mut fixation = FixationConfig::preset(within_reach_stages::config::Preset::Tiny);
     fixation.actor_input = ActorInput::Anomaly;
     let run1 = FixationRun { seed: 1, fixation };
     train_fixation(&tmp.path().join("fixation"), &run1, &world, None, |_| {}).unwrap();
@@ -51,7 +51,7 @@ fn an_anomaly_actor_trains_loads_and_carries_its_foreground_into_stage_2() {
     assert!(a.iter().all(|v| v.is_finite()));
 
     // stage 2 from it must read the same input
-    let hand_eye = HandEyeConfig::preset("tiny").unwrap();
+    let hand_eye = HandEyeConfig::preset(within_reach_stages::config::Preset::Tiny);
     assert_eq!(
         hand_eye.actor_input,
         ActorInput::Anomaly,
@@ -109,7 +109,7 @@ fn an_anomaly_actor_needs_a_memory_and_a_foreground() {
         .validate()
         .expect_err("an autoencoder reads grey");
     assert!(err.to_string().contains("anomaly.colour"), "{err}");
-    let tiny = FixationConfig::preset("tiny").unwrap();
+    let tiny = FixationConfig::preset(within_reach_stages::config::Preset::Tiny);
     let agent = Ddpg::new(&tiny.ddpg, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1)).unwrap();
     let err = FixationPolicy::new(agent, 2, ActorInput::Anomaly, None::<Foreground>)
         .err()

@@ -85,8 +85,8 @@ fn range_checks_name_the_key() {
         let e = c.validate().unwrap_err().to_string();
         assert!(e.contains(&format!("`{key}`")), "{arg}: {e}");
     }
-    for p in within_reach_stages::fixation::PRESETS {
-        FixationConfig::preset(p).unwrap().validate().unwrap();
+    for p in within_reach_stages::config::Preset::ALL {
+        FixationConfig::preset(p).validate().unwrap();
     }
     FixationConfig::default().perceived_actor().validate().unwrap();
 }
@@ -101,7 +101,7 @@ fn a_bad_enum_value_names_its_key() {
 fn a_run_directorys_config_file_is_accepted_as_a_config() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("config.toml");
-    let run = within_reach_stages::pipeline::FixationRun {
+    let run = within_reach_stages::run_dir::FixationRun {
         seed: 9,
         fixation: FixationConfig {
             episodes: 123,
@@ -138,7 +138,7 @@ fn the_learning_benchmark_times_stage_1s_network() {
 #[test]
 fn stage_3_takes_a_target_clip_by_set_and_refuses_an_infinite_one() {
     use within_reach_stages::reach::ReachConfig;
-    let base = ReachConfig::preset("quick").unwrap();
+    let base = ReachConfig::preset(within_reach_stages::config::Preset::Quick);
     assert_eq!(base.ddpg.target_clip, None, "no preset clips");
     let c = resolve(&base, None, &["ddpg.target_clip=[-100.0, 1.0]".to_string()]).unwrap();
     assert_eq!(c.ddpg.target_clip, Some([-100.0, 1.0]));
@@ -148,24 +148,13 @@ fn stage_3_takes_a_target_clip_by_set_and_refuses_an_infinite_one() {
     assert!(e.contains("`ddpg.target_clip`"), "{e}");
 }
 
-#[test]
-fn stage_3_takes_blocked_next_by_set_and_names_it_when_wrong() {
-    use within_reach_stages::reach::{BlockedNext, ReachConfig};
-    let base = ReachConfig::preset("quick").unwrap();
-    let c = resolve(&base, None, &["blocked_next=after_backward".to_string()]).unwrap();
-    assert_eq!(c.blocked_next, BlockedNext::AfterBackward);
-    let e = resolve(&base, None, &["blocked_next=backwards".to_string()])
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("blocked_next") && e.contains("after_backward"), "{e}");
-}
 
 /// A stage directory of the wrong stage, or a whole run's directory, is named as such when a
 /// stage loads it, instead of failing as a config with unknown fields.
 #[test]
 fn a_directory_of_another_stage_is_named_as_such() {
     use within_reach_sim::{SimConfig, World};
-    use within_reach_stages::pipeline::{
+    use within_reach_stages::run_dir::{
         FixationRun, PipelineConfig, PipelineRun, load_fixation, load_hand_eye, load_reach,
     };
     let world = World::default_robot(SimConfig::default()).unwrap();
@@ -196,11 +185,11 @@ fn a_directory_of_another_stage_is_named_as_such() {
         e.contains("holds a whole run of `within-reach run`") && e.contains("fixation"),
         "{e}"
     );
-    let e = within_reach_stages::pipeline::stage_config::<PipelineRun>(dir.path(), "whole-run", "pipeline").unwrap();
+    let e = within_reach_stages::run_dir::stage_config::<PipelineRun>(dir.path(), "whole-run", "pipeline").unwrap();
     assert_eq!(e, whole, "a whole run's directory read as one");
     // a stage's directory where a whole run is wanted (`run --resume`, `eval DIR`)
     std::fs::write(&f, "seed = 1\nfrom = \"x\"\n[hand_eye]\n").unwrap();
-    let e = within_reach_stages::pipeline::stage_config::<PipelineRun>(dir.path(), "whole-run", "pipeline")
+    let e = within_reach_stages::run_dir::stage_config::<PipelineRun>(dir.path(), "whole-run", "pipeline")
         .unwrap_err()
         .to_string();
     assert!(

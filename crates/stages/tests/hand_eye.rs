@@ -72,9 +72,8 @@ fn the_arm_domain_is_centred_and_clamped_to_the_limits() {
         assert!(e.contains(key), "{e}");
     }
     HandEyeConfig::default().validate().expect("the defaults are valid");
-    for p in within_reach_stages::hand_eye::PRESETS {
+    for p in within_reach_stages::config::Preset::ALL {
         HandEyeConfig::preset(p)
-            .unwrap()
             .validate()
             .unwrap_or_else(|e| panic!("{p}: {e}"));
     }

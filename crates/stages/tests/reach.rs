@@ -7,7 +7,7 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    AngleUnit, BlockedNext, Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state,
+    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state,
     train,
 };
 
@@ -43,11 +43,11 @@ fn defaults_are_the_papers_tables() {
     );
     assert_eq!(c.ddpg.critic_adam.weight_decay, 1e-2);
     assert_eq!(c.ddpg.actor_adam.weight_decay, 0.0);
-    assert_eq!(ReachConfig::preset("quick").unwrap().ddpg.critic_adam.weight_decay, 0.0);
+    assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Quick).ddpg.critic_adam.weight_decay, 0.0);
     // the paper preset takes the simulator's refusal as it is; the quick preset creeps to the
     // contact in 2 halvings (session 13)
-    assert_eq!(ReachConfig::preset("paper").unwrap().guarded_halvings, 0);
-    assert_eq!(ReachConfig::preset("quick").unwrap().guarded_halvings, 2);
+    assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Paper).guarded_halvings, 0);
+    assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Quick).guarded_halvings, 2);
     let e = ReachConfig {
         guarded_halvings: 21,
         ..ReachConfig::default()
@@ -57,9 +57,8 @@ fn defaults_are_the_papers_tables() {
     .to_string();
     assert!(e.contains("guarded_halvings"), "{e}");
     c.validate().expect("the paper's settings are valid");
-    for p in within_reach_stages::reach::PRESETS {
+    for p in within_reach_stages::config::Preset::ALL {
         ReachConfig::preset(p)
-            .unwrap()
             .validate()
             .unwrap_or_else(|e| panic!("{p}: {e}"));
     }
@@ -103,16 +102,6 @@ fn reward_is_touch_plus_contact_plus_shaping() {
         ..ReachConfig::default()
     };
     assert!((reward(&lin, &free, &fix, &virt).0 + 0.5 / 30.0).abs() < 1e-6);
-    // and so is the unit: in degrees the plain distance is 180/pi times larger, the squared
-    // one (180/pi)^2
-    let deg = |exponent: f32| ReachConfig {
-        shaping_exponent: exponent,
-        shaping_unit: AngleUnit::Degrees,
-        ..ReachConfig::default()
-    };
-    let k = 180.0 / std::f32::consts::PI;
-    assert!((reward(&deg(1.0), &free, &fix, &virt).0 + 0.5 * k / 30.0).abs() < 1e-4);
-    assert!((reward(&deg(2.0), &free, &fix, &virt).0 + 0.25 * k * k / 30.0).abs() < 1e-2);
     // at the fixation itself there is nothing to pay
     assert_eq!(reward(&c, &free, &fix, &fix), (0.0, false));
     let mut s = Vec::new();
@@ -145,7 +134,7 @@ fn cheap_pi_fix(world: &World, rng: &mut ChaCha8Rng) -> (FixationConfig, Anomaly
 /// The tiny preset for `episodes` short episodes (12 steps) from a pose near the table, under a
 /// large noise: refusals, refusals after contacts and backward actions on the last step happen.
 fn near_table(episodes: usize) -> ReachConfig {
-    let mut cfg = ReachConfig::preset("tiny").unwrap();
+    let mut cfg = ReachConfig::preset(within_reach_stages::config::Preset::Tiny);
     cfg.episodes = episodes;
     cfg.max_steps = 12;
     cfg.q0 = within_reach_sim::bench::REACH_POSE;
@@ -179,16 +168,15 @@ fn train_near_table(world: &World, cfg: &ReachConfig, on_episode: impl FnMut(&Re
     .unwrap()
 }
 
-/// `blocked_next`: with `after_backward` every stored transition that neither ends nor cuts its
-/// episode lands where the policy acts next (its s' is the next transition's s), also after a
-/// refused step, whose s' is where the backward action put the arm; each episode that does not
-/// succeed is cut by exactly one transition flagged as a time-out (also when it ends on a backward
-/// action), each success by one terminal transition worth r_touch. With `blocked` (Algorithm 1's
-/// listing) the same seeded run breaks that chain at the steps refused from a configuration in
-/// contact. Short episodes from a pose near the table, under a large noise, so that refusals,
-/// refusals after contacts and backward actions on the last step all happen.
+/// A refused step is a transition whose s' is where the arm was stopped (Algorithm 1's listing:
+/// the backward action comes next, with no transition): one transition per policy step, none for
+/// backward actions, one terminal transition worth r_touch per success; the steps refused from a
+/// configuration in contact break the chain of s' -> next s (the backward action moves the arm
+/// in between), and an episode whose last step is a backward action has no time-out transition.
+/// Short episodes from a pose near the table, under a large noise, so that refusals, refusals
+/// after contacts and backward actions on the last step all happen.
 #[test]
-fn after_backward_stores_where_the_backward_action_lands() {
+fn a_refused_step_stores_where_the_arm_was_stopped() {
     let world = World::default_robot(SimConfig::default()).unwrap();
     #[derive(Debug, Default)]
     struct Counts {
@@ -199,9 +187,8 @@ fn after_backward_stores_where_the_backward_action_lands() {
         terminals: usize,
         successes: usize,
     }
-    let run = |blocked_next: BlockedNext, guarded_halvings: usize| {
+    let run = |guarded_halvings: usize| {
         let mut cfg = near_table(30);
-        cfg.blocked_next = blocked_next;
         cfg.guarded_halvings = guarded_halvings;
         let (mut c, mut stored) = (Counts::default(), 0);
         let st = train_near_table(&world, &cfg, |m| {
@@ -230,19 +217,11 @@ fn after_backward_stores_where_the_backward_action_lands() {
         c
     };
     for guarded in [0, 6] {
-        let c = run(BlockedNext::AfterBackward, guarded);
+        let c = run(guarded);
         assert!(c.refused >= 20, "the scenario refuses steps: {c:?}");
-        assert_eq!(
-            c.breaks, 0,
-            "after_backward: every s' is where the policy acts next: {c:?}"
-        );
-        assert_eq!(
-            c.timeouts, c.failures,
-            "one time-out per episode without success: {c:?}"
-        );
         assert_eq!(c.terminals, c.successes, "one terminal transition per success: {c:?}");
     }
-    let c = run(BlockedNext::Blocked, 0);
+    let c = run(0);
     assert!(
         c.breaks >= 5,
         "blocked: the steps refused from a contact store s' where the policy does not act next: {c:?}"
@@ -251,54 +230,6 @@ fn after_backward_stores_where_the_backward_action_lands() {
     assert!(c.timeouts < c.failures, "{c:?}");
 }
 
-/// `refused_bit`: the state gains one value, 1 in the s' of a refused step (where the arm did not
-/// move) and in the state the policy next acts from, after the backward action; 0 after an
-/// accepted step. Without it the state is the paper's 18 values, and the config must say which.
-#[test]
-fn the_refused_bit_marks_the_step_after_a_refusal() {
-    let world = World::default_robot(SimConfig::default()).unwrap();
-    let mut cfg = near_table(20);
-    cfg.refused_bit = true;
-    // every episode's last transition is then flagged (a time-out or the touch), even one that
-    // ends on a backward action, so that the chain below stays inside episodes
-    cfg.blocked_next = BlockedNext::AfterBackward;
-    let e = cfg.validate().unwrap_err().to_string();
-    assert!(e.contains("ddpg.obs_dim") && e.contains("19"), "{e}");
-    cfg.ddpg.obs_dim = 19;
-    assert_eq!(cfg.state_dim(), 19);
-    let mut backward = 0;
-    let st = train_near_table(&world, &cfg, |m| {
-        // an object drawn into the arm at q0 blocks a whole episode: backward actions, no refusal
-        if m.backward < m.steps {
-            backward += m.backward
-        }
-    });
-    let (mut refused, mut accepted, mut carried) = (0, 0, 0);
-    for i in 0..st.replay.len() {
-        let (s, _, _, s2, terminal, timeout) = st.replay.get(i);
-        assert_eq!((s.len(), s2.len()), (19, 19));
-        if s2[18] == 1.0 {
-            refused += 1;
-            if !terminal && !timeout && i + 1 < st.replay.len() {
-                assert_eq!(st.replay.get(i + 1).0[18], 1.0, "the next policy step still carries it");
-                carried += 1;
-            }
-        } else {
-            assert_eq!(s2[18], 0.0);
-            assert!(s[3..10] != s2[3..10], "transition {i}: an accepted step moves the arm");
-            accepted += 1;
-        }
-    }
-    // each refusal is followed by one backward action, but one on an episode's last step
-    assert!(
-        backward <= refused && refused <= backward + cfg.episodes,
-        "{backward} backward actions, {refused} refusals"
-    );
-    assert!(
-        refused >= 10 && carried >= 10 && accepted >= 10,
-        "{refused} {carried} {accepted}"
-    );
-}
 
 #[test]
 fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down() {
@@ -306,7 +237,7 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
     let mut f_eta = Regressor::new(&RegressorConfig::default(), &mut rng).unwrap();
-    let mut cfg = ReachConfig::preset("tiny").unwrap();
+    let mut cfg = ReachConfig::preset(within_reach_stages::config::Preset::Tiny);
     cfg.episodes = 12;
     cfg.n_start = 4;
     cfg.n_upd = 3;
@@ -470,57 +401,3 @@ fn guarded_steps_stop_at_the_contact_along_the_command() {
     );
 }
 
-/// `n_step`: Algorithm 1 with 3-step rows stores one row per policy step, as with one-step
-/// rows; each episode ends with its last min(2, steps) rows shorter than 3 steps (flushed at the
-/// success, the time-out or the episode's end), the others bootstrap with gamma^3 (discount
-/// gamma^2), and a success makes its last min(3, steps) rows terminal. The config refuses 0 and
-/// more steps than an episode has.
-#[test]
-fn n_step_rows_cover_every_policy_step_and_flush_at_each_episode_end() {
-    let world = World::default_robot(SimConfig::default()).unwrap();
-    let episodes = 30;
-    let mut cfg = near_table(episodes);
-    cfg.n_step = 3;
-    cfg.blocked_next = BlockedNext::AfterBackward;
-    let gamma = cfg.ddpg.gamma;
-    let (mut stored, mut short, mut terminal, mut successes) = (0, 0, 0, 0);
-    let st = train_near_table(&world, &cfg, |m| {
-        let policy_steps = m.steps - m.backward;
-        stored += policy_steps;
-        short += policy_steps.min(2);
-        successes += m.success as usize;
-        if m.success {
-            terminal += policy_steps.min(3);
-        }
-    });
-    // (no success in this short scenario: the terminal flush is checked in the learning core's
-    // tests/n_step.rs; here it must not mark anything)
-    assert!(successes < episodes);
-    assert_eq!(st.replay.len(), stored, "one row per policy step");
-    let (mut got_short, mut got_terminal) = (0, 0);
-    for i in 0..st.replay.len() {
-        let d = st.replay.discount(i);
-        if (d - gamma * gamma).abs() > 1e-6 {
-            got_short += 1;
-            assert!(
-                (d - gamma).abs() < 1e-6 || d == 1.0,
-                "row {i}: discount {d} is not gamma^(m-1), m <= 3"
-            );
-        }
-        got_terminal += st.replay.get(i).4 as usize;
-    }
-    assert_eq!(got_short, short, "rows shorter than 3 steps sit at episode ends");
-    assert_eq!(got_terminal, terminal, "none bootstraps past a success");
-    for n_step in [0, cfg.max_steps + 1] {
-        let e = ReachConfig { n_step, ..cfg.clone() }
-            .validate()
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("n_step"), "{e}");
-    }
-    assert_eq!(
-        ReachConfig::preset("paper").unwrap().n_step,
-        1,
-        "the paper's DDPG is one-step"
-    );
-}

@@ -6,7 +6,7 @@ use std::path::Path;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::fixation::FixationConfig;
 use within_reach_stages::hand_eye::HandEyeConfig;
-use within_reach_stages::pipeline::{
+use within_reach_stages::run_dir::{
     FixationRun, HandEyeRun, ReachRun, reach_files, resume_reach, train_fixation, train_hand_eye, train_reach,
 };
 use within_reach_stages::reach::ReachConfig;
@@ -26,16 +26,16 @@ fn stages_1_2_and_a_tiny_stage_3(episodes: usize, every: usize) -> (World, tempf
     let tmp = tempfile::tempdir().unwrap();
     let fixation = FixationRun {
         seed: 1,
-        fixation: FixationConfig::preset("tiny").unwrap(),
+        fixation: FixationConfig::preset(within_reach_stages::config::Preset::Tiny),
     };
     train_fixation(&tmp.path().join("fixation"), &fixation, &world, None, |_| {}).unwrap();
     let hand_eye = HandEyeRun {
         seed: 2,
         from: "fixation".into(),
-        hand_eye: HandEyeConfig::preset("tiny").unwrap(),
+        hand_eye: HandEyeConfig::preset(within_reach_stages::config::Preset::Tiny),
     };
     train_hand_eye(&tmp.path().join("hand_eye"), &hand_eye, &world, |_| {}).unwrap();
-    let mut reach = ReachConfig::preset("tiny").unwrap();
+    let mut reach = ReachConfig::preset(within_reach_stages::config::Preset::Tiny);
     reach.episodes = episodes;
     reach.checkpoint_every = every;
     let run = ReachRun {
@@ -189,14 +189,14 @@ fn same_fixation_actor(a: &Path, b: &Path, ddpg: &within_reach_learn::DdpgConfig
 fn killed_and_resumed_stages_1_and_2_equal_uninterrupted_ones() {
     use within_reach_stages::fixation::EpisodeMetrics;
     use within_reach_stages::hand_eye::HandEyeEpisode;
-    use within_reach_stages::pipeline::{files, hand_eye_files, resume_fixation, resume_hand_eye};
+    use within_reach_stages::run_dir::{files, hand_eye_files, resume_fixation, resume_hand_eye};
     let world = World::default_robot(SimConfig::default()).unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let mut fixation = FixationConfig::preset("tiny").unwrap();
+    let mut fixation = FixationConfig::preset(within_reach_stages::config::Preset::Tiny);
     fixation.episodes = 7;
     fixation.checkpoint_every = 2;
     let run1 = FixationRun { seed: 1, fixation };
-    let mut hand_eye = HandEyeConfig::preset("tiny").unwrap();
+    let mut hand_eye = HandEyeConfig::preset(within_reach_stages::config::Preset::Tiny);
     hand_eye.episodes = 7;
     hand_eye.checkpoint_every = 2;
     let run2 = HandEyeRun {

@@ -3,9 +3,11 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
-use within_reach_eval::run::{EvalOptions, Progress, resume_pipeline, run_pipeline};
+use within_reach_eval::summary::EvalOptions;
+use within_reach_run::Progress;
+use within_reach_run::pipeline::{resume_pipeline, run_pipeline};
 use within_reach_sim::{SimConfig, World};
-use within_reach_stages::pipeline::{PipelineConfig, PipelineRun};
+use within_reach_stages::run_dir::{PipelineConfig, PipelineRun};
 
 fn metrics_without_wall_time(dir: &Path, stage: &str) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join(stage).join("metrics.csv")).unwrap();
@@ -34,7 +36,7 @@ fn metrics_without_wall_time(dir: &Path, stage: &str) -> Vec<String> {
 fn a_pipeline_killed_in_each_stage_and_resumed_equals_an_uninterrupted_one() {
     let world = World::default_robot(SimConfig::default()).unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let mut pipeline = PipelineConfig::preset("tiny").unwrap();
+    let mut pipeline = PipelineConfig::preset(within_reach_stages::config::Preset::Tiny);
     pipeline.fixation.episodes = 5;
     pipeline.fixation.checkpoint_every = 2;
     pipeline.hand_eye.episodes = 5;

@@ -23,7 +23,7 @@ use within_reach_learn::checkpoint::{atomic_write, load_json, save_json};
 use within_reach_learn::{Ddpg, LearnError};
 use within_reach_sim::World;
 
-use crate::config::{ConfigError, from_toml_file, to_toml};
+use crate::config::{ConfigError, Preset, from_toml_file, to_toml};
 use crate::fixation::{ActorInput, EpisodeMetrics, FixationConfig, FixationPolicy, PolicyState, RewardSource, train};
 use crate::perception::{AnomalyConfig, AnomalyLocaliser, BackgroundModel, Foreground, ObjectLocaliser};
 
@@ -43,7 +43,7 @@ pub mod files {
 
 /// What went wrong running or reading a stage directory.
 #[derive(Debug, thiserror::Error)]
-pub enum PipelineError {
+pub enum RunDirError {
     #[error(transparent)]
     Config(#[from] ConfigError),
     #[error(transparent)]
@@ -64,8 +64,8 @@ pub enum PipelineError {
     },
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> PipelineError {
-    PipelineError::Io {
+fn io_err(path: &Path, e: impl std::fmt::Display) -> RunDirError {
+    RunDirError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
     }
@@ -82,10 +82,10 @@ pub struct FixationRun {
 }
 
 /// Creates `dir` for a new run; refuses one that already holds a run's config.
-pub fn create_run_dir(dir: &Path) -> Result<(), PipelineError> {
+pub fn create_run_dir(dir: &Path) -> Result<(), RunDirError> {
     let config = dir.join(files::CONFIG);
     if config.exists() {
-        return Err(PipelineError::Exists {
+        return Err(RunDirError::Exists {
             path: dir.display().to_string(),
             file: files::CONFIG.into(),
         });
@@ -98,12 +98,12 @@ pub struct CsvLog {
     out: BufWriter<File>,
     path: PathBuf,
     /// The first failed write of [`CsvLog::record`], reported by [`CsvLog::finish`].
-    failed: Option<PipelineError>,
+    failed: Option<RunDirError>,
 }
 
 impl CsvLog {
     /// Creates `path` with the `header` row.
-    pub fn create(path: &Path, header: &[&str]) -> Result<Self, PipelineError> {
+    pub fn create(path: &Path, header: &[&str]) -> Result<Self, RunDirError> {
         let f = File::create(path).map_err(|e| io_err(path, e))?;
         let mut log = CsvLog {
             out: BufWriter::new(f),
@@ -115,7 +115,7 @@ impl CsvLog {
     }
 
     /// Opens `path` (a log this module wrote) to append rows.
-    pub fn append(path: &Path) -> Result<Self, PipelineError> {
+    pub fn append(path: &Path) -> Result<Self, RunDirError> {
         let f = std::fs::OpenOptions::new()
             .append(true)
             .open(path)
@@ -128,7 +128,7 @@ impl CsvLog {
     }
 
     /// Appends one row.
-    pub fn row(&mut self, cells: impl IntoIterator<Item = String>) -> Result<(), PipelineError> {
+    pub fn row(&mut self, cells: impl IntoIterator<Item = String>) -> Result<(), RunDirError> {
         let line = cells.into_iter().collect::<Vec<_>>().join(",");
         writeln!(self.out, "{line}")
             .and_then(|_| self.out.flush())
@@ -146,7 +146,7 @@ impl CsvLog {
     }
 
     /// The first failure of [`CsvLog::record`], if any.
-    pub fn finish(self) -> Result<(), PipelineError> {
+    pub fn finish(self) -> Result<(), RunDirError> {
         self.failed.map_or(Ok(()), Err)
     }
 }
@@ -204,7 +204,7 @@ pub fn train_fixation(
     world: &World,
     oracle_reward: Option<&mut dyn ObjectLocaliser>,
     on_episode: impl FnMut(&EpisodeMetrics),
-) -> Result<FixationOutcome, PipelineError> {
+) -> Result<FixationOutcome, RunDirError> {
     run.fixation.validate()?;
     check_reward(dir, run, oracle_reward.is_some())?;
     create_run_dir(dir)?;
@@ -238,7 +238,7 @@ pub fn resume_fixation(
     world: &World,
     oracle_reward: Option<&mut dyn ObjectLocaliser>,
     on_episode: impl FnMut(&EpisodeMetrics),
-) -> Result<FixationOutcome, PipelineError> {
+) -> Result<FixationOutcome, RunDirError> {
     let stage = "stage-1 (fixation)";
     let run: FixationRun = stage_config(dir, stage, "fixation")?;
     run.fixation.validate()?;
@@ -261,10 +261,10 @@ pub fn resume_fixation(
 
 /// The reward the config asks for must be the one given: an oracle localiser exactly when
 /// `reward = oracle`.
-fn check_reward(dir: &Path, run: &FixationRun, oracle_given: bool) -> Result<(), PipelineError> {
+fn check_reward(dir: &Path, run: &FixationRun, oracle_given: bool) -> Result<(), RunDirError> {
     let wanted = run.fixation.reward;
     if (wanted == RewardSource::Oracle) != oracle_given {
-        return Err(PipelineError::Reward {
+        return Err(RunDirError::Reward {
             path: dir.display().to_string(),
             found: if oracle_given {
                 RewardSource::Oracle
@@ -337,9 +337,9 @@ fn keep_only(root: &Path, done: &Path) {
 fn load_policy_checkpoint(
     dir: &Path,
     ddpg: &within_reach_learn::DdpgConfig,
-) -> Result<(PolicyState, PolicyCheckpoint), PipelineError> {
+) -> Result<(PolicyState, PolicyCheckpoint), RunDirError> {
     let root = dir.join(files::CHECKPOINTS);
-    let ck = within_reach_learn::checkpoint::latest_checkpoint(&root)?.ok_or_else(|| PipelineError::Missing {
+    let ck = within_reach_learn::checkpoint::latest_checkpoint(&root)?.ok_or_else(|| RunDirError::Missing {
         path: dir.display().to_string(),
         stage: "checkpointed".into(),
         file: format!("{}/LATEST", files::CHECKPOINTS),
@@ -361,7 +361,7 @@ fn open_metrics(
     metrics: &Path,
     columns: &[&str],
     resume_at: Option<usize>,
-) -> Result<(CsvLog, Vec<Vec<f64>>), PipelineError> {
+) -> Result<(CsvLog, Vec<Vec<f64>>), RunDirError> {
     let Some(next) = resume_at else {
         return Ok((CsvLog::create(metrics, columns)?, Vec::new()));
     };
@@ -394,7 +394,7 @@ fn fixation_loop(
     mut rng: ChaCha8Rng,
     (resume, setup_s): (Option<PolicyState>, f64),
     mut on_episode: impl FnMut(&EpisodeMetrics),
-) -> Result<FixationOutcome, PipelineError> {
+) -> Result<FixationOutcome, RunDirError> {
     let start = std::time::Instant::now();
     let col = |name: &str| {
         FIXATION_COLUMNS
@@ -454,12 +454,12 @@ pub struct FixationArtifacts {
     pub policy: FixationPolicy,
 }
 
-fn require(dir: &Path, file: &str, stage: &str) -> Result<PathBuf, PipelineError> {
+fn require(dir: &Path, file: &str, stage: &str) -> Result<PathBuf, RunDirError> {
     let p = dir.join(file);
     if p.exists() {
         Ok(p)
     } else {
-        Err(PipelineError::Missing {
+        Err(RunDirError::Missing {
             path: dir.display().to_string(),
             stage: stage.into(),
             file: file.into(),
@@ -470,7 +470,7 @@ fn require(dir: &Path, file: &str, stage: &str) -> Result<PathBuf, PipelineError
 /// Reads the `config.toml` of a `stage` directory whose top-level table is `table` (`fixation`,
 /// `hand_eye`, `reach`, or `pipeline` for a whole run); a directory of another stage, or a whole
 /// run's, is named as such rather than reported as a config with unknown fields.
-pub fn stage_config<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, table: &str) -> Result<T, PipelineError> {
+pub fn stage_config<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, table: &str) -> Result<T, RunDirError> {
     let path = require(dir, files::CONFIG, stage)?;
     if let Some(tables) = std::fs::read_to_string(&path)
         .ok()
@@ -493,7 +493,7 @@ pub fn stage_config<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, tab
             None
         };
         if let Some(found) = found {
-            return Err(PipelineError::WrongStage {
+            return Err(RunDirError::WrongStage {
                 path: dir.display().to_string(),
                 stage: stage.into(),
                 found,
@@ -505,7 +505,7 @@ pub fn stage_config<T: serde::de::DeserializeOwned>(dir: &Path, stage: &str, tab
 
 /// Loads the anomaly localiser of a stage-1 directory (a background memory is recorded again
 /// from `world`).
-fn load_localiser(dir: &Path, world: &World) -> Result<AnomalyLocaliser, PipelineError> {
+fn load_localiser(dir: &Path, world: &World) -> Result<AnomalyLocaliser, RunDirError> {
     let stage = "stage-1 (fixation)";
     let loc_cfg: AnomalyConfig = load_json(&require(dir, files::LOCALISER_CONFIG, stage)?)?;
     let loc_path = match loc_cfg.model {
@@ -519,7 +519,7 @@ fn load_localiser(dir: &Path, world: &World) -> Result<AnomalyLocaliser, Pipelin
 /// stage-1 directory: its config parses and validates, and the localiser's settings and the
 /// policy are there. Lets a command refuse a wrong `--from` before it announces any work;
 /// [`load_fixation`] still checks everything it reads.
-pub fn check_fixation_dir(dir: &Path) -> Result<FixationRun, PipelineError> {
+pub fn check_fixation_dir(dir: &Path) -> Result<FixationRun, RunDirError> {
     let stage = "stage-1 (fixation)";
     let run: FixationRun = stage_config(dir, stage, "fixation")?;
     run.fixation.validate()?;
@@ -532,7 +532,7 @@ pub fn check_fixation_dir(dir: &Path) -> Result<FixationRun, PipelineError> {
 }
 
 /// Loads what [`train_fixation`] wrote (a background memory is recorded again from `world`).
-pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, PipelineError> {
+pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, RunDirError> {
     let stage = "stage-1 (fixation)";
     let run: FixationRun = stage_config(dir, stage, "fixation")?;
     run.fixation.validate()?;
@@ -551,12 +551,12 @@ pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, Pip
 }
 
 /// Reads a metrics CSV back: the header and the rows as numbers (`NaN` where a cell is not one).
-pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), PipelineError> {
+pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), RunDirError> {
     let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
     parse_csv(&text, path)
 }
 
-fn parse_csv(text: &str, path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), PipelineError> {
+fn parse_csv(text: &str, path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), RunDirError> {
     let mut lines = text.lines();
     let header: Vec<String> = lines
         .next()
@@ -653,7 +653,7 @@ pub fn train_hand_eye(
     run: &HandEyeRun,
     world: &World,
     on_episode: impl FnMut(&HandEyeEpisode),
-) -> Result<HandEyeOutcome, PipelineError> {
+) -> Result<HandEyeOutcome, RunDirError> {
     run.hand_eye.validate()?;
     let stage1_dir = resolve_from(dir, &run.from);
     let stage1 = load_fixation(&stage1_dir, world)?;
@@ -677,7 +677,7 @@ pub fn train_hand_eye(
     let init = match run.hand_eye.init {
         PolicyInit::Stage1 => Some(
             Ddpg::load(&stage1_dir.join(files::POLICY), &run.hand_eye.policy_ddpg()).map_err(|e| {
-                PipelineError::Io {
+                RunDirError::Io {
                     path: stage1_dir.join(files::POLICY).display().to_string(),
                     message: format!("cannot start stage 2 from this stage-1 policy (init = \"stage1\"): {e}"),
                 }
@@ -705,7 +705,7 @@ fn stage2_foreground_from(
     cfg: &HandEyeConfig,
     stage1_dir: &Path,
     world: &World,
-) -> Result<Option<Foreground>, PipelineError> {
+) -> Result<Option<Foreground>, RunDirError> {
     if cfg.actor_input != ActorInput::Anomaly {
         return Ok(None);
     }
@@ -720,7 +720,7 @@ pub fn resume_hand_eye(
     dir: &Path,
     world: &World,
     on_episode: impl FnMut(&HandEyeEpisode),
-) -> Result<HandEyeOutcome, PipelineError> {
+) -> Result<HandEyeOutcome, RunDirError> {
     let stage = "stage-2 (hand-eye)";
     let run: HandEyeRun = stage_config(dir, stage, "hand_eye")?;
     run.hand_eye.validate()?;
@@ -746,7 +746,7 @@ fn hand_eye_loop(
     mut rng: ChaCha8Rng,
     (resume, setup_s): (Option<(PolicyState, PairCollection)>, f64),
     mut on_episode: impl FnMut(&HandEyeEpisode),
-) -> Result<HandEyeOutcome, PipelineError> {
+) -> Result<HandEyeOutcome, RunDirError> {
     let start = std::time::Instant::now();
     let col = |name: &str| {
         HAND_EYE_COLUMNS
@@ -798,7 +798,7 @@ fn hand_eye_loop(
 }
 
 /// Writes stage 2's `pairs.csv` (what [`read_pairs`] reads).
-pub fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), PipelineError> {
+pub fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), RunDirError> {
     let mut text = String::from("q0,q1,q2,q3,q4,q5,q6,tilt,pan_left,pan_right\n");
     for p in pairs {
         let cells: Vec<String> = p.q_robot.iter().chain(&p.q_cam).map(|v| format!("{v:.6}")).collect();
@@ -810,7 +810,7 @@ pub fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), PipelineErr
 }
 
 /// Reads `pairs.csv` back.
-pub fn read_pairs(path: &Path) -> Result<Vec<HandEyePair>, PipelineError> {
+pub fn read_pairs(path: &Path) -> Result<Vec<HandEyePair>, RunDirError> {
     let (header, rows) = read_csv(path)?;
     if header.len() != 10 {
         return Err(io_err(path, format!("expected 10 columns, found {}", header.len())));
@@ -840,7 +840,7 @@ pub struct HandEyeArtifacts {
 
 /// Checks, without loading weights or recording a memory, that `dir` looks like a finished
 /// stage-2 directory whose stage 1 does too (see [`check_fixation_dir`]).
-pub fn check_hand_eye_dir(dir: &Path) -> Result<HandEyeRun, PipelineError> {
+pub fn check_hand_eye_dir(dir: &Path) -> Result<HandEyeRun, RunDirError> {
     let stage = "stage-2 (hand-eye)";
     let run: HandEyeRun = stage_config(dir, stage, "hand_eye")?;
     run.hand_eye.validate()?;
@@ -853,7 +853,7 @@ pub fn check_hand_eye_dir(dir: &Path) -> Result<HandEyeRun, PipelineError> {
 
 /// Loads what [`train_hand_eye`] wrote (an `anomaly` policy's foreground is recorded again from
 /// `world`).
-pub fn load_hand_eye(dir: &Path, world: &World) -> Result<HandEyeArtifacts, PipelineError> {
+pub fn load_hand_eye(dir: &Path, world: &World) -> Result<HandEyeArtifacts, RunDirError> {
     let stage = "stage-2 (hand-eye)";
     let run: HandEyeRun = stage_config(dir, stage, "hand_eye")?;
     run.hand_eye.validate()?;
@@ -973,7 +973,7 @@ pub fn train_reach(
     world: &World,
     label: Option<&mut dyn FnMut(&World) -> bool>,
     on_episode: impl FnMut(&ReachEpisode),
-) -> Result<ReachOutcome, PipelineError> {
+) -> Result<ReachOutcome, RunDirError> {
     run.reach.validate()?;
     // the stages it starts from must load before anything is written
     load_hand_eye(&resolve_from(dir, &run.from), world)?;
@@ -991,7 +991,7 @@ pub fn resume_reach(
     world: &World,
     label: Option<&mut dyn FnMut(&World) -> bool>,
     on_episode: impl FnMut(&ReachEpisode),
-) -> Result<ReachOutcome, PipelineError> {
+) -> Result<ReachOutcome, RunDirError> {
     let stage = "stage-3 (reach)";
     let run: ReachRun = stage_config(dir, stage, "reach")?;
     run.reach.validate()?;
@@ -1038,7 +1038,7 @@ fn save_reach_checkpoint(root: &Path, st: &ReachState, rng: &ChaCha8Rng) -> with
     Ok(())
 }
 
-fn load_reach_checkpoint(ck: &Path, cfg: &ReachConfig) -> Result<(ReachState, ChaCha8Rng), PipelineError> {
+fn load_reach_checkpoint(ck: &Path, cfg: &ReachConfig) -> Result<(ReachState, ChaCha8Rng), RunDirError> {
     let side: ReachCheckpoint = load_json(&ck.join("state.json"))?;
     let st = ReachState {
         next_episode: side.next_episode,
@@ -1061,7 +1061,7 @@ fn reach_loop(
     label: Option<&mut dyn FnMut(&World) -> bool>,
     resume: Option<(ReachState, ChaCha8Rng)>,
     mut on_episode: impl FnMut(&ReachEpisode),
-) -> Result<ReachOutcome, PipelineError> {
+) -> Result<ReachOutcome, RunDirError> {
     let stage2_dir = resolve_from(dir, &run.from);
     let mut stage2 = load_hand_eye(&stage2_dir, world)?;
     let mut stage1 = load_fixation(&stage2.stage1_dir, world)?;
@@ -1134,7 +1134,7 @@ pub struct ReachArtifacts {
 }
 
 /// Loads what [`train_reach`] wrote, and the stage-2 and stage-1 directories behind it.
-pub fn load_reach(dir: &Path, world: &World) -> Result<ReachArtifacts, PipelineError> {
+pub fn load_reach(dir: &Path, world: &World) -> Result<ReachArtifacts, RunDirError> {
     let stage = "stage-3 (reach)";
     let run: ReachRun = stage_config(dir, stage, "reach")?;
     run.reach.validate()?;
@@ -1165,26 +1165,24 @@ pub struct PipelineConfig {
 }
 
 impl Default for PipelineConfig {
+    /// Every stage's `paper` preset, as each stage's `Default`.
     fn default() -> Self {
-        PipelineConfig::preset("quick").expect("the quick preset exists")
+        PipelineConfig::preset(Preset::Paper)
     }
 }
 
-/// The presets of `within-reach run --preset`.
-pub const PIPELINE_PRESETS: [&str; 3] = ["quick", "paper", "tiny"];
-
 impl PipelineConfig {
     /// Each stage's preset of that name.
-    pub fn preset(name: &str) -> Option<Self> {
-        Some(PipelineConfig {
-            fixation: FixationConfig::preset(name)?,
-            hand_eye: HandEyeConfig::preset(name)?,
-            reach: ReachConfig::preset(name)?,
-        })
+    pub fn preset(preset: Preset) -> Self {
+        PipelineConfig {
+            fixation: FixationConfig::preset(preset),
+            hand_eye: HandEyeConfig::preset(preset),
+            reach: ReachConfig::preset(preset),
+        }
     }
 
     /// Every stage's range checks, before any work; the error names the stage and the key.
-    pub fn validate(&self) -> Result<(), PipelineError> {
+    pub fn validate(&self) -> Result<(), RunDirError> {
         let prefix = |stage: &str, e: LearnError| match e {
             LearnError::InvalidConfig { field, reason } => LearnError::InvalidConfig {
                 field: format!("{stage}.{field}"),
@@ -1221,4 +1219,19 @@ pub mod run_dirs {
     pub const FIXATION: &str = "fixation";
     pub const HAND_EYE: &str = "hand_eye";
     pub const REACH: &str = "reach";
+}
+
+/// The completion file of each stage directory of a whole run: written last.
+pub const STAGE_DONE: [(&str, &str); 3] = [
+    (run_dirs::FIXATION, files::SUMMARY),
+    (run_dirs::HAND_EYE, hand_eye_files::SUMMARY),
+    (run_dirs::REACH, reach_files::SUMMARY),
+];
+
+/// What a run directory of `within-reach run` is called in errors.
+pub const WHOLE_RUN: &str = "whole-run (`within-reach run`)";
+
+/// True when the stage directory `d` holds a committed checkpoint (and its config).
+pub fn has_checkpoint(d: &Path) -> bool {
+    d.join(files::CONFIG).exists() && d.join(files::CHECKPOINTS).join("LATEST").exists()
 }

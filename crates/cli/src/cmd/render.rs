@@ -1,0 +1,122 @@
+//! `within-reach render`: the scene and both camera views as PNG, or one episode as a GIF.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use within_reach_sim::ObjectSet;
+use within_reach_sim::oracle::oracle;
+
+use crate::common::{RobotArgs, default_world, load_world};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output directory (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// A run directory (`within-reach run`) or stage-3 directory: write DIR/episode.gif of
+    /// one episode of its reaching policy (overview, both camera views beside it).
+    #[arg(long)]
+    episode: Option<PathBuf>,
+    /// Seed of the object's placement and the head's random angles.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Robot camera size, WxH (default 64x64).
+    #[arg(long)]
+    size: Option<String>,
+    /// Save the camera views in grey (the simulator's own default) instead of the colour
+    /// that stage 1's preset cameras give (colour otherwise, whatever `--sim-config` says).
+    /// Not with --episode, whose views are the run's own.
+    #[arg(long, conflicts_with = "episode")]
+    grey: bool,
+    #[command(flatten)]
+    robot: RobotArgs,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    match &args.episode {
+        Some(run_dir) => render_episode(run_dir, &args.out, args.seed),
+        None => render(&args.out, args.seed, args.size.as_deref(), !args.grey, &args.robot),
+    }
+}
+
+fn parse_size(s: &str) -> Result<(usize, usize)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size `{s}`: expected WxH, e.g. 64x64"))?;
+    let w: usize = w
+        .trim()
+        .parse()
+        .with_context(|| format!("--size `{s}`: width `{w}` is not a whole number"))?;
+    let h: usize = h
+        .trim()
+        .parse()
+        .with_context(|| format!("--size `{s}`: height `{h}` is not a whole number"))?;
+    Ok((w, h))
+}
+
+fn render(out: &Path, seed: u64, size: Option<&str>, colour: bool, args: &RobotArgs) -> Result<()> {
+    let size = size.map(parse_size).transpose()?;
+    let mut world = load_world(args, size)?;
+    world.set_colour_cameras(colour);
+    if out.exists() && !out.is_dir() {
+        bail!("--out {}: exists and is not a directory", out.display());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    world.place_random_object(ObjectSet::Seen, &mut rng);
+    // look at the object (from the oracle: this is a picture for people, not for the learner)
+    let o = oracle(&world);
+    let target = o.object_centre().expect("an object was just placed");
+    if let Some(angles) = o.fixation_angles(target) {
+        world.set_head(&angles);
+    }
+    let (mut left, mut right) = (Default::default(), Default::default());
+    world.render_stereo(&mut left, &mut right);
+    left.save_png(&out.join("left.png"))?;
+    right.save_png(&out.join("right.png"))?;
+    let mut overview = within_reach_sim::RgbImage::default();
+    oracle(&world).render_overview(&mut overview);
+    overview.save_png(&out.join("overview.png"))?;
+    let obj = oracle(&world).object().cloned().expect("an object was just placed");
+    println!(
+        "wrote left.png, right.png ({}x{}, {}) and overview.png ({}x{}) to {}; object: {:?} {:?} at ({:.2}, {:.2})",
+        left.width,
+        left.height,
+        if colour { "colour" } else { "grey" },
+        overview.width,
+        overview.height,
+        out.display(),
+        obj.kind.colour,
+        obj.kind.shape,
+        obj.position[0],
+        obj.position[1]
+    );
+    Ok(())
+}
+
+fn render_episode(run_dir: &Path, out: &Path, seed: u64) -> Result<()> {
+    let d3 = if run_dir.join("reach").join("config.toml").exists() {
+        run_dir.join("reach")
+    } else {
+        run_dir.to_path_buf()
+    };
+    if out.exists() && !out.is_dir() {
+        bail!("--out {}: exists and is not a directory", out.display());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let world = default_world()?;
+    let gif = out.join("episode.gif");
+    let r = within_reach_eval::render::render_episode(&d3, &world, seed, &gif)?;
+    println!(
+        "wrote {} ({} frames, {}x{}): the palm {} the object after {} steps",
+        gif.display(),
+        r.frames,
+        r.width,
+        r.height,
+        if r.success { "touched" } else { "did not touch" },
+        r.steps
+    );
+    Ok(())
+}

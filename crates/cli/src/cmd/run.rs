@@ -1,0 +1,85 @@
+//! `within-reach run`: the whole pipeline into one run directory, then its evaluation.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use within_reach_eval::summary::EvalOptions;
+use within_reach_run::pipeline::{self, RunRequest};
+use within_reach_stages::config::Preset;
+
+use crate::common::{Bars, default_world, parse_preset};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Preset: quick (default), paper (Tables I-III for stage 3), tiny (seconds, for tests).
+    #[arg(long, default_value = "quick", value_parser = parse_preset)]
+    preset: Preset,
+    /// Config file (TOML) over the preset: tables `[fixation]`, `[hand_eye]`, `[reach]`.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override one key, e.g. `--set reach.episodes=2000 --set fixation.episodes=1500`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Seed of the (first) run.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Independent runs (seeds seed, seed+1, ...) in DIR/run-1 ... DIR/run-K, merged into one
+    /// Fig. 4 with 95% intervals in DIR.
+    #[arg(long, default_value_t = 1)]
+    runs: usize,
+    /// Run directory to create (refused if it already holds a run).
+    #[arg(long, required_unless_present = "resume")]
+    out: Option<PathBuf>,
+    /// Continue a killed run in this directory (finished stages are kept).
+    #[arg(long, conflicts_with_all = ["out", "config", "sets", "preset", "runs", "seed"])]
+    resume: Option<PathBuf>,
+    /// No progress bars (plain lines every 10% instead).
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let mut bars = Bars::new(args.quiet);
+    if let Some(dir) = &args.resume {
+        let world = default_world()?;
+        println!("resuming {}", dir.display());
+        let s = pipeline::resume_pipeline(dir, &world, &EvalOptions::default(), &mut |p| bars.on(p))?;
+        super::eval::print_summary(dir, &s);
+        return Ok(());
+    }
+    let out = args.out.expect("clap requires --out without --resume");
+    let req = RunRequest {
+        preset: args.preset,
+        config: args.config.as_deref(),
+        sets: &args.sets,
+        seed: args.seed,
+        runs: args.runs,
+    };
+    // every refusal before the world is built: nothing is created then
+    pipeline::prepare(&req)?;
+    let world = default_world()?;
+    let (preset, runs) = (args.preset, args.runs);
+    let mut k = 0;
+    let dirs = pipeline::run(
+        &out,
+        &req,
+        &world,
+        &mut |p| bars.on(p),
+        &mut |dir, seed| {
+            k += 1;
+            if runs == 1 {
+                println!("within-reach run: preset {preset}, seed {seed}, into {}", dir.display());
+            } else {
+                println!(
+                    "within-reach run {k}/{runs}: preset {preset}, seed {seed}, into {}",
+                    dir.display()
+                );
+            }
+        },
+        &mut |dir, s| super::eval::print_summary(dir, s),
+    )?;
+    if dirs.len() > 1 {
+        super::report::report(&dirs, &out, None)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! `within-reach train fixation|hand-eye|reach`: one stage into its directory, or `--resume`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use within_reach_run::stage::{self, TrainRequest};
+use within_reach_stages::config::Preset;
+
+use crate::common::{Bars, default_world, parse_preset};
+
+#[derive(Debug, clap::Subcommand)]
+pub enum Stage {
+    /// Stage 1: fixating objects from stereo pixels, reward from anomaly detection.
+    Fixation {
+        #[command(flatten)]
+        args: Args,
+    },
+    /// Stage 2: fixating the own hand (finger-motion reward) and the hand-eye map f_eta.
+    HandEye {
+        /// The stage-1 directory to start from (`within-reach train fixation --out ...`).
+        #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+        from: Option<PathBuf>,
+        #[command(flatten)]
+        args: Args,
+    },
+    /// Stage 3: touching objects and predicting reachability (Algorithm 1).
+    Reach {
+        /// The stage-2 directory to start from (`within-reach train hand-eye --out ...`).
+        #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+        from: Option<PathBuf>,
+        #[command(flatten)]
+        args: Args,
+    },
+}
+
+/// Options shared by every `train` command.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Preset: quick (default), paper, tiny (seconds, for tests).
+    #[arg(long, default_value = "quick", value_parser = parse_preset)]
+    preset: Preset,
+    /// Config file (TOML) applied over the preset: the stage's keys, or a run directory's
+    /// config.toml as it is (its seed is ignored: use --seed).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override one key, e.g. `--set episodes=2000 --set reward=oracle --set ddpg.gamma=0.95`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Seed of the run's random stream.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Run directory to create (refused if it already holds a run).
+    #[arg(long, required_unless_present = "resume")]
+    out: Option<PathBuf>,
+    /// Continue a killed run of this command in this directory, exactly from its last checkpoint
+    /// (every `checkpoint_every` episodes; `metrics.csv` is cut back to it). Refused for a
+    /// finished run and for one killed before its first checkpoint: nothing there is changed.
+    #[arg(long, conflicts_with_all = ["out", "config", "sets", "preset", "seed"])]
+    resume: Option<PathBuf>,
+    /// No progress bar (plain lines every 10% instead).
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl Args {
+    /// The directory trained into: `--out`, or `--resume`'s.
+    fn dir(&self) -> &Path {
+        match (&self.resume, &self.out) {
+            (Some(d), _) | (None, Some(d)) => d,
+            (None, None) => unreachable!("clap requires --out without --resume"),
+        }
+    }
+}
+
+pub fn run(which: Stage) -> Result<()> {
+    let (stage, from, args) = match &which {
+        Stage::Fixation { args } => (stage::Stage::Fixation, None, args),
+        Stage::HandEye { from, args } => (stage::Stage::HandEye, from.as_deref(), args),
+        Stage::Reach { from, args } => (stage::Stage::Reach, from.as_deref(), args),
+    };
+    let dir = args.dir();
+    let resume = args.resume.is_some();
+    // every refusal before any work or announcement: nothing is created then
+    let run = if resume {
+        stage::resumable(stage, dir)?
+    } else {
+        stage::prepare(&TrainRequest {
+            stage,
+            preset: args.preset,
+            config: args.config.as_deref(),
+            sets: &args.sets,
+            seed: args.seed,
+            from,
+        })?
+    };
+    let world = default_world()?;
+    println!(
+        "{} {} {} {} {}",
+        if resume { "resuming" } else { "training" },
+        stage.title(),
+        if resume { "in" } else { "into" },
+        dir.display(),
+        run.describe()
+    );
+    let mut bars = Bars::new(args.quiet);
+    bars.start(stage.title(), run.episodes());
+    let done = stage::train(dir, &run, resume, &world, &mut |p| bars.on(p))?;
+    bars.finish();
+    println!("{}", done.summary);
+    if let Some(next) = done.next {
+        println!("next: {next}");
+    }
+    Ok(())
+}

@@ -1,0 +1,133 @@
+//! What several commands share: the robot's arguments, presets, progress bars.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use within_reach_run::Progress;
+use within_reach_sim::{SimConfig, World};
+use within_reach_stages::config::Preset;
+
+/// Where the robot comes from: the shipped one by default.
+#[derive(Debug, clap::Args)]
+pub struct RobotArgs {
+    /// Robot URDF (default: the robot shipped in assets/, compiled in).
+    #[arg(long, requires = "roles")]
+    pub robot: Option<PathBuf>,
+    /// Roles file (TOML) naming the URDF's head, arm, cameras, palm and touch areas.
+    #[arg(long, requires = "robot")]
+    pub roles: Option<PathBuf>,
+    /// Simulator settings (TOML; see `SimConfig`).
+    #[arg(long)]
+    pub sim_config: Option<PathBuf>,
+}
+
+/// The world of `args`, its cameras `size` (width, height) if given.
+pub fn load_world(args: &RobotArgs, size: Option<(usize, usize)>) -> Result<World> {
+    let mut config = match &args.sim_config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            SimConfig::from_toml_str(&text, &p.display().to_string())?
+        }
+        None => SimConfig::default(),
+    };
+    if let Some((w, h)) = size {
+        config.image_width = w;
+        config.image_height = h;
+        config.validate("--size")?;
+    }
+    let world = match (&args.robot, &args.roles) {
+        (Some(urdf), Some(roles)) => World::from_files(urdf, roles, config)?,
+        _ => World::default_robot(config)?,
+    };
+    Ok(world)
+}
+
+/// The built-in robot with the default simulator settings: what training and evaluation use.
+pub fn default_world() -> Result<World> {
+    Ok(World::default_robot(SimConfig::default())?)
+}
+
+/// `--preset NAME`.
+pub fn parse_preset(s: &str) -> Result<Preset, String> {
+    s.parse().map_err(|e: within_reach_stages::config::ConfigError| e.to_string())
+}
+
+/// A progress bar over `n` episodes (hidden when quiet: plain lines then).
+fn progress_bar(n: usize, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(n as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} episodes, {msg} (eta {eta})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// The progress of a run on the terminal: one bar per stage, or, when quiet, a plain line every
+/// 10% of a stage's episodes.
+pub struct Bars {
+    quiet: bool,
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    name: String,
+}
+
+impl Bars {
+    pub fn new(quiet: bool) -> Self {
+        Bars {
+            quiet,
+            bar: None,
+            total: 0,
+            name: String::new(),
+        }
+    }
+
+    /// Starts a stage of `episodes` episodes named `name`, without announcing it.
+    pub fn start(&mut self, name: &str, episodes: usize) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+        self.bar = Some(progress_bar(episodes, self.quiet));
+        self.total = episodes;
+        self.name = name.to_string();
+    }
+
+    /// Clears the bar of the stage that ran.
+    pub fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+
+    pub fn on(&mut self, p: Progress<'_>) {
+        match p {
+            Progress::Stage { name, episodes } => {
+                self.finish();
+                println!("{name}: {episodes} episodes");
+                self.start(name, episodes);
+            }
+            Progress::Episode { done, message } => {
+                if let Some(b) = &self.bar {
+                    b.set_position(done as u64);
+                    b.set_message(message.clone());
+                    if b.is_hidden() && done % (self.total / 10).max(1) == 0 {
+                        println!("{}: episode {done}/{}: {message}", self.name, self.total);
+                    }
+                }
+            }
+            Progress::Warning(message) => match &self.bar {
+                Some(b) if !b.is_hidden() => b.suspend(|| eprintln!("warning: {message}")),
+                _ => eprintln!("warning: {message}"),
+            },
+            Progress::Evaluating => {
+                self.finish();
+                println!(
+                    "evaluating (held-out episodes, f_eta against the true fixation angles, the reachability map)"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,286 @@
+//! The evaluation of a whole run directory (`within-reach run`, `within-reach eval DIR`): the
+//! headline figures (`summary.json`), Fig. 4 and Fig. 5, and `within-reach report` over several
+//! runs. It reads run directories and measures with the oracle; it never trains.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use within_reach_learn::checkpoint::{atomic_write, load_json, save_json};
+use within_reach_sim::World;
+use within_reach_stages::config::Preset;
+use within_reach_stages::run_dir::{
+    PipelineRun, RunDirError, STAGE_DONE, WHOLE_RUN, load_hand_eye, load_reach, run_dirs, stage_config,
+};
+
+use crate::fixation::{EvalError, evaluate_fixation};
+use crate::hand_eye::{evaluate_hand_eye, hand_positions};
+use crate::plot::{LinePlot, Series, mean_ci95, write_line_plot};
+use crate::reach::{Labeller, ReachLog, reach_map, read_reach_log, write_reach_map};
+
+/// The headline figures of a run (`summary.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Summary {
+    /// Stage 1: oracle-judged fixation success on held-out placements, seen and unseen objects.
+    pub fixation_success_seen: f64,
+    pub fixation_success_unseen: f64,
+    pub fixation_median_px_unseen: f64,
+    /// Stage 2: f_eta's median and p90 error inside the arm domain, degrees; hand fixation.
+    pub f_eta_median_deg: f64,
+    pub f_eta_p90_deg: f64,
+    pub f_eta_outside_median_deg: f64,
+    pub hand_fixation_success: f64,
+    pub hand_eye_pairs: usize,
+    /// Stage 3 over the last 10% of episodes (the paper's Fig. 4 at its end).
+    pub reaching_performance: f64,
+    pub reachability_prediction_error: f64,
+    /// Fig. 5: IoU of the predicted (P > 1/2) and true reachable cells, and their disagreement.
+    pub reachability_map_iou: f64,
+    pub reachability_map_error: f64,
+    /// Stage-3 episodes (N_tot).
+    pub episodes: usize,
+    /// Training episodes of the three stages.
+    pub episodes_per_stage: [usize; 3],
+    /// Wall time of the training, per stage and in all, and of this evaluation, seconds.
+    pub train_wall_s: [f64; 3],
+    pub eval_wall_s: f64,
+    pub wall_s: f64,
+}
+
+/// Settings of the evaluation.
+#[derive(Debug, Clone)]
+pub struct EvalOptions {
+    /// Stage-1 held-out episodes per object set.
+    pub fixation_episodes: usize,
+    /// Stage-2 held-out episodes and arm poses.
+    pub hand_episodes: usize,
+    pub hand_poses: usize,
+    /// Fig. 5's grid cell, metres.
+    pub map_cell: f32,
+    pub seed: u64,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            fixation_episodes: 200,
+            hand_episodes: 200,
+            hand_poses: 1000,
+            map_cell: 0.05,
+            seed: 1_000_003,
+        }
+    }
+}
+
+impl EvalOptions {
+    /// The evaluation that goes with a preset: [`EvalOptions::tiny`] for `tiny`, the default
+    /// otherwise.
+    pub fn for_preset(preset: Preset) -> Self {
+        match preset {
+            Preset::Tiny => EvalOptions::tiny(),
+            Preset::Quick | Preset::Paper => EvalOptions::default(),
+        }
+    }
+
+    /// A few episodes of each: seconds, for tests and the tiny preset.
+    pub fn tiny() -> Self {
+        EvalOptions {
+            fixation_episodes: 2,
+            hand_episodes: 2,
+            hand_poses: 20,
+            map_cell: 0.2,
+            seed: 1_000_003,
+        }
+    }
+}
+
+/// The training wall time a finished stage directory's `summary.json` records, seconds (NaN if
+/// it records none).
+fn stage_wall(dir: &Path) -> f64 {
+    #[derive(Deserialize)]
+    struct Wall {
+        wall_s: f64,
+    }
+    load_json::<Wall>(&dir.join("summary.json"))
+        .map(|w| w.wall_s)
+        .unwrap_or(f64::NAN)
+}
+
+/// Recomputes the summary, Fig. 4 and Fig. 5 of a finished run directory without retraining.
+pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summary, EvalError> {
+    let start = Instant::now();
+    let run: PipelineRun = stage_config(dir, WHOLE_RUN, "pipeline")?;
+    let (d1, d2, d3) = (
+        dir.join(run_dirs::FIXATION),
+        dir.join(run_dirs::HAND_EYE),
+        dir.join(run_dirs::REACH),
+    );
+    for (stage, done) in STAGE_DONE {
+        if !dir.join(stage).join(done).exists() {
+            return Err(RunDirError::Missing {
+                path: dir.join(stage).display().to_string(),
+                stage: stage.into(),
+                file: done.into(),
+            }
+            .into());
+        }
+    }
+    // stage 1
+    let mut art1 = within_reach_stages::run_dir::load_fixation(&d1, world)?;
+    let fix = evaluate_fixation(world, &mut art1, opt.fixation_episodes, opt.seed);
+    drop(art1);
+    // stage 2
+    let mut art2 = load_hand_eye(&d2, world)?;
+    let he = evaluate_hand_eye(world, &mut art2, opt.hand_episodes, opt.hand_poses, opt.seed);
+    let hands = hand_positions(world, &art2.pairs, &art2.run.hand_eye.finger);
+    let hand_xy: Vec<(f64, f64)> = hands.iter().map(|p| (p.x as f64, p.y as f64)).collect();
+    drop(art2);
+    // stage 3: Fig. 4 from the metrics, Fig. 5 from the trained nets
+    let log = read_reach_log(&d3)?;
+    let last = log.last10();
+    write_fig4(dir, std::slice::from_ref(&log))?;
+    let mut art3 = load_reach(&d3, world)?;
+    let labeller = Labeller::new(world, opt.seed ^ 0x6774);
+    let map = reach_map(world, &mut art3, &labeller, opt.map_cell, opt.seed);
+    write_reach_map(dir, &map, &hand_xy)?;
+    let train_wall_s = [stage_wall(&d1), stage_wall(&d2), stage_wall(&d3)];
+    let eval_wall_s = start.elapsed().as_secs_f64();
+    let p = &run.pipeline;
+    let summary = Summary {
+        fixation_success_seen: fix.success_seen,
+        fixation_success_unseen: fix.success_unseen,
+        fixation_median_px_unseen: fix.median_px_unseen,
+        f_eta_median_deg: he.f_eta_median_deg,
+        f_eta_p90_deg: he.f_eta_p90_deg,
+        f_eta_outside_median_deg: he.f_eta_outside_median_deg,
+        hand_fixation_success: he.fixation_success,
+        hand_eye_pairs: he.pairs,
+        reaching_performance: last.reaching_performance,
+        reachability_prediction_error: last.prediction_error,
+        reachability_map_iou: map.iou,
+        reachability_map_error: map.error,
+        episodes: p.reach.episodes,
+        episodes_per_stage: [p.fixation.episodes, p.hand_eye.episodes, p.reach.episodes],
+        train_wall_s,
+        eval_wall_s,
+        wall_s: train_wall_s.iter().sum::<f64>() + eval_wall_s,
+    };
+    save_json(&dir.join("summary.json"), &summary).map_err(RunDirError::from)?;
+    Ok(summary)
+}
+
+/// Fig. 4 over one or several runs' logs: per window of episodes, the mean over runs and, with
+/// several, the 95% interval `mu +- 1.96 sigma / sqrt(K)` (the paper's Section III). Writes
+/// `fig4.png/.svg/.csv` in `dir`.
+pub fn write_fig4(dir: &Path, logs: &[ReachLog]) -> Result<PathBuf, EvalError> {
+    let n = logs.iter().map(|l| l.success.len()).min().unwrap_or(0);
+    let window = (n / 40).max(10);
+    let curves: Vec<_> = logs.iter().map(|l| l.curves(window)).collect();
+    let points = curves.iter().map(|c| c.0.len()).min().unwrap_or(0);
+    let (mut x, mut perf, mut perf_lo, mut perf_hi, mut err, mut err_lo, mut err_hi) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut csv = String::from(
+        "episode,reaching_performance_pct,reaching_performance_ci95,prediction_error_pct,prediction_error_ci95,runs\n",
+    );
+    for i in 0..points {
+        let (pm, ph) = mean_ci95(&curves.iter().map(|c| c.1[i]).collect::<Vec<_>>());
+        let (em, eh) = mean_ci95(&curves.iter().map(|c| c.2[i]).collect::<Vec<_>>());
+        x.push(curves[0].0[i]);
+        perf.push(pm);
+        perf_lo.push(pm - ph);
+        perf_hi.push(pm + ph);
+        err.push(em);
+        err_lo.push(em - eh);
+        err_hi.push(em + eh);
+        csv.push_str(&format!(
+            "{},{pm:.3},{ph:.3},{em:.3},{eh:.3},{}\n",
+            curves[0].0[i],
+            logs.len()
+        ));
+    }
+    atomic_write(&dir.join("fig4.csv"), csv.as_bytes()).map_err(RunDirError::from)?;
+    let several = logs.len() > 1;
+    let stem = dir.join("fig4");
+    let title = format!(
+        "Reaching performance and reachability prediction error ({} run{})",
+        logs.len(),
+        if several { "s, mean and 95% interval" } else { "" }
+    );
+    write_line_plot(
+        &stem,
+        &LinePlot {
+            title: &title,
+            x_label: "episode",
+            y_label: "%",
+            series: vec![
+                Series {
+                    label: format!("reaching performance (windows of {window} episodes)"),
+                    x: x.clone(),
+                    y: perf,
+                    band: several.then_some((perf_lo, perf_hi)),
+                },
+                Series {
+                    label: format!("prediction error (windows of {window} episodes)"),
+                    x,
+                    y: err,
+                    band: several.then_some((err_lo, err_hi)),
+                },
+            ],
+            y_range: Some((0.0, 100.0)),
+        },
+    )?;
+    Ok(stem.with_extension("png"))
+}
+
+/// One run's figures in `within-reach report`.
+#[derive(Debug, Clone)]
+pub struct RunFigures {
+    pub dir: PathBuf,
+    /// Over the last 10% of its episodes (the paper's figure).
+    pub last10: crate::reach::ReachFigures,
+    /// Over its episodes from `--from-episode` on, if asked: many more placements than the last
+    /// 10%, so a steadier figure for comparing settings once learning has levelled off.
+    pub from: Option<crate::reach::ReachFigures>,
+}
+
+/// Merges the stage-3 logs of several run directories into one Fig. 4 (`within-reach report`),
+/// written to `out`; returns each run's figures over its last 10% and, with `from_episode`, over
+/// its episodes from there on (an error names a run with no episode there).
+pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Result<Vec<RunFigures>, EvalError> {
+    let mut logs = Vec::new();
+    let mut figures = Vec::new();
+    for r in runs {
+        let d3 = if r.join(run_dirs::REACH).exists() {
+            r.join(run_dirs::REACH)
+        } else {
+            r.clone()
+        };
+        let log = read_reach_log(&d3)?;
+        let n = log.success.len();
+        let from = match from_episode {
+            Some(k) if k >= n => {
+                return Err(EvalError::Data {
+                    path: d3.display().to_string(),
+                    message: format!(
+                        "--from-episode {k}: the run has {n} episodes (0 to {})",
+                        n.saturating_sub(1)
+                    ),
+                });
+            }
+            Some(k) => Some(log.figures(k..n)),
+            None => None,
+        };
+        figures.push(RunFigures {
+            dir: r.clone(),
+            last10: log.last10(),
+            from,
+        });
+        logs.push(log);
+    }
+    std::fs::create_dir_all(out).map_err(|e| EvalError::Data {
+        path: out.display().to_string(),
+        message: e.to_string(),
+    })?;
+    write_fig4(out, &logs)?;
+    Ok(figures)
+}
