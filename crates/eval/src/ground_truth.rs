@@ -208,7 +208,7 @@ impl GroundTruth {
     }
 }
 
-/// `J^T (J J^T + lambda^2 I)^-1 dp` for a 3 x 7 Jacobian given as 7 columns.
+/// `J^T (J J^T + lambda^2 Id)^-1 dp` for a 3 x 7 Jacobian given as 7 columns.
 fn damped_least_squares(jac: &[Vec3; 7], dp: Vec3, lambda: f32) -> [f32; 7] {
     let mut a = [[0.0f64; 3]; 3];
     for c in jac {

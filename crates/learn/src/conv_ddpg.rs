@@ -526,7 +526,7 @@ impl ConvDdpg {
         }
         // --- inverting gradients (Hausknecht & Stone 2016) bound each action component ---
         invert_gradients(&mut self.d_a[..b * n], &self.a_pi[..b * n], &self.config.action_bounds);
-        // we maximise Q: the loss gradient is the negative of the ascent direction
+        // Q is maximised: the loss gradient is the negative of the ascent direction
         self.d_a[..b * n].iter_mut().for_each(|g| *g = -*g);
         // --- auxiliary loss: the image features predict the first values of the vector part ---
         let (actor, d_a) = (&self.actor, &self.d_a);

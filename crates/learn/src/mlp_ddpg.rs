@@ -205,7 +205,7 @@ fn actor_pass(
     }
     // --- inverting gradients (Hausknecht & Stone 2016) bound each action component ---
     invert_gradients(&mut sh.d_a[..b * n], &sh.a_pi[..b * n], &cfg.action_bounds);
-    // We maximise Q: the actor's loss gradient is the negative of the ascent direction.
+    // Q is maximised: the actor's loss gradient is the negative of the ascent direction.
     sh.d_a[..b * n].iter_mut().for_each(|g| *g = -*g);
     actor.backward(
         rows.s,

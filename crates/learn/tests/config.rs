@@ -14,7 +14,7 @@ fn defaults_hold_the_paper_values() {
     assert_eq!(c.actor_mlp().sizes, vec![18, 200, 150, 7]);
     assert_eq!(c.critic_mlp().sizes, vec![25, 250, 200, 1]);
     assert_eq!(c.actor_mlp().output, Activation::Identity); // inverting gradients bound it
-    assert_eq!((c.tau, c.actor_adam.lr, c.critic_adam.lr), (0.001, 1e-4, 1e-3)); // our choices
+    assert_eq!((c.tau, c.actor_adam.lr, c.critic_adam.lr), (0.001, 1e-4, 1e-3)); // this implementation's choices
     c.validate().unwrap();
     let n = NoiseConfig::default(); // Table III
     assert_eq!((n.theta, n.mu), (0.8, 0.0));

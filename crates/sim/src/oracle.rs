@@ -169,7 +169,7 @@ impl<'a> Oracle<'a> {
                     jac[k][i] = (rp[k] - rm[k]) / (2.0 * eps as f64);
                 }
             }
-            // (J^T J + lambda I) dx = -J^T r
+            // (J^T J + lambda Id) dx = -J^T r
             let mut a = [[0.0f64; 3]; 3];
             let mut b = [0.0f64; 3];
             for i in 0..3 {

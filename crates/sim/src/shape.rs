@@ -31,7 +31,7 @@ impl Primitive {
     }
 
     /// The `parry3d` shape and the offset from this primitive's frame to parry's frame
-    /// (parry's cylinders lie along y, ours along z).
+    /// (parry's cylinders lie along y, this crate's along z).
     pub fn to_parry(&self) -> (SharedShape, Pose) {
         match *self {
             Primitive::Cuboid { half } => (SharedShape::new(Cuboid::new(half)), Pose::IDENTITY),
@@ -41,7 +41,7 @@ impl Primitive {
             }
             Primitive::Cylinder { half_length, radius } => (
                 SharedShape::new(Cylinder::new(half_length, radius)),
-                // Rx(+90 deg) maps parry's y axis onto our z axis.
+                // Rx(+90 deg) maps parry's y axis onto this crate's z axis.
                 Pose::from_rotation(Rot3::from_rotation_x(std::f32::consts::FRAC_PI_2)),
             ),
         }

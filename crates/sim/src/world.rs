@@ -478,7 +478,7 @@ impl World {
             let parry_pose_a = pose_a * shape.parry_offset;
             let sensor = cm.arm_shape_sensor[a];
             let mut test = |obstacle: Obstacle, other: &crate::shape::PlacedShape, pose_b: &Pose| {
-                // cheap culling: bounding spheres, then the exact distance from our centre
+                // cheap culling: bounding spheres, then the exact distance from the arm shape's centre
                 let centre_b = pose_b.translation;
                 let reach = reach_a + other.primitive.bounding_radius();
                 if centre_a.distance_squared(centre_b) > reach * reach {
