@@ -28,19 +28,23 @@ pub struct DdpgConfig {
     /// Half-width of the uniform init of both output layers (default 3e-3, Lillicrap et al.
     /// 2016; not given in the paper).
     pub final_layer_bound: f32,
-    /// gamma, discount (Table I: 0.99).
+    /// gamma, discount (Table I: 0.99, stage 3's paper preset; its quick preset 0.95: EXPERIMENTS.md,
+    /// "Stage 3: the discount"; the fixation stages 0.5).
     pub gamma: f32,
     /// tau, soft target update rate (default 0.001, Lillicrap et al. 2016: with one update per
     /// environment step and millions of updates, slow targets are the stable choice; not given
     /// in the paper).
     pub tau: f32,
-    /// N_b, replay batch size (Table I: 256).
+    /// N_b, replay batch size (Table I: 256, stage 3's paper preset; its quick preset 64).
     pub batch_size: usize,
-    /// N_trans, replay capacity (Table I: 60 000).
+    /// N_trans, replay capacity (Table I: 60 000, stage 3's paper preset; its quick preset 240 000:
+    /// EXPERIMENTS.md, "Stage 3: the replay size N_trans").
     pub replay_capacity: usize,
     /// Actor's Adam (default lr 1e-4, Lillicrap et al. 2016; not given in the paper).
     pub actor_adam: AdamConfig,
-    /// Critic's Adam (default lr 1e-3, Lillicrap et al. 2016; not given in the paper).
+    /// Critic's Adam (default lr 1e-3, Lillicrap et al. 2016; not given in the paper; stage 3's
+    /// quick preset 3e-4: EXPERIMENTS.md, "Stage 3: the critic's learning rate and DDPG's
+    /// collapses").
     pub critic_adam: AdamConfig,
     /// Per-component action bounds for inverting gradients (default [-1, 1] for each of 7
     /// components; the paper gives none, the stage sets them from its step size).
@@ -81,18 +85,15 @@ pub struct DdpgConfig {
     /// Clipped double Q-learning (Fujimoto et al. 2018, TD3's first element), the MLP path only:
     /// a second critic with its own target and Adam, both critics regress on
     /// `y = r + gamma * bootstrap * min(Q1'(s', a'), Q2'(s', a'))`, the actor ascends the first.
-    /// Not in the paper (plain DDPG): meant against the overestimation bursts after which stage
-    /// 3's reaching collapsed; measured there it learned more slowly, and no preset uses it
-    /// (README, stage 3). Default false.
+    /// Not in the paper (plain DDPG). Default false; no preset sets it: in stage 3 it learned more
+    /// slowly (EXPERIMENTS.md, "Stage 3: twin critics (clipped double Q)").
     pub twin_critics: bool,
     /// `[y_min, y_max]`: every TD target `y = r + gamma * bootstrap * Q'(s', a')` is clamped to
     /// this range before the critic regresses on it (Andrychowicz et al. 2017, HER, clip theirs
-    /// to the returns their rewards allow). Not in the paper (which gives no DDPG settings):
-    /// with stage 3's rewards every return is at most r_touch, and with Tables I-III the critic
-    /// drifted far above it. Measured there (README, stage 3): an upper bound of 1 holds the
-    /// critic's mean Q at 0.7-0.8 but reaching stays at 8-10% in 1200 episodes (5-22% with
-    /// eq. (10)'s plain norm, 2000 episodes); no preset uses it.
-    /// Default `None`: no clip. Both bounds finite (`--set ddpg.target_clip=[-100.0,1.0]`).
+    /// to the returns their rewards allow). Not in the paper: with stage 3's rewards every return
+    /// is at most r_touch. Default `None`: no clip; no preset sets it: it holds the critic's
+    /// values but reaching stays low (EXPERIMENTS.md, "Stage 3: clipping the TD targets").
+    /// Both bounds finite (`--set ddpg.target_clip=[-100.0,1.0]`).
     pub target_clip: Option<[f32; 2]>,
 }
 

@@ -160,7 +160,7 @@ fn bad_settings_are_errors() {
     assert_eq!(replay.len(), 0);
 }
 
-/// A buffer saved before n-step rows existed (no `discount` tensor, as session 13 wrote it)
+/// A buffer saved before n-step rows existed (no `discount` tensor, as earlier versions wrote it)
 /// loads as one-step rows, so that an older run's checkpoint resumes.
 #[test]
 fn buffers_saved_without_discounts_load_as_one_step_rows() {

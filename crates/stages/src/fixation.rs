@@ -28,33 +28,27 @@
 //!   shapes the features too, instead of only dQ/da reaching them.
 //! - **The localiser** is by default a memory of the empty scene indexed by the head angles, not
 //!   the paper's convolutional autoencoder (still available: `anomaly.model = "autoencoder"`).
-//!   Measured on held-out views, heads within 0.5 rad of fixation (`AE=1 SIGMAS=4 MINERR=0.002
-//!   ERODE=0 WEIGHTED=1 WIDE=1 cargo run --release -p within-reach-stages --example anomaly_loc --
-//!   2000 6`, the autoencoder with the thresholds it was tuned with): it reported a blob in 74 of
-//!   75 images without the object and had a p90 error of 39 px (seen objects); the memory
-//!   (`WIDE=1 ... anomaly_loc -- 2000 6`, defaults) in 7 of 77, median 0.53 px, p90 2.05 px.
-//!   Policies trained on the autoencoder's reward learned to fixate its false blobs. See
+//!   The autoencoder reported blobs in nearly every view without the object and policies trained
+//!   on its reward learned to fixate its false blobs (EXPERIMENTS.md, "Stage 1: the localiser
+//!   (memory of the empty scene or the paper's autoencoder)"). See
 //!   [`crate::perception::BackgroundModel`].
 //! - **The actor's input** (`actor_input = "anomaly"`, the default) is not the raw images but
 //!   what the robot's own anomaly detection makes of them: each eye's difference from its memory
 //!   of the empty scene at the current head angles, scaled to its peak
 //!   ([`crate::perception::Foreground`]), downsampled like the images. Still pixels in, DDPG's conv
 //!   actor, no oracle; but an object whose grey is close to the table's (green, orange, cyan)
-//!   shows at full scale. Seed 1, 3000 episodes: 97.5% / 78.0% seen / unseen success against
-//!   87.5% / 70.5% on the raw images (`actor_input = "pixels"`), which failed most on those
-//!   colours (seen green spheres 5 of 11, unseen orange boxes 25 of 51).
+//!   shows at full scale, where the raw images (`actor_input = "pixels"`) failed most
+//!   (EXPERIMENTS.md, "Stage 1: the actor's input (raw pixels, foreground maps, the perceived
+//!   vector)").
 //! - **Colour cameras** (`anomaly.colour`): the memory of the empty scene, the anomaly map and
 //!   the actor's foreground read each pixel's R, G, B (the error is the mean over the three)
 //!   instead of its grey; the simulator's cameras are grey by default (DESIGN.md) and become
 //!   colour ones for every task pi_fix runs in ([`FixationConfig::head_task`]). The paper does
 //!   not say; ref. \[11\] trained and tested on objects "of various shapes and colours". Under the
 //!   grey cameras the unseen orange and cyan boxes' faces are within a few grey levels of the
-//!   table and the localiser's error on them is 1.24 / 1.47 px median against 0.16 / 0.15 px in
-//!   colour (`cargo run --release -p within-reach-stages --example colour_loc -- 300`, 300 views
-//!   near fixation per set: unseen median 0.69 against 0.14 px, p90 2.14 against 0.27 px).
-//!   Trained policies (3000 episodes, seeds 1-5): unseen success 99.0 / 99.5 / 99.0 / 99.5 /
-//!   99.0% in colour against 83.0 / 80.0 / 87.5 / 83.5 / 77.5% in grey; the oracle reward's
-//!   policy (seed 1) 99.0%. The default since session 12; `anomaly.colour = false` is grey.
+//!   table and the localiser is biased on them; in colour the fixation of unseen objects rises
+//!   to 99.0-99.5% on seeds 1-5, as with the oracle reward (EXPERIMENTS.md, "Stage 1: colour or
+//!   grey cameras"). The default; `anomaly.colour = false` is grey.
 //! - **Ablation** `actor_input = "perceived"`: the actor reads the critic's vector instead of the
 //!   pixels (the fast MLP path): a check of the RL part independent of the pixels.
 //! - The exploration noise is the paper's eq. (11) with `sigma` per head joint (the paper gives
@@ -116,32 +110,32 @@ pub struct FixationConfig {
     /// The task: episode length, action bound, initial head range, objects.
     pub task: FixationTaskConfig,
     /// The anomaly localiser that gives the reward (default: the memory of the empty scene, in
-    /// colour: `anomaly.colour = true`; `false` gives DESIGN.md's grey cameras).
+    /// colour: `anomaly.colour = true`, both presets; `false` gives DESIGN.md's grey cameras;
+    /// EXPERIMENTS.md, "Stage 1: colour or grey cameras").
     pub anomaly: AnomalyConfig,
     /// DDPG (asymmetric): actor on `[2, 32, 32]` pixels, critic on the 9-value perceived state;
     /// it runs on the learning core's fast conv path (`ddpg.conv_backend = "fast"`; `"burn"` is
-    /// the autodiff reference, 2.1x slower per update). With `ddpg.encoder.channels = 4` and
+    /// the autodiff reference, slower per update). With `ddpg.encoder.channels = 4` and
     /// `ddpg.obs_dim = 4105` the actor also sees both image centres at full resolution (the
-    /// foveae, see [`observe`]); measured no better (seed 1: 77.5% / 58.5% seen / unseen against
-    /// 87.5% / 67.0% without), so off by default.
+    /// foveae, see [`observe`]); off by default, being no better (EXPERIMENTS.md, "Stage 1: the
+    /// actor's input (raw pixels, foreground maps, the perceived vector)").
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11), one sigma per head joint.
     pub noise: NoiseConfig,
-    /// Training episodes.
+    /// Training episodes (the quick preset 3000, the paper preset 8000; EXPERIMENTS.md, "Stage 1:
+    /// the training length (2000, 3000 or 4000 episodes)").
     pub episodes: usize,
     /// Transitions collected before the first update (default 500).
     pub warmup_transitions: usize,
-    /// Perceived distance in pixels under which both eyes count as fixating (default 1.0). The
-    /// robot stops on its own verdict, so the true error is the localiser's bias plus up to this:
-    /// session 7, seeds 1 / 2 / 3 (`train fixation --seed k`, `eval fixation`), unseen objects
-    /// 83.0 / 80.0 / 87.5% with 1.0 against 78.0 / 77.0 / 81.5% with 1.5 (seen 97.0 / 98.0 /
-    /// 98.5% against 97.5 / 95.5 / 96.5%), median 1.23 / 1.17 / 0.98 px against 1.40 / 1.31 /
-    /// 1.30; the episodes are longer (fewer stops within the 16 steps).
+    /// Perceived distance in pixels under which both eyes count as fixating (default 1.0, both
+    /// presets). The robot stops on its own verdict, so the true error is the localiser's bias
+    /// plus up to this: 1.0 fixates unseen objects better than 1.5, in longer episodes
+    /// (EXPERIMENTS.md, "Stage 1: the stopping threshold (success_px 1.5 or 1.0)").
     pub success_px: f32,
     /// Perceived distance charged for an eye that does not see the object (default 40).
     pub miss_px: f32,
-    /// Reward of the terminal success step (default 0; 1 was tried with the perceived-vector
-    /// actor, 1500 episodes: 45% / 49% oracle success against 57% / 47% with 0, no gain).
+    /// Reward of the terminal success step (default 0; 1 gave no gain: EXPERIMENTS.md, "Stage 1:
+    /// DDPG settings, threads and the seed-to-seed spread").
     pub success_reward: f32,
     /// Downsampling of the camera images for the actor (default 2: 64x64 -> 32x32).
     pub downsample: usize,
@@ -149,9 +143,9 @@ pub struct FixationConfig {
     pub reward: RewardSource,
     /// The actor's input (default `anomaly`: the foreground maps of both images; `pixels`: the
     /// raw images; `perceived` for the ablation, which also needs `ddpg.encoder` unset and
-    /// `ddpg.obs_dim = 9`: use [`FixationConfig::perceived_actor`]). Seed 1, 3000 episodes,
-    /// `eval fixation`: `anomaly` 97.5% / 78.0% seen / unseen success (median 0.99 / 1.40 px,
-    /// median 3 steps) against 87.5% / 70.5% (1.43 px unseen) with `pixels`.
+    /// `ddpg.obs_dim = 9`: use [`FixationConfig::perceived_actor`]). `anomaly` fixates better and
+    /// in fewer steps than `pixels` (EXPERIMENTS.md, "Stage 1: the actor's input (raw pixels,
+    /// foreground maps, the perceived vector)").
     pub actor_input: ActorInput,
     /// Episodes between checkpoints of everything the loop carries (agent with its Adam states
     /// and targets, replay buffer, the random stream, counters), for an exact resume (default
@@ -179,15 +173,15 @@ impl FixationConfig {
                 action_dim: 3,
                 actor_hidden: vec![128],
                 critic_hidden: vec![128, 128],
-                // nearly myopic: the greedy move is the right one here; measured with the
-                // perceived-vector actor, 1500 episodes: 0.9 -> 57% / 47% oracle success (seen /
-                // unseen), 0.7 -> 61 / 52, 0.5 -> 73 / 67, 0.3 -> 78 / 71
+                // gamma 0.5, nearly myopic: the greedy move is the right one here (EXPERIMENTS.md,
+                // "Stage 1: DDPG settings, threads and the seed-to-seed spread")
                 gamma: 0.5,
                 tau: 0.005,
                 batch_size: 32,
                 replay_capacity: 30_000,
-                // 1e-3 with auxiliary weight 10 (quick preset, seed 1): 84.5% / 67.5% oracle success
-                // (seen / unseen) against 73.0% / 55.5% with 3e-4 and weight 1
+                // learning rates 1e-3 with auxiliary weight 10 (below): better than 3e-4 with
+                // weight 1 (EXPERIMENTS.md, "Stage 1: DDPG settings, threads and the seed-to-seed
+                // spread", as for the strides 2/1/1 and the spatial soft-argmax)
                 actor_adam: AdamConfig::with_lr(1e-3),
                 critic_adam: AdamConfig::with_lr(1e-3),
                 action_bounds: ActionBounds::uniform(3, -b, b),
@@ -204,29 +198,29 @@ impl FixationConfig {
                 asymmetric: true,
                 actor_aux_targets: 6,
                 actor_aux_weight: 10.0,
-                // two update threads (the batch's halves, the second on rayon's pool): stage 1
-                // inside `run --out D`, alone on the machine, took 10.30 ms per step against
-                // 17.05 ms with one thread (`metrics.csv`'s `wall_s` over its steps); a timing
-                // patch put the update at ~7.5 ms against ~11 (~9.3 with a thread spawned per
-                // pass), rendering and the localiser at ~1.3 ms (BENCHMARKS.md, session 5)
+                // two update threads (the batch's halves, the second on rayon's pool): a faster
+                // update (EXPERIMENTS.md, "Stage 1: DDPG settings, threads and the seed-to-seed
+                // spread"; BENCHMARKS.md)
                 threads: 2,
                 ..DdpgConfig::default()
             },
+            // eq. (11) with sigma 0.03 per head joint (EXPERIMENTS.md, "Stage 1: DDPG settings,
+            // threads and the seed-to-seed spread")
             noise: NoiseConfig {
                 theta: 0.8,
                 mu: 0.0,
                 sigma: vec![0.03, 0.03, 0.03],
             },
             task,
-            // colour cameras (session 12, seeds 1 / 2): unseen success 99.0 / 99.5% against
-            // 83.0 / 80.0% in grey; the simulator's default camera stays grey (DESIGN.md)
+            // colour cameras: the grey ones bias the localiser on low-contrast objects
+            // (EXPERIMENTS.md, "Stage 1: colour or grey cameras"); the simulator's default
+            // camera stays grey (DESIGN.md)
             anomaly: AnomalyConfig {
                 colour: true,
                 ..AnomalyConfig::default()
             },
-            // 3000 episodes: one run of 4000 (seed 1, 2 update threads) evaluated at its
-            // checkpoints, seen / unseen success: 2000 -> 80.5 / 56.5%, 2500 -> 86.5 / 63.5,
-            // 3000 -> 87.5 / 70.5, 3500 -> 86.5 / 65.5, 4000 -> 84.5 / 67.5
+            // 3000 episodes: better than 2000, no worse than 4000 (EXPERIMENTS.md, "Stage 1: the
+            // training length (2000, 3000 or 4000 episodes)")
             episodes: 3000,
             warmup_transitions: 500,
             success_px: 1.0,
@@ -247,6 +241,7 @@ impl FixationConfig {
         let d = FixationConfig::quick();
         match preset {
             Preset::Quick => d,
+            // the paper gives no stage-1 settings: the quick preset, trained longer
             Preset::Paper => FixationConfig { episodes: 8000, ..d },
             Preset::Tiny => {
                 let mut c = FixationConfig {

@@ -17,10 +17,9 @@
 //!   foreground maps through stage 1's memory of the empty scene, in which the arm, absent from
 //!   the memory, shows as new); with `init = "stage1"` a different `actor_input` is refused.
 //! - **The hand's point** is what the finger motion localises: the moving index finger, ~9 cm
-//!   beyond the palm centre (measured by `cargo run --release -p within-reach-stages --example
-//!   finger_loc`: 1.5 px median from the index's medial link, 6.3 px from the palm centre). f_eta
-//!   therefore maps to the angles that fixate the finger, not the palm; the evaluation reports
-//!   both.
+//!   beyond the palm centre (EXPERIMENTS.md, "Stage 2: the hand localiser and the hand's point").
+//!   f_eta therefore maps to the angles that fixate the finger, not the palm; the evaluation
+//!   reports both.
 //! - **Which pairs train f_eta** (the paper: "collected while it learns"): from the moment the
 //!   robot's running success rate over the last 100 episodes reaches `collect_from_success`, the
 //!   final `(q_robot, q_cam)` of every episode that ends with both perceived offsets within
@@ -29,15 +28,15 @@
 //!   The refinement is a Gauss-Newton step or two on the robot's own sensing: it moves each
 //!   camera joint by a small probe, watches where the finger motion finds the hand, and moves
 //!   the head by the least-squares step that centres it in both images. The policy stops within
-//!   `success_px` (2 px, about 1.5 deg): that residual was most of f_eta's error (measured at
-//!   `HandEyeConfig::refine_from_px`). With `refine_steps = 0`, the pairs are the policy's own
+//!   `success_px` (2 px, about 1.5 deg): that residual was most of f_eta's error (EXPERIMENTS.md,
+//!   "Stage 2: refining each pair's fixation"). With `refine_steps = 0`, the pairs are the policy's own
 //!   successes, as in the paper. f_eta is fitted on them after the policy's last episode
 //!   (`f_eta_epochs` passes, a held-out `f_eta_holdout` share of the pairs for a validation
 //!   error in the robot's own terms).
 //! - **The arm's domain** (not given): each joint uniform within `arm_half_width` (default
 //!   0.8 rad, clamped to the limits) of [`ARM_CENTRE`], or the explicit `arm_domain`. Wide,
 //!   because stage 3 reaches over the whole table on f_eta's word, as the paper's discussion of
-//!   its Fig. 5 suggests (measured at the field). A draw is kept if the arm touches nothing, and
+//!   its Fig. 5 suggests (EXPERIMENTS.md, "Stage 2: the arm domain's width (0.5 or 0.8 rad)"). A draw is kept if the arm touches nothing, and
 //!   the head is redrawn (up to [`START_DRAWS`] times, the arm too) until the finger motion shows
 //!   the hand in both images. No object on the table (`with_object = true` puts one there, which
 //!   the finger motion ignores).
@@ -60,13 +59,15 @@ use crate::perception::{FingerMotionConfig, Foreground, locate_hand_by_finger_mo
 use crate::tasks::{FixationTaskConfig, HeadTask};
 
 /// Fewer stage-2 pairs than this and f_eta, which stage 3's shaping reward reads, is fitted on
-/// little (the quick preset collects 200-270): the run warns.
+/// little (the quick preset collects about 250-340: EXPERIMENTS.md, "Stage 2: the quick preset's
+/// figures, preset by preset"): the run warns.
 pub const FEW_PAIRS: usize = 50;
 
 /// The centre of stage 2's arm domain and stage 3's `q0`: the palm above the middle of the table
 /// (about (-0.1, 0.68, 0.2) m), facing down, the hand seen by the finger motion. Found at design
-/// time with the oracle, as a person would pose the robot:
-/// `cargo run --release -p within-reach-eval --example arm_centre_search`.
+/// time with the oracle, as a person would pose the robot (EXPERIMENTS.md, "World: design-time
+/// poses and points (q0, the rest pose, the hand point)"):
+/// `cargo run --release -p within-reach-experiments --example arm_centre_search`.
 pub const ARM_CENTRE: [f32; ARM_DOF] = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25];
 
 /// Where the hand-fixation policy's weights start.
@@ -93,23 +94,10 @@ pub struct HandEyeConfig {
     pub arm_centre: [f32; ARM_DOF],
     /// Half-width of each joint's range around `arm_centre`, radians (clamped to the limits,
     /// which cut joints 1, 2, 3, 5 and 7 to 0.43-0.68 at 0.8). Ignored when `arm_domain` is given.
-    /// Default 0.8 (0.5 until session 9): stage 3 reaches over the whole table, and where f_eta
-    /// has no data its shaping reward is wrong (the paper's own reading of its Fig. 5). The
-    /// pipeline's three stage 1s (`train hand-eye --from RUN/fixation --seed 100000(3+k) --set
-    /// arm_half_width=0.8`, then `train reach --seed 200000(6+k)`): reaching over the last 10%
-    /// 95.0 / 95.6 / 93.2% against 92.0 / 93.8 / 93.0% with 0.5 (the hull of the hand positions
-    /// holds 69 / 51 / 77% of the last quarter's reachable placements against 25 / 23 / 26%,
-    /// `reach_regions` example); f_eta 1.80 / 1.83 / 1.76 deg median inside this wider domain,
-    /// and 1.42 / 1.40 / 1.12 deg inside the 0.5 one (`eval hand-eye D --half-width 0.5`)
-    /// against 1.52 / 1.50 / 1.20 for the nets trained on it; 322 / 129 / 258 pairs against
-    /// 327 / 342 / 323; seed 1 in 151 s beside a one-thread stage-3 run (session 8's, alone:
-    /// 123 s); a fresh `run --seed 1` alone spends the same share of stage 1's time on stage 2
-    /// as session 8's did. With oracle labels the wider domain is the harder fit (`feta_fit`:
-    /// 0.41 deg on 0.5, 3.1 deg on the whole range), but the robot's own labels are the limit
-    /// here. The gain in reaching is within the run-to-run spread: the same domain with 1600
-    /// stage-2 episodes (`--set episodes=1600`: 778 / 600 / 735 pairs, f_eta 1.64 / 1.61 / 1.70
-    /// deg inside, 1.24 / 1.29 / 1.30 on the 0.5 domain) reached 91.3 / 92.5 / 93.2%; kept for
-    /// f_eta's coverage of the table, which stage 3 relies on.
+    /// Default 0.8 (both presets): stage 3 reaches over the whole table, and where f_eta has no
+    /// data its shaping reward is wrong (the paper's own reading of its Fig. 5); kept for that
+    /// coverage, its gain in reaching being within the seeds' spread (EXPERIMENTS.md, "Stage 2:
+    /// the arm domain's width (0.5 or 0.8 rad)").
     pub arm_half_width: f32,
     /// Explicit per-joint ranges `[[low, high]; 7]` of the arm poses, radians.
     pub arm_domain: Option<Vec<[f32; 2]>>,
@@ -119,8 +107,8 @@ pub struct HandEyeConfig {
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11), one sigma per head joint.
     pub noise: NoiseConfig,
-    /// Where the policy starts (default `stage1`: from the pipeline's stage-2 seed, 800 episodes,
-    /// 252 pairs, f_eta 1.47 deg, hand fixation 43.5%; `scratch`: 155 pairs, 1.53 deg, 38.5%).
+    /// Where the policy starts (default `stage1`, both presets: more pairs and a better f_eta than
+    /// `scratch`; EXPERIMENTS.md, "Stage 2: starting from stage 1's weights").
     pub init: PolicyInit,
     /// What the actor reads (default stage 1's: `anomaly`, the foreground maps through stage 1's
     /// memory of the empty scene, in which the arm shows as new; `pixels`; `perceived`: the
@@ -128,14 +116,16 @@ pub struct HandEyeConfig {
     /// `init = "scratch"` or a stage-1 run of the same ablation). With `perceived` the DDPG networks are derived from
     /// `ddpg` by [`HandEyeConfig::policy_ddpg`] (no encoder, a 9-value observation).
     pub actor_input: ActorInput,
-    /// Training episodes of the hand-fixation policy.
+    /// Training episodes of the hand-fixation policy (the quick preset 800, the paper preset 4000;
+    /// more episodes buy little: EXPERIMENTS.md, "Stage 2: more stage-2 episodes (pair
+    /// collection)").
     pub episodes: usize,
     /// Transitions collected before the first update (default 300).
     pub warmup_transitions: usize,
     /// Perceived distance in pixels under which both eyes count as fixating (default 2.0: the
-    /// finger-motion localiser jitters by about 0.5 px between neighbouring head angles; with
-    /// the perceived-vector actor, 800 episodes, 1.5 gave 55% perceived success, 297 pairs, f_eta
-    /// median 1.33 deg; 2.0 gave 69%, 496 pairs, 1.29 deg).
+    /// finger-motion localiser jitters by about 0.5 px between neighbouring head angles, and 2.0
+    /// gives more pairs and as good an f_eta as 1.5; EXPERIMENTS.md, "Stage 2: the success and
+    /// pair thresholds").
     pub success_px: f32,
     /// Perceived distance charged for an eye that does not see the hand (default 40).
     pub miss_px: f32,
@@ -146,40 +136,36 @@ pub struct HandEyeConfig {
     /// Running perceived success rate (last 100 episodes) from which pairs are kept (default 0.5).
     pub collect_from_success: f64,
     /// A pair is kept only if both perceived errors are within this many pixels at the end,
-    /// after the refinement if any (default 2.0. Measured without refinement, with the
-    /// perceived-vector actor, 2500 episodes, success_px 2: pair_px 2 kept 1773 pairs, f_eta
-    /// median 1.51 deg; 1.0 kept 172, 1.64 deg; 0.7 kept 55, 2.15 deg).
+    /// after the refinement if any (default 2.0: fewer, tighter pairs fit worse; EXPERIMENTS.md,
+    /// "Stage 2: the success and pair thresholds").
     pub pair_px: f32,
     /// Gauss-Newton steps that refine a fixation before its pair is kept (default 2; 0: the
     /// policy's final angles as they are). Each step localises the hand at the current angles
     /// and after a probe move of each camera joint (`refine_probe_rad`), the robot's own
     /// finite-difference image Jacobian, and moves the head by its least-squares step to the
     /// image centres; the angles with the smallest perceived error seen are kept. No geometry:
-    /// the robot wiggles its eyes and watches where its hand goes.
+    /// the robot wiggles its eyes and watches where its hand goes. Four steps are no better than
+    /// two (EXPERIMENTS.md, "Stage 2: refining each pair's fixation").
     pub refine_steps: usize,
     /// The probe move of each camera joint, radians (default 0.04: about 3 px, above the
-    /// localiser's jitter of about 0.5 px).
+    /// localiser's jitter of about 0.5 px; EXPERIMENTS.md, "Stage 2: refining each pair's
+    /// fixation").
     pub refine_probe_rad: f32,
     /// With `refine_steps > 0`, the episodes refined are those whose final perceived errors are
     /// both within this many pixels (default 2.0, `success_px`: the robot's own successes; their
-    /// pair is kept if the refined errors are within `pair_px`). Measured on session 6's three
-    /// stage 1 runs (`train hand-eye --from RUN/fixation --seed 100000(3+k)`, `eval hand-eye`),
-    /// f_eta median: no refinement 1.22 / 1.82 / 1.53 deg (362 / 251 / 394 pairs); refining from
-    /// 2 px 1.12 / 1.59 / 1.27 deg (same pairs); from 6 px, near misses too, 1.50 / 1.44 / 1.33
-    /// deg (487 / 341 / 535 pairs). Refitting one run's refined pairs with other seeds moves its
-    /// median by up to 0.4 deg (`feta_refit`: 1.12-1.50 on seed 1's pairs refined from 6 px):
-    /// the fit's own spread, while the refined pairs' training error is half the unrefined ones'.
+    /// pair is kept if the refined errors are within `pair_px`). Refining from 2 px lowers f_eta's
+    /// error on the same pairs; from 6 px, near misses too, it adds pairs, not accuracy
+    /// (EXPERIMENTS.md, "Stage 2: refining each pair's fixation").
     pub refine_from_px: f32,
     /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32).
     pub f_eta: RegressorConfig,
     /// Passes over the pairs when fitting f_eta (default 8000: the 153-weight net converges
-    /// slowly. Refitting one run's 252 pairs with 4 seeds (`feta_refit` example): 3000 epochs
-    /// gave 1.43-1.55 deg median error, 8000 gave 1.38-1.48).
+    /// slowly; EXPERIMENTS.md, "Stage 2: fitting f_eta (epochs, restarts, ensembles,
+    /// standardisation, the network)").
     pub f_eta_epochs: usize,
-    /// Initialisations fitted; the one with the lowest training loss is kept (default 1. On one
-    /// run's 252 pairs, seed 3: 1 -> 1.39 deg median error against the oracle, 3 -> 1.57, 5 ->
-    /// 1.62, while the held-out error on the robot's own pairs fell, 2.04 -> 1.78 -> 1.74 deg: a
-    /// closer fit of the pairs fits their bias).
+    /// Initialisations fitted; the one with the lowest training loss is kept (default 1: a closer
+    /// fit of the pairs fits their bias; EXPERIMENTS.md, "Stage 2: fitting f_eta (epochs,
+    /// restarts, ensembles, standardisation, the network)").
     pub f_eta_restarts: usize,
     /// Share of the pairs held out for f_eta's validation error (default 0.1).
     pub f_eta_holdout: f64,

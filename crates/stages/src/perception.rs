@@ -391,7 +391,7 @@ pub struct AnomalyConfig {
     pub threshold_sigmas: f32,
     /// And by at least this much absolute squared error (default 0.0003: about 4.4 grey levels,
     /// for the memory, whose errors on the empty scene are nearly nil; the autoencoder's are
-    /// larger and want about 0.002).
+    /// larger and want about 0.002; EXPERIMENTS.md, "Stage 1: the localiser (memory of the empty scene or the paper's autoencoder)").
     pub min_error: f32,
     /// The detection is the plain centroid of the blob's pixels (default true), not weighted by
     /// their error: the weighting pulled it towards an object's highest-contrast side.
@@ -414,23 +414,21 @@ pub struct AnomalyConfig {
     /// default 2). The background's residual errors are thin lines along sharp edges and aliased
     /// texture, an object's error is an area, and erosion removes the first. 3x3 was too much: a
     /// shaded object whose grey crosses the table's has, in almost every 3x3 window, a pixel that
-    /// matches the background, and whole objects vanished.
+    /// matches the background, and whole objects vanished (EXPERIMENTS.md, "Stage 1: the localiser (memory of the empty scene or the paper's autoencoder)").
     pub erode: usize,
     /// The memory and the anomaly maps read the cameras' colour (`AnomalyConfig::default()`:
     /// false, DESIGN.md's grey cameras; stage 1's preset sets it). Needs `model = "memory"`;
     /// every task whose images the localiser or its [`Foreground`] reads makes the robot's
     /// cameras colour ones (`World::set_colour_cameras`). Under grey cameras the orange and cyan
     /// boxes' faces are within a few grey levels of the table and the localiser is biased on
-    /// them (the `colour_loc` example); the per-pixel error is the mean over R, G, B, so
+    /// them (EXPERIMENTS.md, "Stage 1: colour or grey cameras"); the per-pixel error is the mean over R, G, B, so
     /// `min_error` keeps its meaning.
     pub colour: bool,
-    /// Extra empty views rendered after training to calibrate a detection floor (default 0: off).
-    /// Measured with the `anomaly_loc` example (2000 views, 6 epochs, heads within 0.5 rad of
-    /// fixation): without a floor, 72 of 79 images without the object still give a detection
-    /// and p90 error is 40 px; with the 0.995-quantile floor (0.045) none do, but 77% of the
-    /// images with the object are missed. The autoencoder's worst reconstructions (shading edges
-    /// of the torso and the table's far edge) are as strong as the objects: the floor is a
-    /// trade-off, not a fix.
+    /// Extra empty views rendered after training to calibrate a detection floor for the
+    /// autoencoder (default 0: off). A floor removes its false detections but misses most of the
+    /// objects too: its worst reconstructions (shading edges of the torso and the table's far
+    /// edge) are as strong as the objects, so the floor is a trade-off, not a fix
+    /// (EXPERIMENTS.md, "Stage 1: the localiser (memory of the empty scene or the paper's autoencoder)").
     pub calibration_views: usize,
     /// The floor is this quantile of the largest smoothed error of each empty calibration view
     /// (default 0.995): without it, the relative threshold alone turns the autoencoder's own
@@ -483,10 +481,10 @@ impl AnomalyConfig {
 
 /// The arm's rest configuration while the cameras learn about objects: raised, turned outwards
 /// and folded behind the shoulder, out of the views of the cameras (a joint-space command, no
-/// kinematic model for the learner). Chosen at design time with the evaluation crate's
-/// `rest_arm_search` example: over 1200 random views in the anomaly localiser's range it leaves
-/// 3.1 k arm pixels (2.6 per image), against 59.7 k for the earlier pose, whose visible arm the
-/// autoencoder reconstructed worst of anything: false anomalies.
+/// kinematic model for the learner). Chosen at design time with the experiments crate's
+/// `rest_arm_search` example: it leaves few arm pixels in the anomaly localiser's views, where
+/// the earlier pose's visible arm was what the autoencoder reconstructed worst (false anomalies;
+/// EXPERIMENTS.md, "World: design-time poses and points (q0, the rest pose, the hand point)").
 pub const REST_ARM: [f32; 7] = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26];
 
 /// Object localisation by anomaly detection: a convolutional autoencoder trained on views

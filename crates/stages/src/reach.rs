@@ -13,9 +13,10 @@
 //! ## Deviations from the paper (and choices it leaves open)
 //! - **State** (18 values): `q_cam_fix` (3), `q_robot` (7), the 8 touch bits, raw radians and
 //!   0/1, as in the paper.
-//! - **Action bound** (not given): each `delta q` component within `ddpg.action_bounds` (default
-//!   +-0.05 rad per step), enforced by inverting gradients (the learning core) and clamped, with
-//!   the noise added, before the simulator sees it.
+//! - **Action bound** (not given): each `delta q` component within `ddpg.action_bounds` (the
+//!   paper preset +-0.05 rad per step, the quick preset +-0.1: EXPERIMENTS.md, "Stage 3: the
+//!   action bound"), enforced by inverting gradients (the learning core) and clamped, with the
+//!   noise added, before the simulator sees it.
 //! - **"Blocked"** is the simulator's refusal of a move that would push a link into the table, the
 //!   object or the body (`ArmOutcome::blocked`). The refused step is still a transition (the arm did
 //!   not move, its reward is charged); the next step is the backward action (`A1: "if blocked:
@@ -23,38 +24,37 @@
 //!   returns to the last configuration that touched nothing, no transition, no update.
 //! - **A refused step's s_{t+1}** is the state sensed after the refused step, as the listing
 //!   orders it; the state is the paper's 18 values (a bit for "refused" and storing the state
-//!   after the backward action instead were measured and not adopted: EXPERIMENTS.md).
+//!   after the backward action instead were not adopted: EXPERIMENTS.md, "Stage 3: the
+//!   refused-command bit" and "Stage 3: a refused step's next state").
 //! - **Guarded steps** (`guarded_halvings`, default 0 = off, the quick preset 2): the simulator
 //!   refuses a whole step that would penetrate, where Gazebo's arm stops at the contact; with
 //!   k > 0 the robot's motor layer creeps to the contact by halving the refused command
 //!   ([`guarded_step`]). The quick preset uses 2 (EXPERIMENTS.md, "Stage 3: guarded steps").
 //! - **T_buf's rows** are one-step, as the listing's `(s_t, a_t, r_t, s_{t+1})` (n-step rows
-//!   were measured and not adopted: EXPERIMENTS.md).
+//!   were not adopted: EXPERIMENTS.md, "Stage 3: n-step rows").
 //! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
 //!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
 //!   the cameras' view, as in stage 1.
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`; the
-//!   angles' unit (not given) is radians, the simulator's.
+//!   angles' unit (not given) is radians, the simulator's (a unit folds into `shaping_scale`;
+//!   degrees were not adopted: EXPERIMENTS.md, "Stage 3: eq. (10) in degrees, squared").
 //! - **Re_alpha's update** (`A1: "update Re_alpha"`, not detailed): `re_alpha_batches` mini-batches of
 //!   `re_alpha.batch_size` pairs drawn uniformly from D, per episode.
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (8000 episodes) changes gamma
 //!   (0.95), eq. (10)'s scale and exponent (0.3, plain distance), the action bound, batch, tau,
 //!   the critic's learning rate (3e-4), the noise (4x Table III's sigma), N_trans (240 000),
-//!   N_start and N_D, each measured and explained at [`ReachConfig::preset`].
+//!   N_start and N_D, and adds guarded steps, each explained with its EXPERIMENTS.md entry at
+//!   [`ReachConfig::preset`].
 //! - **DDPG's own settings** (the paper gives none): Lillicrap et al.'s, learning rates 1e-4
-//!   (actor) and 1e-3 (critic), tau 0.001, and their L2 weight decay 1e-2 on the critic. Without
-//!   the decay the paper preset (eq. (10) in radians) diverged here: the critic's mean Q rose
-//!   from 0.7 to 86 in 1900 episodes (rewards <= 1) and reaching stayed at 2-15%.
-//! - **Why the paper preset does not learn here** (session 10's ablation, README stage 3; 2000
-//!   episodes from one stage 2, 200-episode windows): changing one of quick's values back to the
-//!   paper's, eq. (10) as printed (77-79% against quick's 73-84% at episodes 1600-2000), batch
-//!   256 (81-89%) and the action bound 0.05 (81-87%) cost nothing there (at 8000 episodes the
-//!   bound lost 4-6 points, eq. (10) half a point on five seeds); gamma 0.99 slows it (51-74%)
-//!   and Table III's sigma halves it (24-42%); gamma 0.99 *with* eq. (10) diverges (mean Q up to
-//!   +3.9, returns <= 1; 0-10%), and so do Tables I-III with quick's DDPG settings (gamma 0.97
-//!   too). What holds the critic (L2 decay 1e-2 or 1e-3, twin critics, `ddpg.target_clip`)
-//!   leaves reaching at 2-22%, a 0.02 action bound only delays the divergence; Lillicrap's
-//!   settings alone (tau 1e-3, critic lr 1e-3, decay 1e-2) stop quick itself (0-8%).
+//!   (actor) and 1e-3 (critic), tau 0.001, and their L2 weight decay 1e-2 on the critic, without
+//!   which the paper preset (eq. (10) in radians) diverged (EXPERIMENTS.md, "Stage 3: the paper
+//!   preset as transcribed (Tables I-III, eq. (10) in radians)").
+//! - **The paper preset does not learn to touch here** in the time tried: with gamma 0.99 and
+//!   eq. (10) in radians the critic's values run away, and what holds them (the decay, twin
+//!   critics, a TD-target clip) also flattens them; the quick preset's departures that matter are
+//!   gamma 0.95, the larger shaping and the 4x noise (EXPERIMENTS.md, "Stage 3: an ablation from
+//!   the quick preset towards Tables I-III"; other readings of eq. (10): "Stage 3: eq. (10) as
+//!   the plain 2-norm in degrees, and the critic's decay").
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
 //! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
@@ -89,14 +89,17 @@ pub const STATE_DIM: usize = 3 + ARM_DOF + TOUCH_AREAS;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReachConfig {
-    /// DDPG (Table I: gamma 0.99, N_b 256, N_trans 60 000; critic 250-200, actor 200-150).
+    /// DDPG (Table I: gamma 0.99, N_b 256, N_trans 60 000; critic 250-200, actor 200-150); the
+    /// quick preset's changes and their reasons are at [`ReachConfig::preset`].
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11) (Table III: theta 0.8, mu 0, sigma 0.01 for joints 1-4, 0.04
-    /// for 5-7).
+    /// for 5-7; the quick preset 4x sigma: EXPERIMENTS.md, "Stage 3: the exploration noise").
     pub noise: NoiseConfig,
-    /// N_tot: training episodes (Table I: 40 000).
+    /// N_tot: training episodes (Table I: 40 000; the quick preset 8000: EXPERIMENTS.md, "Stage 3:
+    /// the episode count and the episode length").
     pub episodes: usize,
-    /// N_max: steps per episode (Table I: 100).
+    /// N_max: steps per episode (Table I: 100, both presets: EXPERIMENTS.md, "Stage 3: the episode
+    /// count and the episode length").
     pub max_steps: usize,
     /// q0: where the arm starts each episode after the fixation (default [`ARM_CENTRE`]).
     pub q0: [f32; ARM_DOF],
@@ -106,21 +109,24 @@ pub struct ReachConfig {
     pub touch_reward: f32,
     /// r_contact when a finger touches the table (eq. 9: -0.01).
     pub contact_reward: f32,
-    /// Scale of r_shaping (eq. 10: 1/30).
+    /// Scale of r_shaping (eq. 10: 1/30; the quick preset 0.3: EXPERIMENTS.md, "Stage 3: an
+    /// ablation from the quick preset towards Tables I-III"). A unit of the angles folds into it.
     pub shaping_scale: f32,
-    /// Exponent of the norm in r_shaping (eq. 10 read as squared: 2).
+    /// Exponent of the norm in r_shaping (eq. 10 read as squared: 2; the quick preset 1, the plain
+    /// distance: EXPERIMENTS.md, "Stage 3: eq. (10) as printed inside the quick preset").
     pub shaping_exponent: f32,
-    /// Transitions before the first update (default N_b).
+    /// Transitions before the first update (default N_b, 256; the quick preset 1000).
     pub warmup_transitions: usize,
-    /// N_start: first episode whose pair enters D (Table II: 20 000).
+    /// N_start: first episode whose pair enters D (Table II: 20 000; the quick preset 1000).
     pub n_start: usize,
     /// N_upd: pairs in D before Re_alpha trains (Table II: 200).
     pub n_upd: usize,
-    /// N_D: capacity of the circular database D (Table II: 20 000).
+    /// N_D: capacity of the circular database D (Table II: 20 000; the quick preset 3000).
     pub n_d: usize,
     /// Re_alpha's network (3 -> 5 -> 5 -> 1, sigmoid) and Adam.
     pub re_alpha: ClassifierConfig,
-    /// Mini-batches of Re_alpha per episode once D holds N_upd pairs (default 1).
+    /// Mini-batches of Re_alpha per episode once D holds N_upd pairs (default 1; the quick preset
+    /// 4).
     pub re_alpha_batches: usize,
     /// Episodes between checkpoints of everything the loop carries (networks, Adam states,
     /// replay buffer, D, the random stream, counters), for an exact resume (default 500; 0: none).
@@ -128,16 +134,9 @@ pub struct ReachConfig {
     /// How a step the simulator refuses is executed (not in the paper; see [`guarded_step`]):
     /// 0 (default, the paper preset) leaves the arm where it was; k > 0 lets the robot's motor layer
     /// creep towards the contact in k halvings of the command, so that the arm stops at the
-    /// contact and feels it, as Gazebo's arm does. Session 8, not adopted then: the quick preset
-    /// of the time with 6 from seed 1's stage 2 (`train reach --from D/hand_eye --seed 2000007
-    /// --set guarded_halvings=6`) learned faster (82-87% per 500 episodes at 2500-4000 against 65-80%)
-    /// but ended at 87.3% reaching and 2.6% prediction error against 89.2% and 4.1% without.
-    /// Session 13, five seeds of the quick preset with 6: 94.0 +- 1.7% over the last 10% against
-    /// 94.1 +- 1.1% with 0, 90.9 +- 1.7% over episodes 2000-8000 against 90.0 +- 1.9%; the objects
-    /// within 5 cm of the centre of a cell the ground truth calls out of reach are touched more
-    /// (70.7% against 57.6%), those near the body less; without noise the policy touches 83.5% of
-    /// the reachable objects against 60.8%. With 2, the quick preset's since then: 94.3 +- 1.1%
-    /// and 92.3 +- 1.8%, the border's objects 73.3%, without noise 74.0% (README, stage 3).
+    /// contact and feels it, as Gazebo's arm does. The quick preset uses 2: objects near the reach
+    /// border are touched more often at no cost in speed, where 6 loses near the body what it
+    /// gains at the border (EXPERIMENTS.md, "Stage 3: guarded steps").
     pub guarded_halvings: usize,
 }
 
@@ -158,15 +157,12 @@ impl ReachConfig {
                 obs_dim: STATE_DIM,
                 action_dim: ARM_DOF,
                 action_bounds: ActionBounds::uniform(ARM_DOF, -action_bound, action_bound),
-                // two update threads at the paper's batch of 256 (the second on rayon's pool):
-                // `bench reach --episodes 30`, alternated twice, machine otherwise idle: 950-1017
-                // steps/s and 463-496 updates/s against 733-748 and 358-365 with one
+                // two update threads (the second on rayon's pool): faster at the paper's batch
+                // of 256 (EXPERIMENTS.md, "Stage 3: threads and other speed-neutral changes")
                 threads: 2,
                 // L2 weight decay 1e-2 on the critic, as in Lillicrap et al.'s DDPG (the paper
-                // gives no DDPG settings): without it the critic diverged here (mean Q 0.7 -> 12
-                // -> 86 at episodes 250 / 1000 / 1925, rewards <= 1); with it, session 5's stage
-                // 2, `train reach --preset paper --set ddpg.threads=1 --set episodes=1500`, mean Q
-                // -0.12 / -0.29 / -0.44 / -0.52 over episodes 0-250 / 250-500 / 500-750 / 750-863
+                // gives no DDPG settings): without it the critic diverged (EXPERIMENTS.md, "Stage
+                // 3: the paper preset as transcribed (Tables I-III, eq. (10) in radians)")
                 critic_adam: AdamConfig {
                     weight_decay: 1e-2,
                     ..DdpgConfig::default().critic_adam
@@ -206,16 +202,10 @@ impl ReachConfig {
         match preset {
             Preset::Paper => paper,
             Preset::Quick => {
-                // N_max stays the paper's 100: with 50 steps, reaching plateaued near 45% (3000
-                // episodes); with 100, 67% and prediction error 12% at 4000 (`reach_try`)
-                // 6000 episodes (was 4000): with critic lr 3e-4 it still learns at 4000; seed 1
-                // of session 6's pipeline, `train reach --from D/hand_eye --seed 2000007 --set
-                // episodes=6000`: 81% reaching at 3500-4000, 78 / 91 / 90 / 89% over the next four
-                // 500-episode windows, 87.7% and 5.3% prediction error over the last 10%
-                // (4000 episodes: 82.7% and 12.0%)
-                // 8000 episodes (was 6000): session 6's three seeds were still rising at 6000
-                // (reaching per 500 episodes, last four windows: 78 91 90 89 / 74 78 83 86 78 /
-                // 56 60 70 74%); stage 3 then takes about 10 of its 15 minutes
+                // N_max stays the paper's 100 (50 steps plateaued lower); 8000 episodes, where
+                // the curve has levelled off (EXPERIMENTS.md, "Stage 3: the episode count and the
+                // episode length"); N_start, N_D, Re_alpha's batches and the warm-up scaled to
+                // that length (Table II's N_start of 20 000 would leave D empty)
                 let mut c = ReachConfig {
                     episodes: 8000,
                     n_start: 1000,
@@ -224,54 +214,41 @@ impl ReachConfig {
                     warmup_transitions: 1000,
                     ..paper
                 };
-                // measured with `reach_try` (1500 episodes from one stage-2 run; about 50 reachable
-                // objects per 150 episodes, so +-8 points): gamma 0.99 with the paper's shaping, the
-                // critic diverged (mean Q +55 with rewards <= 1) and reaching fell to 0%; 0.95 with
-                // shaping scale 1, 37-47%; plain distance (exponent 1) at scale 0.3, 35-56%.
+                // gamma 0.95 and the shaping as a plain distance at scale 0.3: with gamma 0.99
+                // and eq. (10) in radians the critic diverged (EXPERIMENTS.md, "Stage 3: an
+                // ablation from the quick preset towards Tables I-III", "Stage 3: the discount")
                 c.ddpg.gamma = 0.95;
                 c.shaping_scale = 0.3;
                 c.shaping_exponent = 1.0;
+                // batch 64: Table I's 256 learns no better per episode and takes 3.7x the time
+                // (EXPERIMENTS.md, "Stage 3: an ablation from the quick preset towards Tables I-III")
                 c.ddpg.batch_size = 64;
-                // one update thread at batch 64: inside the loop 0.996 ms per step against
-                // 1.030 with two (120 s of `train reach` each)
+                // one update thread: at batch 64 a second one does not pay (EXPERIMENTS.md,
+                // "Stage 3: threads and other speed-neutral changes")
                 c.ddpg.threads = 1;
+                // tau 5e-3: Lillicrap's 1e-3 (with their critic lr and decay) stops this preset
+                // (EXPERIMENTS.md, "Stage 3: an ablation from the quick preset towards Tables I-III")
                 c.ddpg.tau = 0.005;
+                // +-0.1 rad per step: the paper preset's 0.05 ended lower at 8000 episodes
+                // (EXPERIMENTS.md, "Stage 3: the action bound")
                 c.ddpg.action_bounds = ActionBounds::uniform(ARM_DOF, -0.1, 0.1);
-                // noise sigma 4x Table III's (was 2x until session 8): the trained policy relies
-                // on its noise to get out of a refused step (without it, seed 1's touched 56% of
-                // the reachable objects against 89% with it: `reach_greedy`); the pipeline's
-                // three stage-2 runs (`train reach --from RUN/hand_eye --seed 200000(6+k)`),
-                // reaching / prediction error over the last 10%: 2x 89.2 / 86.4 / 86.3% and
-                // 4.1 / 5.0 / 3.1%; 3x 89.9 / 93.8 / 90.5% and 3.0 / 2.6 / 4.6%; 4x 92.0 / 93.8 /
-                // 93.0% and 2.6 / 3.5 / 3.5%, learning faster too (88% at episodes 1000-1500 on
-                // seed 1 against 46%)
+                // noise sigma 4x Table III's: learns faster and ends higher than 2x or 3x, and
+                // the policy relies on its noise to get out of a refused step (EXPERIMENTS.md,
+                // "Stage 3: the exploration noise")
                 c.noise.sigma = vec![0.04, 0.04, 0.04, 0.04, 0.16, 0.16, 0.16];
-                // N_trans 240 000 instead of Table I's 60 000 (about 720 episodes here): 10 000
-                // episodes of this preset (n_start 2500, n_d 5000, one stage-2 run, seed
-                // 2000007) with 60 000 peaked at 79% reaching (episodes 5500-6000), fell to 32%
-                // at 7000-7500 and ended at 44.2% / 13.6% prediction error (last 10%); with
-                // 240 000 it rose to 87% (9000-9500) before falling to 44% in the last 500
-                // episodes, 64.9% / 6.4% over the last 10%: later and rarer collapses, not none
+                // N_trans 240 000 instead of Table I's 60 000: later and rarer collapses
+                // (EXPERIMENTS.md, "Stage 3: the replay size N_trans")
                 c.ddpg.replay_capacity = 240_000;
-                // critic lr 3e-4 instead of Lillicrap's 1e-3: the three pipeline seeds' stage 3
-                // (`train reach --from RUN/hand_eye --seed 200000k`, the pipeline's own stage-3
-                // streams) went from 80.0 / 73.3 / 50.8% reaching and 8.8 / 7.2 / 16.8%
-                // prediction error to 85.7 / 69.0 / 89.5% and 7.5 / 12.3 / 9.5%; seed 3's
-                // collapse at episode 2000 (mean Q -0.68 -> -0.33) did not happen
+                // critic lr 3e-4 instead of Lillicrap's 1e-3, with which a seed's reaching
+                // collapsed (EXPERIMENTS.md, "Stage 3: the critic's learning rate and DDPG's
+                // collapses")
                 c.ddpg.critic_adam.lr = 3e-4;
-                // no weight decay (the paper preset's 1e-2): every figure above was measured
-                // without it
+                // no weight decay (the paper preset's 1e-2): every figure of this preset was
+                // measured without it (EXPERIMENTS.md, "Stage 3: the quick preset's figures,
+                // preset by preset")
                 c.ddpg.critic_adam.weight_decay = 0.0;
-                // guarded steps with 2 halvings (session 13; was 0): a refused command is tried
-                // again at 1/2 and 1/4 of itself, so the arm stops nearer a contact, as Gazebo's
-                // does. Five seeds from session 12's stage 2s (`train reach --from
-                // RUN/hand_eye --seed 200000(6+k) --set guarded_halvings=2`): 94.3 +- 1.1%
-                // reaching over the last 10% (0: 94.1 +- 1.1%), 92.3 +- 1.8% over episodes
-                // 2000-8000 (90.0 +- 1.9%), prediction error 2.3 +- 0.5% (2.6 +- 0.7%); objects
-                // within about a 5 cm cell of the ground truth's border touched 73.3% of the
-                // time (57.6%), the policy without noise 74.0% of the reachable ones (60.8%),
-                // at the same steps/s. 6 halvings: 94.0 +- 1.7% and 90.9 +- 1.7%, losing near
-                // the body what it gains at the border (README, stage 3)
+                // guarded steps with 2 halvings: more touches at the reach border, at the same
+                // speed (EXPERIMENTS.md, "Stage 3: guarded steps")
                 c.guarded_halvings = 2;
                 c
             }

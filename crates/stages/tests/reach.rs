@@ -45,7 +45,7 @@ fn defaults_are_the_papers_tables() {
     assert_eq!(c.ddpg.actor_adam.weight_decay, 0.0);
     assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Quick).ddpg.critic_adam.weight_decay, 0.0);
     // the paper preset takes the simulator's refusal as it is; the quick preset creeps to the
-    // contact in 2 halvings (session 13)
+    // contact in 2 halvings (EXPERIMENTS.md, "Stage 3: guarded steps")
     assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Paper).guarded_halvings, 0);
     assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Quick).guarded_halvings, 2);
     let e = ReachConfig {
