@@ -8,7 +8,7 @@ use crate::error::SimError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
-    /// Width of each robot camera image in pixels (default 64: DESIGN.md's 64x64 grey).
+    /// Width of each robot camera image in pixels (default 64: 64x64 grey, the simulator's default camera).
     pub image_width: usize,
     /// Height of each robot camera image in pixels (default 64).
     pub image_height: usize,
@@ -30,7 +30,7 @@ pub struct SimConfig {
     pub overview_width: usize,
     /// Overview camera image height in pixels (default 360).
     pub overview_height: usize,
-    /// The robot cameras also give colour (default false: DESIGN.md's grey cameras). With it
+    /// The robot cameras also give colour (default false: grey cameras). With it
     /// every robot camera image carries the R, G, B values its grey is the luma of
     /// ([`crate::GreyImage::rgb`]); the grey is the same to the bit either way.
     pub colour_cameras: bool,

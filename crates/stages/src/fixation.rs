@@ -42,7 +42,7 @@
 //!   vector)").
 //! - **Colour cameras** (`anomaly.colour`): the memory of the empty scene, the anomaly map and
 //!   the actor's foreground read each pixel's R, G, B (the error is the mean over the three)
-//!   instead of its grey; the simulator's cameras are grey by default (DESIGN.md) and become
+//!   instead of its grey; the simulator's cameras are grey by default and become
 //!   colour ones for every task pi_fix runs in ([`FixationConfig::head_task`]). The paper does
 //!   not say; ref. \[11\] trained and tested on objects "of various shapes and colours". Under the
 //!   grey cameras the unseen orange and cyan boxes' faces are within a few grey levels of the
@@ -110,7 +110,7 @@ pub struct FixationConfig {
     /// The task: episode length, action bound, initial head range, objects.
     pub task: FixationTaskConfig,
     /// The anomaly localiser that gives the reward (default: the memory of the empty scene, in
-    /// colour: `anomaly.colour = true`, both presets; `false` gives DESIGN.md's grey cameras;
+    /// colour: `anomaly.colour = true`, both presets; `false` gives the simulator's default grey cameras;
     /// EXPERIMENTS.md, "Stage 1: colour or grey cameras").
     pub anomaly: AnomalyConfig,
     /// DDPG (asymmetric): actor on `[2, 32, 32]` pixels, critic on the 9-value perceived state;
@@ -214,7 +214,7 @@ impl FixationConfig {
             task,
             // colour cameras: the grey ones bias the localiser on low-contrast objects
             // (EXPERIMENTS.md, "Stage 1: colour or grey cameras"); the simulator's default
-            // camera stays grey (DESIGN.md)
+            // camera stays grey
             anomaly: AnomalyConfig {
                 colour: true,
                 ..AnomalyConfig::default()

@@ -417,7 +417,7 @@ pub struct AnomalyConfig {
     /// matches the background, and whole objects vanished (EXPERIMENTS.md, "Stage 1: the localiser (memory of the empty scene or the paper's autoencoder)").
     pub erode: usize,
     /// The memory and the anomaly maps read the cameras' colour (`AnomalyConfig::default()`:
-    /// false, DESIGN.md's grey cameras; stage 1's preset sets it). Needs `model = "memory"`;
+    /// false, the simulator's default grey cameras; stage 1's preset sets it). Needs `model = "memory"`;
     /// every task whose images the localiser or its [`Foreground`] reads makes the robot's
     /// cameras colour ones (`World::set_colour_cameras`). Under grey cameras the orange and cyan
     /// boxes' faces are within a few grey levels of the table and the localiser is biased on

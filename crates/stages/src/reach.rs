@@ -8,7 +8,7 @@
 //! `Re_alpha(q_cam) -> P` learns to tell, from the gaze alone, whether the object is within reach.
 //!
 //! [`train`] is Algorithm 1 top to bottom; its comments quote the lines of the listing as
-//! transcribed in `shared/paper/README.md` (`A1: "..."`), in order.
+//! printed in the paper (`A1: "..."`), in order.
 //!
 //! ## Deviations from the paper (and choices it leaves open)
 //! - **State** (18 values): `q_cam_fix` (3), `q_robot` (7), the 8 touch bits, raw radians and
