@@ -20,7 +20,8 @@ fn tracked_text_files() -> Vec<PathBuf> {
     }
     String::from_utf8_lossy(&out.stdout)
         .lines()
-        .filter(|f| !f.starts_with("LICENSE"))
+        // the licences are legal texts; this file has to name the words it looks for
+        .filter(|f| !f.starts_with("LICENSE") && !f.ends_with("cli/tests/project_text.rs"))
         .map(|f| root().join(f))
         .filter(|p| p.is_file())
         .collect()
