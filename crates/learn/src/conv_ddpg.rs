@@ -474,10 +474,9 @@ impl ConvDdpg {
         // --- TD(0) targets from the target nets, eq. (2)-(3) ---
         concat_rows(&batch.s2, o, vd, &self.a2[..b * n], n, ci); // [B, vector + act]
         let q2 = self.critic_target.forward(ci, b, &mut self.critic_ws); // [B, 1]
-        let [lo, hi] = self.config.target_range();
         for (((y, &r), &boot), &q2) in self.y.iter_mut().zip(&batch.r).zip(&batch.bootstrap).zip(q2) {
             // time-outs keep bootstrap = 1: only success is terminal
-            *y = (r + self.config.gamma * boot * q2).clamp(lo, hi);
+            *y = r + self.config.gamma * boot * q2;
         }
         // --- critic loss mean (Q(v, a) - y)^2 and its gradient ---
         concat_rows(&batch.s, o, vd, &batch.a, n, ci);

@@ -82,19 +82,6 @@ pub struct DdpgConfig {
     /// with its own encoder (a symmetric conv config always runs on burn). Not an algorithm
     /// parameter: both compute the same update, to float rounding.
     pub conv_backend: ConvBackend,
-    /// Clipped double Q-learning (Fujimoto et al. 2018, TD3's first element), the MLP path only:
-    /// a second critic with its own target and Adam, both critics regress on
-    /// `y = r + gamma * bootstrap * min(Q1'(s', a'), Q2'(s', a'))`, the actor ascends the first.
-    /// Not in the paper (plain DDPG). Default false; no preset sets it: in stage 3 it learned more
-    /// slowly (EXPERIMENTS.md, "Stage 3: twin critics (clipped double Q)").
-    pub twin_critics: bool,
-    /// `[y_min, y_max]`: every TD target `y = r + gamma * bootstrap * Q'(s', a')` is clamped to
-    /// this range before the critic regresses on it (Andrychowicz et al. 2017, HER, clip theirs
-    /// to the returns their rewards allow). Not in the paper: with stage 3's rewards every return
-    /// is at most r_touch. Default `None`: no clip; no preset sets it: it holds the critic's
-    /// values but reaching stays low (EXPERIMENTS.md, "Stage 3: clipping the TD targets").
-    /// Both bounds finite (`--set ddpg.target_clip=[-100.0,1.0]`).
-    pub target_clip: Option<[f32; 2]>,
 }
 
 /// The implementation of a conv DDPG (see [`DdpgConfig::conv_backend`]).
@@ -131,18 +118,11 @@ impl Default for DdpgConfig {
             actor_aux_bottleneck: false,
             threads: 1,
             conv_backend: ConvBackend::Fast,
-            twin_critics: false,
-            target_clip: None,
         }
     }
 }
 
 impl DdpgConfig {
-    /// The range TD targets are clamped to: `target_clip`, or the whole line.
-    pub fn target_range(&self) -> [f32; 2] {
-        self.target_clip.unwrap_or([f32::NEG_INFINITY, f32::INFINITY])
-    }
-
     /// Width of the vector part of the observation (all of it without an encoder).
     pub fn vector_dim(&self) -> usize {
         self.obs_dim
@@ -254,20 +234,6 @@ impl DdpgConfig {
         self.actor_adam.validate("ddpg.actor_adam")?;
         self.critic_adam.validate("ddpg.critic_adam")?;
         self.action_bounds.validate("ddpg.action_bounds", self.action_dim)?;
-        if self.twin_critics && self.encoder.is_some() {
-            return Err(invalid(
-                "ddpg.twin_critics",
-                "only the MLP path (no encoder) has a second critic",
-            ));
-        }
-        if let Some([lo, hi]) = self.target_clip
-            && !(lo.is_finite() && hi.is_finite() && lo < hi)
-        {
-            return Err(invalid(
-                "ddpg.target_clip",
-                format!("must be [y_min, y_max], finite, with y_min < y_max, got [{lo}, {hi}]"),
-            ));
-        }
         if let Some(e) = &self.encoder {
             e.validate("ddpg.encoder")?;
             if e.pixels() > self.obs_dim {

@@ -9,10 +9,6 @@
 //!    the (just updated) critic, bounded by inverting gradients, without touching the critic;
 //! 5. soft update of both targets with tau.
 //!
-//! With `twin_critics` (TD3's clipped double Q, Fujimoto et al. 2018; not in the paper) a second
-//! critic learns beside the first on the same targets, which take the smaller of the two target
-//! critics' values in step 2; the actor's step 4 goes through the first critic only.
-//!
 //! Every pass runs with denormals flushed to zero (`flush_denormals`): a trained stage-3 agent's
 //! update was 2.0x slower with IEEE denormals (1.44 vs 0.72 ms at the quick preset's sizes).
 
@@ -92,13 +88,11 @@ struct Shard {
     /// `[rows, act]`.
     d_a: Vec<f32>,
     critic_grads: Vec<f32>,
-    /// The second critic's gradients (empty without `twin_critics`).
-    critic2_grads: Vec<f32>,
     actor_grads: Vec<f32>,
 }
 
 impl Shard {
-    fn new(rows: usize, o: usize, n: usize, actor: &FastMlp, critic: &FastMlp, twin: bool) -> Self {
+    fn new(rows: usize, o: usize, n: usize, actor: &FastMlp, critic: &FastMlp) -> Self {
         Self {
             rows,
             actor: actor.workspace(rows),
@@ -110,11 +104,6 @@ impl Shard {
             a_pi: vec![0.0; rows * n],
             d_a: vec![0.0; rows * n],
             critic_grads: vec![0.0; critic.params.len()],
-            critic2_grads: if twin {
-                vec![0.0; critic.params.len()]
-            } else {
-                Vec::new()
-            },
             actor_grads: vec![0.0; actor.params.len()],
         }
     }
@@ -128,8 +117,7 @@ struct Workspace {
 }
 
 /// Steps 2-3 on a shard: TD targets and the critic's parameter gradient (of the loss over the
-/// whole batch of `total` rows), and the second critic's with `twin`. Returns the shard's sum of
-/// squared TD errors of the first critic.
+/// whole batch of `total` rows). Returns the shard's sum of squared TD errors.
 fn critic_pass(me: &MlpDdpg, rows: Rows<'_>, total: usize, sh: &mut Shard) -> f64 {
     let (cfg, critic) = (&me.config, &me.critic);
     let (b, o, n) = (rows.n, cfg.obs_dim, cfg.action_dim);
@@ -139,15 +127,9 @@ fn critic_pass(me: &MlpDdpg, rows: Rows<'_>, total: usize, sh: &mut Shard) -> f6
     concat_rows(rows.s2, o, o, a2, n, ci); // [rows, obs + act]
     let y = &mut sh.y[..b];
     y.copy_from_slice(me.critic_target.forward(ci, b, &mut sh.critic)); // Q'(s', pi'(s')), [rows]
-    if let Some(twin) = &me.twin {
-        // clipped double Q: the smaller of the two target critics
-        let q2b = twin.target.forward(ci, b, &mut sh.critic);
-        y.iter_mut().zip(q2b).for_each(|(q, &q2)| *q = q.min(q2));
-    }
-    let [lo, hi] = cfg.target_range();
     for ((y, &r), &boot) in y.iter_mut().zip(rows.r).zip(rows.bootstrap) {
         // Time-outs keep bootstrap = 1: only success is terminal.
-        *y = (r + cfg.gamma * boot * *y).clamp(lo, hi);
+        *y = r + cfg.gamma * boot * *y;
     }
     // --- critic loss mean (Q(s, a) - y)^2 over the whole batch, and its gradient ---
     concat_rows(rows.s, o, o, rows.a, n, ci);
@@ -159,14 +141,6 @@ fn critic_pass(me: &MlpDdpg, rows: Rows<'_>, total: usize, sh: &mut Shard) -> f6
         *d = 2.0 * e / total as f32;
     }
     critic.backward(ci, b, &mut sh.critic, &sh.d_q[..b], Some(&mut sh.critic_grads), None);
-    if let Some(twin) = &me.twin {
-        let q = twin.net.forward(ci, b, &mut sh.critic);
-        for ((d, &q), &y) in sh.d_q.iter_mut().zip(q).zip(&sh.y) {
-            *d = 2.0 * (q - y) / total as f32;
-        }
-        twin.net
-            .backward(ci, b, &mut sh.critic, &sh.d_q[..b], Some(&mut sh.critic2_grads), None);
-    }
     sq
 }
 
@@ -229,17 +203,6 @@ fn reduce(shards: &mut [Shard], pick: impl Fn(&mut Shard) -> &mut Vec<f32>) {
     }
 }
 
-/// The second critic of `twin_critics`: network, target, Adam state.
-#[derive(Clone)]
-pub struct TwinCritic {
-    /// Q_phi2.
-    pub net: FastMlp,
-    /// Q_phi2', its target.
-    pub target: FastMlp,
-    /// Its Adam state.
-    pub adam: Adam,
-}
-
 /// DDPG with fully-connected actor and critic, target nets and Adam on the fast path.
 pub struct MlpDdpg {
     config: DdpgConfig,
@@ -255,8 +218,6 @@ pub struct MlpDdpg {
     pub actor_adam: Adam,
     /// Adam state of the critic.
     pub critic_adam: Adam,
-    /// The second critic (`twin_critics`), initialised after the first from the same stream.
-    pub twin: Option<TwinCritic>,
     updates: u64,
     ws: Workspace,
     /// Run every pass with denormals flushed to zero (default true, see [`FlushDenormals`]);
@@ -291,25 +252,10 @@ impl MlpDdpg {
         }
         let actor = FastMlp::new(&config.actor_mlp(), rng)?;
         let critic = FastMlp::new(&config.critic_mlp(), rng)?;
-        let mut me = Self::from_networks(config, actor, critic)?;
-        if config.twin_critics {
-            me.set_twin(FastMlp::new(&config.critic_mlp(), rng)?);
-        }
-        Ok(me)
+        Self::from_networks(config, actor, critic)
     }
 
-    /// Installs `net` as the second critic (target a copy, Adam fresh).
-    fn set_twin(&mut self, net: FastMlp) {
-        self.twin = Some(TwinCritic {
-            adam: Adam::new(self.config.critic_adam, net.params.len()),
-            target: net.clone(),
-            net,
-        });
-    }
-
-    /// Builds the agent around given networks (targets are copies, Adam starts fresh); with
-    /// `twin_critics` the second critic starts as a copy of the first (use [`MlpDdpg::new`] for
-    /// independently initialised critics).
+    /// Builds the agent around given networks (targets are copies, Adam starts fresh).
     pub fn from_networks(config: &DdpgConfig, actor: FastMlp, critic: FastMlp) -> Result<Self> {
         config.validate()?;
         if actor.config().sizes != config.actor_mlp().sizes {
@@ -326,7 +272,7 @@ impl MlpDdpg {
         let shards = (0..threads)
             .map(|t| {
                 let rows = b * (t + 1) / threads - b * t / threads;
-                Shard::new(rows, o, n, &actor, &critic, config.twin_critics)
+                Shard::new(rows, o, n, &actor, &critic)
             })
             .collect();
         let ws = Workspace {
@@ -334,8 +280,7 @@ impl MlpDdpg {
             shards,
             act1: actor.workspace(1),
         };
-        let mut me = Self {
-            twin: None,
+        Ok(Self {
             actor_adam: Adam::new(config.actor_adam, actor.params.len()),
             critic_adam: Adam::new(config.critic_adam, critic.params.len()),
             actor_target: actor.clone(),
@@ -346,11 +291,7 @@ impl MlpDdpg {
             updates: 0,
             ws,
             flush_denormals: true,
-        };
-        if config.twin_critics {
-            me.set_twin(me.critic.clone());
-        }
-        Ok(me)
+        })
     }
 
     /// The config.
@@ -425,9 +366,6 @@ impl MlpDdpg {
         let b = self.config.batch_size;
         let sq = self.on_shards(|me, rows, sh| critic_pass(me, rows, b, sh));
         reduce(&mut self.ws.shards, |sh| &mut sh.critic_grads);
-        if self.twin.is_some() {
-            reduce(&mut self.ws.shards, |sh| &mut sh.critic2_grads);
-        }
         (sq / b as f64) as f32
     }
 
@@ -457,18 +395,12 @@ impl MlpDdpg {
         let critic_loss = self.critic_gradients();
         self.critic_adam
             .step(&mut self.critic.params, &self.ws.shards[0].critic_grads);
-        if let Some(twin) = &mut self.twin {
-            twin.adam.step(&mut twin.net.params, &self.ws.shards[0].critic2_grads);
-        }
         let mean_q = self.actor_gradients();
         self.actor_adam
             .step(&mut self.actor.params, &self.ws.shards[0].actor_grads);
         // --- soft target updates ---
         soft_update(&mut self.critic_target.params, &self.critic.params, self.config.tau);
         soft_update(&mut self.actor_target.params, &self.actor.params, self.config.tau);
-        if let Some(twin) = &mut self.twin {
-            soft_update(&mut twin.target.params, &twin.net.params, self.config.tau);
-        }
         self.updates += 1;
         UpdateStats { critic_loss, mean_q }
     }
@@ -512,25 +444,17 @@ impl MlpDdpg {
         for (name, net) in self.nets() {
             push_mlp_tensors(&mut tensors, name, net);
         }
-        let mut adams = vec![("actor_adam", &self.actor_adam), ("critic_adam", &self.critic_adam)];
-        if let Some(twin) = &self.twin {
-            push_mlp_tensors(&mut tensors, "critic2", &twin.net);
-            push_mlp_tensors(&mut tensors, "critic2_target", &twin.target);
-            adams.push(("critic2_adam", &twin.adam));
-        }
+        let adams = [("actor_adam", &self.actor_adam), ("critic_adam", &self.critic_adam)];
         for (name, adam) in &adams {
             tensors.push(TensorOut::F32(format!("{name}.m"), vec![adam.m.len()], &adam.m));
             tensors.push(TensorOut::F32(format!("{name}.v"), vec![adam.v.len()], &adam.v));
         }
-        let mut meta = HashMap::from([
+        let meta = HashMap::from([
             ("updates".to_string(), self.updates.to_string()),
             ("actor_adam.t".to_string(), self.actor_adam.t.to_string()),
             ("critic_adam.t".to_string(), self.critic_adam.t.to_string()),
             ("format".to_string(), "within-reach-learn mlp-ddpg v1".to_string()),
         ]);
-        if let Some(twin) = &self.twin {
-            meta.insert("critic2_adam.t".to_string(), twin.adam.t.to_string());
-        }
         save_safetensors(path, tensors, meta)
     }
 
@@ -552,24 +476,15 @@ impl MlpDdpg {
         let mut me = Self::from_networks(config, actor, critic)?;
         me.actor_target = read_mlp(&f, "actor_target", &config.actor_mlp())?;
         me.critic_target = read_mlp(&f, "critic_target", &config.critic_mlp())?;
-        match (config.twin_critics, f.has_tensor("critic2.0.weight")) {
-            (true, _) => {
-                me.set_twin(read_mlp(&f, "critic2", &config.critic_mlp())?);
-                let twin = me.twin.as_mut().expect("just set");
-                twin.target = read_mlp(&f, "critic2_target", &config.critic_mlp())?;
-            }
-            (false, true) => {
-                return Err(LearnError::ConfigMismatch {
-                    path: f.path().to_path_buf(),
-                    reason: "the file holds a second critic but the config has twin_critics = false".into(),
-                });
-            }
-            (false, false) => {}
+        if f.has_tensor("critic2.0.weight") {
+            return Err(LearnError::ConfigMismatch {
+                path: f.path().to_path_buf(),
+                reason: "the file holds a second critic (twin critics, which this version no longer has: \
+                         commit 6e61a7d reads it)"
+                    .into(),
+            });
         }
-        let mut adams = vec![("actor_adam", &mut me.actor_adam), ("critic_adam", &mut me.critic_adam)];
-        if let Some(twin) = me.twin.as_mut() {
-            adams.push(("critic2_adam", &mut twin.adam));
-        }
+        let adams = [("actor_adam", &mut me.actor_adam), ("critic_adam", &mut me.critic_adam)];
         for (name, adam) in adams {
             let n = adam.m.len();
             f.read_f32_into(&format!("{name}.m"), &[n], &mut adam.m)?;

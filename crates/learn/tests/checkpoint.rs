@@ -149,48 +149,6 @@ fn save_load_train_is_bit_identical_to_straight_training() {
 }
 
 #[test]
-fn twin_critics_save_load_train_is_bit_identical() {
-    let config = DdpgConfig {
-        twin_critics: true,
-        ..small_config()
-    };
-    let dir = temp_dir("twin");
-    let mut straight = Run::new(&config);
-    straight.steps(120);
-    let resumed = Run::saved_loaded_and_continued(&config, &dir);
-    let (a, b) = (
-        straight.agent.twin.as_ref().unwrap(),
-        resumed.agent.twin.as_ref().unwrap(),
-    );
-    assert_eq!(a.net.params, b.net.params, "second critic");
-    assert_eq!(a.target.params, b.target.params, "its target");
-    assert_eq!(
-        (&a.adam.m, &a.adam.v, a.adam.t),
-        (&b.adam.m, &b.adam.v, b.adam.t),
-        "its Adam"
-    );
-    assert_eq!(straight.agent.actor.params, resumed.agent.actor.params, "actor");
-    // a twin file under a single-critic config and the reverse are refused, naming the file
-    let path = dir.join("agent.safetensors");
-    let err = MlpDdpg::load(&path, &small_config())
-        .err()
-        .expect("twin file, single config")
-        .to_string();
-    assert!(
-        err.contains("agent.safetensors") && err.contains("twin_critics"),
-        "{err}"
-    );
-    let single = Run::new(&small_config());
-    single.agent.save(&path).unwrap();
-    let err = MlpDdpg::load(&path, &config)
-        .err()
-        .expect("single file, twin config")
-        .to_string();
-    assert!(err.contains("critic2"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
 fn truncated_checkpoint_is_a_clear_error() {
     let config = small_config();
     let dir = temp_dir("truncated");

@@ -245,34 +245,3 @@ fn two_threads_match_one_and_are_deterministic() {
     assert_eq!(c.actor.flat_params(), d.actor.flat_params());
 }
 
-#[test]
-fn target_clip_clamps_the_targets_on_both_paths_alike() {
-    let base = stage1_like(true, false);
-    let replay = replay(&base, 1);
-    let b = batch(&base, &replay, 10);
-    // the critic loss of one update on the same batch, fast path and burn
-    let losses = |config: &DdpgConfig| {
-        let mut fast = ConvDdpg::new(config, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
-        let mut burn = BurnDdpg::new(config, DeviceKind::Flex, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
-        (
-            fast.update_with_batch(&b).unwrap().critic_loss,
-            burn.update_with_batch(&b).critic_loss,
-        )
-    };
-    let (fast_plain, burn_plain) = losses(&base);
-    // the replay's rewards are in [-1, 0] and the fresh critics output about 0: a clip at
-    // +-0.05 binds on most rows and shrinks the loss
-    let clipped = DdpgConfig {
-        target_clip: Some([-0.05, 0.05]),
-        ..base.clone()
-    };
-    let (fast_clip, burn_clip) = losses(&clipped);
-    assert!(
-        (fast_clip - burn_clip).abs() <= 1e-4 * burn_clip.abs().max(1.0),
-        "clipped critic loss {fast_clip} vs {burn_clip}"
-    );
-    assert!(
-        fast_clip < 0.5 * fast_plain && burn_clip < 0.5 * burn_plain,
-        "the clip did not bind: {fast_clip} / {burn_clip} against {fast_plain} / {burn_plain}"
-    );
-}

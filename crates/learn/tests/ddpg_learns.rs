@@ -81,14 +81,6 @@ fn learns_to_reach_a_goal_within_the_budget() {
     learns_with(config());
 }
 
-#[test]
-fn learns_with_twin_critics_too() {
-    learns_with(DdpgConfig {
-        twin_critics: true,
-        ..config()
-    });
-}
-
 fn learns_with(config: DdpgConfig) {
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let mut eval_rng = ChaCha8Rng::seed_from_u64(1000);

@@ -135,19 +135,6 @@ fn the_learning_benchmark_times_stage_1s_network() {
     assert_eq!(bench, stage);
 }
 
-#[test]
-fn stage_3_takes_a_target_clip_by_set_and_refuses_an_infinite_one() {
-    use within_reach_stages::reach::ReachConfig;
-    let base = ReachConfig::preset(within_reach_stages::config::Preset::Quick);
-    assert_eq!(base.ddpg.target_clip, None, "no preset clips");
-    let c = resolve(&base, None, &["ddpg.target_clip=[-100.0, 1.0]".to_string()]).unwrap();
-    assert_eq!(c.ddpg.target_clip, Some([-100.0, 1.0]));
-    c.validate().unwrap();
-    let c = resolve(&base, None, &["ddpg.target_clip=[-inf, 1.0]".to_string()]).unwrap();
-    let e = c.validate().unwrap_err().to_string();
-    assert!(e.contains("`ddpg.target_clip`"), "{e}");
-}
-
 
 /// A stage directory of the wrong stage, or a whole run's directory, is named as such when a
 /// stage loads it, instead of failing as a config with unknown fields.

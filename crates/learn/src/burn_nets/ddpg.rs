@@ -256,10 +256,7 @@ impl BurnDdpg {
         // --- TD(0) targets from the target nets; time-outs bootstrap, success does not ---
         let a2 = self.actor_target.forward(s2.clone()).detach(); // [N_b, act]
         let q2 = self.critic_target.forward(s2, a2).detach(); // [N_b, 1]
-        let [lo, hi] = self.config.target_range();
-        let y = (r + bootstrap * q2.mul_scalar(self.config.gamma))
-            .clamp(lo, hi)
-            .detach(); // [N_b, 1]
+        let y = (r + bootstrap * q2.mul_scalar(self.config.gamma)).detach(); // [N_b, 1]
         let q = self.critic.forward(s, a); // [N_b, 1]
         let loss = (q - y).powi_scalar(2).mean(); // [1]
         let grads = loss.backward();
