@@ -10,7 +10,8 @@ use within_reach_learn::checkpoint::{atomic_write, load_json, save_json};
 use within_reach_sim::World;
 use within_reach_stages::config::Preset;
 use within_reach_stages::run_dir::{
-    PipelineRun, RunDirError, STAGE_DONE, WHOLE_RUN, load_hand_eye, load_reach, run_dirs, stage_config,
+    PipelineRun, RunDirError, STAGE_DONE, WHOLE_RUN, files, load_hand_eye, load_reach, reach_dir_of, run_dirs,
+    stage_config,
 };
 
 use crate::fixation::{EvalError, evaluate_fixation};
@@ -101,7 +102,7 @@ fn stage_wall(dir: &Path) -> f64 {
     struct Wall {
         wall_s: f64,
     }
-    load_json::<Wall>(&dir.join("summary.json"))
+    load_json::<Wall>(&dir.join(files::SUMMARY))
         .map(|w| w.wall_s)
         .unwrap_or(f64::NAN)
 }
@@ -165,7 +166,7 @@ pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summ
         eval_wall_s,
         wall_s: train_wall_s.iter().sum::<f64>() + eval_wall_s,
     };
-    save_json(&dir.join("summary.json"), &summary).map_err(RunDirError::from)?;
+    save_json(&dir.join(files::SUMMARY), &summary).map_err(RunDirError::from)?;
     Ok(summary)
 }
 
@@ -250,11 +251,7 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
     let mut logs = Vec::new();
     let mut figures = Vec::new();
     for r in runs {
-        let d3 = if r.join(run_dirs::REACH).exists() {
-            r.join(run_dirs::REACH)
-        } else {
-            r.clone()
-        };
+        let d3 = reach_dir_of(r);
         let log = read_reach_log(&d3)?;
         let n = log.success.len();
         let from = match from_episode {

@@ -11,8 +11,12 @@ use toml::{Table, Value};
 /// What was wrong with a config, naming the key and where it came from.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("cannot read config `{path}`: {message}")]
-    Read { path: String, message: String },
+    #[error("cannot read config `{path}`: {source}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{origin}: not valid TOML: {message}")]
     Parse { origin: String, message: String },
     #[error("{origin}: unknown key `{key}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
@@ -47,9 +51,9 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
     let mut value = Value::try_from(base).map_err(|e| ConfigError::Invalid(e.to_string()))?;
     let mut unverified = Vec::new();
     if let Some(path) = file {
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
             path: path.display().to_string(),
-            message: e.to_string(),
+            source,
         })?;
         let origin = path.display().to_string();
         let mut table: Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Parse {
@@ -210,9 +214,9 @@ pub fn to_toml<T: Serialize>(config: &T) -> Result<String, ConfigError> {
 
 /// A config read back from a run directory's TOML (no overrides).
 pub fn from_toml_file<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
         path: path.display().to_string(),
-        message: e.to_string(),
+        source,
     })?;
     toml::from_str(&text).map_err(|e| ConfigError::Parse {
         origin: path.display().to_string(),

@@ -48,8 +48,16 @@ pub enum RunDirError {
     Config(#[from] ConfigError),
     #[error(transparent)]
     Learn(#[from] LearnError),
+    /// A file or directory could not be read, written or created.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file holds something other than what this module wrote.
     #[error("{path}: {message}")]
-    Io { path: String, message: String },
+    Data { path: String, message: String },
     #[error("`{path}` already holds a run (its {file} exists); choose another --out, nothing was changed")]
     Exists { path: String, file: String },
     #[error("`{path}` is not a finished {stage} directory: {file} is missing")]
@@ -64,10 +72,17 @@ pub enum RunDirError {
     },
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> RunDirError {
+fn io_err(path: &Path, source: std::io::Error) -> RunDirError {
     RunDirError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn data_err(path: &Path, message: impl std::fmt::Display) -> RunDirError {
+    RunDirError::Data {
         path: path.display().to_string(),
-        message: e.to_string(),
+        message: message.to_string(),
     }
 }
 
@@ -369,7 +384,7 @@ fn open_metrics(
     let text = std::fs::read_to_string(metrics).map_err(|e| io_err(metrics, e))?;
     let kept: Vec<&str> = text.lines().take(1 + next).collect();
     if kept.len() != 1 + next {
-        return Err(io_err(
+        return Err(data_err(
             metrics,
             format!(
                 "holds {} episodes, fewer than the checkpoint's {next}",
@@ -560,7 +575,7 @@ fn parse_csv(text: &str, path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Ru
     let mut lines = text.lines();
     let header: Vec<String> = lines
         .next()
-        .ok_or_else(|| io_err(path, "empty file, no header"))?
+        .ok_or_else(|| data_err(path, "empty file, no header"))?
         .split(',')
         .map(str::to_string)
         .collect();
@@ -677,7 +692,7 @@ pub fn train_hand_eye(
     let init = match run.hand_eye.init {
         PolicyInit::Stage1 => Some(
             Ddpg::load(&stage1_dir.join(files::POLICY), &run.hand_eye.policy_ddpg()).map_err(|e| {
-                RunDirError::Io {
+                RunDirError::Data {
                     path: stage1_dir.join(files::POLICY).display().to_string(),
                     message: format!("cannot start stage 2 from this stage-1 policy (init = \"stage1\"): {e}"),
                 }
@@ -726,7 +741,7 @@ pub fn resume_hand_eye(
     run.hand_eye.validate()?;
     let (state, side) = load_policy_checkpoint(dir, &run.hand_eye.policy_ddpg())?;
     let collection = side.collection.ok_or_else(|| {
-        io_err(
+        data_err(
             &dir.join(files::CHECKPOINTS),
             "the checkpoint holds no stage-2 pair collection (is this a stage-1 directory?)",
         )
@@ -813,13 +828,13 @@ pub fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), RunDirError
 pub fn read_pairs(path: &Path) -> Result<Vec<HandEyePair>, RunDirError> {
     let (header, rows) = read_csv(path)?;
     if header.len() != 10 {
-        return Err(io_err(path, format!("expected 10 columns, found {}", header.len())));
+        return Err(data_err(path, format!("expected 10 columns, found {}", header.len())));
     }
     rows.iter()
         .enumerate()
         .map(|(i, r)| {
             if r.len() != 10 || r.iter().any(|v| !v.is_finite()) {
-                return Err(io_err(path, format!("row {}: expected 10 numbers", i + 2)));
+                return Err(data_err(path, format!("row {}: expected 10 numbers", i + 2)));
             }
             Ok(HandEyePair {
                 q_robot: std::array::from_fn(|k| r[k] as f32),
@@ -1234,4 +1249,10 @@ pub const WHOLE_RUN: &str = "whole-run (`within-reach run`)";
 /// True when the stage directory `d` holds a committed checkpoint (and its config).
 pub fn has_checkpoint(d: &Path) -> bool {
     d.join(files::CONFIG).exists() && d.join(files::CHECKPOINTS).join("LATEST").exists()
+}
+
+/// The stage-3 directory a command was pointed at: `dir/reach` of a whole run, or `dir` itself.
+pub fn reach_dir_of(dir: &Path) -> PathBuf {
+    let d3 = dir.join(run_dirs::REACH);
+    if d3.join(files::CONFIG).exists() { d3 } else { dir.to_path_buf() }
 }

@@ -97,11 +97,7 @@ fn render(out: &Path, seed: u64, size: Option<&str>, colour: bool, args: &RobotA
 }
 
 fn render_episode(run_dir: &Path, out: &Path, seed: u64) -> Result<()> {
-    let d3 = if run_dir.join("reach").join("config.toml").exists() {
-        run_dir.join("reach")
-    } else {
-        run_dir.to_path_buf()
-    };
+    let d3 = within_reach_stages::run_dir::reach_dir_of(run_dir);
     if out.exists() && !out.is_dir() {
         bail!("--out {}: exists and is not a directory", out.display());
     }
