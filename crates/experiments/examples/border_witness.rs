@@ -2,15 +2,24 @@
 //! that the ground truth calls reachable, its witness configuration (how far from stage 3's q0,
 //! how near the joint limits, which way the palm faces) and whether the straight joint-space path
 //! from q0 to it, in steps of at most 0.1 rad, passes no configuration the simulator refuses (a
-//! refused step leaves the arm where it was; the later ones go on); grouped by
-//! the placement's distance to the centre of the nearest out-of-reach cell of a run's
-//! `fig5.csv` (5 cm cells: "0-5 cm" is about one cell along the border):
-//! `cargo run --release -p within-reach-eval --example border_witness -- FIG5_CSV [PLACEMENTS]`
-use std::path::Path;
+//! refused step leaves the arm where it was; the later ones go on); grouped by the placement's
+//! distance to the centre of the nearest out-of-reach cell of a run's `fig5.csv` (5 cm cells:
+//! "0-5 cm" is about one cell along the border). Backs EXPERIMENTS.md, "Stage 3: where the misses
+//! are (the reach border)":
+//!
+//! `cargo run --release -p within-reach-experiments --example border_witness -- FIG5_CSV [PLACEMENTS]`
+//!
+//! - `FIG5_CSV`: a run's `fig5.csv` (written by `within-reach eval`).
+//! - `PLACEMENTS` (default 600): random placements of seen objects (seed 11).
+//!
+//! Run time on 2 cores (estimate): 10-30 s (BENCHMARKS.md: 18 s for 6000 placements beside one
+//! job).
+use std::path::PathBuf;
 
 use rand::SeedableRng;
 use within_reach_eval::ground_truth::{GroundTruth, GroundTruthConfig};
 use within_reach_eval::reach::{nearest_distance, read_out_of_reach_cells};
+use within_reach_experiments::Args;
 use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::Object;
@@ -27,10 +36,11 @@ struct Band {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let fig5 = Path::new(args.get(1).expect("usage: border_witness FIG5_CSV [PLACEMENTS]"));
-    let placements: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(600);
-    let out_of_reach = read_out_of_reach_cells(fig5).unwrap_or_else(|e| panic!("{e}"));
+    let args = Args::parse("usage: border_witness FIG5_CSV [PLACEMENTS]", &[]);
+    let fig5: PathBuf = args.required(0, "FIG5_CSV");
+    let placements: usize = args.positional_or(1, "PLACEMENTS", 600);
+    args.finish();
+    let out_of_reach = read_out_of_reach_cells(&fig5).unwrap_or_else(|e| args.fail(e));
 
     let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);

@@ -1,16 +1,32 @@
-//! Design-time check (session 11): where the changed pixels of a pre-defined motion centre, for
-//! the index finger's flexion (stage 2's) and for a back-and-forth turn of one wrist joint, against
-//! the oracle's projection of the palm centre, on stage 2's arm domain with the hand in view:
-//! `J=6 A=0.3 cargo run --release -p within-reach-stages --example wrist_loc`
+//! Design-time check: where the changed pixels of a pre-defined motion centre, for the index
+//! finger's flexion (stage 2's) and for a back-and-forth turn of one wrist joint, against the
+//! oracle's projection of the palm centre, on stage 2's arm domain (`ARM_CENTRE` +- 0.8 rad) with
+//! the hand in view (300 poses, seed 5). A check of whether a wrist motion would give a point
+//! nearer the palm; EXPERIMENTS.md, "World: design-time poses and points (q0, the rest pose,
+//! the hand point)" (no figure recorded):
+//!
+//! `cargo run --release -p within-reach-experiments --example wrist_loc -- [--joint J] [--amp RAD]`
+//!
+//! - `--joint J` (default 6): the arm joint turned (0-6).
+//! - `--amp RAD` (default 0.3): the turn's amplitude.
+//!
+//! EXPERIMENTS.md's `J=6 A=0.3 wrist_loc` is `wrist_loc -- --joint 6 --amp 0.3`.
+//! Run time on 2 cores: about 1 s (measured).
 use rand::{Rng, SeedableRng};
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, ObjectSet, Side, SimConfig, World};
 use within_reach_stages::hand_eye::ARM_CENTRE;
 use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion, weighted_centroid};
 
 fn main() {
-    let env = |k: &str, d: f32| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-    let (joint, amp) = (env("J", 6.0) as usize, env("A", 0.3));
+    let args = Args::parse("usage: wrist_loc [--joint J] [--amp RAD]", &[]);
+    let joint: usize = args.option_or("joint", 6);
+    let amp: f32 = args.option_or("amp", 0.3);
+    args.finish();
+    if joint >= 7 {
+        args.fail(format!("--joint {joint}: expected 0 to 6"));
+    }
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let lim = w.arm_limits();

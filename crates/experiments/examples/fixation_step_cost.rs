@@ -1,10 +1,19 @@
-//! Where a stage-1 training step's time goes: render, localise, act, update (medians of timed
-//! repetitions at the default config), with grey and with colour cameras. `cargo run --release -p within-reach-eval --example fixation_step_cost`
+//! Where a stage-1 training step's time goes: render, localise, observe, act, update (medians of
+//! 200 timed repetitions, 100 for the update, at the quick preset's config), with grey and with
+//! colour cameras measured in one run. Backs BENCHMARKS.md's stage-1 step figures ("stage 1
+//! step, colour cameras": about 12 ms, 0.23 ms of it for colour) and EXPERIMENTS.md, "Stage 1:
+//! colour or grey cameras" (colour costs 2% of a step):
+//!
+//! `cargo run --release -p within-reach-experiments --example fixation_step_cost`
+//!
+//! No arguments. Run time on 2 cores: about 8 s (measured; two memories recorded).
 use std::time::Instant;
 
 use rand::SeedableRng;
+use within_reach_experiments::Args;
 use within_reach_learn::{Ddpg, ReplayBuffer};
 use within_reach_sim::{GreyImage, ObjectSet, SimConfig, World};
+use within_reach_stages::config::Preset;
 use within_reach_stages::fixation::{FixationConfig, observe};
 use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser, REST_ARM};
 
@@ -21,7 +30,8 @@ fn median_ms(mut f: impl FnMut(), n: usize) -> f64 {
 }
 
 fn main() {
-    let mut cfg = FixationConfig::default();
+    Args::parse("usage: fixation_step_cost", &[]).finish();
+    let mut cfg = FixationConfig::preset(Preset::Quick);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut obs = Vec::new();
     let mut perception = 0.0;

@@ -1,16 +1,32 @@
-//! How well can f_eta (7 -> 10 -> 5 -> 3) fit the oracle's fixation angles of the hand, as a
-//! function of the number of pairs and the arm domain (a design-time check, oracle labels):
-//! `cargo run --release -p within-reach-eval --example feta_fit -- [pairs] [epochs] [half_width_rad]`
+//! How well can f_eta (7 -> 10 -> 5 -> 3, and a 7 -> 64 -> 64 -> 3 net for comparison) fit the
+//! oracle's fixation angles of the hand, as a function of the number of pairs and the arm domain
+//! (a design-time check, oracle labels, uniform poses around `ARM_CENTRE`, 1000 held-out; seed 3).
+//! Backs EXPERIMENTS.md, "Stage 2: fitting f_eta (epochs, restarts, ensembles, standardisation,
+//! the network)" (the paper's network kept):
+//!
+//! `cargo run --release -p within-reach-experiments --example feta_fit -- [PAIRS] [EPOCHS] [HALF_WIDTH]`
+//!
+//! - `PAIRS` (default 2000): oracle-labelled training poses.
+//! - `EPOCHS` (default 200): training epochs of each net (errors printed every quarter).
+//! - `HALF_WIDTH` (default 0.35): the domain's half width around `ARM_CENTRE`, radians.
+//!
+//! Run time on 2 cores: 0.1 s for `-- 500 40 0.5` (measured); seconds at the defaults, under a
+//! minute for `-- 1500 3000 0.5` or `-- 336 8000 0.8` (estimate).
 use rand::{Rng, SeedableRng};
+use within_reach_experiments::Args;
 use within_reach_learn::{Regressor, RegressorConfig};
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{SimConfig, World};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(2000);
-    let epochs: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
-    let scale: f32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0.35);
+    let args = Args::parse("usage: feta_fit [PAIRS] [EPOCHS] [HALF_WIDTH]", &[]);
+    let n: usize = args.positional_or(0, "PAIRS", 2000);
+    let epochs: usize = args.positional_or(1, "EPOCHS", 200);
+    let scale: f32 = args.positional_or(2, "HALF_WIDTH", 0.35);
+    args.finish();
+    if n == 0 || epochs == 0 || scale <= 0.0 {
+        args.fail("PAIRS, EPOCHS and HALF_WIDTH must be positive");
+    }
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let lim = w.arm_limits();

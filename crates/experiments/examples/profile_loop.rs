@@ -1,11 +1,27 @@
-//! A fixed amount of simulator work for instruction-count profiling:
-//! `RAYON_NUM_THREADS=1 valgrind --tool=callgrind target/release/examples/profile_loop [render|arm]`
+//! A fixed amount of simulator work for instruction-count profiling: 200 stereo pairs at random
+//! head angles (`render`) or 20 000 random arm steps of up to 0.05 rad per joint from
+//! `bench::REACH_POSE`, reset every 100 steps (`arm`), an object on the table (seed 1). Backs
+//! BENCHMARKS.md's "instructions per stereo pair / per arm step" (callgrind):
+//!
+//! `cargo build --release -p within-reach-experiments --example profile_loop`, then
+//! `RAYON_NUM_THREADS=1 valgrind --tool=callgrind target/release/examples/profile_loop [render|arm]`;
+//! without valgrind: `cargo run --release -p within-reach-experiments --example profile_loop -- [render|arm]`.
+//!
+//! - `render|arm` (default `render`): the work.
+//!
+//! Run time on 2 cores: 0.1 s natively (measured); a minute or two under callgrind (estimate).
 use rand::{Rng, SeedableRng};
+use within_reach_experiments::Args;
 use within_reach_sim::bench::REACH_POSE;
 use within_reach_sim::{GreyImage, ObjectSet, SimConfig, World};
 
 fn main() {
-    let what = std::env::args().nth(1).unwrap_or_else(|| "render".into());
+    let args = Args::parse("usage: profile_loop [render|arm]", &[]);
+    let what: String = args.positional_or(0, "render|arm", "render".to_string());
+    args.finish();
+    if !matches!(what.as_str(), "render" | "arm") {
+        args.fail(format!("{what}: expected render or arm"));
+    }
     let mut w = World::default_robot(SimConfig::default()).expect("the shipped robot loads");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     w.place_random_object(ObjectSet::Seen, &mut rng);

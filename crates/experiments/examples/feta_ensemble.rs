@@ -1,17 +1,32 @@
 //! Design-time check of f_eta's fit spread: fits `K` nets on a stage-2 directory's own pairs from
 //! different initialisations, and measures each, their mean, and one net distilled from their
-//! mean against the oracle's fixation angles of the hand on held-out poses of the arm domain:
-//! `cargo run --release -p within-reach-eval --example feta_ensemble -- STAGE2_DIR [K] [POSES]`.
+//! mean against the oracle's fixation angles of the hand on held-out poses of the arm domain;
+//! first the pairs' own labels against the oracle (their noise and bias) and the same net fitted
+//! on the same poses with the oracle's labels. Backs EXPERIMENTS.md, "Stage 2: fitting f_eta
+//! (epochs, restarts, ensembles, standardisation, the network)" (no ensemble) and "Stage 2:
+//! f_eta's error floor (what separates it from perfect labels)":
+//!
+//! `cargo run --release -p within-reach-experiments --example feta_ensemble -- STAGE2_DIR [K] [POSES] [--syn N] [--depochs N]`
+//!
+//! - `STAGE2_DIR`: a stage-2 directory (`RUN/hand_eye`).
+//! - `K` (default 5): nets fitted.
+//! - `POSES` (default 1000): held-out poses (seed 1000003, as `eval hand-eye` draws them).
+//! - `--syn N` (default 3000): poses drawn from the domain and labelled by the mean, for the
+//!   distilled net; `--depochs N` (default 1000): its training epochs.
+//!
+//! Run time on 2 cores (estimate): under a minute at the defaults (K + 1 fits of 8000 epochs on
+//! a few hundred pairs, and the distillation).
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::path::Path;
+use std::path::PathBuf;
 use within_reach_eval::hand_eye::{angle_error_deg, hand_point, labelled_pose};
+use within_reach_experiments::Args;
 use within_reach_learn::Regressor;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::roles::ARM_DOF;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::{fit_f_eta, predict};
-use within_reach_stages::pipeline::load_hand_eye;
+use within_reach_stages::run_dir::load_hand_eye;
 
 fn median(mut v: Vec<f32>) -> f32 {
     v.sort_by(f32::total_cmp);
@@ -19,12 +34,22 @@ fn median(mut v: Vec<f32>) -> f32 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let dir = Path::new(&args[1]);
-    let k: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
-    let poses: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let args = Args::parse(
+        "usage: feta_ensemble STAGE2_DIR [K] [POSES] [--syn N] [--depochs N]",
+        &[],
+    );
+    let dir: PathBuf = args.required(0, "STAGE2_DIR");
+    let k: usize = args.positional_or(1, "K", 5);
+    let poses: usize = args.positional_or(2, "POSES", 1000);
+    let n_syn: usize = args.option_or("syn", 3000);
+    let epochs: usize = args.option_or("depochs", 1000);
+    args.finish();
+    if k == 0 || poses == 0 || n_syn == 0 {
+        args.fail("K, POSES and --syn must be positive");
+    }
+    let dir = dir.as_path();
     let world = World::default_robot(SimConfig::default()).unwrap();
-    let art = load_hand_eye(dir, &world).unwrap();
+    let art = load_hand_eye(dir, &world).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     let cfg = art.run.hand_eye.clone();
     let domain = cfg.domain(&world.arm_limits());
     // held-out labelled poses (oracle), as `eval hand-eye` draws them
@@ -101,7 +126,6 @@ fn main() {
     println!("mean of {k}: oracle median {:.3} deg", eval(&mut mean));
     // distil the mean into one net: the real pairs plus arm poses drawn from the domain,
     // labelled by the mean
-    let n_syn: usize = std::env::var("SYN").ok().and_then(|s| s.parse().ok()).unwrap_or(3000);
     let mut r = ChaCha8Rng::seed_from_u64(99);
     let (mut x, mut y) = (Vec::new(), Vec::new());
     for _ in 0..n_syn {
@@ -109,10 +133,6 @@ fn main() {
         x.extend_from_slice(&q);
         y.extend_from_slice(&mean(&q));
     }
-    let epochs: usize = std::env::var("DEPOCHS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1000);
     let mut d = Regressor::new(&cfg.f_eta, &mut r).unwrap();
     let mse = d.fit(&x, &y, n_syn, epochs, &mut r).unwrap();
     println!(

@@ -1,12 +1,37 @@
-//! Error of the finger-motion hand localiser against the oracle's projections (palm centre and
-//! index finger), on random arm poses with the hand in view:
-//! `cargo run --release -p within-reach-stages --example finger_loc`
+//! Error of the finger-motion hand localiser (stage 2's) against the oracle's projections of
+//! the palm centre and of a point of the index finger, on 300 random arm poses with the hand in
+//! view (seed 5). Backs EXPERIMENTS.md, "Stage 2: the hand localiser and the hand's point" and
+//! "World: design-time poses and points (q0, the rest pose, the hand point)" (the hand point
+//! `HAND_POINT_LINKS` in crates/eval/src/hand_eye.rs: the mean of the index's medial and distal
+//! link origins over the motion, `--point sweep`):
+//!
+//! `cargo run --release -p within-reach-experiments --example finger_loc -- [OPTIONS]`
+//!
+//! - `--point medial|distal|sweep` (default `medial`): the finger's point: the medial link's
+//!   origin, the distal link's, or the mean of both over the motion's angles.
+//! - `--angles A,B,..`: the finger motion's angles (`FingerMotionConfig::angles`) instead of the
+//!   default.
+//! - `--rest RAD`: the finger's angle before the motion.
+//!
+//! EXPERIMENTS.md's `POINT=sweep finger_loc` is `finger_loc -- --point sweep`.
+//! Run time on 2 cores: about 1 s (measured).
 use rand::{Rng, SeedableRng};
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{ObjectSet, Side, SimConfig, World};
 use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
 
+const USAGE: &str = "usage: finger_loc [--point medial|distal|sweep] [--angles A,B,..] [--rest RAD]";
+
 fn main() {
+    let args = Args::parse(USAGE, &[]);
+    let point: String = args.option_or("point", "medial".to_string());
+    if !matches!(point.as_str(), "medial" | "distal" | "sweep") {
+        args.fail(format!("--point {point}: expected medial, distal or sweep"));
+    }
+    let angles: Option<Vec<f32>> = args.list("angles");
+    let rest: Option<f32> = args.option("rest");
+    args.finish();
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let lim = w.arm_limits();
@@ -30,15 +55,15 @@ fn main() {
         w.set_head(&head);
         n += 1;
         let mut motion = FingerMotionConfig::default();
-        if let Ok(a) = std::env::var("ANGLES") {
-            motion.angles = a.split(',').map(|v| v.parse().expect("ANGLES=a,b,c")).collect();
+        if let Some(a) = &angles {
+            motion.angles = a.clone();
         }
-        if let Ok(r) = std::env::var("REST") {
-            w.set_finger(r.parse().expect("REST=angle"));
+        if let Some(r) = rest {
+            w.set_finger(r);
         }
         let found = locate_hand_by_finger_motion(&mut w, &motion);
-        let finger = match std::env::var("POINT").as_deref() {
-            Ok("sweep") => {
+        let finger = match point.as_str() {
+            "sweep" => {
                 // mean of the medial and distal links' origins over the motion's angles
                 let start = w.finger_angle();
                 let mut acc = within_reach_sim::math::Vec3::ZERO;
@@ -51,7 +76,7 @@ fn main() {
                 w.set_finger(start);
                 acc / (2.0 * angles.len() as f32)
             }
-            Ok("distal") => oracle(&w).link_pose("index_distal").expect("index").translation,
+            "distal" => oracle(&w).link_pose("index_distal").expect("index").translation,
             _ => oracle(&w).link_pose("index_medial").expect("index").translation,
         };
         for side in Side::BOTH {

@@ -1,19 +1,30 @@
 //! Design-time search (oracle) for the arm's central pose q0: the palm above the middle of the
-//! table, facing down, touching nothing, the hand seen by the finger motion when fixated. Used for
-//! stage 2's arm domain and stage 3's q0:
-//! `cargo run --release -p within-reach-eval --example arm_centre_search`
+//! table, facing down, touching nothing, the hand seen by the finger motion when fixated. Prints
+//! the five best poses of 200 000 random ones (seed 7). Backs `ARM_CENTRE` in
+//! crates/stages/src/hand_eye.rs (stage 2's domain centre and stage 3's q0); EXPERIMENTS.md,
+//! "World: design-time poses and points (q0, the rest pose, the hand point)":
+//!
+//! `cargo run --release -p within-reach-experiments --example arm_centre_search -- [POSES]`
+//!
+//! - `POSES` (default 200000): random arm poses scored.
+//!
+//! Run time on 2 cores: about 1 s (measured).
 use rand::{Rng, SeedableRng};
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
 
 fn main() {
+    let args = Args::parse("usage: arm_centre_search [POSES]", &[]);
+    let poses: usize = args.positional_or(0, "POSES", 200_000);
+    args.finish();
     let mut w = World::default_robot(SimConfig::default()).unwrap();
     let lim = w.arm_limits();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let goal = within_reach_sim::math::Vec3::new(0.0, 0.75, 0.15);
     let mut best: Vec<(f32, [f32; 7])> = Vec::new();
-    for _ in 0..200_000 {
+    for _ in 0..poses {
         let q: [f32; 7] = std::array::from_fn(|i| rng.random_range(lim[i][0]..lim[i][1]));
         let out = w.reset_arm(&q);
         if out.blocked || out.touch.iter().any(|&t| t) || out.palm_table {

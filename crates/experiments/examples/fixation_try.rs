@@ -1,11 +1,32 @@
-//! A quick stage-1 experiment: localiser, fixation DDPG, oracle evaluation.
-//! `cargo run --release -p within-reach-eval --example fixation_try -- [episodes]`
-//! Env: SUCCESS_PX, SIGMA, ACTOR_LR, AUX, PERCEIVED=1 (actor on the perceived vector),
-//! ORACLE=1 (noiseless reward), GAMMA, BATCH, MAX_STEPS.
+//! A quick stage-1 experiment in one process: the localiser (a memory of 2000 views), the
+//! fixation DDPG of the quick preset trained for EPISODES, then an oracle evaluation on 100
+//! placements per object set (seed 1000). Backs EXPERIMENTS.md, "Stage 1: DDPG settings, threads
+//! and the seed-to-seed spread" (gamma and the success reward, on the perceived-vector actor) and
+//! "Stage 1: the actor's input (raw pixels, foreground maps, the perceived vector)" (the
+//! perceived-vector ablation, `-- 1500 --perceived`):
+//!
+//! `cargo run --release -p within-reach-experiments --example fixation_try -- [EPISODES] [OPTIONS]`
+//!
+//! - `EPISODES` (default 600): training episodes.
+//! - `--success-px PX`, `--success-r R`, `--max-steps N`: the task's `success_px`,
+//!   `success_reward` and `task.max_steps`.
+//! - `--sigma S`: the exploration noise's sigma on each head joint.
+//! - `--gamma G`, `--batch N`, `--actor-lr LR`, `--aux W`: DDPG's `gamma`, `batch_size`,
+//!   `actor_adam.lr` and `actor_aux_weight`; `--bottleneck`: `actor_aux_bottleneck`.
+//! - `--perceived`: the actor on the perceived vector (offsets and head angles) instead of pixels.
+//! - `--oracle`: the reward from the oracle's noiseless projection instead of the localiser.
+//! - `--debug`: replays up to five failed evaluation episodes step by step.
+//!
+//! The environment variables of earlier commands (`SUCCESS_PX=1.0`, `PERCEIVED=1`, ...) are
+//! these options (`--success-px 1.0`, `--perceived`, ...).
+//! Run time on 2 cores (estimate): about 30 s for `-- 1500 --perceived` (EXPERIMENTS.md), several
+//! minutes for 600 episodes on pixels.
 use rand::SeedableRng;
 use std::time::Instant;
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{ObjectSet, Side, SimConfig, World};
+use within_reach_stages::config::Preset;
 use within_reach_stages::fixation::{FixationConfig, run_policy_episode, train};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 
@@ -15,48 +36,64 @@ fn mask_error(w: &World) -> f32 {
 }
 
 fn main() {
-    let episodes = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(600);
+    let args = Args::parse(
+        "usage: fixation_try [EPISODES] [--success-px PX] [--success-r R] [--max-steps N] [--sigma S] [--gamma G] \
+[--batch N] [--actor-lr LR] [--aux W] [--bottleneck] [--perceived] [--oracle] [--debug]",
+        &["bottleneck", "perceived", "oracle", "debug"],
+    );
+    let episodes = args.positional_or(0, "EPISODES", 600);
+    let success_px: Option<f32> = args.option("success-px");
+    let sigma: Option<f32> = args.option("sigma");
+    let aux: Option<f32> = args.option("aux");
+    let success_reward: Option<f32> = args.option("success-r");
+    let gamma: Option<f32> = args.option("gamma");
+    let batch: Option<usize> = args.option("batch");
+    let max_steps: Option<usize> = args.option("max-steps");
+    let actor_lr: Option<f32> = args.option("actor-lr");
+    let bottleneck = args.switch("bottleneck");
+    let perceived = args.switch("perceived");
+    let oracle_reward = args.switch("oracle");
+    let debug = args.switch("debug");
+    args.finish();
     let world = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut cfg = FixationConfig {
         episodes,
-        ..Default::default()
+        ..FixationConfig::preset(Preset::Quick)
     };
     cfg.anomaly = AnomalyConfig {
         background_views: 2000,
         epochs: 6,
         ..Default::default()
     };
-    // quick experiments: SUCCESS_PX, SIGMA (noise per head joint), ACTOR_LR
-    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f32>().ok());
-    if let Some(v) = env("SUCCESS_PX") {
+    if let Some(v) = success_px {
         cfg.success_px = v;
     }
-    if let Some(v) = env("SIGMA") {
+    if let Some(v) = sigma {
         cfg.noise.sigma = vec![v; 3];
     }
-    if let Some(v) = env("AUX") {
+    if let Some(v) = aux {
         cfg.ddpg.actor_aux_weight = v;
     }
-    if let Some(v) = env("SUCCESS_R") {
+    if let Some(v) = success_reward {
         cfg.success_reward = v;
     }
-    if let Some(v) = env("GAMMA") {
+    if let Some(v) = gamma {
         cfg.ddpg.gamma = v;
     }
-    if let Some(v) = env("BATCH") {
-        cfg.ddpg.batch_size = v as usize;
+    if let Some(v) = batch {
+        cfg.ddpg.batch_size = v;
     }
-    if let Some(v) = env("MAX_STEPS") {
-        cfg.task.max_steps = v as usize;
+    if let Some(v) = max_steps {
+        cfg.task.max_steps = v;
     }
-    if let Some(v) = env("ACTOR_LR") {
+    if let Some(v) = actor_lr {
         cfg.ddpg.actor_adam.lr = v;
     }
-    if std::env::var("BOTTLENECK").is_ok() {
+    if bottleneck {
         cfg.ddpg.actor_aux_bottleneck = true;
     }
-    if std::env::var("PERCEIVED").is_ok() {
+    if perceived {
         cfg = cfg.perceived_actor();
     }
     println!(
@@ -69,11 +106,8 @@ fn main() {
     let (mut succ, mut steps, mut err) = (0usize, 0usize, 0.0f32);
     let mut oracle_loc = within_reach_eval::fixation::OracleLocaliser;
     let fg = within_reach_stages::perception::Foreground::of(&loc);
-    let reward_loc: &mut dyn within_reach_stages::perception::ObjectLocaliser = if std::env::var("ORACLE").is_ok() {
-        &mut oracle_loc
-    } else {
-        &mut loc
-    };
+    let reward_loc: &mut dyn within_reach_stages::perception::ObjectLocaliser =
+        if oracle_reward { &mut oracle_loc } else { &mut loc };
     let mut policy = train(&world, &cfg, reward_loc, fg, &mut rng, None, None, |m| {
         succ += m.perceived_success as usize;
         err += m.perceived_error_px;
@@ -95,7 +129,7 @@ fn main() {
         }
     })
     .expect("trains");
-    if std::env::var("DEBUG").is_ok() {
+    if debug {
         use within_reach_stages::perception::ObjectLocaliser;
         let mut task = cfg.head_task(&world);
         task.world.reset_arm(&within_reach_stages::perception::REST_ARM);

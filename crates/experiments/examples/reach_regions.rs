@@ -5,18 +5,28 @@
 //! hull of the hand positions seen in stage 2 (Fig. 5's hull, where f_eta has data), and a coarse
 //! map of it. Given a run's `fig5.csv` too (its ground-truth grid), it also splits them by the
 //! distance from each placement to the centre of the nearest cell the ground truth says is out
-//! of reach (5 cm cells: "0-5 cm" is about one cell along the border):
-//! `cargo run --release -p within-reach-eval --example reach_regions -- STAGE3_DIR STAGE2_DIR [FRACTION] [FIG5_CSV]`
-use std::path::Path;
+//! of reach (5 cm cells: "0-5 cm" is about one cell along the border). Backs EXPERIMENTS.md,
+//! "Stage 3: where the misses are (the reach border)", "Stage 2: the arm domain's width (0.5 or
+//! 0.8 rad)" (the hull's share) and "Stage 3: guarded steps" (the border band):
+//!
+//! `cargo run --release -p within-reach-experiments --example reach_regions -- STAGE3_DIR STAGE2_DIR [FRACTION] [FIG5_CSV]`
+//!
+//! - `STAGE3_DIR`: a stage-3 directory (`RUN/reach`); `STAGE2_DIR`: the stage 2 it started from.
+//! - `FRACTION` (default 0.1): the last share of the episodes read.
+//! - `FIG5_CSV`: a run's `fig5.csv`, for the split by distance to the border.
+//!
+//! Run time on 2 cores (estimate): seconds (BENCHMARKS.md).
+use std::path::PathBuf;
 use within_reach_eval::fixation::csv_column;
 use within_reach_eval::hand_eye::hand_positions;
 use within_reach_eval::plot::convex_hull;
 use within_reach_eval::reach::{nearest_distance, read_out_of_reach_cells};
+use within_reach_experiments::Args;
 use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
 use within_reach_sim::{SimConfig, World};
-use within_reach_stages::pipeline::{load_hand_eye, read_csv};
+use within_reach_stages::run_dir::{load_hand_eye, read_csv};
 
 /// Whether `p` is inside the counter-clockwise convex polygon `hull`.
 fn inside(hull: &[(f64, f64)], p: (f64, f64)) -> bool {
@@ -28,16 +38,19 @@ fn inside(hull: &[(f64, f64)], p: (f64, f64)) -> bool {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if args.len() < 3 {
-        eprintln!("usage: reach_regions STAGE3_DIR STAGE2_DIR [FRACTION] [FIG5_CSV]");
-        std::process::exit(2);
+    let args = Args::parse("usage: reach_regions STAGE3_DIR STAGE2_DIR [FRACTION] [FIG5_CSV]", &[]);
+    let d3: PathBuf = args.required(0, "STAGE3_DIR");
+    let d2: PathBuf = args.required(1, "STAGE2_DIR");
+    let fraction: f64 = args.positional_or(2, "FRACTION", 0.1);
+    let fig5: Option<PathBuf> = args.positional(3, "FIG5_CSV");
+    args.finish();
+    if !(fraction > 0.0 && fraction <= 1.0) {
+        args.fail(format!("FRACTION {fraction}: expected a share in (0, 1]"));
     }
-    let (d3, d2) = (Path::new(&args[1]), Path::new(&args[2]));
-    let fraction: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0.1);
+    let (d3, d2) = (d3.as_path(), d2.as_path());
     // the ground truth's out-of-reach cells (x, y), from a run's fig5.csv
-    let out_of_reach = args.get(4).map_or_else(Vec::new, |f| {
-        read_out_of_reach_cells(Path::new(f)).unwrap_or_else(|e| panic!("{e}"))
+    let out_of_reach = fig5.map_or_else(Vec::new, |f| {
+        read_out_of_reach_cells(&f).unwrap_or_else(|e| panic!("{e}"))
     });
     // touched / reachable by distance to the nearest out-of-reach cell centre
     let bands = [0.05, 0.10, 0.15, f64::INFINITY];

@@ -3,17 +3,26 @@
 //! scene rendered at the very same head angles (a perfect memory, the upper bound of any model
 //! of the empty scene), in grey (the robot's cameras) and in colour, through the localiser's own
 //! filtering and threshold; and from the robot's real memories, grey and colour
-//! (`anomaly.colour`), for reference. Errors against
-//! the oracle's projection of the object's centre (what `eval fixation` scores), per object kind:
-//! `cargo run --release -p within-reach-stages --example colour_loc -- [views per set]`
+//! (`anomaly.colour`), for reference. Errors against the oracle's projection of the object's
+//! centre (what `eval fixation` scores), per object kind. Backs EXPERIMENTS.md, "Stage 1: colour
+//! or grey cameras" (`fixation.anomaly.colour = true`, stage 1's default):
+//!
+//! `cargo run --release -p within-reach-experiments --example colour_loc -- [VIEWS]`
+//!
+//! - `VIEWS` (default 300): stereo views per object set.
+//!
+//! Run time on 2 cores: about 7 s for `-- 100` (measured), about 20 s at the default (estimate).
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, ObjectSet, RgbImage, Side, SimConfig, World};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser, REST_ARM};
 
 fn main() {
-    let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(300);
+    let args = Args::parse("usage: colour_loc [VIEWS]", &[]);
+    let n: usize = args.positional_or(0, "VIEWS", 300);
+    args.finish();
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     w.reset_arm(&REST_ARM);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);

@@ -1,19 +1,65 @@
-//! Trains the anomaly localiser and measures it against the oracle's projection of the object's
-//! centre on held-out views (seen and unseen objects), with the median error per object kind:
-//! `cargo run --release -p within-reach-stages --example anomaly_loc -- [views] [epochs]`
-//! `ASCII=Cyan` prints, for each view of an object whose kind contains the word, its left-image
-//! window: `#` object and anomalous, `o` object missed, `+` anomalous background, beside the
-//! grey levels (`MAPV=1`: the anomaly map x 1e4; `EMPTY=1`: the empty scene's grey levels).
+//! Trains the anomaly localiser (stage 1's object localiser) and measures it against the
+//! oracle's projection of the object's centre on held-out views (seen and unseen objects), with
+//! the median error per object kind; first the peaks of its anomaly maps on 300 views of the empty
+//! table. Backs EXPERIMENTS.md, "Stage 1: the localiser (memory of the empty scene or the paper's
+//! autoencoder)":
+//!
+//! `cargo run --release -p within-reach-experiments --example anomaly_loc -- [VIEWS] [EPOCHS] [OPTIONS]`
+//!
+//! - `VIEWS` (default 3000): background views recorded (`anomaly.background_views`).
+//! - `EPOCHS` (default 6): the autoencoder's training epochs (`anomaly.epochs`).
+//! - `--ae`: the paper's autoencoder instead of the memory of the empty scene;
+//!   `--ae-ch A,B,..`: its conv channels.
+//! - `--mstep RAD`: the memory's head-angle step (`anomaly.memory_step`).
+//! - `--sigmas S`, `--minerr E`, `--erode N`, `--floor F`, `--weighted`: the detection's
+//!   `threshold_sigmas`, `min_error`, `erode`, `calibrated_floor` and a weighted (not uniform)
+//!   centroid, set after training.
+//! - `--wide`: head angles within 0.5 rad of fixation instead of 0.25.
+//! - `--ascii KIND`: for each view of an object whose kind contains KIND (e.g. `Cyan`), its
+//!   left-image window: `#` object and anomalous, `o` object missed, `+` anomalous background,
+//!   beside the grey levels (`--mapv`: the anomaly map x 1e4; `--empty`: the empty scene's grey
+//!   levels).
+//! - `--why`: prints each error above 10 px and the label of the pixel found; `--miss`: prints
+//!   the first missed views' anomaly maps' maxima.
+//! - `--dump DIR`: writes the empty views with an anomaly peak above 0.03 (up to 40) and their
+//!   maps as `DIR/dump_N_view.png` and `DIR/dump_N_map.png` (off by default).
+//!
+//! EXPERIMENTS.md's command `AE=1 SIGMAS=4 MINERR=0.002 ERODE=0 WEIGHTED=1 WIDE=1 anomaly_loc --
+//! 2000 6` is `anomaly_loc -- 2000 6 --ae --sigmas 4 --minerr 0.002 --erode 0 --weighted --wide`.
+//! Run time on 2 cores: about 4 s with the memory (measured, `-- 3000 6 --wide`); `--ae` trains the
+//! autoencoder first, minutes (estimate).
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, ObjectSet, Side, SimConfig, World};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser, REST_ARM};
 
+const USAGE: &str = "usage: anomaly_loc [VIEWS] [EPOCHS] [--ae] [--ae-ch A,B,..] [--mstep RAD] [--sigmas S] \
+[--minerr E] [--erode N] [--floor F] [--weighted] [--wide] [--ascii KIND [--mapv | --empty]] [--why] [--miss] \
+[--dump DIR]";
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let views = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3000);
-    let epochs = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
+    let args = Args::parse(USAGE, &["ae", "weighted", "wide", "mapv", "empty", "why", "miss"]);
+    let views = args.positional_or(0, "VIEWS", 3000);
+    let epochs = args.positional_or(1, "EPOCHS", 6);
+    let memory_step: Option<f32> = args.option("mstep");
+    let autoencoder = args.switch("ae");
+    let ae_channels: Option<Vec<usize>> = args.list("ae-ch");
+    let sigmas: Option<f32> = args.option("sigmas");
+    let min_error: Option<f32> = args.option("minerr");
+    let weighted = args.switch("weighted");
+    let erode: Option<usize> = args.option("erode");
+    let floor: Option<f32> = args.option("floor");
+    let dump: Option<std::path::PathBuf> = args.option("dump");
+    let ascii: Option<String> = args.option("ascii");
+    let (mapv, empty) = (args.switch("mapv"), args.switch("empty"));
+    let wide = args.switch("wide");
+    let (why, miss) = (args.switch("why"), args.switch("miss"));
+    args.finish();
+    if let Some(d) = &dump {
+        std::fs::create_dir_all(d).unwrap_or_else(|e| panic!("{}: {e}", d.display()));
+    }
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     w.reset_arm(&REST_ARM);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
@@ -22,14 +68,14 @@ fn main() {
         epochs,
         ..Default::default()
     };
-    if let Some(v) = std::env::var("MSTEP").ok().and_then(|v| v.parse::<f32>().ok()) {
+    if let Some(v) = memory_step {
         cfg.memory_step = v;
     }
-    if std::env::var("AE").is_ok() {
+    if autoencoder {
         cfg.model = within_reach_stages::perception::BackgroundModel::Autoencoder;
     }
-    if let Ok(ch) = std::env::var("AE_CH") {
-        cfg.autoencoder.conv_channels = ch.split(',').map(|c| c.parse().expect("channels")).collect();
+    if let Some(ch) = ae_channels {
+        cfg.autoencoder.conv_channels = ch;
     }
     let t = Instant::now();
     let (mut loc, mse) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("trains");
@@ -37,20 +83,19 @@ fn main() {
         "trained on {views} views, {epochs} epochs in {:.1} s, mse {mse:.5}",
         t.elapsed().as_secs_f64()
     );
-    let envf = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f32>().ok());
-    if let Some(v) = envf("SIGMAS") {
+    if let Some(v) = sigmas {
         loc.config.threshold_sigmas = v;
     }
-    if let Some(v) = envf("MINERR") {
+    if let Some(v) = min_error {
         loc.config.min_error = v;
     }
-    if std::env::var("WEIGHTED").is_ok() {
+    if weighted {
         loc.config.uniform_centroid = false;
     }
-    if let Some(v) = envf("ERODE") {
-        loc.config.erode = v as usize;
+    if let Some(v) = erode {
+        loc.config.erode = v;
     }
-    if let Some(f) = std::env::var("FLOOR").ok().and_then(|v| v.parse::<f32>().ok()) {
+    if let Some(f) = floor {
         loc.config.calibrated_floor = Some(f);
     }
     println!("calibrated floor {:?}", loc.config.calibrated_floor);
@@ -68,10 +113,12 @@ fn main() {
             e.render_stereo(&mut l, &mut r);
             let m = loc.anomaly_maps(e.head_angles(), &l, &r);
             let pk = m[..4096].iter().copied().fold(0.0f32, f32::max);
-            if std::env::var("DUMP").is_ok() && pk > 0.03 && peaks.len() < 40 {
+            if let Some(dir) = dump.as_deref()
+                && pk > 0.03
+                && peaks.len() < 40
+            {
                 let n = peaks.len();
-                l.save_png(std::path::Path::new(&format!("/tmp/dump_{n}_view.png")))
-                    .unwrap();
+                l.save_png(&dir.join(format!("dump_{n}_view.png"))).unwrap();
                 let mx = pk.max(1e-6);
                 let px: Vec<u8> = m[..4096].iter().map(|v| (255.0 * v / mx).min(255.0) as u8).collect();
                 GreyImage {
@@ -80,7 +127,7 @@ fn main() {
                     pixels: px,
                     rgb: Vec::new(),
                 }
-                .save_png(std::path::Path::new(&format!("/tmp/dump_{n}_map.png")))
+                .save_png(&dir.join(format!("dump_{n}_map.png")))
                 .unwrap();
                 println!("dump {n}: head {:?} peak {pk:.4}", e.head_angles());
             }
@@ -109,7 +156,7 @@ fn main() {
             let c = oracle(&w).object_centre().expect("placed");
             let mut head = oracle(&w).fixation_angles(c).expect("fixable");
             head[0] += rng.random_range(-0.15..0.15);
-            let spread = if std::env::var("WIDE").is_ok() { 0.5 } else { 0.25 };
+            let spread = if wide { 0.5 } else { 0.25 };
             head[1] += rng.random_range(-spread..spread);
             head[2] += rng.random_range(-spread..spread);
             head[0] = head[0].clamp(-1.1, -0.2); // the fixation task's tilt range
@@ -117,9 +164,9 @@ fn main() {
             let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
             w.render_stereo(&mut l, &mut r);
             let found = loc.locate(&w, &l, &r);
-            if let Ok(want) = std::env::var("ASCII") {
+            if let Some(want) = &ascii {
                 let kind = oracle(&w).object().map(|o| format!("{:?}", o.kind)).unwrap_or_default();
-                if kind.contains(&want) {
+                if kind.contains(want.as_str()) {
                     let m = loc.anomaly_maps(w.head_angles(), &l, &r);
                     let labels = oracle(&w).labels(Side::Left);
                     let obj: Vec<usize> = (0..4096)
@@ -155,9 +202,9 @@ fn main() {
                                 .collect();
                             let grey: String = (i0.saturating_sub(2)..(i1 + 3).min(64))
                                 .map(|i| {
-                                    if std::env::var("EMPTY").is_ok() {
+                                    if empty {
                                         format!("{:3}", l2.pixels[j * 64 + i])
-                                    } else if std::env::var("MAPV").is_ok() {
+                                    } else if mapv {
                                         format!("{:3}", ((m[j * 64 + i] * 1e4) as i32).min(999))
                                     } else {
                                         format!("{:3}", l.pixels[j * 64 + i])
@@ -193,7 +240,7 @@ fn main() {
                 match found[side as usize] {
                     Some(f) => {
                         let e = ((f[0] - p[0]).powi(2) + (f[1] - p[1]).powi(2)).sqrt();
-                        if e > 10.0 && std::env::var("WHY").is_ok() {
+                        if e > 10.0 && why {
                             let labels = oracle(&w).labels(side);
                             let (i, j) = ((f[0] as usize).min(63), (f[1] as usize).min(63));
                             println!("  miss: found {f:?} on {:?}, object at {p:?}", labels[j * 64 + i]);
@@ -209,7 +256,7 @@ fn main() {
                     }
                     None => {
                         missed += 1;
-                        if std::env::var("MISS").is_ok() && missed < 25 {
+                        if miss && missed < 25 {
                             let m = loc.anomaly_maps(w.head_angles(), &l, &r);
                             let map = &m[side as usize * 4096..(side as usize + 1) * 4096];
                             let inside = labels

@@ -1,13 +1,29 @@
-//! Ground-truth reachability over a grid, twice with different seeds:
-//! `cargo run --release -p within-reach-eval --example gt_grid -- [cell_m]`
+//! The evaluation's ground-truth reachability over a grid of the table (an 8 cm red box at each
+//! cell centre), built twice with independent seeds (1 and 2): the reachable share, the two
+//! searches' agreement, an ASCII map. Backs EXPERIMENTS.md, "World: how much of the table the arm
+//! reaches" (32.1% of a 2 cm grid, 99.7% agreement):
+//!
+//! `cargo run --release -p within-reach-experiments --example gt_grid -- [CELL_M] [--figure STEM]`
+//!
+//! - `CELL_M` (default 0.02): the grid's cell size in metres.
+//! - `--figure STEM`: also draws the first grid as `STEM.png` and `STEM.svg` (off by default).
+//!
+//! Run time on 2 cores: about 15 s at 2 cm, 4 s at 10 cm (measured).
 use rand::SeedableRng;
 use std::time::Instant;
 use within_reach_eval::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
+use within_reach_experiments::Args;
 use within_reach_sim::scene::{Colour, ObjectKind, ObjectShape};
 use within_reach_sim::{SimConfig, World};
 
 fn main() {
-    let cell: f32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0.02);
+    let args = Args::parse("usage: gt_grid [CELL_M] [--figure STEM]", &[]);
+    let cell: f32 = args.positional_or(0, "CELL_M", 0.02);
+    let figure: Option<std::path::PathBuf> = args.option("figure");
+    args.finish();
+    if !(cell > 0.0 && cell <= 0.8) {
+        args.fail(format!("CELL_M {cell}: expected a size in (0, 0.8] m"));
+    }
     let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
     let kind = ObjectKind {
         shape: ObjectShape::Box,
@@ -36,6 +52,7 @@ fn main() {
     }
     println!("agreement {:.4}", grids[0].agreement(&grids[1]));
     print!("{}", grids[0].ascii());
+    let Some(out) = figure else { return };
     let g = &grids[0];
     let map = within_reach_eval::plot::HeatMap {
         title: "ground-truth reachability (8 cm box)",
@@ -48,7 +65,6 @@ fn main() {
         polygon: None,
         value_label: "reachable",
     };
-    let out = std::env::temp_dir().join("ground_truth");
     within_reach_eval::plot::write_heat_map(&out, &map).expect("figure written");
     println!("wrote {}", out.with_extension("png").display());
 }

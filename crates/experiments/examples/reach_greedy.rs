@@ -1,25 +1,39 @@
 //! Design-time look at a trained stage 3 without exploration noise or learning: runs `N` greedy
 //! episodes of the policy of a stage-3 directory (placement and fixation as in training, seen
 //! objects), labels each with the ground truth, and prints the greedy reaching performance and
-//! what the misses look like (object position and kind, steps, steps where the arm did not move, the palm's final
-//! distance to the object's centre, the robot's own final gaze error):
-//! `[GUARD=k] cargo run --release -p within-reach-eval --example reach_greedy -- STAGE3_DIR [N] [SEED]`
-//! (`GUARD=k`: `guarded_halvings = k` instead of the run's own).
+//! what the misses look like (object position and kind, steps, steps where the arm did not move,
+//! the palm's final distance to the object's centre, the robot's own final gaze error). Backs
+//! EXPERIMENTS.md, "Stage 3: the policy without noise" and the greedy column of "Stage 3: guarded
+//! steps" (`guarded_halvings = 2`):
+//!
+//! `cargo run --release -p within-reach-experiments --example reach_greedy -- STAGE3_DIR [N] [SEED] [--guard K]`
+//!
+//! - `STAGE3_DIR`: a stage-3 directory (`RUN/reach`).
+//! - `N` (default 300): episodes.
+//! - `SEED` (default 77): the placements' seed.
+//! - `--guard K`: `guarded_halvings = K` at evaluation instead of the run's own.
+//!
+//! EXPERIMENTS.md's `GUARD=6 reach_greedy -- D/reach 400` is `reach_greedy -- D/reach 400 --guard 6`.
+//! Run time on 2 cores (estimate): 1-2 min for 300 episodes (a ground-truth label each).
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::path::Path;
+use std::path::PathBuf;
 use within_reach_eval::reach::Labeller;
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::predict;
-use within_reach_stages::pipeline::{ReachArtifacts, load_reach};
 use within_reach_stages::reach::{Fixator, run_greedy_episode};
+use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let dir = Path::new(&args[1]);
-    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(300);
-    let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(77);
+    let args = Args::parse("usage: reach_greedy STAGE3_DIR [N] [SEED] [--guard K]", &[]);
+    let dir: PathBuf = args.required(0, "STAGE3_DIR");
+    let n: usize = args.positional_or(1, "N", 300);
+    let seed: u64 = args.positional_or(2, "SEED", 77);
+    let guard: Option<usize> = args.option("guard");
+    args.finish();
+    let dir = dir.as_path();
     let world = World::default_robot(SimConfig::default()).unwrap();
     let ReachArtifacts {
         mut run,
@@ -27,8 +41,8 @@ fn main() {
         mut stage2,
         mut agent,
         ..
-    } = load_reach(dir, &world).unwrap();
-    if let Some(k) = std::env::var("GUARD").ok().and_then(|s| s.parse().ok()) {
+    } = load_reach(dir, &world).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    if let Some(k) = guard {
         run.reach.guarded_halvings = k;
     }
     let mut labeller = Labeller::new(&world, 5);

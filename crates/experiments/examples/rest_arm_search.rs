@@ -1,10 +1,19 @@
 //! Searches for an arm configuration out of the cameras' views (the arm's rest pose while the
 //! robot learns about objects): random collision-free configurations within the limits, scored
-//! by the arm pixels over random head angles (the anomaly localiser's training range). A design
-//! aid that uses the simulator's geometry; the learner only ever receives the resulting joint
-//! angles. `cargo run --release -p within-reach-eval --example rest_arm_search -- [configs]`
+//! by the arm pixels over 40 random head angles (the anomaly localiser's training range), the
+//! best refined on 600 others (seed 7). A design aid that uses the simulator's geometry; the
+//! learner only ever receives the resulting joint angles. Backs `REST_ARM` in
+//! crates/stages/src/perception.rs; EXPERIMENTS.md, "World: design-time poses and points (q0,
+//! the rest pose, the hand point)":
+//!
+//! `cargo run --release -p within-reach-experiments --example rest_arm_search -- [CONFIGS]`
+//!
+//! - `CONFIGS` (default 1500): random configurations screened (besides the current `REST_ARM`).
+//!
+//! Run time on 2 cores: about 2 min at the default (measured).
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::{Label, oracle};
 use within_reach_sim::{Side, SimConfig, World};
 use within_reach_stages::perception::REST_ARM;
@@ -34,7 +43,9 @@ fn arm_pixels(world: &World, q: &[f32; 7], heads: &[[f32; 3]]) -> Option<usize> 
 }
 
 fn main() {
-    let configs: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1500);
+    let args = Args::parse("usage: rest_arm_search [CONFIGS]", &[]);
+    let configs: usize = args.positional_or(0, "CONFIGS", 1500);
+    args.finish();
     let world = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let heads = |n: usize, rng: &mut rand_chacha::ChaCha8Rng| -> Vec<[f32; 3]> {

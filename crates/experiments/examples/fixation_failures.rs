@@ -1,20 +1,32 @@
-//! Where a trained pi_fix fails: per held-out episode, the steps taken and the worse eye's
-//! projection error at the end, split into time-outs (the policy never met its own 1.5 px rule)
-//! and stops (it judged itself done) that missed the 2 px oracle criterion; then the success per
-//! object kind (shape and colour).
-//! `cargo run --release -p within-reach-eval --example fixation_failures -- STAGE1_DIR [episodes]`
+//! Where a trained pi_fix fails: per held-out episode (seen objects seed 11, unseen seed 12), the
+//! steps taken and the worse eye's projection error at the end, split into time-outs (the policy
+//! never met its own `success_px` rule) and stops (it judged itself done) that missed the 2 px
+//! oracle criterion; then the success per object kind (shape and colour). Backs EXPERIMENTS.md,
+//! "Stage 1: where the fixations fail (grey cameras)", "Stage 1: the stopping threshold
+//! (success_px 1.5 or 1.0)" and "Stage 1: the actor's input (raw pixels, foreground maps, the
+//! perceived vector)":
+//!
+//! `cargo run --release -p within-reach-experiments --example fixation_failures -- STAGE1_DIR [EPISODES]`
+//!
+//! - `STAGE1_DIR`: a stage-1 directory (`RUN/fixation`).
+//! - `EPISODES` (default 200): held-out episodes per object set.
+//!
+//! Run time on 2 cores (estimate): about a minute (the memory recorded again, 2 x EPISODES
+//! episodes of up to 16 steps).
 use rand::SeedableRng;
 use within_reach_eval::fixation::fixation_error;
+use within_reach_experiments::Args;
 use within_reach_sim::{ObjectSet, SimConfig, World};
 use within_reach_stages::fixation::run_policy_episode;
-use within_reach_stages::pipeline::load_fixation;
+use within_reach_stages::run_dir::load_fixation;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let dir = std::path::PathBuf::from(args.get(1).expect("usage: fixation_failures STAGE1_DIR [episodes]"));
-    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
+    let args = Args::parse("usage: fixation_failures STAGE1_DIR [EPISODES]", &[]);
+    let dir: std::path::PathBuf = args.required(0, "STAGE1_DIR");
+    let n: usize = args.positional_or(1, "EPISODES", 200);
+    args.finish();
     let world = World::default_robot(SimConfig::default()).expect("robot");
-    let mut art = load_fixation(&dir, &world).expect("a stage-1 run");
+    let mut art = load_fixation(&dir, &world).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     for (set, seed) in [(ObjectSet::Seen, 11u64), (ObjectSet::Unseen, 12)] {
         let cfg = art.run.fixation.clone();
         let mut task = cfg.head_task(&world);

@@ -1,7 +1,25 @@
-//! GFLOP/s of matrixmultiply on the GEMM shapes of one DDPG update (profiling aid).
+//! GFLOP/s of matrixmultiply's `sgemm` on the 17 distinct GEMM shapes of one fast-path DDPG
+//! update at the paper's sizes (batch 256; critic 25 -> 250 -> 200 -> 1, actor 18 -> 200 -> 150 ->
+//! 7), each timed over repetitions, and the sum of one of each (a profiling aid). Backs
+//! BENCHMARKS.md's "GEMM on the update's 17 shapes" (100-140 GFLOP/s with AVX-512, 33-34 with
+//! AVX2 + FMA):
+//!
+//! `cargo run --release -p within-reach-experiments --example gemm_shapes -- [ITERS]`
+//!
+//! - `ITERS` (default 2000): timed repetitions per shape.
+//!
+//! Run time on 2 cores: about 3 s at the default (estimate from a 100-iteration run, one thread).
 use std::time::Instant;
 
+use within_reach_experiments::Args;
+
 fn main() {
+    let args = Args::parse("usage: gemm_shapes [ITERS]", &[]);
+    let iters: usize = args.positional_or(0, "ITERS", 2000);
+    args.finish();
+    if iters == 0 {
+        args.fail("ITERS must be positive");
+    }
     // (m, k, n, a transposed, b transposed, label)
     let shapes = [
         (256, 18, 200, false, false, "actor fwd l0"),
@@ -29,7 +47,6 @@ fn main() {
         let mut c = vec![0.0f32; m * n];
         let (rsa, csa) = if at { (1, m as isize) } else { (k as isize, 1) };
         let (rsb, csb) = if bt { (1, k as isize) } else { (n as isize, 1) };
-        let iters = 2000;
         let t = Instant::now();
         for _ in 0..iters {
             // SAFETY: a, b and c hold m*k, k*n and m*n values, matching the strides.

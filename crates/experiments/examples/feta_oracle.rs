@@ -6,16 +6,26 @@
 //! `within-reach train reach --from OUT` runs stage 3 on it as on any stage 2. The copy's config
 //! names STAGE2_DIR's stage 1 by its absolute path, its `pairs.csv` holds the oracle's labels (the
 //! poses the oracle cannot fixate dropped) and it has no `summary.json` (that was the robot's
-//! f_eta). OUT must not exist:
-//! `cargo run --release -p within-reach-eval --example feta_oracle -- STAGE2_DIR OUT hand|palm [SEED]`
-use std::path::Path;
+//! f_eta). Backs EXPERIMENTS.md, "Stage 2: f_eta's error floor (what separates it from perfect
+//! labels)" and "Stage 3: a perfect palm map":
+//!
+//! `cargo run --release -p within-reach-experiments --example feta_oracle -- STAGE2_DIR OUT hand|palm [SEED]`
+//!
+//! - `STAGE2_DIR`: a stage-2 directory (`RUN/hand_eye`).
+//! - `OUT`: the new stage-2 directory; it must not exist.
+//! - `hand|palm`: the point whose oracle fixation angles label the poses.
+//! - `SEED` (default 1): the fit's seed.
+//!
+//! Run time on 2 cores (estimate): seconds (one fit of f_eta; BENCHMARKS.md: "seconds").
+use std::path::PathBuf;
 
 use rand::SeedableRng;
 use within_reach_eval::hand_eye::{angle_error_deg, hand_point};
+use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::{HandEyePair, fit_f_eta, predict};
-use within_reach_stages::pipeline::{files, hand_eye_files, load_hand_eye, write_pairs};
+use within_reach_stages::run_dir::{files, hand_eye_files, load_hand_eye, write_pairs};
 
 fn median(mut v: Vec<f32>) -> f32 {
     v.sort_by(f32::total_cmp);
@@ -23,14 +33,17 @@ fn median(mut v: Vec<f32>) -> f32 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if args.len() < 4 || !matches!(args[3].as_str(), "hand" | "palm") {
-        eprintln!("usage: feta_oracle STAGE2_DIR OUT hand|palm [SEED]");
-        std::process::exit(2);
+    let args = Args::parse("usage: feta_oracle STAGE2_DIR OUT hand|palm [SEED]", &[]);
+    let d2: PathBuf = args.required(0, "STAGE2_DIR");
+    let out: PathBuf = args.required(1, "OUT");
+    let point: String = args.required(2, "hand|palm");
+    let seed: u64 = args.positional_or(3, "SEED", 1);
+    args.finish();
+    if !matches!(point.as_str(), "hand" | "palm") {
+        args.fail(format!("{point}: expected hand or palm"));
     }
-    let (d2, out) = (Path::new(&args[1]), Path::new(&args[2]));
-    let palm = args[3] == "palm";
-    let seed: u64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let (d2, out) = (d2.as_path(), out.as_path());
+    let palm = point == "palm";
     if out.exists() {
         eprintln!("{} exists: not overwritten", out.display());
         std::process::exit(2);

@@ -1,17 +1,27 @@
 //! Design-time check: does standardising f_eta's inputs and targets (by the pairs' own mean and
 //! spread) help the paper's 7 -> 10 -> 5 -> 3 net? Refits a stage-2 directory's own pairs both
 //! ways with the same seeds and measures each on held-out poses of the run's domain, against the
-//! oracle's fixation angles of the hand point:
-//! `cargo run --release -p within-reach-eval --example feta_norm -- STAGE2_DIR [FITS] [POSES]`
-use std::path::Path;
+//! oracle's fixation angles of the hand point. Backs EXPERIMENTS.md, "Stage 2: fitting f_eta
+//! (epochs, restarts, ensembles, standardisation, the network)" (no standardisation):
+//!
+//! `cargo run --release -p within-reach-experiments --example feta_norm -- STAGE2_DIR [FITS] [POSES]`
+//!
+//! - `STAGE2_DIR`: a stage-2 directory (`RUN/hand_eye`).
+//! - `FITS` (default 3): fits each way (seeds 1..=FITS).
+//! - `POSES` (default 1000): held-out poses (seed 1000003, as `eval hand-eye` draws them).
+//!
+//! Run time on 2 cores (estimate): under a minute at the defaults (2 x FITS fits of 8000 epochs
+//! on a few hundred pairs).
+use std::path::PathBuf;
 
 use rand::{Rng, SeedableRng};
 use within_reach_eval::hand_eye::{angle_error_deg, labelled_pose};
+use within_reach_experiments::Args;
 use within_reach_learn::Regressor;
 use within_reach_sim::roles::ARM_DOF;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::{HandEyePair, fit_f_eta, predict};
-use within_reach_stages::pipeline::load_hand_eye;
+use within_reach_stages::run_dir::load_hand_eye;
 
 /// Per-column mean and spread of rows of width `d`.
 fn stats(v: &[f32], d: usize) -> Vec<(f32, f32)> {
@@ -31,10 +41,15 @@ fn median(mut v: Vec<f32>) -> f32 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let dir = Path::new(args.get(1).expect("usage: feta_norm STAGE2_DIR [FITS] [POSES]"));
-    let fits: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(3);
-    let poses: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let args = Args::parse("usage: feta_norm STAGE2_DIR [FITS] [POSES]", &[]);
+    let dir: PathBuf = args.required(0, "STAGE2_DIR");
+    let fits: u64 = args.positional_or(1, "FITS", 3);
+    let poses: usize = args.positional_or(2, "POSES", 1000);
+    args.finish();
+    if fits == 0 || poses == 0 {
+        args.fail("FITS and POSES must be positive");
+    }
+    let dir = dir.as_path();
     let mut world = World::default_robot(SimConfig::default()).expect("robot");
     let art = load_hand_eye(dir, &world).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     let cfg = art.run.hand_eye.clone();
