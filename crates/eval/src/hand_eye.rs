@@ -19,7 +19,7 @@ use crate::fixation::{MISS_PX, quantile};
 /// The links whose origins, averaged over the finger motion's angles, are the hand's point as the
 /// finger motion sees it: 0.99 px median from the localiser's centroid, against 1.58 px for the
 /// medial link's origin alone and 5.97 px for the palm centre
-/// (`POINT=sweep cargo run --release -p within-reach-stages --example finger_loc`).
+/// (`cargo run --release -p within-reach-experiments --example finger_loc -- --point sweep`).
 pub const HAND_POINT_LINKS: [&str; 2] = ["index_medial", "index_distal"];
 
 /// The hand's point the finger motion localises, in world coordinates: the mean of the origins

@@ -222,7 +222,8 @@ pub struct MlpDdpg {
     ws: Workspace,
     /// Run every pass with denormals flushed to zero (default true, see [`FlushDenormals`]);
     /// false gives IEEE arithmetic. A trained stage-3 agent made its update 2.0x slower without
-    /// (`cargo run --release -p within-reach-stages --example reach_update -- RUN/reach/policy.safetensors`).
+    /// (`cargo run --release -p within-reach-experiments --example reach_update --
+    /// RUN/reach/policy.safetensors`).
     pub flush_denormals: bool,
 }
 

@@ -273,3 +273,46 @@ impl std::str::FromStr for Preset {
             })
     }
 }
+
+/// Serde for a stage's `ddpg` table, whose `obs_dim` and `action_dim` are derived from the stage
+/// (its state, its actions, the encoder's image), not keys a person sets: they are left out of
+/// the TOML, filled in when it is read, and refused if given with another value (a config file
+/// written before they were derived gives them with the derived value, and is read as it is).
+pub(crate) fn serialize_derived_ddpg<S: serde::Serializer>(
+    config: &within_reach_learn::DdpgConfig,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::Error;
+    let mut value = Value::try_from(config).map_err(S::Error::custom)?;
+    if let Value::Table(t) = &mut value {
+        t.remove("obs_dim");
+        t.remove("action_dim");
+    }
+    value.serialize(s)
+}
+
+/// The other half of [`serialize_derived_ddpg`]: `dims` gives `(obs_dim, action_dim)` for the
+/// config read.
+pub(crate) fn deserialize_derived_ddpg<'de, D: serde::Deserializer<'de>>(
+    d: D,
+    dims: fn(&within_reach_learn::DdpgConfig) -> (usize, usize),
+) -> Result<within_reach_learn::DdpgConfig, D::Error> {
+    use serde::Deserialize;
+    use serde::de::Error;
+    let mut table = Table::deserialize(d)?;
+    let given = [table.remove("obs_dim"), table.remove("action_dim")];
+    let mut config: within_reach_learn::DdpgConfig = Value::Table(table).try_into().map_err(D::Error::custom)?;
+    let (obs, act) = dims(&config);
+    for ((key, derived), given) in [("obs_dim", obs), ("action_dim", act)].into_iter().zip(given) {
+        if let Some(v) = given
+            && v.as_integer() != Some(derived as i64)
+        {
+            return Err(D::Error::custom(format!(
+                "`ddpg.{key}` is derived from the stage ({derived} here), not a key to set; got {v}"
+            )));
+        }
+    }
+    config.obs_dim = obs;
+    config.action_dim = act;
+    Ok(config)
+}

@@ -77,6 +77,25 @@ pub const START_DRAWS: usize = 50;
 /// Width of the critic's vector: per eye (du, dv, seen), then the 3 head angles.
 pub const CRITIC_OBS: usize = 9;
 
+/// The widths of a head-fixation DDPG (stages 1 and 2): the encoder's pixels (if any) then the
+/// perceived state; the 3 head joints.
+pub fn head_ddpg_dims(ddpg: &DdpgConfig) -> (usize, usize) {
+    (ddpg.encoder.as_ref().map_or(0, |e| e.pixels()) + CRITIC_OBS, 3)
+}
+
+/// A head stage's `ddpg` table with its widths derived ([`head_ddpg_dims`]).
+pub(crate) mod head_ddpg {
+    use within_reach_learn::DdpgConfig;
+
+    pub fn serialize<S: serde::Serializer>(c: &DdpgConfig, s: S) -> Result<S::Ok, S::Error> {
+        crate::config::serialize_derived_ddpg(c, s)
+    }
+
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<DdpgConfig, D::Error> {
+        crate::config::deserialize_derived_ddpg(d, super::head_ddpg_dims)
+    }
+}
+
 /// Where stage 1's reward comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -118,7 +137,9 @@ pub struct FixationConfig {
     /// the autodiff reference, slower per update). With `ddpg.encoder.channels = 4` and
     /// `ddpg.obs_dim = 4105` the actor also sees both image centres at full resolution (the
     /// foveae, see [`observe`]); off by default, being no better (EXPERIMENTS.md, "Stage 1: the
-    /// actor's input (raw pixels, foreground maps, the perceived vector)").
+    /// actor's input (raw pixels, foreground maps, the perceived vector)"). `ddpg.obs_dim` and
+    /// `ddpg.action_dim` are derived ([`head_ddpg_dims`]), not keys.
+    #[serde(with = "head_ddpg")]
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11), one sigma per head joint.
     pub noise: NoiseConfig,

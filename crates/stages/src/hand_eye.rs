@@ -103,7 +103,9 @@ pub struct HandEyeConfig {
     pub arm_domain: Option<Vec<[f32; 2]>>,
     /// Puts a random object on the table each episode (default false).
     pub with_object: bool,
-    /// DDPG, as stage 1's (its networks must match stage 1's to start from them).
+    /// DDPG, as stage 1's (its networks must match stage 1's to start from them); its widths are
+    /// derived, as stage 1's.
+    #[serde(with = "crate::fixation::head_ddpg")]
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11), one sigma per head joint.
     pub noise: NoiseConfig,

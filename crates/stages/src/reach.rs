@@ -85,12 +85,27 @@ use crate::tasks::HeadTask;
 /// Width of the state: camera angles, arm angles, touch bits.
 pub const STATE_DIM: usize = 3 + ARM_DOF + TOUCH_AREAS;
 
+/// Stage 3's `ddpg` table with its widths derived: the state, the arm's joints.
+mod arm_ddpg {
+    use within_reach_learn::DdpgConfig;
+
+    pub fn serialize<S: serde::Serializer>(c: &DdpgConfig, s: S) -> Result<S::Ok, S::Error> {
+        crate::config::serialize_derived_ddpg(c, s)
+    }
+
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<DdpgConfig, D::Error> {
+        crate::config::deserialize_derived_ddpg(d, |_| (super::STATE_DIM, super::ARM_DOF))
+    }
+}
+
 /// Everything stage 3 trains with. `Default` is the paper's Tables I-III.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReachConfig {
     /// DDPG (Table I: gamma 0.99, N_b 256, N_trans 60 000; critic 250-200, actor 200-150); the
-    /// quick preset's changes and their reasons are at [`ReachConfig::preset`].
+    /// quick preset's changes and their reasons are at [`ReachConfig::preset`]. `ddpg.obs_dim`
+    /// ([`STATE_DIM`]) and `ddpg.action_dim` (the arm's joints) are derived, not keys.
+    #[serde(with = "arm_ddpg")]
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11) (Table III: theta 0.8, mu 0, sigma 0.01 for joints 1-4, 0.04
     /// for 5-7; the quick preset 4x sigma: EXPERIMENTS.md, "Stage 3: the exploration noise").

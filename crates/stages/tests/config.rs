@@ -191,3 +191,44 @@ fn a_directory_of_another_stage_is_named_as_such() {
     let e = load_fixation(dir.path(), &world).err().unwrap().to_string();
     assert!(e.contains("is not a finished stage-1 (fixation) directory"), "{e}");
 }
+
+/// `ddpg.obs_dim` and `ddpg.action_dim` are derived from the stage: not written, filled in when
+/// read (the same config comes back), refused when set to another value, and accepted with the
+/// derived value (config files written before they were derived).
+#[test]
+fn the_ddpg_widths_are_derived_not_keys() {
+    use within_reach_stages::config::{Preset, from_toml_file, to_toml};
+    use within_reach_stages::hand_eye::HandEyeConfig;
+    use within_reach_stages::reach::{ReachConfig, STATE_DIM};
+    let dir = tempfile::tempdir().unwrap();
+    for p in Preset::ALL {
+        let reach = ReachConfig::preset(p);
+        let text = to_toml(&reach).unwrap();
+        assert!(!text.contains("obs_dim") && !text.contains("action_dim"), "{p}");
+        let f = dir.path().join(format!("reach-{p}.toml"));
+        std::fs::write(&f, &text).unwrap();
+        assert_eq!(from_toml_file::<ReachConfig>(&f).unwrap(), reach, "{p}: the same config back");
+        let fixation = FixationConfig::preset(p);
+        let f = dir.path().join(format!("fixation-{p}.toml"));
+        std::fs::write(&f, to_toml(&fixation).unwrap()).unwrap();
+        assert_eq!(from_toml_file::<FixationConfig>(&f).unwrap(), fixation, "{p}");
+        let hand_eye = HandEyeConfig::preset(p);
+        let f = dir.path().join(format!("hand_eye-{p}.toml"));
+        std::fs::write(&f, to_toml(&hand_eye).unwrap()).unwrap();
+        assert_eq!(from_toml_file::<HandEyeConfig>(&f).unwrap(), hand_eye, "{p}");
+    }
+    let base = ReachConfig::preset(Preset::Quick);
+    let e = resolve(&base, None, &["ddpg.obs_dim=19".to_string()]).unwrap_err().to_string();
+    assert!(e.contains("ddpg.obs_dim") && e.contains("derived"), "{e}");
+    let same = resolve(&base, None, &[format!("ddpg.obs_dim={STATE_DIM}")]).unwrap();
+    assert_eq!(same, base);
+    // stage 1's width follows its encoder: the pixels, then the 9-value perceived state
+    let fovea = resolve(
+        &FixationConfig::preset(Preset::Quick),
+        None,
+        &["ddpg.encoder.channels=4".to_string()],
+    )
+    .unwrap();
+    assert_eq!(fovea.ddpg.obs_dim, 4 * 32 * 32 + 9);
+    fovea.validate().unwrap();
+}
