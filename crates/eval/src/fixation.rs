@@ -166,6 +166,8 @@ pub enum EvalError {
     Plot(#[from] PlotError),
     #[error("{path}: {message}")]
     Data { path: String, message: String },
+    #[error(transparent)]
+    Sim(#[from] within_reach_sim::SimError),
 }
 
 /// The index of column `name` in the `header` of the CSV file at `path`, or an error naming both.

@@ -1,4 +1,5 @@
-//! Pictures of the robot at work for people (`within-reach render --episode`): an animated GIF of
+//! Pictures of the robot for people (`within-reach render`): the scene with the cameras aimed at
+//! an object (the oracle aims them: a picture, never the learner's input), and an animated GIF of
 //! one reaching episode from the overview camera, the robot's two camera views beside it.
 
 use std::path::Path;
@@ -6,11 +7,51 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::{GreyImage, RgbImage, World};
+use within_reach_sim::scene::Object;
+use within_reach_sim::{GreyImage, ObjectSet, RgbImage, World};
 use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
 use within_reach_stages::reach::{Fixator, run_greedy_episode};
 
 use crate::fixation::EvalError;
+
+/// What [`render_scene`] drew.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The robot cameras' size and whether they gave colour.
+    pub camera_size: (usize, usize),
+    pub colour: bool,
+    pub overview_size: (usize, usize),
+    /// The object placed.
+    pub object: Object,
+}
+
+/// Places a random seen object (from the stream of `seed`), fixates it with the oracle's
+/// angles, and writes `left.png`, `right.png` (the robot's cameras) and `overview.png` into the
+/// existing directory `out`.
+pub fn render_scene(world: &World, seed: u64, out: &Path) -> Result<Scene, EvalError> {
+    let mut world = world.clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    world.place_random_object(ObjectSet::Seen, &mut rng);
+    let o = oracle(&world);
+    let object = o.object().cloned().expect("an object was just placed");
+    let target = o.object_centre().expect("an object was just placed");
+    if let Some(angles) = o.fixation_angles(target) {
+        world.set_head(&angles);
+    }
+    let (mut left, mut right) = (GreyImage::default(), GreyImage::default());
+    world.render_stereo(&mut left, &mut right);
+    left.save_png(&out.join("left.png"))?;
+    right.save_png(&out.join("right.png"))?;
+    let mut overview = RgbImage::default();
+    oracle(&world).render_overview(&mut overview);
+    overview.save_png(&out.join("overview.png"))?;
+    Ok(Scene {
+        camera_size: (left.width, left.height),
+        colour: left.has_colour(),
+        overview_size: (overview.width, overview.height),
+        object,
+    })
+}
 
 /// What a rendered episode did.
 #[derive(Debug, Clone, Copy)]

@@ -3,10 +3,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use within_reach_sim::ObjectSet;
-use within_reach_sim::oracle::oracle;
 
 use crate::common::{RobotArgs, default_world, load_world};
 
@@ -64,29 +60,11 @@ fn render(out: &Path, seed: u64, size: Option<&str>, colour: bool, args: &RobotA
         bail!("--out {}: exists and is not a directory", out.display());
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    world.place_random_object(ObjectSet::Seen, &mut rng);
-    // look at the object (from the oracle: this is a picture for people, not for the learner)
-    let o = oracle(&world);
-    let target = o.object_centre().expect("an object was just placed");
-    if let Some(angles) = o.fixation_angles(target) {
-        world.set_head(&angles);
-    }
-    let (mut left, mut right) = (Default::default(), Default::default());
-    world.render_stereo(&mut left, &mut right);
-    left.save_png(&out.join("left.png"))?;
-    right.save_png(&out.join("right.png"))?;
-    let mut overview = within_reach_sim::RgbImage::default();
-    oracle(&world).render_overview(&mut overview);
-    overview.save_png(&out.join("overview.png"))?;
-    let obj = oracle(&world).object().cloned().expect("an object was just placed");
+    let scene = within_reach_eval::render::render_scene(&world, seed, out)?;
+    let (obj, (w, h), (ow, oh)) = (&scene.object, scene.camera_size, scene.overview_size);
     println!(
-        "wrote left.png, right.png ({}x{}, {}) and overview.png ({}x{}) to {}; object: {:?} {:?} at ({:.2}, {:.2})",
-        left.width,
-        left.height,
-        if colour { "colour" } else { "grey" },
-        overview.width,
-        overview.height,
+        "wrote left.png, right.png ({w}x{h}, {}) and overview.png ({ow}x{oh}) to {}; object: {:?} {:?} at ({:.2}, {:.2})",
+        if scene.colour { "colour" } else { "grey" },
         out.display(),
         obj.kind.colour,
         obj.kind.shape,
