@@ -42,6 +42,24 @@ pub fn load_world(args: &RobotArgs, size: Option<(usize, usize)>) -> Result<Worl
     Ok(world)
 }
 
+/// What a run or a stage is trained with: a preset, a file over it, `--set` over both.
+#[derive(Debug, clap::Args)]
+pub struct ConfigArgs {
+    /// Preset: quick (default), paper (Tables I-III for stage 3, longer stages 1-2), tiny
+    /// (seconds, for tests).
+    #[arg(long, default_value = "quick", value_parser = parse_preset)]
+    pub preset: Preset,
+    /// Config file (TOML) over the preset: for `run`, tables `[fixation]`, `[hand_eye]`,
+    /// `[reach]`; for `train`, the stage's keys, or a run directory's config.toml as it is (its
+    /// seed is ignored: use --seed).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one key, e.g. `--set reach.episodes=2000` (`run`), `--set episodes=2000 --set
+    /// reward=oracle` (`train fixation`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
 /// The built-in robot with the default simulator settings: what training and evaluation use.
 pub fn default_world() -> Result<World> {
     Ok(World::default_robot(SimConfig::default())?)

@@ -5,21 +5,13 @@ use std::path::PathBuf;
 use anyhow::Result;
 use within_reach_eval::summary::EvalOptions;
 use within_reach_run::pipeline::{self, RunRequest};
-use within_reach_stages::config::Preset;
 
-use crate::common::{Bars, default_world, parse_preset};
+use crate::common::{Bars, ConfigArgs, default_world};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Preset: quick (default), paper (Tables I-III for stage 3), tiny (seconds, for tests).
-    #[arg(long, default_value = "quick", value_parser = parse_preset)]
-    preset: Preset,
-    /// Config file (TOML) over the preset: tables `[fixation]`, `[hand_eye]`, `[reach]`.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Override one key, e.g. `--set reach.episodes=2000 --set fixation.episodes=1500`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    #[command(flatten)]
+    cfg: ConfigArgs,
     /// Seed of the (first) run.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -49,16 +41,16 @@ pub fn run(args: Args) -> Result<()> {
     }
     let out = args.out.expect("clap requires --out without --resume");
     let req = RunRequest {
-        preset: args.preset,
-        config: args.config.as_deref(),
-        sets: &args.sets,
+        preset: args.cfg.preset,
+        config: args.cfg.config.as_deref(),
+        sets: &args.cfg.sets,
         seed: args.seed,
         runs: args.runs,
     };
     // every refusal before the world is built: nothing is created then
     pipeline::prepare(&req)?;
     let world = default_world()?;
-    let (preset, runs) = (args.preset, args.runs);
+    let (preset, runs) = (args.cfg.preset, args.runs);
     let mut k = 0;
     let dirs = pipeline::run(
         &out,

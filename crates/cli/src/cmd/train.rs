@@ -4,9 +4,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use within_reach_run::stage::{self, TrainRequest};
-use within_reach_stages::config::Preset;
 
-use crate::common::{Bars, default_world, parse_preset};
+use crate::common::{Bars, ConfigArgs, default_world};
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Stage {
@@ -36,16 +35,8 @@ pub enum Stage {
 /// Options shared by every `train` command.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Preset: quick (default), paper, tiny (seconds, for tests).
-    #[arg(long, default_value = "quick", value_parser = parse_preset)]
-    preset: Preset,
-    /// Config file (TOML) applied over the preset: the stage's keys, or a run directory's
-    /// config.toml as it is (its seed is ignored: use --seed).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Override one key, e.g. `--set episodes=2000 --set reward=oracle --set ddpg.gamma=0.95`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
+    #[command(flatten)]
+    cfg: ConfigArgs,
     /// Seed of the run's random stream.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -86,9 +77,9 @@ pub fn run(which: Stage) -> Result<()> {
     } else {
         stage::prepare(&TrainRequest {
             stage,
-            preset: args.preset,
-            config: args.config.as_deref(),
-            sets: &args.sets,
+            preset: args.cfg.preset,
+            config: args.cfg.config.as_deref(),
+            sets: &args.cfg.sets,
             seed: args.seed,
             from,
         })?
