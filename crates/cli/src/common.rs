@@ -67,7 +67,8 @@ pub fn default_world() -> Result<World> {
 
 /// `--preset NAME`.
 pub fn parse_preset(s: &str) -> Result<Preset, String> {
-    s.parse().map_err(|e: within_reach_stages::config::ConfigError| e.to_string())
+    s.parse()
+        .map_err(|e: within_reach_stages::config::ConfigError| e.to_string())
 }
 
 /// A progress bar over `n` episodes (hidden when quiet: plain lines then).

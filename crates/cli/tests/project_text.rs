@@ -55,7 +55,10 @@ fn offence(prose: &str) -> Option<String> {
             return Some(format!("a history label (`{a} {b}`)"));
         }
     }
-    if let Some((_, w)) = ws.iter().find(|(_, w)| matches!(*w, "we" | "our" | "ours" | "my" | "mine")) {
+    if let Some((_, w)) = ws
+        .iter()
+        .find(|(_, w)| matches!(*w, "we" | "our" | "ours" | "my" | "mine"))
+    {
         return Some(format!("first person (`{w}`)"));
     }
     // "I" as a word, except the paper's table numerals (Table I, Tables I-III)

@@ -10,8 +10,8 @@ use serde::Serialize;
 use within_reach_sim::World;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::{Colour, ObjectKind, ObjectShape, TABLE_X, TABLE_Y};
-use within_reach_stages::run_dir::{ReachArtifacts, files, read_csv};
 use within_reach_stages::reach::{Fixator, predict_reachable};
+use within_reach_stages::run_dir::{ReachArtifacts, files, read_csv};
 
 use crate::fixation::{EvalError, csv_column};
 use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};

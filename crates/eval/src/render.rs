@@ -9,8 +9,8 @@ use rand_chacha::ChaCha8Rng;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::Object;
 use within_reach_sim::{GreyImage, ObjectSet, RgbImage, World};
-use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
 use within_reach_stages::reach::{Fixator, run_greedy_episode};
+use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
 
 use crate::fixation::EvalError;
 

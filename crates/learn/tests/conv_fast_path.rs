@@ -244,4 +244,3 @@ fn two_threads_match_one_and_are_deterministic() {
     }
     assert_eq!(c.actor.flat_params(), d.actor.flat_params());
 }
-

@@ -26,8 +26,8 @@ use within_reach_learn::checkpoint::atomic_write;
 use within_reach_sim::World;
 use within_reach_stages::config::{Preset, resolve, to_toml};
 use within_reach_stages::run_dir::{
-    FixationRun, HandEyeRun, PipelineConfig, PipelineRun, ReachRun, RunDirError, STAGE_DONE, WHOLE_RUN,
-    create_run_dir, files, has_checkpoint, run_dirs, stage_config,
+    FixationRun, HandEyeRun, PipelineConfig, PipelineRun, ReachRun, RunDirError, STAGE_DONE, WHOLE_RUN, create_run_dir,
+    files, has_checkpoint, run_dirs, stage_config,
 };
 
 use crate::stage::{StageRun, stage_name, train};

@@ -235,7 +235,9 @@ fn running_rate(recent: &mut VecDeque<bool>, v: bool) -> f64 {
 }
 
 fn file_name(p: &Path) -> String {
-    p.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default()
+    p.file_name()
+        .map(|f| f.to_string_lossy().to_string())
+        .unwrap_or_default()
 }
 
 /// Trains `run` into `dir`, or continues it from the last checkpoint there when `resume`; then
@@ -249,10 +251,7 @@ pub fn train(
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<StageDone, RunError> {
     let mut recent = VecDeque::new();
-    let next = run
-        .stage()
-        .eval_command()
-        .map(|c| format!("{c} {}", dir.display()));
+    let next = run.stage().eval_command().map(|c| format!("{c} {}", dir.display()));
     match run {
         StageRun::Fixation(r) => {
             // the oracle's localiser as the reward only when the config asks for it (ref. [11]'s

@@ -63,7 +63,10 @@ fn a_pipeline_killed_in_each_stage_and_resumed_equals_an_uninterrupted_one() {
     };
     // stage 1 killed before its first checkpoint (moved aside, trained again), then after it
     let mut k = kill("stage 1", 1);
-    let r = catch_unwind(AssertUnwindSafe(|| run_pipeline(&killed, &run, &world, &eval, &mut k)));
+    // (the kill is a panic: the run's own result is never reached)
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        drop(run_pipeline(&killed, &run, &world, &eval, &mut k))
+    }));
     assert!(r.is_err(), "killed in stage 1");
     for (stage, at) in [
         ("stage 1", 3),
@@ -73,7 +76,9 @@ fn a_pipeline_killed_in_each_stage_and_resumed_equals_an_uninterrupted_one() {
         ("stage 3", 8),
     ] {
         let mut k = kill(stage, at);
-        let r = catch_unwind(AssertUnwindSafe(|| resume_pipeline(&killed, &world, &eval, &mut k)));
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            drop(resume_pipeline(&killed, &world, &eval, &mut k))
+        }));
         assert!(r.is_err(), "killed in {stage} at {at}");
     }
     resume_pipeline(&killed, &world, &eval, &mut |_| {}).unwrap();

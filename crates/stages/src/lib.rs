@@ -10,6 +10,6 @@ pub mod config;
 pub mod fixation;
 pub mod hand_eye;
 pub mod perception;
-pub mod run_dir;
 pub mod reach;
+pub mod run_dir;
 pub mod tasks;

@@ -66,8 +66,8 @@ use std::time::Instant;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use within_reach_learn::{
-    ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig,
-    PaperNoise, Regressor, ReplayBuffer,
+    ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, Regressor,
+    ReplayBuffer,
 };
 use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
 use within_reach_sim::scene::Object;
@@ -154,7 +154,6 @@ pub struct ReachConfig {
     /// gains at the border (EXPERIMENTS.md, "Stage 3: guarded steps").
     pub guarded_halvings: usize,
 }
-
 
 impl Default for ReachConfig {
     /// The `paper` preset: Tables I-III.

@@ -1254,5 +1254,9 @@ pub fn has_checkpoint(d: &Path) -> bool {
 /// The stage-3 directory a command was pointed at: `dir/reach` of a whole run, or `dir` itself.
 pub fn reach_dir_of(dir: &Path) -> PathBuf {
     let d3 = dir.join(run_dirs::REACH);
-    if d3.join(files::CONFIG).exists() { d3 } else { dir.to_path_buf() }
+    if d3.join(files::CONFIG).exists() {
+        d3
+    } else {
+        dir.to_path_buf()
+    }
 }

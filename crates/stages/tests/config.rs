@@ -135,7 +135,6 @@ fn the_learning_benchmark_times_stage_1s_network() {
     assert_eq!(bench, stage);
 }
 
-
 /// A stage directory of the wrong stage, or a whole run's directory, is named as such when a
 /// stage loads it, instead of failing as a config with unknown fields.
 #[test]
@@ -207,7 +206,11 @@ fn the_ddpg_widths_are_derived_not_keys() {
         assert!(!text.contains("obs_dim") && !text.contains("action_dim"), "{p}");
         let f = dir.path().join(format!("reach-{p}.toml"));
         std::fs::write(&f, &text).unwrap();
-        assert_eq!(from_toml_file::<ReachConfig>(&f).unwrap(), reach, "{p}: the same config back");
+        assert_eq!(
+            from_toml_file::<ReachConfig>(&f).unwrap(),
+            reach,
+            "{p}: the same config back"
+        );
         let fixation = FixationConfig::preset(p);
         let f = dir.path().join(format!("fixation-{p}.toml"));
         std::fs::write(&f, to_toml(&fixation).unwrap()).unwrap();
@@ -218,7 +221,9 @@ fn the_ddpg_widths_are_derived_not_keys() {
         assert_eq!(from_toml_file::<HandEyeConfig>(&f).unwrap(), hand_eye, "{p}");
     }
     let base = ReachConfig::preset(Preset::Quick);
-    let e = resolve(&base, None, &["ddpg.obs_dim=19".to_string()]).unwrap_err().to_string();
+    let e = resolve(&base, None, &["ddpg.obs_dim=19".to_string()])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("ddpg.obs_dim") && e.contains("derived"), "{e}");
     let same = resolve(&base, None, &[format!("ddpg.obs_dim={STATE_DIM}")]).unwrap();
     assert_eq!(same, base);

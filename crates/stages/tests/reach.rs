@@ -7,8 +7,7 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state,
-    train,
+    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state, train,
 };
 
 #[test]
@@ -43,11 +42,23 @@ fn defaults_are_the_papers_tables() {
     );
     assert_eq!(c.ddpg.critic_adam.weight_decay, 1e-2);
     assert_eq!(c.ddpg.actor_adam.weight_decay, 0.0);
-    assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Quick).ddpg.critic_adam.weight_decay, 0.0);
+    assert_eq!(
+        ReachConfig::preset(within_reach_stages::config::Preset::Quick)
+            .ddpg
+            .critic_adam
+            .weight_decay,
+        0.0
+    );
     // the paper preset takes the simulator's refusal as it is; the quick preset creeps to the
     // contact in 2 halvings (EXPERIMENTS.md, "Stage 3: guarded steps")
-    assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Paper).guarded_halvings, 0);
-    assert_eq!(ReachConfig::preset(within_reach_stages::config::Preset::Quick).guarded_halvings, 2);
+    assert_eq!(
+        ReachConfig::preset(within_reach_stages::config::Preset::Paper).guarded_halvings,
+        0
+    );
+    assert_eq!(
+        ReachConfig::preset(within_reach_stages::config::Preset::Quick).guarded_halvings,
+        2
+    );
     let e = ReachConfig {
         guarded_halvings: 21,
         ..ReachConfig::default()
@@ -58,9 +69,7 @@ fn defaults_are_the_papers_tables() {
     assert!(e.contains("guarded_halvings"), "{e}");
     c.validate().expect("the paper's settings are valid");
     for p in within_reach_stages::config::Preset::ALL {
-        ReachConfig::preset(p)
-            .validate()
-            .unwrap_or_else(|e| panic!("{p}: {e}"));
+        ReachConfig::preset(p).validate().unwrap_or_else(|e| panic!("{p}: {e}"));
     }
     assert!(
         ReachConfig {
@@ -229,7 +238,6 @@ fn a_refused_step_stores_where_the_arm_was_stopped() {
     // an episode whose last step is a backward action has no time-out transition here
     assert!(c.timeouts < c.failures, "{c:?}");
 }
-
 
 #[test]
 fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down() {
@@ -400,4 +408,3 @@ fn guarded_steps_stop_at_the_contact_along_the_command() {
         "refused {refused}, moved {moved}, checked {checked}"
     );
 }
-

@@ -6,10 +6,10 @@ use std::path::Path;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::fixation::FixationConfig;
 use within_reach_stages::hand_eye::HandEyeConfig;
+use within_reach_stages::reach::ReachConfig;
 use within_reach_stages::run_dir::{
     FixationRun, HandEyeRun, ReachRun, reach_files, resume_reach, train_fixation, train_hand_eye, train_reach,
 };
-use within_reach_stages::reach::ReachConfig;
 
 fn without_wall_time(csv: &str) -> Vec<String> {
     csv.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()

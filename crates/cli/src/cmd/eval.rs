@@ -134,8 +134,7 @@ pub fn print_summary(dir: &Path, s: &Summary) {
     if s.hand_eye_pairs < FEW_PAIRS {
         eprintln!(
             "warning: f_eta was fitted on {} stage-2 pairs only (fewer than {}): stage 3's figures rest on it",
-            s.hand_eye_pairs,
-            FEW_PAIRS
+            s.hand_eye_pairs, FEW_PAIRS
         );
     }
 }
@@ -170,14 +169,7 @@ fn fixation(dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<()> {
     Ok(())
 }
 
-fn hand_eye(
-    dir: &Path,
-    episodes: usize,
-    poses: usize,
-    seed: u64,
-    half_width: Option<f32>,
-    json: bool,
-) -> Result<()> {
+fn hand_eye(dir: &Path, episodes: usize, poses: usize, seed: u64, half_width: Option<f32>, json: bool) -> Result<()> {
     if episodes == 0 || poses == 0 {
         bail!("--episodes and --poses must be at least 1");
     }
