@@ -3,7 +3,7 @@
 //! Orchestration above the stages and the evaluation: one stage into its directory
 //! ([`stage`], `within-reach train`), the whole pipeline with its evaluation at the end
 //! ([`pipeline`], `within-reach run`), resume of either, and the speed of stage 3's loop
-//! ([`bench`]). The rules about what may be trained, resumed or evaluated live here, so that the
+//! ([`bench`](mod@bench)). The rules about what may be trained, resumed or evaluated live here, so that the
 //! command line only parses and prints.
 //!
 //! It wires the evaluation's ground truth into stage 3's metrics (written beside the robot's own
