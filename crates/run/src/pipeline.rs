@@ -129,14 +129,7 @@ pub fn resume_pipeline(
     eval: &EvalOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary, RunError> {
-    if !dir.join(files::CONFIG).exists() {
-        return Err(RunError::refused(
-            format!("--resume {}", dir.display()),
-            format!("no {} there, not a run directory of `within-reach run`", files::CONFIG),
-        ));
-    }
-    let run: PipelineRun = stage_config(dir, WHOLE_RUN, "pipeline")?;
-    run.pipeline.validate()?;
+    let run = resumable(dir)?;
     for (stage, done) in STAGE_DONE {
         let d = dir.join(stage);
         if d.exists() && !d.join(done).exists() && !has_checkpoint(&d) {
@@ -155,6 +148,20 @@ pub fn resume_pipeline(
     train_stages(dir, &run, world, progress)?;
     progress(Progress::Evaluating);
     Ok(evaluate_run(dir, world, eval)?)
+}
+
+/// The run `run --resume DIR` would continue: DIR's config, read and checked (refused, nothing
+/// changed, when DIR is not a run directory of `within-reach run`).
+pub fn resumable(dir: &Path) -> Result<PipelineRun, RunError> {
+    if !dir.join(files::CONFIG).exists() {
+        return Err(RunError::refused(
+            format!("--resume {}", dir.display()),
+            format!("no {} there, not a run directory of `within-reach run`", files::CONFIG),
+        ));
+    }
+    let run: PipelineRun = stage_config(dir, WHOLE_RUN, "pipeline")?;
+    run.pipeline.validate()?;
+    Ok(run)
 }
 
 /// Trains every stage of `dir` that has not finished, in order, each from its stream.

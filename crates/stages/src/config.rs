@@ -60,6 +60,7 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
             origin: origin.clone(),
             message: e.to_string(),
         })?;
+        drop_retired(&mut table, "", &origin)?;
         // a run directory's config.toml (`seed = ...` and one stage table) is accepted as it is:
         // its stage table is the config, its seed is the command line's business
         if let Some(section) = run_file_section(&table)
@@ -212,16 +213,75 @@ pub fn to_toml<T: Serialize>(config: &T) -> Result<String, ConfigError> {
     toml::to_string_pretty(config).map_err(|e| ConfigError::Invalid(e.to_string()))
 }
 
-/// A config read back from a run directory's TOML (no overrides).
+/// A config read back from a run directory's TOML (no overrides). Keys that were removed from the
+/// configs ([`RETIRED_KEYS`]) are accepted at the value that is now the only behaviour, so that
+/// runs written before are still read.
 pub fn from_toml_file<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
     let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
         path: path.display().to_string(),
         source,
     })?;
-    toml::from_str(&text).map_err(|e| ConfigError::Parse {
-        origin: path.display().to_string(),
+    let origin = path.display().to_string();
+    let parse = |e: toml::de::Error| ConfigError::Parse {
+        origin: origin.clone(),
         message: e.to_string(),
-    })
+    };
+    let mut table: Table = text.parse().map_err(parse)?;
+    if drop_retired(&mut table, "", &origin)? {
+        T::deserialize(Value::Table(table)).map_err(|e| ConfigError::Parse {
+            origin: origin.clone(),
+            message: e.to_string(),
+        })
+    } else {
+        // parsed again from the text, so that an error points at its line
+        toml::from_str(&text).map_err(parse)
+    }
+}
+
+/// Switches removed from the configs after commit 6e61a7d (no preset set them and no experiment
+/// found a gain: EXPERIMENTS.md), with the value that is now the only behaviour. A config file
+/// that gives one of them at that value is read as if it did not; at another value it is refused.
+pub const RETIRED_KEYS: [(&str, &str); 6] = [
+    ("blocked_next", "\"blocked\""),
+    ("refused_bit", "false"),
+    ("n_step", "1"),
+    ("shaping_unit", "\"radians\""),
+    ("twin_critics", "false"),
+    ("target_clip", "(unset)"),
+];
+
+/// Removes the [`RETIRED_KEYS`] at their only value from `table` and the tables below it;
+/// returns whether any was there. `target_clip` can only be unset, so it is never there at its
+/// value: any `target_clip` is refused.
+fn drop_retired(table: &mut Table, prefix: &str, origin: &str) -> Result<bool, ConfigError> {
+    let mut dropped = false;
+    for (key, only) in RETIRED_KEYS {
+        let Some(v) = table.get(key) else { continue };
+        let path = if prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        if v.to_string() != only {
+            return Err(ConfigError::Invalid(format!(
+                "{origin}: `{path}` = {v} was removed after commit 6e61a7d (its only behaviour now is \
+                 {only}); that commit runs this config (EXPERIMENTS.md names the experiment)"
+            )));
+        }
+        table.remove(key);
+        dropped = true;
+    }
+    for (k, v) in table.iter_mut() {
+        if let Value::Table(t) = v {
+            let p = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            dropped |= drop_retired(t, &p, origin)?;
+        }
+    }
+    Ok(dropped)
 }
 
 /// The named presets of every stage and of the whole run (`--preset`), one typed list.

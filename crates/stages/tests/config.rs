@@ -237,3 +237,36 @@ fn the_ddpg_widths_are_derived_not_keys() {
     assert_eq!(fovea.ddpg.obs_dim, 4 * 32 * 32 + 9);
     fovea.validate().unwrap();
 }
+
+/// A config file written before switches were removed (a run directory's `config.toml` of
+/// commit 6e61a7d) is read as it is when they hold the value that is now the only behaviour, and
+/// refused, naming the key and the commit, when they do not.
+#[test]
+fn retired_keys_are_read_at_their_only_value_and_refused_otherwise() {
+    use within_reach_stages::config::{Preset, from_toml_file, to_toml};
+    use within_reach_stages::reach::ReachConfig;
+    let dir = tempfile::tempdir().unwrap();
+    let quick = ReachConfig::preset(Preset::Quick);
+    let text = to_toml(&quick).unwrap();
+    let old = format!(
+        "shaping_unit = \"radians\"\nblocked_next = \"blocked\"\nrefused_bit = false\nn_step = 1\n{}",
+        text.replace("[ddpg]\n", "[ddpg]\ntwin_critics = false\n")
+    );
+    let f = dir.path().join("old.toml");
+    std::fs::write(&f, &old).unwrap();
+    assert_eq!(from_toml_file::<ReachConfig>(&f).unwrap(), quick);
+    assert_eq!(resolve(&quick, Some(&f), &[]).unwrap(), quick, "as --config too");
+    for (bad, key) in [
+        (format!("n_step = 3\n{text}"), "n_step"),
+        (format!("refused_bit = true\n{text}"), "refused_bit"),
+        (
+            text.replace("[ddpg]\n", "[ddpg]\ntarget_clip = [-1.0, 1.0]\n"),
+            "ddpg.target_clip",
+        ),
+    ] {
+        let f = dir.path().join("bad.toml");
+        std::fs::write(&f, &bad).unwrap();
+        let e = from_toml_file::<ReachConfig>(&f).unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains("6e61a7d"), "{key}: {e}");
+    }
+}

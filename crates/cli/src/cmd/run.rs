@@ -33,6 +33,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let mut bars = Bars::new(args.quiet);
     if let Some(dir) = &args.resume {
+        pipeline::resumable(dir)?;
         let world = default_world()?;
         println!("resuming {}", dir.display());
         let s = pipeline::resume_pipeline(dir, &world, &EvalOptions::default(), &mut |p| bars.on(p))?;
