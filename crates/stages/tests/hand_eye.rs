@@ -179,8 +179,8 @@ fn refining_a_fixation_brings_the_hand_to_both_centres_by_the_robots_own_probes(
     use within_reach_stages::hand_eye::refine_fixation;
     use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
     let w0 = World::default_robot(SimConfig::default()).unwrap();
-    // the central domain the thresholds below were set on (the default is wider since session
-    // 9; on its poses the same seed gives a median of 0.82 px after refinement)
+    // the central domain the thresholds below were set on (the default domain is wider, 0.8
+    // rad; on its poses the same seed gives a median of 0.82 px after refinement)
     let cfg = HandEyeConfig {
         arm_half_width: 0.5,
         ..HandEyeConfig::default()
