@@ -221,8 +221,6 @@ pub struct StageDone {
     pub summary: String,
     /// The command to look at it next, if any.
     pub next: Option<String>,
-    /// Stage 2: the hand-eye pairs f_eta was fitted on.
-    pub pairs: Option<usize>,
 }
 
 /// The success rate over the last 100 of the values pushed so far.
@@ -286,7 +284,6 @@ pub fn train(
                     file_name(&curve)
                 ),
                 next,
-                pairs: None,
             })
         }
         StageRun::HandEye(r) => {
@@ -330,7 +327,6 @@ pub fn train(
                     file_name(&curve)
                 ),
                 next,
-                pairs: Some(outcome.pairs),
             })
         }
         StageRun::Reach(r) => {
@@ -379,7 +375,6 @@ pub fn train(
                     file_name(&fig)
                 ),
                 next,
-                pairs: None,
             })
         }
     }
