@@ -150,3 +150,61 @@ impl Bars {
         }
     }
 }
+
+/// A training command stopped by SIGINT or SIGTERM at an episode boundary, its checkpoint
+/// written: the process exits with 128 + the signal's number.
+#[derive(Debug)]
+pub struct Stopped {
+    pub signal: i32,
+    pub resume: String,
+}
+
+impl std::fmt::Display for Stopped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "stopped by {} at an episode boundary; the checkpoint is written: `{}` continues exactly",
+            within_reach_learn::stop::signal_name(self.signal),
+            self.resume
+        )
+    }
+}
+
+impl std::error::Error for Stopped {}
+
+/// For the training commands: SIGINT and SIGTERM (what a cluster sends before it kills) ask the
+/// training loops to stop at the next episode boundary, after writing a checkpoint; a second
+/// signal ends the process at once (what is on disk stays whole: every write is atomic).
+pub fn stop_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        eprintln!("warning: cannot handle SIGINT/SIGTERM; Ctrl-C stops at once (the run still resumes)");
+        return;
+    };
+    std::thread::spawn(move || {
+        for sig in signals.forever() {
+            let name = within_reach_learn::stop::signal_name(sig);
+            if within_reach_learn::stop::requested().is_some() {
+                eprintln!("\n{name} again: stopping now");
+                std::process::exit(128 + sig);
+            }
+            within_reach_learn::stop::request(sig);
+            eprintln!(
+                "\n{name}: stopping after this episode, once its checkpoint is written ({name} again stops at once)"
+            );
+        }
+    });
+}
+
+/// `e` as a [`Stopped`] (with the command that resumes) when a training loop stopped on a
+/// signal; otherwise `e` as it is.
+pub fn stopped_or(e: within_reach_run::RunError, resume: impl FnOnce() -> String) -> anyhow::Error {
+    match within_reach_learn::stop::requested() {
+        Some(signal) if e.is_stop() => Stopped {
+            signal,
+            resume: resume(),
+        }
+        .into(),
+        _ => e.into(),
+    }
+}

@@ -71,7 +71,10 @@ fn main() -> ExitCode {
                     said.push_str(&cause);
                 }
             }
-            ExitCode::FAILURE
+            match e.downcast_ref::<common::Stopped>() {
+                Some(s) => ExitCode::from(u8::try_from(128 + s.signal).unwrap_or(1)),
+                None => ExitCode::FAILURE,
+            }
         }
     }
 }

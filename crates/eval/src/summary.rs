@@ -49,7 +49,8 @@ pub struct Summary {
 }
 
 /// Settings of the evaluation.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct EvalOptions {
     /// Stage-1 held-out episodes per object set.
     pub fixation_episodes: usize,
@@ -92,6 +93,44 @@ impl EvalOptions {
             map_cell: 0.2,
             seed: 1_000_003,
         }
+    }
+}
+
+/// The file of a run directory that records how the run is evaluated.
+pub const EVALUATION: &str = "evaluation.json";
+
+/// What a run directory records of its evaluation (`evaluation.json`, written with its
+/// `config.toml`): the preset the run was asked with and the evaluation options, so that
+/// `run --resume` and `eval` evaluate it as the uninterrupted run did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Evaluation {
+    pub preset: Preset,
+    pub options: EvalOptions,
+}
+
+impl Evaluation {
+    /// The evaluation that goes with `preset`.
+    pub fn for_preset(preset: Preset) -> Self {
+        Evaluation {
+            preset,
+            options: EvalOptions::for_preset(preset),
+        }
+    }
+
+    /// Writes `dir/evaluation.json`.
+    pub fn save(&self, dir: &Path) -> Result<(), EvalError> {
+        save_json(&dir.join(EVALUATION), self).map_err(RunDirError::from)?;
+        Ok(())
+    }
+
+    /// `dir/evaluation.json`, or `None` for a run directory written before it was recorded.
+    pub fn load(dir: &Path) -> Result<Option<Self>, EvalError> {
+        let path = dir.join(EVALUATION);
+        if !path.exists() {
+            return Ok(None);
+        }
+        Ok(Some(load_json(&path).map_err(RunDirError::from)?))
     }
 }
 

@@ -78,6 +78,24 @@ pub enum LearnError {
         /// What differs.
         reason: String,
     },
+    /// A file's content does not match the checksum written with it (flipped bits, a partial
+    /// copy, an edit): it is refused rather than used.
+    #[error("{path} is corrupt: {reason}; restore it from a copy or train it again")]
+    Checksum {
+        /// The file concerned.
+        path: PathBuf,
+        /// What was found.
+        reason: String,
+    },
+    /// A training loop stopped at an episode boundary because a stop was requested
+    /// ([`crate::stop`]: SIGINT or SIGTERM in the command line); its checkpoint was written.
+    #[error("stopped by {signal} with {episodes_done} episodes done; the checkpoint is written")]
+    Stopped {
+        /// The signal's name (`SIGINT`, `SIGTERM`) or what asked.
+        signal: String,
+        /// Episodes of the stage done (the checkpoint's).
+        episodes_done: usize,
+    },
     /// Not enough transitions in the replay buffer for one batch.
     #[error("replay buffer holds {len} transitions, fewer than the batch size {batch}")]
     NotEnoughTransitions {

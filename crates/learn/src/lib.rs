@@ -14,6 +14,7 @@ pub mod inverting;
 pub mod mlp_ddpg;
 pub mod noise;
 pub mod replay;
+pub mod stop;
 pub mod supervised;
 
 pub use activation::Activation;

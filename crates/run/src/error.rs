@@ -25,6 +25,9 @@ pub enum RunError {
     /// path (`--from DIR`), `reason` says why and what to do.
     #[error("{what}: {reason}")]
     Refused { what: String, reason: String },
+    /// Another process works in the run directory (or in the run holding it).
+    #[error("{}: {reason}", dir.display())]
+    Locked { dir: PathBuf, reason: String },
     #[error("{}: {context}", path.display())]
     Io {
         path: PathBuf,
@@ -35,6 +38,16 @@ pub enum RunError {
 }
 
 impl RunError {
+    /// True when a training loop stopped on request ([`within_reach_learn::stop`]: SIGINT or
+    /// SIGTERM) after writing its checkpoint: the run resumes exactly.
+    pub fn is_stop(&self) -> bool {
+        matches!(
+            self,
+            RunError::Learn(LearnError::Stopped { .. })
+                | RunError::RunDir(RunDirError::Learn(LearnError::Stopped { .. }))
+        )
+    }
+
     pub(crate) fn refused(what: impl Into<String>, reason: impl Into<String>) -> Self {
         RunError::Refused {
             what: what.into(),

@@ -12,6 +12,7 @@
 
 pub mod bench;
 mod error;
+pub mod lock;
 pub mod pipeline;
 pub mod stage;
 

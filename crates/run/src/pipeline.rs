@@ -11,17 +11,22 @@
 //! | `reach/` | stage 3, `from = "hand_eye"`, with `fig4.*` |
 //! | `fig4.png/.svg/.csv` | reaching performance and prediction error against episodes |
 //! | `fig5.png/.svg/.csv` | the reachability map of the table, ground-truth border, hand hull |
-//! | `summary.json` | the headline figures ([`Summary`]) |
+//! | `evaluation.json` | the preset asked and the evaluation's options ([`Evaluation`]), written with `config.toml` |
+//! | `summary.json` | the headline figures ([`Summary`]), written last |
+//! | `lock` | while a process works in it: who ([`crate::lock`]) |
 //!
 //! `--resume` skips the stages that finished (their `summary.json` exists); an unfinished stage
 //! continues exactly from its last checkpoint (`<stage>/checkpoints/`, every
 //! `<stage>.checkpoint_every` episodes); one killed before its first checkpoint is moved aside
 //! to `<stage>.interrupted-<n>` (nothing is deleted) and trained again from its beginning, which
-//! gives the same result since each stage's stream starts from its seed.
+//! gives the same result since each stage's stream starts from its seed. The evaluation is the
+//! one `evaluation.json` records, so a resumed run's `summary.json` and figures are the
+//! uninterrupted run's (wall times apart). A finished run (its `summary.json` exists) is not
+//! resumed: `within-reach eval DIR` evaluates it again.
 
 use std::path::{Path, PathBuf};
 
-use within_reach_eval::summary::{EvalOptions, Summary, evaluate_run};
+use within_reach_eval::summary::{EVALUATION, EvalOptions, Evaluation, Summary, evaluate_run};
 use within_reach_learn::checkpoint::atomic_write;
 use within_reach_sim::World;
 use within_reach_stages::config::{Preset, resolve, to_toml};
@@ -30,6 +35,7 @@ use within_reach_stages::run_dir::{
     files, has_checkpoint, run_dirs, stage_config,
 };
 
+use crate::lock::RunLock;
 use crate::stage::{StageRun, stage_name, train};
 use crate::{Progress, RunError};
 
@@ -78,16 +84,15 @@ pub fn run(
     on_summary: &mut dyn FnMut(&Path, &Summary),
 ) -> Result<Vec<PathBuf>, RunError> {
     let pipeline = prepare(req)?;
-    if out.join(files::CONFIG).exists() || out.join("run-1").exists() {
-        return Err(RunError::refused(
-            format!("--out {}", out.display()),
-            format!(
-                "already holds a run; choose another directory (or `--resume {}` to continue it), nothing was changed",
-                out.display()
-            ),
-        ));
-    }
-    let eval = EvalOptions::for_preset(req.preset);
+    refuse_existing(out)?;
+    // several runs: `out` is locked for all of them (each run's directory is locked inside it)
+    let _lock = if req.runs > 1 {
+        Some(RunLock::acquire(out)?)
+    } else {
+        None
+    };
+    refuse_existing(out)?;
+    let eval = Evaluation::for_preset(req.preset);
     let dirs = run_dirs_of(out, req.runs);
     for (k, dir) in dirs.iter().enumerate() {
         let run = PipelineRun {
@@ -101,35 +106,87 @@ pub fn run(
     Ok(dirs)
 }
 
-/// Trains the three stages into `dir` (a new directory) and evaluates the run.
+fn refuse_existing(out: &Path) -> Result<(), RunError> {
+    if out.join(files::CONFIG).exists() || out.join("run-1").exists() {
+        return Err(RunError::refused(
+            format!("--out {}", out.display()),
+            format!(
+                "already holds a run; choose another directory (or `--resume {}` to continue it), nothing was changed",
+                out.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Trains the three stages into `dir` (a new directory, locked while it runs) and evaluates the
+/// run as `eval` says (recorded in `evaluation.json` for later commands).
 pub fn run_pipeline(
     dir: &Path,
     run: &PipelineRun,
     world: &World,
-    eval: &EvalOptions,
+    eval: &Evaluation,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary, RunError> {
     run.pipeline.validate()?;
+    let _lock = RunLock::acquire(dir)?;
     create_run_dir(dir)?;
     atomic_write(
         &dir.join(files::CONFIG),
         to_toml(run).map_err(RunDirError::from)?.as_bytes(),
     )?;
+    eval.save(dir)?;
     train_stages(dir, run, world, progress)?;
     progress(Progress::Evaluating);
-    Ok(evaluate_run(dir, world, eval)?)
+    Ok(evaluate_run(dir, world, &eval.options)?)
+}
+
+/// How `dir` is evaluated: its `evaluation.json`, or (a run directory written before it was
+/// recorded) the quick preset's, with a warning.
+pub fn evaluation_of(dir: &Path, progress: &mut dyn FnMut(Progress<'_>)) -> Result<Evaluation, RunError> {
+    Ok(match Evaluation::load(dir)? {
+        Some(e) => e,
+        None => {
+            progress(Progress::Warning(format!(
+                "{} has no {EVALUATION} (written before runs recorded their evaluation): evaluated with the \
+                 quick preset's options",
+                dir.display()
+            )));
+            Evaluation::for_preset(Preset::Quick)
+        }
+    })
+}
+
+/// `within-reach eval DIR`: evaluates the finished run in `dir` again (locked meanwhile) with the
+/// options it recorded, or `options` when given; rewrites `summary.json` and the figures.
+pub fn evaluate(
+    dir: &Path,
+    world: &World,
+    options: Option<&EvalOptions>,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Summary, RunError> {
+    if !dir.join(files::CONFIG).exists() {
+        return Err(RunError::refused(
+            dir.display().to_string(),
+            format!("no {} there, not a run directory of `within-reach run`", files::CONFIG),
+        ));
+    }
+    let _lock = RunLock::acquire(dir)?;
+    let options = match options {
+        Some(o) => o.clone(),
+        None => evaluation_of(dir, progress)?.options,
+    };
+    progress(Progress::Evaluating);
+    Ok(evaluate_run(dir, world, &options)?)
 }
 
 /// Continues a killed [`run_pipeline`] in `dir`: finished stages are kept, an unfinished one
 /// continues from its last checkpoint or, without one, is moved aside and trained again; then the
 /// rest and the evaluation.
-pub fn resume_pipeline(
-    dir: &Path,
-    world: &World,
-    eval: &EvalOptions,
-    progress: &mut dyn FnMut(Progress<'_>),
-) -> Result<Summary, RunError> {
+pub fn resume_pipeline(dir: &Path, world: &World, progress: &mut dyn FnMut(Progress<'_>)) -> Result<Summary, RunError> {
+    let _lock = RunLock::acquire(dir)?;
     let run = resumable(dir)?;
+    let eval = evaluation_of(dir, progress)?;
     for (stage, done) in STAGE_DONE {
         let d = dir.join(stage);
         if d.exists() && !d.join(done).exists() && !has_checkpoint(&d) {
@@ -147,16 +204,49 @@ pub fn resume_pipeline(
     }
     train_stages(dir, &run, world, progress)?;
     progress(Progress::Evaluating);
-    Ok(evaluate_run(dir, world, eval)?)
+    Ok(evaluate_run(dir, world, &eval.options)?)
 }
 
 /// The run `run --resume DIR` would continue: DIR's config, read and checked (refused, nothing
-/// changed, when DIR is not a run directory of `within-reach run`).
+/// changed, when DIR is not a run directory of `within-reach run`, when its run is finished, or
+/// while another process works in it).
 pub fn resumable(dir: &Path) -> Result<PipelineRun, RunError> {
+    let what = format!("--resume {}", dir.display());
     if !dir.join(files::CONFIG).exists() {
+        let hint = if dir.join("run-1").join(files::CONFIG).exists() {
+            format!(
+                "; it holds several runs: resume each one (`--resume {}`)",
+                dir.join("run-1").display()
+            )
+        } else {
+            String::new()
+        };
         return Err(RunError::refused(
-            format!("--resume {}", dir.display()),
-            format!("no {} there, not a run directory of `within-reach run`", files::CONFIG),
+            what,
+            format!(
+                "no {} there, not a run directory of `within-reach run`{hint}",
+                files::CONFIG
+            ),
+        ));
+    }
+    if let Some(h) = crate::lock::live_holder(dir) {
+        return Err(RunError::Locked {
+            dir: dir.to_path_buf(),
+            reason: format!(
+                "in use by {}; wait for it to end or stop it, nothing was changed",
+                h.describe()
+            ),
+        });
+    }
+    if dir.join(files::SUMMARY).exists() {
+        return Err(RunError::refused(
+            what,
+            format!(
+                "this run is finished ({} is there); nothing to resume, nothing was changed (`within-reach eval {}` \
+                 evaluates it again)",
+                files::SUMMARY,
+                dir.display()
+            ),
         ));
     }
     let run: PipelineRun = stage_config(dir, WHOLE_RUN, "pipeline")?;

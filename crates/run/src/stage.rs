@@ -186,7 +186,7 @@ pub fn prepare(req: &TrainRequest<'_>) -> Result<StageRun, RunError> {
 }
 
 /// The run of `train <stage> --resume DIR`: refused unless DIR holds an unfinished run of that
-/// stage with a checkpoint (nothing is changed then).
+/// stage with a checkpoint and no other process works in it (nothing is changed then).
 pub fn resumable(stage: Stage, dir: &Path) -> Result<StageRun, RunError> {
     let run = match stage {
         Stage::Fixation => StageRun::Fixation(stage_config(dir, stage.kind(), stage.table())?),
@@ -194,6 +194,15 @@ pub fn resumable(stage: Stage, dir: &Path) -> Result<StageRun, RunError> {
         Stage::Reach => StageRun::Reach(stage_config(dir, stage.kind(), stage.table())?),
     };
     let what = format!("--resume {}", dir.display());
+    if let Some(h) = crate::lock::live_holder(dir).or_else(|| dir.parent().and_then(crate::lock::live_holder)) {
+        return Err(RunError::Locked {
+            dir: dir.to_path_buf(),
+            reason: format!(
+                "in use by {}; wait for it to end or stop it, nothing was changed",
+                h.describe()
+            ),
+        });
+    }
     if dir.join(files::SUMMARY).exists() {
         return Err(RunError::refused(
             what,
@@ -238,8 +247,8 @@ fn file_name(p: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Trains `run` into `dir`, or continues it from the last checkpoint there when `resume`; then
-/// writes the stage's learning curves. Progress goes to `progress` (episodes, and a warning when
+/// Trains `run` into `dir`, or continues it from the last checkpoint there when `resume`, with
+/// `dir` locked ([`crate::lock`]); then writes the stage's learning curves. Progress goes to `progress` (episodes, and a warning when
 /// stage 2 kept fewer than [`FEW_PAIRS`] pairs).
 pub fn train(
     dir: &Path,
@@ -248,6 +257,7 @@ pub fn train(
     world: &World,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<StageDone, RunError> {
+    let _lock = crate::lock::RunLock::acquire(dir)?;
     let mut recent = VecDeque::new();
     let next = run.stage().eval_command().map(|c| format!("{c} {}", dir.display()));
     match run {

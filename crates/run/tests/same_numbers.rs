@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use sha2::{Digest, Sha256};
-use within_reach_eval::summary::EvalOptions;
+use within_reach_eval::summary::Evaluation;
 use within_reach_run::pipeline::run_pipeline;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::config::Preset;
@@ -28,7 +28,7 @@ fn the_tiny_run_of_seed_1_gives_the_recorded_summary_and_weights() {
         seed: 1,
         pipeline: PipelineConfig::preset(Preset::Tiny),
     };
-    run_pipeline(&dir, &run, &world, &EvalOptions::for_preset(Preset::Tiny), &mut |_| {}).unwrap();
+    run_pipeline(&dir, &run, &world, &Evaluation::for_preset(Preset::Tiny), &mut |_| {}).unwrap();
 
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();

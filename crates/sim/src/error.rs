@@ -36,6 +36,10 @@ pub enum SimError {
     /// The roles file names a link the URDF does not have.
     #[error("{file}: {key} names link `{link}`, which the URDF does not have")]
     RolesLink { file: String, key: String, link: String },
+    /// The roles file's names exist but do not fit together: a joint or link given two roles,
+    /// arm joints that are not one chain from the shoulder, cameras sharing a link.
+    #[error("{file}: {message}")]
+    RolesConflict { file: String, message: String },
     /// A setting is outside its allowed range.
     #[error("{source_name}: setting `{key}` = {value} is out of range: {expected}")]
     OutOfRange {

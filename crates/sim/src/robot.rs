@@ -87,6 +87,11 @@ impl Robot {
         if urdf.links.is_empty() {
             return Err(invalid("robot".into(), "has no links".into()));
         }
+        for m in &urdf.materials {
+            if let Some(c) = &m.color {
+                finite(&c.rgba.0, "color rgba").map_err(|e| invalid(format!("material `{}`", m.name), e))?;
+            }
+        }
         let materials: HashMap<&str, [f32; 3]> = urdf
             .materials
             .iter()
@@ -103,6 +108,18 @@ impl Robot {
             if link_index.insert(l.name.clone(), links.len()).is_some() {
                 return Err(invalid(format!("link `{}`", l.name), "is defined twice".into()));
             }
+            check_inertial(&l.inertial).map_err(|e| invalid(format!("link `{}` inertial", l.name), e))?;
+            for (k, v) in l.visual.iter().enumerate() {
+                // visuals are not drawn (the cameras draw the collision shapes), but their numbers
+                // must make sense all the same
+                let checked = check_pose(&v.origin).and_then(|()| {
+                    if let Some(c) = v.material.as_ref().and_then(|m| m.color.as_ref()) {
+                        finite(&c.rgba.0, "material color rgba")?;
+                    }
+                    primitive_of(&v.geometry).map(|_| ())
+                });
+                checked.map_err(|e| invalid(format!("link `{}` visual #{k}", l.name), e))?;
+            }
             let albedo = l
                 .visual
                 .first()
@@ -117,38 +134,16 @@ impl Robot {
             let mut shapes = Vec::new();
             for (k, c) in l.collision.iter().enumerate() {
                 let item = || format!("link `{}` collision #{k}", l.name);
-                let positive = |v: f64, what: &str| {
-                    if v.is_finite() && v > 0.0 {
-                        Ok(v as f32)
-                    } else {
-                        Err(invalid(item(), format!("{what} must be positive, got {v}")))
-                    }
-                };
-                let primitive = match &c.geometry {
-                    urdf_rs::Geometry::Box { size } => Primitive::Cuboid {
-                        half: Vec3::new(
-                            positive(size[0], "box size x")? / 2.0,
-                            positive(size[1], "box size y")? / 2.0,
-                            positive(size[2], "box size z")? / 2.0,
-                        ),
-                    },
-                    urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere {
-                        radius: positive(*radius, "radius")?,
-                    },
-                    urdf_rs::Geometry::Capsule { radius, length } => Primitive::Capsule {
-                        half_length: positive(*length, "length")? / 2.0,
-                        radius: positive(*radius, "radius")?,
-                    },
-                    urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
-                        half_length: positive(*length, "length")? / 2.0,
-                        radius: positive(*radius, "radius")?,
-                    },
-                    urdf_rs::Geometry::Mesh { filename, .. } => {
-                        return Err(invalid(
-                            item(),
-                            format!("mesh `{filename}` is not supported: use box, sphere, capsule or cylinder"),
-                        ));
-                    }
+                check_pose(&c.origin).map_err(|e| invalid(item(), e))?;
+                let Some(primitive) = primitive_of(&c.geometry).map_err(|e| invalid(item(), e))? else {
+                    let filename = match &c.geometry {
+                        urdf_rs::Geometry::Mesh { filename, .. } => filename.as_str(),
+                        _ => "",
+                    };
+                    return Err(invalid(
+                        item(),
+                        format!("mesh `{filename}` is not supported: use box, sphere, capsule or cylinder"),
+                    ));
                 };
                 let pose = pose_from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0);
                 shapes.push(PlacedShape::new(primitive, pose, albedo));
@@ -184,16 +179,28 @@ impl Robot {
                     ));
                 }
             };
+            check_joint_numbers(j, kind).map_err(|e| invalid(item.clone(), e))?;
             let axis = Vec3::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32);
             let (lower, upper) = (j.limit.lower as f32, j.limit.upper as f32);
             if kind == JointKind::Revolute {
-                if !axis.is_finite() || axis.length() <= 1e-6 {
-                    return Err(invalid(item, "axis must be a non-zero vector".into()));
-                }
-                if !(lower.is_finite() && upper.is_finite() && lower <= upper) {
+                if axis.length() <= 1e-6 {
+                    let [x, y, z] = j.axis.xyz.0;
                     return Err(invalid(
                         item,
-                        format!("limits must be finite with lower <= upper, got [{lower}, {upper}]"),
+                        format!(
+                            "axis xyz=\"{x} {y} {z}\" has (nearly) zero length; a revolute joint turns \
+                             about a non-zero axis, e.g. xyz=\"0 0 1\""
+                        ),
+                    ));
+                }
+                if lower > upper {
+                    let (l, u) = (j.limit.lower, j.limit.upper);
+                    return Err(invalid(
+                        item,
+                        format!(
+                            "limit lower = {l} is above upper = {u}; lower must not exceed upper, \
+                             e.g. lower=\"{u}\" upper=\"{l}\""
+                        ),
                     ));
                 }
             }
@@ -300,6 +307,36 @@ impl Robot {
         }
     }
 
+    /// Whether `link` is `ancestor` or lies in the subtree `ancestor` carries.
+    pub fn carries(&self, ancestor: usize, link: usize) -> bool {
+        let mut l = link;
+        // the parent chain of a tree ends at the root; the bound only guards against a bad index
+        for _ in 0..=self.links.len() {
+            if l == ancestor {
+                return true;
+            }
+            match self.links.get(l).and_then(|x| x.parent_joint) {
+                Some(j) => l = self.joints[j].parent,
+                None => return false,
+            }
+        }
+        false
+    }
+
+    /// Number of joints between `link` and the root.
+    pub fn depth(&self, link: usize) -> usize {
+        let mut l = link;
+        let mut d = 0;
+        while let Some(j) = self.links.get(l).and_then(|x| x.parent_joint) {
+            if d > self.links.len() {
+                break;
+            }
+            l = self.joints[j].parent;
+            d += 1;
+        }
+        d
+    }
+
     /// The links downstream of (and including) `link`, the subtree it carries.
     pub fn subtree(&self, link: usize) -> Vec<usize> {
         let mut out = vec![link];
@@ -327,4 +364,139 @@ impl Robot {
         }
         q
     }
+}
+
+/// The sentence every refused number ends with.
+const FINITE: &str = "every number must be finite";
+
+/// Why `v` cannot be used as a number, or `None` when it is finite, also as the `f32` the
+/// simulator computes with.
+fn not_finite(v: f64) -> Option<String> {
+    if v.is_nan() {
+        Some("is NaN".into())
+    } else if v.is_infinite() {
+        Some(format!("is {v}"))
+    } else if !(v as f32).is_finite() {
+        Some(format!("is {v}, beyond the simulator's 32-bit range"))
+    } else {
+        None
+    }
+}
+
+/// Refuses a non-finite value among `values`, named `what[i]` (or `what` alone for one value).
+fn finite(values: &[f64], what: &str) -> Result<(), String> {
+    for (i, &v) in values.iter().enumerate() {
+        if let Some(problem) = not_finite(v) {
+            return Err(if values.len() == 1 {
+                format!("{what} {problem}; {FINITE}")
+            } else {
+                format!("{what}[{i}] {problem}; {FINITE}")
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a NaN among `values` (infinity is allowed: URDF 1.2 writes an omitted limit as one).
+fn not_nan(values: &[(f64, &str)]) -> Result<(), String> {
+    match values.iter().find(|(v, _)| v.is_nan()) {
+        Some((_, what)) => Err(format!("{what} is NaN; {FINITE}")),
+        None => Ok(()),
+    }
+}
+
+/// An `<origin>` must have finite `xyz` and `rpy`.
+fn check_pose(p: &urdf_rs::Pose) -> Result<(), String> {
+    finite(&p.xyz.0, "origin xyz")?;
+    finite(&p.rpy.0, "origin rpy")
+}
+
+/// The simulator is kinematic and does not use the inertial values; they must be finite all the
+/// same, as a NaN there means a broken file.
+fn check_inertial(i: &urdf_rs::Inertial) -> Result<(), String> {
+    check_pose(&i.origin)?;
+    finite(&[i.mass.value], "mass value")?;
+    let t = &i.inertia;
+    for (v, what) in [
+        (t.ixx, "inertia ixx"),
+        (t.ixy, "inertia ixy"),
+        (t.ixz, "inertia ixz"),
+        (t.iyy, "inertia iyy"),
+        (t.iyz, "inertia iyz"),
+        (t.izz, "inertia izz"),
+    ] {
+        finite(&[v], what)?;
+    }
+    Ok(())
+}
+
+/// The numbers of a joint: a finite origin and axis; finite limits for a revolute joint (a fixed
+/// joint has no use for them, and URDF 1.2 writes omitted ones as infinite), never NaN.
+fn check_joint_numbers(j: &urdf_rs::Joint, kind: JointKind) -> Result<(), String> {
+    check_pose(&j.origin)?;
+    finite(&j.axis.xyz.0, "axis xyz")?;
+    let l = &j.limit;
+    if kind == JointKind::Revolute {
+        for (v, what) in [(l.lower, "limit lower"), (l.upper, "limit upper")] {
+            if let Some(problem) = not_finite(v) {
+                return Err(format!(
+                    "{what} {problem}; a revolute joint needs finite limits in radians, e.g. \
+                     lower=\"-1.57\" upper=\"1.57\""
+                ));
+            }
+        }
+    }
+    not_nan(&[
+        (l.lower, "limit lower"),
+        (l.upper, "limit upper"),
+        (l.effort, "limit effort"),
+        (l.velocity, "limit velocity"),
+        (l.acceleration, "limit acceleration"),
+        (l.deceleration, "limit deceleration"),
+        (l.jerk, "limit jerk"),
+    ])
+}
+
+/// The primitive of a URDF geometry, or why it cannot be used: every size a positive finite
+/// length. `Ok(None)` for a mesh (its scale must be finite), which collisions cannot use.
+fn primitive_of(g: &urdf_rs::Geometry) -> Result<Option<Primitive>, String> {
+    let positive = |v: f64, what: &str| -> Result<f32, String> {
+        if let Some(problem) = not_finite(v) {
+            return Err(format!("{what} {problem}; {FINITE}"));
+        }
+        let s = v as f32;
+        if s > 0.0 {
+            Ok(s)
+        } else {
+            Err(format!(
+                "{what} must be positive, got {v}; sizes are lengths in metres, e.g. 0.05"
+            ))
+        }
+    };
+    Ok(Some(match g {
+        urdf_rs::Geometry::Box { size } => Primitive::Cuboid {
+            half: Vec3::new(
+                positive(size[0], "box size x")? / 2.0,
+                positive(size[1], "box size y")? / 2.0,
+                positive(size[2], "box size z")? / 2.0,
+            ),
+        },
+        urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere {
+            radius: positive(*radius, "sphere radius")?,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Primitive::Capsule {
+            half_length: positive(*length, "capsule length")? / 2.0,
+            radius: positive(*radius, "capsule radius")?,
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
+            half_length: positive(*length, "cylinder length")? / 2.0,
+            radius: positive(*radius, "cylinder radius")?,
+        },
+        urdf_rs::Geometry::Mesh { scale, .. } => {
+            if let Some(scale) = scale {
+                finite(&scale.0, "mesh scale")?;
+            }
+            return Ok(None);
+        }
+    }))
 }

@@ -90,7 +90,9 @@ impl Roles {
         Self::from_toml_str(&text, &path.display().to_string(), robot)
     }
 
-    /// Parses roles TOML; `file` names it in errors.
+    /// Parses roles TOML; `file` names it in errors. Refuses names the URDF does not have and
+    /// roles that do not fit together (a joint or link with two roles, arm joints that are not one
+    /// chain from the shoulder, cameras sharing a link or a place).
     pub fn from_toml_str(text: &str, file: &str, robot: &Robot) -> Result<Self, SimError> {
         let raw: RolesFile = toml::from_str(text).map_err(|e| SimError::RolesParse {
             file: file.to_string(),
@@ -118,8 +120,8 @@ impl Roles {
             })
         };
         let (head_tilt_joint, tilt) = revolute("head.tilt", &raw.head.tilt)?;
-        let (_, pan_left) = revolute("head.pan_left", &raw.head.pan_left)?;
-        let (_, pan_right) = revolute("head.pan_right", &raw.head.pan_right)?;
+        let (pan_left_joint, pan_left) = revolute("head.pan_left", &raw.head.pan_left)?;
+        let (pan_right_joint, pan_right) = revolute("head.pan_right", &raw.head.pan_right)?;
         if raw.arm.joints.len() != ARM_DOF {
             return Err(SimError::RolesParse {
                 file: file.to_string(),
@@ -130,15 +132,14 @@ impl Roles {
             });
         }
         let mut arm_q = [0usize; ARM_DOF];
-        let mut arm_first_joint = 0;
+        let mut arm_joints = [0usize; ARM_DOF];
         for (i, name) in raw.arm.joints.iter().enumerate() {
             let (ji, qi) = revolute(&format!("arm.joints[{i}]"), name)?;
-            if i == 0 {
-                arm_first_joint = ji;
-            }
+            arm_joints[i] = ji;
             arm_q[i] = qi;
         }
-        let (_, finger_q) = revolute("arm.finger", &raw.arm.finger)?;
+        let arm_first_joint = arm_joints[0];
+        let (finger_joint, finger_q) = revolute("arm.finger", &raw.arm.finger)?;
         let mut camera_links = [0usize; 2];
         for (i, side) in ["left", "right"].iter().enumerate() {
             let cam = raw.cameras.get(*side).ok_or_else(|| SimError::RolesParse {
@@ -183,6 +184,18 @@ impl Roles {
                 link(&format!("collision.ignore[{i}][1]"), b)?,
             ));
         }
+        let resolved = Resolved {
+            head_joints: [head_tilt_joint, pan_left_joint, pan_right_joint],
+            arm_joints,
+            finger_joint,
+            camera_links,
+            palm_links: &palm_links,
+            touch_links: &touch_links,
+        };
+        check_consistency(&raw, &resolved, robot).map_err(|message| SimError::RolesConflict {
+            file: file.to_string(),
+            message,
+        })?;
         let arm_links = robot.subtree(robot.joints[arm_first_joint].child);
         for (key, l) in palm_links
             .iter()
@@ -209,3 +222,205 @@ impl Roles {
         })
     }
 }
+
+/// The indices the names of a roles file resolved to, for [`check_consistency`].
+struct Resolved<'a> {
+    /// Joint indices of (tilt, pan_left, pan_right).
+    head_joints: [usize; 3],
+    arm_joints: [usize; ARM_DOF],
+    finger_joint: usize,
+    camera_links: [usize; 2],
+    palm_links: &'a [usize],
+    touch_links: &'a [usize; TOUCH_AREAS],
+}
+
+/// The roles' names exist; checks that they fit together, or says why not:
+/// - a joint plays one role (head tilt, a pan, an arm joint or the finger), once;
+/// - the head (the tilt's subtree, which carries the cameras and is hidden from them) and the arm
+///   (the first arm joint's subtree, which moves and collides) are separate branches;
+/// - the arm joints, in order, are one chain from the shoulder outwards: each is carried by the
+///   previous one's child link;
+/// - the finger joint is carried by the arm; the pans are carried by the tilt, and each camera
+///   by its own side's pan;
+/// - the two cameras are two links at two places (a stereo pair needs a baseline);
+/// - a link is named once among the palm links and the touch areas (a palm link's contacts count
+///   as the palm's, so a palm link cannot also be a touch area).
+fn check_consistency(raw: &RolesFile, r: &Resolved, robot: &Robot) -> Result<(), String> {
+    let joint_name = |j: usize| robot.joints[j].name.as_str();
+    let link_name = |l: usize| robot.links[l].name.as_str();
+
+    // every joint plays one role
+    let mut joint_roles: Vec<(String, usize)> = vec![
+        ("head.tilt".into(), r.head_joints[0]),
+        ("head.pan_left".into(), r.head_joints[1]),
+        ("head.pan_right".into(), r.head_joints[2]),
+    ];
+    joint_roles.extend(
+        r.arm_joints
+            .iter()
+            .enumerate()
+            .map(|(i, &j)| (format!("arm.joints[{i}]"), j)),
+    );
+    joint_roles.push(("arm.finger".into(), r.finger_joint));
+    for (b, (key_b, jb)) in joint_roles.iter().enumerate() {
+        if let Some((key_a, _)) = joint_roles[..b].iter().find(|(_, ja)| ja == jb) {
+            let name = joint_name(*jb);
+            let both_arm = key_a.starts_with("arm.joints") && key_b.starts_with("arm.joints");
+            return Err(if both_arm {
+                format!(
+                    "arm joint `{name}` is listed twice ({key_a} and {key_b} in arm.joints = {:?}); each arm joint \
+                     has one place in the chain",
+                    raw.arm.joints
+                )
+            } else {
+                format!(
+                    "joint `{name}` is both {key_a} and {key_b}; a joint plays one role: head.tilt, head.pan_left, \
+                     head.pan_right, each of arm.joints and arm.finger must name different joints"
+                )
+            });
+        }
+    }
+
+    // the head and the arm are separate branches
+    let tilt = &robot.joints[r.head_joints[0]];
+    let first = &robot.joints[r.arm_joints[0]];
+    let overlap = if robot.carries(tilt.child, first.child) {
+        Some(first.child)
+    } else if robot.carries(first.child, tilt.child) {
+        Some(tilt.child)
+    } else {
+        None
+    };
+    if let Some(l) = overlap {
+        return Err(format!(
+            "the head and the arm overlap: link `{}` is carried both by head.tilt `{}` and by arm.joints[0] `{}`; \
+             the head (which carries the cameras and is hidden from them) and the arm must be separate branches \
+             of the URDF tree",
+            link_name(l),
+            tilt.name,
+            first.name
+        ));
+    }
+
+    // the arm joints form one chain from the shoulder outwards
+    for k in 0..ARM_DOF - 1 {
+        let (outer, inner) = (&robot.joints[r.arm_joints[k]], &robot.joints[r.arm_joints[k + 1]]);
+        if !robot.carries(outer.child, inner.parent) {
+            let mut sorted = r.arm_joints;
+            sorted.sort_by_key(|&j| robot.depth(robot.joints[j].child));
+            let is_chain = sorted
+                .windows(2)
+                .all(|w| robot.carries(robot.joints[w[0]].child, robot.joints[w[1]].parent));
+            let hint = if is_chain {
+                let names: Vec<&str> = sorted.iter().map(|&j| joint_name(j)).collect();
+                format!("list them from the base outwards, e.g. arm.joints = {names:?}")
+            } else {
+                "list them from the base outwards along one branch of the URDF tree (these joints are not all on \
+                 one branch)"
+                    .to_string()
+            };
+            return Err(format!(
+                "arm joints are not a chain from the shoulder: arm.joints[{}] `{}` is not below arm.joints[{k}] \
+                 `{}`'s child link `{}`; {hint}",
+                k + 1,
+                inner.name,
+                outer.name,
+                link_name(outer.child)
+            ));
+        }
+    }
+
+    // the finger moves with the arm
+    let finger = &robot.joints[r.finger_joint];
+    if !robot.carries(first.child, finger.parent) {
+        return Err(format!(
+            "arm.finger `{}` is not carried by the arm (it is not below arm.joints[0] `{}`'s child link `{}`); \
+             the finger joint is one of the hand's",
+            finger.name,
+            first.name,
+            link_name(first.child)
+        ));
+    }
+
+    // the tilt carries both pans
+    for (i, key) in [(1, "head.pan_left"), (2, "head.pan_right")] {
+        let pan = &robot.joints[r.head_joints[i]];
+        if !robot.carries(tilt.child, pan.parent) {
+            return Err(format!(
+                "{key} `{}` is not below head.tilt `{}`'s child link `{}`; the tilt is the common joint of both \
+                 cameras and carries both pans",
+                pan.name,
+                tilt.name,
+                link_name(tilt.child)
+            ));
+        }
+    }
+
+    // two cameras, on two links, at two places, each on its own pan
+    let [left, right] = r.camera_links;
+    if left == right {
+        return Err(format!(
+            "cameras.left.link and cameras.right.link both name link `{}`; each camera needs a link of its own, \
+             carried by its side's pan joint (e.g. left = \"eye_left\", right = \"eye_right\")",
+            link_name(left)
+        ));
+    }
+    let mut poses = vec![crate::math::Pose::IDENTITY; robot.links.len()];
+    robot.forward_kinematics(&robot.zero_configuration(), &mut poses);
+    let baseline = (poses[left].translation - poses[right].translation).length();
+    if baseline.is_nan() || baseline < MIN_BASELINE {
+        return Err(format!(
+            "cameras.left.link `{}` and cameras.right.link `{}` are the same camera frame ({baseline} m apart at \
+             the zero configuration); a stereo pair needs two cameras at least {MIN_BASELINE} m apart",
+            link_name(left),
+            link_name(right)
+        ));
+    }
+    for (side, cam, pan_key, pan) in [
+        ("left", left, "head.pan_left", r.head_joints[1]),
+        ("right", right, "head.pan_right", r.head_joints[2]),
+    ] {
+        let pan = &robot.joints[pan];
+        if !robot.carries(pan.child, cam) {
+            return Err(format!(
+                "cameras.{side}.link `{}` is not carried by {pan_key} `{}` (it is not below its child link `{}`); \
+                 each camera sits on its own side's pan joint",
+                link_name(cam),
+                pan.name,
+                link_name(pan.child)
+            ));
+        }
+    }
+
+    // a link is named once among the palm and the touch areas
+    for (b, &lb) in r.palm_links.iter().enumerate() {
+        if let Some(a) = r.palm_links[..b].iter().position(|&la| la == lb) {
+            return Err(format!(
+                "palm link `{}` is listed twice (touch.palm[{a}] and touch.palm[{b}]); name each palm link once",
+                link_name(lb)
+            ));
+        }
+    }
+    for (b, &lb) in r.touch_links.iter().enumerate() {
+        if let Some(a) = r.touch_links[..b].iter().position(|&la| la == lb) {
+            return Err(format!(
+                "touch area `{}` is listed twice (touch.areas[{a}] and touch.areas[{b}]); each of the \
+                 {TOUCH_AREAS} touch areas is a link of its own",
+                link_name(lb)
+            ));
+        }
+    }
+    for (a, &la) in r.palm_links.iter().enumerate() {
+        if let Some(b) = r.touch_links.iter().position(|&lb| lb == la) {
+            return Err(format!(
+                "link `{}` is both touch.palm[{a}] and touch.areas[{b}]; a palm link's contacts count as the palm's, \
+                 so it cannot also be a touch area: name it in one of the two lists",
+                link_name(la)
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The smallest distance between the two cameras, in metres: below it they are one viewpoint.
+const MIN_BASELINE: f32 = 1e-3;

@@ -772,6 +772,14 @@ pub fn checkpoint_due(next_episode: usize, every: usize, episodes: usize) -> boo
     every > 0 && next_episode.is_multiple_of(every) && next_episode < episodes
 }
 
+/// What every stage's loop does after an episode, with `next_episode` episodes done: whether to
+/// write a checkpoint (one is due, or a stop was asked with episodes left: the stop's checkpoint
+/// is where `--resume` continues), and the stop asked ([`within_reach_learn::stop`]), if any.
+pub fn after_episode(next_episode: usize, every: usize, episodes: usize) -> (bool, Option<i32>) {
+    let stop = within_reach_learn::stop::requested().filter(|_| next_episode < episodes);
+    (stop.is_some() || checkpoint_due(next_episode, every, episodes), stop)
+}
+
 /// A checkpoint hook of stage 1: called with the loop's state and the random stream after every
 /// `checkpoint_every` episodes.
 pub type PolicyCheckpointHook<'a, R> = &'a mut dyn FnMut(&PolicyState, &R) -> within_reach_learn::Result<()>;
@@ -906,10 +914,11 @@ pub fn train<R: Rng>(
     let mut target = ObjectTarget { localiser };
     train_policy(&mut task, &mut state, &settings, &mut target, rng, |m, _, st, rng| {
         on_episode(m);
-        match checkpoint.as_mut() {
-            Some(hook) if st.checkpoint_due(cfg.checkpoint_every, cfg.episodes) => hook(st, rng),
-            _ => Ok(()),
+        let (save, stop) = after_episode(st.next_episode, cfg.checkpoint_every, cfg.episodes);
+        if let Some(hook) = checkpoint.as_mut().filter(|_| save) {
+            hook(st, rng)?;
         }
+        stop.map_or(Ok(()), |s| Err(within_reach_learn::stop::stopped(s, st.next_episode)))
     })?;
     FixationPolicy::new(state.agent, cfg.downsample, cfg.actor_input, settings.foreground)
 }

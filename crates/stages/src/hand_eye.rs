@@ -53,7 +53,7 @@ use within_reach_sim::roles::ARM_DOF;
 use crate::config::Preset;
 use crate::fixation::{
     ActorInput, EpisodeMetrics, FixationConfig, FixationPolicy, FixationReward, FixationTarget, Perceived, PolicyLoop,
-    PolicyState, START_DRAWS, check_foreground, train_policy,
+    PolicyState, START_DRAWS, after_episode, check_foreground, train_policy,
 };
 use crate::perception::{FingerMotionConfig, Foreground, locate_hand_by_finger_motion};
 use crate::tasks::{FixationTaskConfig, HeadTask};
@@ -706,10 +706,11 @@ pub fn train<R: Rng>(
                 policy: m.clone(),
                 pairs: c.pairs.len(),
             });
-            match checkpoint.as_mut() {
-                Some(hook) if st.checkpoint_due(cfg.checkpoint_every, cfg.episodes) => hook(st, c, rng),
-                _ => Ok(()),
+            let (save, stop) = after_episode(st.next_episode, cfg.checkpoint_every, cfg.episodes);
+            if let Some(hook) = checkpoint.as_mut().filter(|_| save) {
+                hook(st, c, rng)?;
             }
+            stop.map_or(Ok(()), |s| Err(within_reach_learn::stop::stopped(s, st.next_episode)))
         },
     )?;
     let PairCollection { pairs, .. } = collection;

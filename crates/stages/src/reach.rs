@@ -75,7 +75,7 @@ use within_reach_sim::{ArmOutcome, ObjectSet, World};
 
 use crate::config::Preset;
 use crate::fixation::{
-    FixationConfig, FixationPolicy, FixationTarget, Perceived, checkpoint_due, run_policy_episode, run_target_episode,
+    FixationConfig, FixationPolicy, FixationTarget, Perceived, after_episode, run_policy_episode, run_target_episode,
     saccade_until_seen,
 };
 use crate::hand_eye::{ARM_CENTRE, predict};
@@ -673,11 +673,13 @@ pub fn train<R: Rng>(
             q_cam_fix: q_cam,
             wall_s: start.elapsed().as_secs_f64(),
         });
-        if let Some(hook) = checkpoint.as_mut()
-            && checkpoint_due(n_eps + 1, cfg.checkpoint_every, cfg.episodes)
-        {
+        let (save, stop) = after_episode(n_eps + 1, cfg.checkpoint_every, cfg.episodes);
+        if let Some(hook) = checkpoint.as_mut().filter(|_| save) {
             st.next_episode = n_eps + 1;
             hook(&st, rng)?;
+        }
+        if let Some(s) = stop {
+            return Err(within_reach_learn::stop::stopped(s, n_eps + 1));
         }
     }
     st.next_episode = cfg.episodes;

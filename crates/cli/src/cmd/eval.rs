@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use within_reach_eval::summary::{EvalOptions, Summary, evaluate_run};
+use within_reach_eval::summary::{EvalOptions, Summary};
 use within_reach_stages::hand_eye::FEW_PAIRS;
 
 use crate::common::default_world;
@@ -12,7 +12,8 @@ use crate::common::default_world;
 pub struct Args {
     /// A directory written by `within-reach run`.
     dir: Option<PathBuf>,
-    /// Fewer evaluation episodes (seconds; for tiny runs).
+    /// The tiny evaluation (a few episodes: seconds) instead of the one the run recorded in its
+    /// `evaluation.json`.
     #[arg(long)]
     fast: bool,
     #[command(subcommand)]
@@ -66,12 +67,12 @@ pub fn run(args: Args) -> Result<()> {
                 "expected a run directory (`within-reach eval DIR`) or a stage (`within-reach eval fixation DIR`)",
             )?;
             let world = default_world()?;
-            let opt = if args.fast {
-                EvalOptions::tiny()
-            } else {
-                EvalOptions::default()
-            };
-            let s = evaluate_run(&dir, &world, &opt)?;
+            let fast = args.fast.then(EvalOptions::tiny);
+            let s = within_reach_run::pipeline::evaluate(&dir, &world, fast.as_ref(), &mut |p| {
+                if let within_reach_run::Progress::Warning(w) = p {
+                    eprintln!("warning: {w}");
+                }
+            })?;
             print_summary(&dir, &s);
             Ok(())
         }

@@ -3,10 +3,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use within_reach_eval::summary::EvalOptions;
 use within_reach_run::pipeline::{self, RunRequest};
 
-use crate::common::{Bars, ConfigArgs, default_world};
+use crate::common::{Bars, ConfigArgs, default_world, stopped_or};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -36,7 +35,9 @@ pub fn run(args: Args) -> Result<()> {
         pipeline::resumable(dir)?;
         let world = default_world()?;
         println!("resuming {}", dir.display());
-        let s = pipeline::resume_pipeline(dir, &world, &EvalOptions::default(), &mut |p| bars.on(p))?;
+        crate::common::stop_on_signals();
+        let s = pipeline::resume_pipeline(dir, &world, &mut |p| bars.on(p))
+            .map_err(|e| stopped_or(e, || format!("within-reach run --resume {}", dir.display())))?;
         super::eval::print_summary(dir, &s);
         return Ok(());
     }
@@ -53,6 +54,8 @@ pub fn run(args: Args) -> Result<()> {
     let world = default_world()?;
     let (preset, runs) = (args.cfg.preset, args.runs);
     let mut k = 0;
+    let mut current = out.clone();
+    crate::common::stop_on_signals();
     let dirs = pipeline::run(
         &out,
         &req,
@@ -60,6 +63,7 @@ pub fn run(args: Args) -> Result<()> {
         &mut |p| bars.on(p),
         &mut |dir, seed| {
             k += 1;
+            current = dir.to_path_buf();
             if runs == 1 {
                 println!("within-reach run: preset {preset}, seed {seed}, into {}", dir.display());
             } else {
@@ -70,7 +74,8 @@ pub fn run(args: Args) -> Result<()> {
             }
         },
         &mut |dir, s| super::eval::print_summary(dir, s),
-    )?;
+    )
+    .map_err(|e| stopped_or(e, || format!("within-reach run --resume {}", current.display())))?;
     if dirs.len() > 1 {
         super::report::report(&dirs, &out, None)?;
     }

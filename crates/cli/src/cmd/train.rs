@@ -95,7 +95,20 @@ pub fn run(which: Stage) -> Result<()> {
     );
     let mut bars = Bars::new(args.quiet);
     bars.start(stage.title(), run.episodes());
-    let done = stage::train(dir, &run, resume, &world, &mut |p| bars.on(p))?;
+    crate::common::stop_on_signals();
+    let done = stage::train(dir, &run, resume, &world, &mut |p| bars.on(p)).map_err(|e| {
+        crate::common::stopped_or(e, || {
+            format!(
+                "within-reach train {} --resume {}",
+                match stage {
+                    stage::Stage::Fixation => "fixation",
+                    stage::Stage::HandEye => "hand-eye",
+                    stage::Stage::Reach => "reach",
+                },
+                dir.display()
+            )
+        })
+    })?;
     bars.finish();
     println!("{}", done.summary);
     if let Some(next) = done.next {
