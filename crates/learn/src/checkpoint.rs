@@ -2,6 +2,12 @@
 //!
 //! Every write goes to `name.tmp`, is fsynced, then renamed over `name` (and the directory is
 //! fsynced), so a killed process leaves either the old file or the new one, never half of one.
+//!
+//! Every safetensors file carries a checksum in its header's metadata (`sha256`, over the header
+//! without it and the tensors' bytes, see [`content_sha256`]) and every checkpoint set a
+//! `SHA256SUMS` of its files: [`SafeFile::open`] and [`latest_checkpoint`] verify them, so a
+//! flipped bit is refused, naming the file, instead of loading as other weights. A file written
+//! before checksums were (no `sha256` entry) loads as it is.
 
 use std::collections::HashMap;
 use std::fs;
@@ -76,6 +82,7 @@ impl CheckpointWriter {
     /// `LATEST` at it. Returns the final directory. Use a new name for each checkpoint (e.g. the
     /// episode number): replacing an existing one of the same name is not atomic.
     pub fn commit(self) -> Result<PathBuf> {
+        write_manifest(&self.staging)?;
         if let Ok(d) = fs::File::open(&self.staging) {
             d.sync_all().map_err(io_err(&self.staging))?;
         }
@@ -89,7 +96,61 @@ impl CheckpointWriter {
     }
 }
 
-/// The last committed checkpoint directory under `root`, if any.
+/// The file of a checkpoint set that lists its files' SHA-256 (`sha256sum`'s format).
+pub const MANIFEST: &str = "SHA256SUMS";
+
+/// Writes `dir/SHA256SUMS` over every other file of `dir`, sorted by name.
+fn write_manifest(dir: &Path) -> Result<()> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .map_err(io_err(dir))?
+        .flatten()
+        .filter(|e| e.path().is_file())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n != MANIFEST)
+        .collect();
+    names.sort();
+    let mut text = String::new();
+    for n in names {
+        text.push_str(&format!("{}  {n}\n", file_sha256(&dir.join(&n))?));
+    }
+    atomic_write(&dir.join(MANIFEST), text.as_bytes())
+}
+
+/// Checks every file `dir/SHA256SUMS` lists (a set written before manifests were has none and
+/// passes); an error names the first file that differs or is missing.
+pub fn verify_manifest(dir: &Path) -> Result<()> {
+    let manifest = dir.join(MANIFEST);
+    if !manifest.exists() {
+        return Ok(());
+    }
+    let text = String::from_utf8_lossy(&read(&manifest)?).to_string();
+    for (i, line) in text.lines().enumerate() {
+        let Some((hash, name)) = line.split_once("  ") else {
+            return Err(LearnError::Checksum {
+                path: manifest.clone(),
+                reason: format!("line {} is not `<sha256>  <file>`", i + 1),
+            });
+        };
+        let path = dir.join(name);
+        if !path.exists() {
+            return Err(LearnError::Checksum {
+                path,
+                reason: format!("listed in {MANIFEST} but missing"),
+            });
+        }
+        let found = file_sha256(&path)?;
+        if found != hash {
+            return Err(LearnError::Checksum {
+                path,
+                reason: format!("its SHA-256 is {found}, {MANIFEST} says {hash}"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The last committed checkpoint directory under `root`, if any, its files verified against its
+/// `SHA256SUMS`.
 pub fn latest_checkpoint(root: &Path) -> Result<Option<PathBuf>> {
     let latest = root.join("LATEST");
     if !latest.exists() {
@@ -103,6 +164,7 @@ pub fn latest_checkpoint(root: &Path) -> Result<Option<PathBuf>> {
             reason: format!("points at `{name}`, which is not a checkpoint directory"),
         });
     }
+    verify_manifest(&dir)?;
     Ok(Some(dir))
 }
 
@@ -165,8 +227,68 @@ pub fn save_safetensors(path: &Path, tensors: Vec<TensorOut<'_>>, metadata: Hash
             TensorView::new(*d, s.clone(), b).map_err(|e| safe_err(format!("tensor `{n}`: {e}")))?,
         ));
     }
-    let bytes = safetensors::serialize(views, Some(metadata)).map_err(|e| safe_err(e.to_string()))?;
-    atomic_write(path, &canonical_header(bytes))
+    let serialize = |metadata: HashMap<String, String>| {
+        safetensors::serialize(views.iter().map(|(n, v)| (n.clone(), v.clone())), Some(metadata))
+            .map(canonical_header)
+            .map_err(|e| safe_err(e.to_string()))
+    };
+    let mut metadata = metadata;
+    metadata.remove(CHECKSUM_KEY);
+    let digest = content_sha256(&serialize(metadata.clone())?)
+        .ok_or_else(|| safe_err("the file written does not parse".into()))?;
+    metadata.insert(CHECKSUM_KEY.into(), digest);
+    atomic_write(path, &serialize(metadata)?)
+}
+
+/// The metadata key of a safetensors file's checksum.
+pub const CHECKSUM_KEY: &str = "sha256";
+
+fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The SHA-256 of a file's bytes, hex.
+pub fn file_sha256(path: &Path) -> Result<String> {
+    use sha2::Digest;
+    Ok(hex(&sha2::Sha256::digest(read(path)?)))
+}
+
+/// The checksum of a safetensors file's content: SHA-256 (hex) of its header, as sorted compact
+/// JSON without the `sha256` metadata entry (and without `__metadata__` when nothing else is in
+/// it), followed by every byte after the header (the tensors). `None` if the header does not
+/// parse. What the header says (names, shapes, offsets, metadata) and every tensor's value are
+/// covered; the padding of the header is not.
+pub fn content_sha256(bytes: &[u8]) -> Option<String> {
+    use sha2::Digest;
+    let n = bytes
+        .get(..8)
+        .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize)?;
+    let end = n.checked_add(8).filter(|&e| e <= bytes.len())?;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[8..end]).ok()?;
+    if let Some(h) = header.as_object_mut() {
+        if let Some(m) = h.get_mut("__metadata__").and_then(|m| m.as_object_mut()) {
+            m.remove(CHECKSUM_KEY);
+            if m.is_empty() {
+                h.remove("__metadata__");
+            }
+        }
+    }
+    let text = serde_json::to_string(&sorted_json(header)).ok()?;
+    let mut h = sha2::Sha256::new();
+    h.update(text.as_bytes());
+    h.update(&bytes[end..]);
+    Some(hex(&h.finalize()))
+}
+
+fn sorted_json(v: serde_json::Value) -> serde_json::Value {
+    match v {
+        serde_json::Value::Object(m) => {
+            let mut entries: Vec<(String, serde_json::Value)> = m.into_iter().collect();
+            entries.sort_by(|a, b| a.0.cmp(&b.0));
+            serde_json::Value::Object(entries.into_iter().map(|(k, v)| (k, sorted_json(v))).collect())
+        }
+        other => other,
+    }
 }
 
 /// safetensors writes the metadata from a `HashMap`, in an order that changes from one map to
@@ -175,16 +297,6 @@ pub fn save_safetensors(path: &Path, tensors: Vec<TensorOut<'_>>, metadata: Hash
 /// give the same bytes. The tensors' offsets are relative to the data after the header, which
 /// does not move. Bytes that do not parse are returned as they are.
 fn canonical_header(mut bytes: Vec<u8>) -> Vec<u8> {
-    fn sorted(v: serde_json::Value) -> serde_json::Value {
-        match v {
-            serde_json::Value::Object(m) => {
-                let mut entries: Vec<(String, serde_json::Value)> = m.into_iter().collect();
-                entries.sort_by(|a, b| a.0.cmp(&b.0));
-                serde_json::Value::Object(entries.into_iter().map(|(k, v)| (k, sorted(v))).collect())
-            }
-            other => other,
-        }
-    }
     let Some(n) = bytes
         .get(..8)
         .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize)
@@ -195,7 +307,7 @@ fn canonical_header(mut bytes: Vec<u8>) -> Vec<u8> {
     let Ok(header) = serde_json::from_slice::<serde_json::Value>(&bytes[8..8 + n]) else {
         return bytes;
     };
-    let Ok(text) = serde_json::to_string(&sorted(header)) else {
+    let Ok(text) = serde_json::to_string(&sorted_json(header)) else {
         return bytes;
     };
     if text.len() > n {
@@ -213,13 +325,33 @@ pub struct SafeFile {
 }
 
 impl SafeFile {
-    /// Reads and parses the header (so that a truncated file fails here, naming the file).
+    /// Reads and parses the header (so that a truncated file fails here, naming the file) and
+    /// verifies the checksum the header carries (a file without one, written before checksums
+    /// were, is read as it is).
     pub fn open(path: &Path) -> Result<Self> {
         let bytes = read(path)?;
-        SafeTensors::deserialize(&bytes).map_err(|e| LearnError::Safetensors {
+        let corrupt = |reason: String| LearnError::Checksum {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let parsed = SafeTensors::deserialize(&bytes).map_err(|e| LearnError::Safetensors {
             path: path.to_path_buf(),
             reason: e.to_string(),
-        })?;
+        });
+        let recorded = SafeTensors::read_metadata(&bytes)
+            .ok()
+            .and_then(|(_, m)| m.metadata().as_ref().and_then(|m| m.get(CHECKSUM_KEY).cloned()));
+        if let Some(recorded) = recorded {
+            // checked before the parse's own errors: a flipped bit is named as corruption
+            let found = content_sha256(&bytes);
+            if found.as_deref() != Some(recorded.as_str()) {
+                return Err(corrupt(format!(
+                    "its content's SHA-256 is {}, the one written with it {recorded}",
+                    found.as_deref().unwrap_or("(unreadable header)")
+                )));
+            }
+        }
+        parsed?;
         Ok(Self {
             path: path.to_path_buf(),
             bytes,
@@ -235,12 +367,14 @@ impl SafeFile {
         &self.path
     }
 
-    /// The string metadata of the header.
+    /// The string metadata of the header (without the checksum).
     pub fn metadata(&self) -> HashMap<String, String> {
-        SafeTensors::read_metadata(&self.bytes)
+        let mut m = SafeTensors::read_metadata(&self.bytes)
             .ok()
             .and_then(|(_, m)| m.metadata().clone())
-            .unwrap_or_default()
+            .unwrap_or_default();
+        m.remove(CHECKSUM_KEY);
+        m
     }
 
     /// A metadata entry parsed as an integer, or an error naming the key.

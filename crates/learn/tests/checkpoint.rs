@@ -349,3 +349,83 @@ fn the_same_tensors_and_metadata_always_give_the_same_bytes() {
     assert_eq!(a, values);
     assert_eq!(f.metadata(), meta());
 }
+
+#[test]
+fn a_flipped_bit_anywhere_in_a_weights_file_is_refused_naming_the_file() {
+    use within_reach_learn::checkpoint::SafeFile;
+    let dir = temp_dir("flipped");
+    let config = small_config();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let agent = MlpDdpg::new(&config, &mut rng).unwrap();
+    let path = dir.join("agent.safetensors");
+    agent.save(&path).unwrap();
+    let good = std::fs::read(&path).unwrap();
+    SafeFile::open(&path).unwrap();
+    // one bit at a time, at seeded positions over the whole file (header and tensors), and one
+    // bit in every 4 KiB at once
+    let mut positions: Vec<usize> = (0..64).map(|_| rng.random_range(0..good.len())).collect();
+    positions.extend([0, 8, 9, good.len() - 1]);
+    for &at in &positions {
+        let mut bad = good.clone();
+        bad[at] ^= 1 << rng.random_range(0..8);
+        std::fs::write(&path, &bad).unwrap();
+        let loaded = MlpDdpg::load(&path, &config);
+        assert!(loaded.is_err(), "a flip at byte {at} of {} loaded", good.len());
+        let msg = loaded.err().unwrap().to_string();
+        assert!(msg.contains("agent.safetensors"), "byte {at}: {msg}");
+    }
+    let mut bad = good.clone();
+    for at in (100..bad.len()).step_by(4096) {
+        bad[at] ^= 0x10;
+    }
+    std::fs::write(&path, &bad).unwrap();
+    match SafeFile::open(&path) {
+        Err(LearnError::Checksum { path: p, .. }) => assert_eq!(p, path),
+        other => panic!("expected a checksum error, got {:?}", other.err()),
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_file_written_before_checksums_still_loads() {
+    use within_reach_learn::checkpoint::{CHECKSUM_KEY, SafeFile, content_sha256};
+    let dir = temp_dir("legacy");
+    let config = small_config();
+    let agent = MlpDdpg::new(&config, &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
+    let path = dir.join("agent.safetensors");
+    agent.save(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    // the same file with its checksum entry renamed (same length): an older writer's header
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let header = String::from_utf8(bytes[8..8 + n].to_vec()).unwrap();
+    let key = format!("\"{CHECKSUM_KEY}\"");
+    assert!(header.contains(&key));
+    let legacy_header = header.replace(&key, "\"zz0000\"");
+    let mut legacy = bytes[..8].to_vec();
+    legacy.extend_from_slice(legacy_header.as_bytes());
+    legacy.extend_from_slice(&bytes[8 + n..]);
+    std::fs::write(&path, &legacy).unwrap();
+    assert!(SafeFile::open(&path).is_ok());
+    assert!(content_sha256(&legacy).is_some());
+    MlpDdpg::load(&path, &config).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_checkpoint_set_with_a_changed_file_is_refused_naming_it() {
+    use within_reach_learn::checkpoint::{CheckpointWriter, latest_checkpoint};
+    let root = temp_dir("manifest");
+    let ck = CheckpointWriter::begin(&root, "ep-1").unwrap();
+    save_json(&ck.path("state.json"), &vec![1u32, 2, 3]).unwrap();
+    atomic_write(&ck.path("notes.txt"), b"counters").unwrap();
+    let done = ck.commit().unwrap();
+    assert_eq!(latest_checkpoint(&root).unwrap(), Some(done.clone()));
+    std::fs::write(done.join("state.json"), "[1,2,4]").unwrap();
+    let err = latest_checkpoint(&root).unwrap_err();
+    assert!(matches!(err, LearnError::Checksum { .. }), "{err}");
+    assert!(err.to_string().contains("state.json"), "{err}");
+    std::fs::remove_file(done.join("state.json")).unwrap();
+    let err = latest_checkpoint(&root).unwrap_err().to_string();
+    assert!(err.contains("state.json") && err.contains("missing"), "{err}");
+    std::fs::remove_dir_all(&root).unwrap();
+}

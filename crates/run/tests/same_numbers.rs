@@ -1,6 +1,7 @@
 //! Same seed, same numbers: the tiny preset's whole run (`within-reach run --preset tiny --seed 1`)
 //! gives the summary and the final weights recorded in `fixtures/tiny_seed1.json` (before the
-//! crates were laid out by role on 2026-12-18, commit 6e61a7d), byte for byte. A change that
+//! crates were laid out by role on 2026-12-18, commit 6e61a7d), byte for byte (the weights'
+//! content: header and tensors, without the checksum the files carry since). A change that
 //! moves code must not move a number; a change that is meant to change the method records the
 //! fixture again, and says so.
 
@@ -13,8 +14,12 @@ use within_reach_sim::{SimConfig, World};
 use within_reach_stages::config::Preset;
 use within_reach_stages::run_dir::{PipelineConfig, PipelineRun};
 
+/// A CSV file's SHA-256; a safetensors file's content hash (its checksum without itself).
 fn sha256(path: &Path) -> String {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    if path.extension().is_some_and(|e| e == "safetensors") {
+        return within_reach_learn::checkpoint::content_sha256(&bytes).expect("a safetensors file");
+    }
     Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
 
