@@ -49,8 +49,9 @@ pub struct ConfigArgs {
     /// (seconds, for tests).
     #[arg(long, default_value = "quick", value_parser = parse_preset)]
     pub preset: Preset,
-    /// Config file (TOML) over the preset: for `run`, tables `[fixation]`, `[hand_eye]`,
-    /// `[reach]`; for `train`, the stage's keys, or a run directory's config.toml as it is (its
+    /// Config file (TOML) over the preset: for `run`, any of the tables `[fixation]`,
+    /// `[hand_eye]`, `[reach]`; for `train`, the stage's keys at the top level or in the stage's
+    /// table (`[fixation]`, ...). A run or stage directory's config.toml is read as it is (its
     /// seed is ignored: use --seed).
     #[arg(long)]
     pub config: Option<PathBuf>,

@@ -43,7 +43,7 @@ pub enum ConfigError {
 /// The config `base` with the file `file` (if any) and the `key=value` overrides `sets` applied,
 /// in that order. Keys are dotted paths (`fixation.ddpg.gamma`); values are TOML (`0.5`, `true`,
 /// `[1, 2]`, `"text"`; a bare word is read as a string).
-pub fn resolve<T: Serialize + DeserializeOwned>(
+pub fn resolve<T: Serialize + DeserializeOwned + ConfigFile>(
     base: &T,
     file: Option<&Path>,
     sets: &[String],
@@ -61,13 +61,7 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
             message: e.to_string(),
         })?;
         drop_retired(&mut table, "", &origin)?;
-        // a run directory's config.toml (`seed = ...` and one stage table) is accepted as it is:
-        // its stage table is the config, its seed is the command line's business
-        if let Some(section) = run_file_section(&table)
-            && let Some(Value::Table(t)) = table.remove(&section)
-        {
-            table = t;
-        }
+        let table = config_of_file(table, T::TABLE, &origin)?;
         merge(&mut value, Value::Table(table), "", &origin, &mut unverified)?;
     }
     for arg in sets {
@@ -109,18 +103,63 @@ pub fn resolve<T: Serialize + DeserializeOwned>(
 /// The stage tables a run directory's `config.toml` holds beside its `seed`.
 pub const RUN_FILE_SECTIONS: [&str; 3] = ["fixation", "hand_eye", "reach"];
 
-/// If `table` is a run file (only `seed`, `from` and one of [`RUN_FILE_SECTIONS`] as a table), that
-/// section's name.
-fn run_file_section(table: &Table) -> Option<String> {
-    let sections: Vec<&String> = table
+/// Where a config sits in a config file: a stage's table (`fixation`, `hand_eye`, `reach`), or
+/// the whole run's (`None`), whose file holds those tables.
+pub trait ConfigFile {
+    const TABLE: Option<&'static str>;
+}
+
+/// The part of a `--config` file that is `table`'s config, read by the file's shape:
+/// - for a stage (`Some(stage)`): the stage's keys at the top level; or a `[stage]` table beside
+///   at most `seed`, `from` and the other stages' tables (a stage directory's `config.toml`, or a
+///   `run` config file: the stage's own table is taken); or a whole run directory's `config.toml`
+///   (`seed` and `[pipeline]`: its `[pipeline.stage]`). A file of other stages' tables only is
+///   refused, naming them.
+/// - for the whole run (`None`): the `[fixation]`, `[hand_eye]`, `[reach]` tables (any of them),
+///   or a run directory's `config.toml` (`seed` and `[pipeline]`, whose seed is `--seed`'s).
+///
+/// A seed in the file is never the run's: the command line's `--seed` is.
+fn config_of_file(mut table: Table, stage: Option<&str>, origin: &str) -> Result<Table, ConfigError> {
+    let only = |t: &Table, allowed: &dyn Fn(&str) -> bool| t.keys().all(|k| allowed(k));
+    let is_table = |t: &Table, k: &str| t.get(k).is_some_and(Value::is_table);
+    // a whole run directory's config.toml
+    if is_table(&table, "pipeline") && only(&table, &|k| k == "seed" || k == "pipeline") {
+        let Some(Value::Table(mut p)) = table.remove("pipeline") else {
+            unreachable!("checked to be a table")
+        };
+        return match stage {
+            None => Ok(p),
+            Some(s) => match p.remove(s) {
+                Some(Value::Table(t)) => Ok(t),
+                _ => Err(ConfigError::Invalid(format!(
+                    "{origin}: a whole run's config.toml without a `[pipeline.{s}]` table"
+                ))),
+            },
+        };
+    }
+    let Some(stage) = stage else {
+        return Ok(table);
+    };
+    let sections = |k: &str| RUN_FILE_SECTIONS.contains(&k);
+    if is_table(&table, stage) && only(&table, &|k| k == "seed" || k == "from" || sections(k)) {
+        let Some(Value::Table(t)) = table.remove(stage) else {
+            unreachable!("checked to be a table")
+        };
+        return Ok(t);
+    }
+    let others: Vec<String> = table
         .iter()
-        .filter(|(k, v)| RUN_FILE_SECTIONS.contains(&k.as_str()) && v.is_table())
-        .map(|(k, _)| k)
+        .filter(|(k, v)| sections(k) && *k != stage && v.is_table())
+        .map(|(k, _)| format!("[{k}]"))
         .collect();
-    let only_seed_besides = table
-        .keys()
-        .all(|k| k == "seed" || k == "from" || RUN_FILE_SECTIONS.contains(&k.as_str()));
-    (sections.len() == 1 && only_seed_besides).then(|| sections[0].clone())
+    if !others.is_empty() && only(&table, &|k| k == "seed" || k == "from" || sections(k)) {
+        return Err(ConfigError::Invalid(format!(
+            "{origin}: holds {} but no [{stage}] table: this command reads the {stage} stage's keys, at \
+             the top level of the file or in a [{stage}] table",
+            others.join(" and ")
+        )));
+    }
+    Ok(table)
 }
 
 /// A `--set` value: TOML if it parses, else the text as a string.

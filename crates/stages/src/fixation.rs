@@ -922,3 +922,7 @@ pub fn train<R: Rng>(
     })?;
     FixationPolicy::new(state.agent, cfg.downsample, cfg.actor_input, settings.foreground)
 }
+
+impl crate::config::ConfigFile for FixationConfig {
+    const TABLE: Option<&'static str> = Some("fixation");
+}

@@ -724,3 +724,7 @@ pub fn train<R: Rng>(
         train_mse,
     })
 }
+
+impl crate::config::ConfigFile for HandEyeConfig {
+    const TABLE: Option<&'static str> = Some("hand_eye");
+}

@@ -730,3 +730,7 @@ pub fn run_greedy_episode(
     }
     Ok((false, cfg.max_steps))
 }
+
+impl crate::config::ConfigFile for ReachConfig {
+    const TABLE: Option<&'static str> = Some("reach");
+}

@@ -1260,3 +1260,7 @@ pub fn reach_dir_of(dir: &Path) -> PathBuf {
         dir.to_path_buf()
     }
 }
+
+impl crate::config::ConfigFile for PipelineConfig {
+    const TABLE: Option<&'static str> = None;
+}

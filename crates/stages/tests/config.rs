@@ -270,3 +270,56 @@ fn retired_keys_are_read_at_their_only_value_and_refused_otherwise() {
         assert!(e.contains(key) && e.contains("6e61a7d"), "{key}: {e}");
     }
 }
+
+#[test]
+fn a_config_file_is_read_by_its_shape() {
+    use within_reach_stages::config::{Preset, to_toml};
+    use within_reach_stages::run_dir::{PipelineConfig, PipelineRun};
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("c.toml");
+    let run = |text: &str| {
+        std::fs::write(&f, text).unwrap();
+        resolve(&PipelineConfig::preset(Preset::Tiny), Some(&f), &[])
+    };
+    let train = |text: &str| {
+        std::fs::write(&f, text).unwrap();
+        resolve(&FixationConfig::preset(Preset::Tiny), Some(&f), &[])
+    };
+    // `run`: one stage table alone is that stage's keys
+    let p = run("[reach]\nepisodes = 7\n").unwrap();
+    assert_eq!(p.reach.episodes, 7);
+    assert_eq!(p.fixation, FixationConfig::preset(Preset::Tiny));
+    let e = run("[reach]\nepisodse = 7\n").unwrap_err().to_string();
+    assert!(e.contains("`reach.episodse`") && e.contains("`reach.episodes`"), "{e}");
+    let p = run("[fixation]\nepisodes = 5\n[reach]\nepisodes = 6\n").unwrap();
+    assert_eq!((p.fixation.episodes, p.reach.episodes), (5, 6));
+    // `run`: a whole run directory's config.toml, whose seed is not the run's
+    let mut whole = PipelineConfig::preset(Preset::Tiny);
+    whole.hand_eye.episodes = 9;
+    let text = to_toml(&PipelineRun {
+        seed: 4,
+        pipeline: whole.clone(),
+    })
+    .unwrap();
+    assert_eq!(run(&text).unwrap(), whole);
+    // `train fixation`: its keys at the top level, in a [fixation] table, or a whole run's
+    assert_eq!(train("episodes = 8\n").unwrap().episodes, 8);
+    assert_eq!(train("seed = 3\n[fixation]\nepisodes = 8\n").unwrap().episodes, 8);
+    assert_eq!(
+        train("[fixation]\nepisodes = 8\n[reach]\nepisodes = 2\n")
+            .unwrap()
+            .episodes,
+        8
+    );
+    assert_eq!(train(&text).unwrap(), whole.fixation);
+    // another stage's table alone is refused, naming it, not applied to this stage
+    let e = train("[reach]\nepisodes = 2\n").unwrap_err().to_string();
+    assert!(
+        e.contains("c.toml") && e.contains("[reach]") && e.contains("[fixation]"),
+        "{e}"
+    );
+    let e = train("seed = 1\nfrom = \"x\"\n[hand_eye]\nepisodes = 2\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[hand_eye]"), "{e}");
+}
