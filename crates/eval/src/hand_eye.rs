@@ -108,7 +108,7 @@ fn map_eval(
     art: &mut HandEyeArtifacts,
     poses: usize,
     rng: &mut ChaCha8Rng,
-    mut draw: impl FnMut(&mut ChaCha8Rng) -> [f32; ARM_DOF],
+    mut draw: impl FnMut(&mut ChaCha8Rng) -> Option<[f32; ARM_DOF]>,
 ) -> MapEval {
     let mut w = world.clone();
     w.place_object(None);
@@ -117,7 +117,9 @@ fn map_eval(
         if e.len() == poses {
             break;
         }
-        let q = draw(rng);
+        let Some(q) = draw(rng) else {
+            break;
+        };
         let Some((hand, palm)) = labelled_pose(&mut w, &q, &art.run.hand_eye.finger) else {
             continue;
         };
@@ -153,6 +155,11 @@ pub fn hand_fixation_error(world: &World, motion: &FingerMotionConfig) -> f32 {
         .fold(0.0, f32::max)
 }
 
+/// Draws of the joint limits for one pose outside the arm domain before the evaluation gives up
+/// on the poses outside (a domain that leaves almost no room; the figures are then of fewer poses,
+/// `MapEval::poses` says how many).
+pub const OUTSIDE_DRAWS: usize = 100_000;
+
 /// Evaluates a stage-2 run: f_eta on `poses` held-out poses inside the arm domain and as many
 /// outside it (within the joint limits), and the hand-fixation policy on `episodes` held-out
 /// episodes (the robot's own start and termination rule). Streams of `seed`.
@@ -168,20 +175,21 @@ pub fn evaluate_hand_eye(
     let domain = cfg.domain(&limits);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let inside = map_eval(world, art, poses, &mut rng, |rng| {
-        std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1]))
+        Some(std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1])))
     });
-    let outside = map_eval(world, art, poses, &mut rng, |rng| {
-        loop {
+    // poses within the limits but outside the domain, by rejection: none when the domain covers
+    // the limits (a half-width of pi or more), and at most OUTSIDE_DRAWS draws per pose
+    let room = domain.iter().zip(&limits).any(|([lo, hi], [a, b])| lo > a || hi < b);
+    let outside = map_eval(world, art, if room { poses } else { 0 }, &mut rng, |rng| {
+        (0..OUTSIDE_DRAWS).find_map(|_| {
             let q: [f32; ARM_DOF] = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
-            if q.iter().zip(&domain).any(|(v, [lo, hi])| v < lo || v > hi) {
-                break q;
-            }
-        }
+            q.iter().zip(&domain).any(|(v, [lo, hi])| v < lo || v > hi).then_some(q)
+        })
     });
     let mut task = cfg.head_task(world, art.policy.foreground.as_ref());
     let mut target = HandTarget::new(&cfg, world);
     let rule = cfg.reward_rule();
-    let mut err = Vec::with_capacity(episodes);
+    let mut err = Vec::with_capacity(episodes.min(1 << 20));
     for _ in 0..episodes {
         run_target_episode(&rule, &mut task, &mut art.policy, &mut target, &mut rng);
         err.push(hand_fixation_error(&task.world, &cfg.finger));

@@ -225,6 +225,30 @@ impl DdpgConfig {
         if self.replay_capacity == 0 {
             return Err(invalid("ddpg.replay_capacity", "must be positive"));
         }
+        if self.batch_size > self.replay_capacity {
+            return Err(invalid(
+                "ddpg.batch_size",
+                format!(
+                    "{} is larger than the replay (ddpg.replay_capacity = {}): no batch could ever be drawn",
+                    self.batch_size, self.replay_capacity
+                ),
+            ));
+        }
+        let pixels = self.encoder.as_ref().map_or(0, |e| e.pixels());
+        crate::resources::check_memory(
+            "ddpg.replay_capacity",
+            &format!("a replay of {} transitions", self.replay_capacity),
+            crate::ReplayBuffer::bytes_for(self.replay_capacity, self.obs_dim, self.action_dim, pixels),
+        )?;
+        // a batch's copies and each layer's activations and gradients, forward and backward (an
+        // estimate from below: what it must at least hold)
+        let widest = self.actor_hidden.iter().chain(&self.critic_hidden).sum::<usize>() as u128;
+        let per_sample = 2 * self.obs_dim as u128 + self.action_dim as u128 + 4 + 4 * widest;
+        crate::resources::check_memory(
+            "ddpg.batch_size",
+            &format!("a batch of {}", self.batch_size),
+            4 * self.batch_size as u128 * per_sample,
+        )?;
         if !(1..=64).contains(&self.threads) {
             return Err(invalid(
                 "ddpg.threads",

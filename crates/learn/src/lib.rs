@@ -14,6 +14,7 @@ pub mod inverting;
 pub mod mlp_ddpg;
 pub mod noise;
 pub mod replay;
+pub mod resources;
 pub mod stop;
 pub mod supervised;
 

@@ -95,6 +95,13 @@ impl ReplayBuffer {
         Self::with_pixels(config.replay_capacity, config.obs_dim, config.action_dim, pixels)
     }
 
+    /// Bytes a buffer of these sizes allocates (what [`ReplayBuffer::with_pixels`] asks for).
+    pub fn bytes_for(capacity: usize, obs_dim: usize, act_dim: usize, pixels: usize) -> u128 {
+        let (c, p) = (capacity as u128, pixels.min(obs_dim) as u128);
+        let floats = 2 * (obs_dim as u128 - p) + act_dim as u128 + 2;
+        c * (2 * p + 4 * floats + 2)
+    }
+
     /// An empty buffer whose observations start with `pixels` values in [0, 1] stored as bytes
     /// (see the module docs).
     pub fn with_pixels(capacity: usize, obs_dim: usize, act_dim: usize, pixels: usize) -> Result<Self> {

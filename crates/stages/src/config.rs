@@ -96,8 +96,17 @@ pub fn resolve<T: Serialize + DeserializeOwned + ConfigFile>(
             }
             _ => false,
         });
-        unknown.unwrap_or(ConfigError::Invalid(message))
+        unknown.unwrap_or_else(|| ConfigError::Invalid(key_first(&message)))
     })
+}
+
+/// serde's `message\nin `key`` as `key`: message`, so that the key comes first as in every
+/// other config error.
+fn key_first(message: &str) -> String {
+    match message.trim_end().rsplit_once("\nin `") {
+        Some((what, key)) if key.ends_with('`') => format!("`{}`: {}", key.trim_end_matches('`'), what.trim()),
+        _ => message.trim_end().to_string(),
+    }
 }
 
 /// The stage tables a run directory's `config.toml` holds beside its `seed`.

@@ -377,12 +377,14 @@ impl FixationConfig {
                 "needs at least 2 views and 1 epoch".into(),
             ));
         }
-        if self.noise.sigma.len() != 3 {
-            return Err(bad(
-                "noise.sigma",
-                format!("needs 3 values (one per head joint), got {}", self.noise.sigma.len()),
-            ));
-        }
+        // sigma's length (one per head joint), every value finite and in range
+        self.noise.validate("noise", 3)?;
+        // the localiser's views of the empty scene: two 64 x 64 colour images each, as floats
+        within_reach_learn::resources::check_memory(
+            "anomaly.background_views",
+            &format!("{} views of the empty scene", a.background_views),
+            a.background_views as u128 * 2 * 64 * 64 * 3 * 4,
+        )?;
         self.ddpg.validate()?;
         if self.ddpg.action_dim != 3 {
             return Err(bad("ddpg.action_dim", "must be 3 (tilt, pan_left, pan_right)".into()));

@@ -322,6 +322,12 @@ impl ReachConfig {
                 return Err(bad(key, "must be positive".into()));
             }
         }
+        // the database D of (q_cam_fix, touched) pairs
+        within_reach_learn::resources::check_memory(
+            "n_d",
+            &format!("a database of {} entries", self.n_d),
+            self.n_d as u128 * std::mem::size_of::<([f32; 3], bool)>() as u128,
+        )?;
         if self.n_upd > self.n_d {
             return Err(bad(
                 "n_upd",

@@ -420,7 +420,8 @@ fn fixation_loop(
     let resume_at = resume.as_ref().map(|st| st.next_episode);
     let (mut log, rows) = open_metrics(&dir.join(files::METRICS), &FIXATION_COLUMNS, resume_at)?;
     let mut successes: Vec<bool> = rows.iter().map(|r| r[col("perceived_success")] > 0.5).collect();
-    successes.reserve(run.fixation.episodes);
+    // (at most a million ahead: a huge `episodes` grows as it goes rather than failing here)
+    successes.reserve(run.fixation.episodes.min(1 << 20));
     // the episodes' wall clock continues from the checkpoint's last row
     let wall0 = rows.last().map_or(0.0, |r| r[col("wall_s")]);
     // an `anomaly` actor sees through the robot's own memory of the empty scene, whichever

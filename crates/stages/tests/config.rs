@@ -323,3 +323,47 @@ fn a_config_file_is_read_by_its_shape() {
         .to_string();
     assert!(e.contains("[hand_eye]"), "{e}");
 }
+
+#[test]
+fn sizes_beyond_memory_rates_out_of_range_and_batches_beyond_the_replay_are_refused() {
+    use within_reach_stages::config::Preset;
+    use within_reach_stages::hand_eye::HandEyeConfig;
+    use within_reach_stages::reach::ReachConfig;
+    let fixation = |f: &dyn Fn(&mut FixationConfig)| {
+        let mut c = FixationConfig::preset(Preset::Tiny);
+        f(&mut c);
+        c.validate().map(|_| ()).map_err(|e| e.to_string())
+    };
+    assert!(fixation(&|_| {}).is_ok());
+    for (sigma, i) in [(f32::NAN, 0), (-0.1, 1), (f32::INFINITY, 2)] {
+        let e = fixation(&|c| c.noise.sigma[i] = sigma).unwrap_err();
+        assert!(e.contains(&format!("noise.sigma[{i}]")), "{e}");
+    }
+    let e = fixation(&|c| c.noise.theta = f32::NAN).unwrap_err();
+    assert!(e.contains("noise.theta"), "{e}");
+    let e = fixation(&|c| c.ddpg.replay_capacity = 1 << 45).unwrap_err();
+    assert!(e.contains("ddpg.replay_capacity") && e.contains("memory"), "{e}");
+    let e = fixation(&|c| c.ddpg.batch_size = c.ddpg.replay_capacity + 1).unwrap_err();
+    assert!(
+        e.contains("ddpg.batch_size") && e.contains("larger than the replay"),
+        "{e}"
+    );
+    let e = fixation(&|c| c.anomaly.background_views = 1 << 40).unwrap_err();
+    assert!(e.contains("anomaly.background_views"), "{e}");
+    // stage 2 checks its noise with stage 1's rules
+    let mut h = HandEyeConfig::preset(Preset::Tiny);
+    h.noise.sigma[0] = f32::NAN;
+    let e = h.validate().unwrap_err().to_string();
+    assert!(e.contains("noise.sigma[0]"), "{e}");
+    let mut r = ReachConfig::preset(Preset::Tiny);
+    r.n_d = 1 << 50;
+    r.n_upd = 1;
+    let e = r.validate().unwrap_err().to_string();
+    assert!(e.contains("n_d") && e.contains("memory"), "{e}");
+    // every preset passes
+    for p in Preset::ALL {
+        FixationConfig::preset(p).validate().unwrap();
+        HandEyeConfig::preset(p).validate().unwrap();
+        ReachConfig::preset(p).validate().unwrap();
+    }
+}
