@@ -287,6 +287,17 @@ pub struct RunFigures {
 /// written to `out`; returns each run's figures over its last 10% and, with `from_episode`, over
 /// its episodes from there on (an error names a run with no episode there).
 pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Result<Vec<RunFigures>, EvalError> {
+    // a run's (or a stage's) own directory keeps its own figures
+    if out.join(files::CONFIG).exists() {
+        return Err(EvalError::Data {
+            path: out.display().to_string(),
+            message: format!(
+                "holds a run ({} is there), whose fig4 is its own: write the report into another --out \
+                 (nothing was changed)",
+                files::CONFIG
+            ),
+        });
+    }
     let mut logs = Vec::new();
     let mut figures = Vec::new();
     for r in runs {

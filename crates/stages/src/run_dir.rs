@@ -567,6 +567,8 @@ pub fn load_fixation(dir: &Path, world: &World) -> Result<FixationArtifacts, Run
 }
 
 /// Reads a metrics CSV back: the header and the rows as numbers (`NaN` where a cell is not one).
+/// A row with another number of cells than the header (a file cut while a row was written, or
+/// edited) is refused, naming the file and the line.
 pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), RunDirError> {
     let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
     parse_csv(&text, path)
@@ -580,10 +582,33 @@ fn parse_csv(text: &str, path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Ru
         .split(',')
         .map(str::to_string)
         .collect();
-    let rows = lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|c| c.trim().parse().unwrap_or(f64::NAN)).collect())
-        .collect();
+    let mut rows = Vec::new();
+    for (i, l) in lines.enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let row: Vec<f64> = l.split(',').map(|c| c.trim().parse().unwrap_or(f64::NAN)).collect();
+        // every row is written with its line's end: a last line without one was cut
+        let torn = i + 2 == text.lines().count() && !text.ends_with('\n');
+        if row.len() != header.len() || torn {
+            return Err(data_err(
+                path,
+                format!(
+                    "line {} has {} cells (the header {}){}",
+                    i + 2,
+                    row.len(),
+                    header.len(),
+                    if torn {
+                        ": a torn last row (the file was cut while it was written); `--resume` the run, which \
+                         cuts it back to its checkpoint, or remove the line"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        rows.push(row);
+    }
     Ok((header, rows))
 }
 

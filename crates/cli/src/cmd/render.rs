@@ -32,7 +32,21 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     match &args.episode {
-        Some(run_dir) => render_episode(run_dir, &args.out, args.seed),
+        Some(run_dir) => {
+            // the episode is the run's own: its robot and cameras
+            let given = [
+                ("--size", args.size.is_some()),
+                ("--robot", args.robot.robot.is_some()),
+                ("--sim-config", args.robot.sim_config.is_some()),
+            ];
+            if let Some((flag, _)) = given.iter().find(|(_, g)| *g) {
+                bail!(
+                    "{flag} does not apply to --episode, which renders the run's own robot and cameras; \
+                     nothing was written"
+                );
+            }
+            render_episode(run_dir, &args.out, args.seed)
+        }
         None => render(&args.out, args.seed, args.size.as_deref(), !args.grey, &args.robot),
     }
 }
@@ -76,6 +90,15 @@ fn render(out: &Path, seed: u64, size: Option<&str>, colour: bool, args: &RobotA
 
 fn render_episode(run_dir: &Path, out: &Path, seed: u64) -> Result<()> {
     let d3 = within_reach_stages::run_dir::reach_dir_of(run_dir);
+    // the input checked before --out is created
+    let done = within_reach_stages::run_dir::files::SUMMARY;
+    if !d3.join(done).exists() {
+        bail!(
+            "--episode {}: not a finished run or stage-3 directory ({} has no {done}); nothing was written",
+            run_dir.display(),
+            d3.display()
+        );
+    }
     if out.exists() && !out.is_dir() {
         bail!("--out {}: exists and is not a directory", out.display());
     }
