@@ -33,7 +33,7 @@ pub enum LearnError {
         source: std::io::Error,
     },
     /// A safetensors file could not be parsed (truncated, corrupt header, ...).
-    #[error("cannot parse safetensors file {path}: {reason}")]
+    #[error("cannot parse safetensors file {path} (corrupt, cut, or not a safetensors file): {reason}")]
     Safetensors {
         /// The file concerned.
         path: PathBuf,

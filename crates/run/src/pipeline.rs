@@ -238,7 +238,8 @@ pub fn resumable(dir: &Path) -> Result<PipelineRun, RunError> {
             ),
         });
     }
-    if dir.join(files::SUMMARY).exists() {
+    let stages_done = STAGE_DONE.iter().all(|(stage, done)| dir.join(stage).join(done).exists());
+    if dir.join(files::SUMMARY).exists() && stages_done {
         return Err(RunError::refused(
             what,
             format!(

@@ -392,8 +392,9 @@ fn open_metrics(
             ),
         ));
     }
-    let (_, rows) = parse_csv(&kept.join("\n"), metrics)?;
-    atomic_write(metrics, (kept.join("\n") + "\n").as_bytes())?;
+    let kept = kept.join("\n") + "\n";
+    let (_, rows) = parse_csv(&kept, metrics)?;
+    atomic_write(metrics, kept.as_bytes())?;
     Ok((CsvLog::append(metrics)?, rows))
 }
 
