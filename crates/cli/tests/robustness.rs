@@ -87,7 +87,7 @@ const RUN: [&str; 6] = [
 fn one_process_per_run_directory_and_a_signal_stops_a_run_that_resumes_exactly() {
     let tmp = tempfile::tempdir().unwrap();
     let (dir, straight) = (tmp.path().join("run"), tmp.path().join("straight"));
-    let mut child = bin()
+    let child = bin()
         .args(["run", "--quiet", "--out", s(&dir)])
         .args(RUN)
         .stdout(Stdio::null())

@@ -265,12 +265,12 @@ pub fn content_sha256(bytes: &[u8]) -> Option<String> {
         .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize)?;
     let end = n.checked_add(8).filter(|&e| e <= bytes.len())?;
     let mut header: serde_json::Value = serde_json::from_slice(&bytes[8..end]).ok()?;
-    if let Some(h) = header.as_object_mut() {
-        if let Some(m) = h.get_mut("__metadata__").and_then(|m| m.as_object_mut()) {
-            m.remove(CHECKSUM_KEY);
-            if m.is_empty() {
-                h.remove("__metadata__");
-            }
+    if let Some(h) = header.as_object_mut()
+        && let Some(m) = h.get_mut("__metadata__").and_then(|m| m.as_object_mut())
+    {
+        m.remove(CHECKSUM_KEY);
+        if m.is_empty() {
+            h.remove("__metadata__");
         }
     }
     let text = serde_json::to_string(&sorted_json(header)).ok()?;

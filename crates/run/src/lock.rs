@@ -190,7 +190,7 @@ impl RunLock {
                         .map_err(|e| io(e, "cannot write the lock"))?;
                     drop(f);
                     // a taker that moved a stale lock aside at the same instant may have moved
-                    // this one: it is ours only if it still names this process
+                    // this one: it is this process's only if it still names it
                     if holder(dir).as_ref() != Some(&me) {
                         break;
                     }
@@ -265,7 +265,7 @@ impl Drop for RunLock {
         if let Some(b) = self.beat.take() {
             let _ = b.join();
         }
-        // remove it only while it is still ours
+        // removed only while it still names this process
         let ours = fs::read_to_string(&self.path)
             .ok()
             .and_then(|t| serde_json::from_str::<Holder>(&t).ok())
