@@ -24,6 +24,7 @@ enum Command {
     /// The whole pipeline: stage 1 -> 2 -> 3 into one run directory, then the evaluation
     /// (summary.json, Fig. 4, Fig. 5). With no options but --out: the quick preset.
     Run(cmd::run::Args),
+    Sweep(cmd::sweep::Args),
     /// Train one stage into a run directory.
     Train {
         #[command(subcommand)]
@@ -51,6 +52,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(args),
+        Command::Sweep(args) => cmd::sweep::run(args),
         Command::Train { stage } => cmd::train::run(stage),
         Command::Eval(args) => cmd::eval::run(args),
         Command::Report(args) => cmd::report::run(args),

@@ -331,3 +331,109 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
     write_fig4(out, &logs)?;
     Ok(figures)
 }
+
+/// One group of a sweep in `within-reach report SWEEP_DIR`: its finished runs' headline figures,
+/// each as mean and 95% half-width over the runs (`mu +- 1.96 sigma / sqrt(K)`).
+#[derive(Debug, Clone, Serialize)]
+pub struct GroupFigures {
+    pub group: String,
+    /// Finished runs (with a `summary.json`) of the group, of `planned`.
+    pub runs: usize,
+    pub planned: usize,
+    pub reaching_performance: (f64, f64),
+    pub reachability_prediction_error: (f64, f64),
+    pub reachability_map_iou: (f64, f64),
+    pub fixation_success_unseen: (f64, f64),
+    pub f_eta_median_deg: (f64, f64),
+}
+
+/// The report of a sweep into `out`: per group (name and planned run directories), the mean and
+/// 95% interval of each headline figure over its finished runs, its Fig. 4 in `out/<group>/`, one
+/// figure of the groups' reaching performance side by side (`out/fig4-groups.png/.svg`) and
+/// `out/report.csv`. Groups with no finished run are listed with `runs = 0`.
+pub fn sweep_report(out: &Path, groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<GroupFigures>, EvalError> {
+    let mut table = Vec::new();
+    let mut series = Vec::new();
+    let mut csv = String::from(
+        "group,runs,planned,reaching_performance,ci95,prediction_error,ci95,map_iou,ci95,fixation_unseen,ci95,f_eta_median_deg,ci95\n",
+    );
+    for (group, dirs) in groups {
+        let done: Vec<PathBuf> = dirs
+            .iter()
+            .filter(|d| d.join(files::SUMMARY).exists())
+            .cloned()
+            .collect();
+        let summaries: Vec<Summary> = done
+            .iter()
+            .map(|d| load_json::<Summary>(&d.join(files::SUMMARY)).map_err(RunDirError::from))
+            .collect::<Result<_, _>>()?;
+        let ci = |f: &dyn Fn(&Summary) -> f64| mean_ci95(&summaries.iter().map(f).collect::<Vec<_>>());
+        let g = GroupFigures {
+            group: group.clone(),
+            runs: done.len(),
+            planned: dirs.len(),
+            reaching_performance: ci(&|s| s.reaching_performance),
+            reachability_prediction_error: ci(&|s| s.reachability_prediction_error),
+            reachability_map_iou: ci(&|s| s.reachability_map_iou),
+            fixation_success_unseen: ci(&|s| s.fixation_success_unseen),
+            f_eta_median_deg: ci(&|s| s.f_eta_median_deg),
+        };
+        let cells = [
+            g.reaching_performance,
+            g.reachability_prediction_error,
+            g.reachability_map_iou,
+            g.fixation_success_unseen,
+            g.f_eta_median_deg,
+        ];
+        csv.push_str(&format!("{group},{},{}", g.runs, g.planned));
+        for (m, h) in cells {
+            csv.push_str(&format!(",{m:.5},{h:.5}"));
+        }
+        csv.push('\n');
+        if !done.is_empty() {
+            let gdir = out.join(group);
+            report(&done, &gdir, None)?;
+            let logs: Vec<ReachLog> = done
+                .iter()
+                .map(|d| read_reach_log(&reach_dir_of(d)))
+                .collect::<Result<_, _>>()?;
+            let n = logs.iter().map(|l| l.success.len()).min().unwrap_or(0);
+            let window = (n / 40).max(10);
+            let curves: Vec<_> = logs.iter().map(|l| l.curves(window)).collect();
+            let points = curves.iter().map(|c| c.0.len()).min().unwrap_or(0);
+            let (mut x, mut y, mut lo, mut hi) = (vec![], vec![], vec![], vec![]);
+            for i in 0..points {
+                let (m, h) = mean_ci95(&curves.iter().map(|c| c.1[i]).collect::<Vec<_>>());
+                x.push(curves[0].0[i]);
+                y.push(m);
+                lo.push(m - h);
+                hi.push(m + h);
+            }
+            series.push(Series {
+                label: format!("{group} ({} runs)", done.len()),
+                x,
+                y,
+                band: (done.len() > 1).then_some((lo, hi)),
+            });
+        }
+        table.push(g);
+    }
+    std::fs::create_dir_all(out).map_err(|e| EvalError::Data {
+        path: out.display().to_string(),
+        message: e.to_string(),
+    })?;
+    atomic_write(&out.join("report.csv"), csv.as_bytes()).map_err(RunDirError::from)?;
+    if !series.is_empty() {
+        write_line_plot(
+            &out.join("fig4-groups"),
+            &LinePlot {
+                title: "Reaching performance per group (mean and 95% interval over runs)",
+                x_label: "episode",
+                y_label: "%",
+                series,
+                y_range: Some((0.0, 100.0)),
+            },
+        )?;
+    }
+    Ok(table)
+}

@@ -15,6 +15,7 @@ mod error;
 pub mod lock;
 pub mod pipeline;
 pub mod stage;
+pub mod sweep;
 
 pub use error::RunError;
 

@@ -157,6 +157,114 @@ pub fn evaluation_of(dir: &Path, progress: &mut dyn FnMut(Progress<'_>)) -> Resu
     })
 }
 
+/// What [`run_if_needed`] did.
+#[derive(Debug, Clone)]
+pub enum IfNeeded {
+    /// The run was finished already: left as it was.
+    Done,
+    /// The run was started, or resumed, and finished: its summary.
+    Ran { resumed: bool, summary: Box<Summary> },
+}
+
+/// `within-reach run --if-needed` (each line of a sweep's manifest): the run `req` asks for in
+/// `out`, whatever state `out` is in. A finished run is left as it is; an unfinished one (killed,
+/// stopped, preempted) is resumed exactly; a missing one is started. A directory holding another
+/// run (another seed or config) is refused, naming the first difference. A failure other than a
+/// stop or a lock held by another process is recorded in `out/failed.txt` for `sweep --status`.
+pub fn run_if_needed(
+    out: &Path,
+    req: &RunRequest<'_>,
+    world: &World,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<IfNeeded, RunError> {
+    if req.runs != 1 {
+        return Err(RunError::refused("--if-needed", "runs one run: not with --runs"));
+    }
+    let wanted = PipelineRun {
+        seed: req.seed,
+        pipeline: prepare(req)?,
+    };
+    let failed = out.join(crate::sweep::FAILED_FILE);
+    let result = (|| {
+        if out.join(files::CONFIG).exists() {
+            let found: PipelineRun = stage_config(out, WHOLE_RUN, "pipeline")?;
+            if found != wanted {
+                return Err(RunError::refused(
+                    format!("--out {}", out.display()),
+                    format!(
+                        "holds another run: {}; nothing was changed",
+                        first_difference(&found, &wanted)
+                    ),
+                ));
+            }
+            if crate::sweep::finished(out) {
+                return Ok(IfNeeded::Done);
+            }
+            let _ = std::fs::remove_file(&failed);
+            let summary = resume_pipeline(out, world, progress)?;
+            return Ok(IfNeeded::Ran {
+                resumed: true,
+                summary: Box::new(summary),
+            });
+        }
+        let _ = std::fs::remove_file(&failed);
+        let summary = run_pipeline(out, &wanted, world, &Evaluation::for_preset(req.preset), progress)?;
+        Ok(IfNeeded::Ran {
+            resumed: false,
+            summary: Box::new(summary),
+        })
+    })();
+    if let Err(e) = &result
+        && !e.is_stop()
+        && !matches!(e, RunError::Locked { .. })
+        && out.is_dir()
+    {
+        let mut text = e.to_string();
+        let mut cause = std::error::Error::source(e);
+        while let Some(c) = cause {
+            text.push_str(&format!("\n  caused by: {c}"));
+            cause = c.source();
+        }
+        let _ = atomic_write(&failed, (text + "\n").as_bytes());
+    }
+    result
+}
+
+/// The first key whose value differs between two runs' configs, as `key: a (found) vs b (asked)`.
+fn first_difference(found: &PipelineRun, wanted: &PipelineRun) -> String {
+    fn walk(a: &toml::Value, b: &toml::Value, key: &str) -> Option<String> {
+        match (a, b) {
+            (toml::Value::Table(x), toml::Value::Table(y)) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                keys.into_iter().find_map(|k| {
+                    let sub = if key.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{key}.{k}")
+                    };
+                    match (x.get(k), y.get(k)) {
+                        (Some(p), Some(q)) => walk(p, q, &sub),
+                        (p, q) => Some(format!(
+                            "`{sub}` is {} there, {} asked",
+                            p.map_or("unset".into(), |v| v.to_string()),
+                            q.map_or("unset".into(), |v| v.to_string())
+                        )),
+                    }
+                })
+            }
+            _ if a != b => Some(format!("`{key}` is {a} there, {b} asked")),
+            _ => None,
+        }
+    }
+    let (a, b) = (toml::Value::try_from(found), toml::Value::try_from(wanted));
+    match (a, b) {
+        (Ok(a), Ok(b)) => walk(&a, &b, "").unwrap_or_else(|| "the configs differ".into()),
+        _ => "the configs differ".into(),
+    }
+}
+
 /// `within-reach eval DIR`: evaluates the finished run in `dir` again (locked meanwhile) with the
 /// options it recorded, or `options` when given; rewrites `summary.json` and the figures.
 pub fn evaluate(
@@ -238,7 +346,9 @@ pub fn resumable(dir: &Path) -> Result<PipelineRun, RunError> {
             ),
         });
     }
-    let stages_done = STAGE_DONE.iter().all(|(stage, done)| dir.join(stage).join(done).exists());
+    let stages_done = STAGE_DONE
+        .iter()
+        .all(|(stage, done)| dir.join(stage).join(done).exists());
     if dir.join(files::SUMMARY).exists() && stages_done {
         return Err(RunError::refused(
             what,

@@ -6,4 +6,5 @@ pub mod eval;
 pub mod render;
 pub mod report;
 pub mod run;
+pub mod sweep;
 pub mod train;

@@ -9,9 +9,10 @@ pub struct Args {
     /// Run directories (`within-reach run --out ...`) or stage-3 directories.
     #[arg(required = true)]
     runs: Vec<PathBuf>,
-    /// Where to write fig4.png/.svg/.csv (created if missing).
+    /// Where to write fig4.png/.svg/.csv (created if missing); for a sweep, its own directory by
+    /// default.
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
     /// Also the figures over each run's episodes from this one on (0-based): many more
     /// placements than the last 10%, for comparing settings once learning has levelled off.
     #[arg(long)]
@@ -19,7 +20,46 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    report(&args.runs, &args.out, args.from_episode)
+    if let [dir] = args.runs.as_slice()
+        && dir.join(within_reach_run::sweep::SWEEP_FILE).exists()
+    {
+        return sweep_report(dir, args.out.as_deref().unwrap_or(dir));
+    }
+    let out = args.out.as_deref().ok_or_else(|| {
+        anyhow::anyhow!("--out: where to write the merged Fig. 4 (only a sweep's report has a default)")
+    })?;
+    report(&args.runs, out, args.from_episode)
+}
+
+/// A sweep's report: one line per group, each figure as mean +- 95% half-width over its finished
+/// runs; Fig. 4 per group and the groups side by side.
+fn sweep_report(dir: &Path, out: &Path) -> Result<()> {
+    let (sweep, _) = within_reach_run::sweep::load(dir)?;
+    let groups = sweep.groups(dir);
+    let table = within_reach_eval::summary::sweep_report(out, &groups)?;
+    let f = |(m, h): (f64, f64), scale: f64| format!("{:.1} +- {:.1}", scale * m, scale * h);
+    println!(
+        "{:<40} {:>6} {:>15} {:>15} {:>13} {:>15} {:>13}",
+        "group", "runs", "reaching %", "pred. error %", "IoU", "fixation %", "f_eta deg"
+    );
+    for g in &table {
+        println!(
+            "{:<40} {:>6} {:>15} {:>15} {:>13} {:>15} {:>13}",
+            g.group,
+            format!("{}/{}", g.runs, g.planned),
+            f(g.reaching_performance, 100.0),
+            f(g.reachability_prediction_error, 100.0),
+            f(g.reachability_map_iou, 1.0),
+            f(g.fixation_success_unseen, 100.0),
+            f(g.f_eta_median_deg, 1.0)
+        );
+    }
+    println!(
+        "(mean +- 1.96 sigma / sqrt(K) over each group's finished runs, reaching and prediction error over the last \
+         10% of episodes) wrote report.csv, fig4-groups.png/.svg and <group>/fig4.* in {}",
+        out.display()
+    );
+    Ok(())
 }
 
 /// Writes the merged Fig. 4 of `runs` into `out` and prints each run's figures and their mean.

@@ -24,6 +24,10 @@ pub struct Args {
     /// Continue a killed run in this directory (finished stages are kept).
     #[arg(long, conflicts_with_all = ["out", "config", "sets", "preset", "runs", "seed"])]
     resume: Option<PathBuf>,
+    /// Whatever state --out is in: a finished run is left as it is, an unfinished one resumed,
+    /// a missing one started (what a sweep's manifest lines do); another run there is refused.
+    #[arg(long, requires = "out", conflicts_with = "runs")]
+    if_needed: bool,
     /// No progress bars (plain lines every 10% instead).
     #[arg(long)]
     quiet: bool,
@@ -52,6 +56,21 @@ pub fn run(args: Args) -> Result<()> {
     // every refusal before the world is built: nothing is created then
     pipeline::prepare(&req)?;
     let world = default_world()?;
+    if args.if_needed {
+        crate::common::stop_on_signals();
+        let done = pipeline::run_if_needed(&out, &req, &world, &mut |p| bars.on(p))
+            .map_err(|e| stopped_or(e, || format!("within-reach run --resume {}", out.display())))?;
+        match done {
+            pipeline::IfNeeded::Done => println!("{}: finished already, left as it is", out.display()),
+            pipeline::IfNeeded::Ran { resumed, summary } => {
+                if resumed {
+                    println!("resumed {}", out.display());
+                }
+                super::eval::print_summary(&out, &summary);
+            }
+        }
+        return Ok(());
+    }
     let (preset, runs) = (args.cfg.preset, args.runs);
     let mut k = 0;
     let mut current = out.clone();
