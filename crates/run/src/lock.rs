@@ -163,7 +163,9 @@ fn in_use(dir: &Path, h: &Holder, what: &str) -> RunError {
 impl RunLock {
     /// Takes `dir`'s lock (creating `dir` if needed), or refuses naming the live holder.
     pub fn acquire(dir: &Path) -> Result<RunLock, RunError> {
-        for up in dir.ancestors().skip(1).take(2) {
+        // the real parent and grandparent, also of a relative path
+        let absolute = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+        for up in absolute.ancestors().skip(1).take(2) {
             if let Some(h) = live_holder(up) {
                 return Err(in_use(dir, &h, &format!("its run directory {} is", up.display())));
             }

@@ -194,7 +194,8 @@ pub fn resumable(stage: Stage, dir: &Path) -> Result<StageRun, RunError> {
         Stage::Reach => StageRun::Reach(stage_config(dir, stage.kind(), stage.table())?),
     };
     let what = format!("--resume {}", dir.display());
-    if let Some(h) = crate::lock::live_holder(dir).or_else(|| dir.parent().and_then(crate::lock::live_holder)) {
+    let absolute = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+    if let Some(h) = absolute.ancestors().take(2).find_map(crate::lock::live_holder) {
         return Err(RunError::Locked {
             dir: dir.to_path_buf(),
             reason: format!(
