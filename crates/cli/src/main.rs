@@ -24,6 +24,8 @@ enum Command {
     /// The whole pipeline: stage 1 -> 2 -> 3 into one run directory, then the evaluation
     /// (summary.json, Fig. 4, Fig. 5). With no options but --out: the quick preset.
     Run(cmd::run::Args),
+    /// Seeds x a grid of settings: `--out DIR` writes a manifest of idempotent runs; `DIR
+    /// --local` runs it here, `DIR --slurm` as a Slurm job array, `DIR --status` says where it is.
     Sweep(cmd::sweep::Args),
     /// Train one stage into a run directory.
     Train {
