@@ -21,6 +21,7 @@ use crate::plot::{HeatMap, LinePlot, Series, convex_hull, write_heat_map, write_
 /// the table, by the simulator's own kinematics ([`GroundTruth`]). Stateless between queries
 /// (each search draws from a stream seeded by the labeller's seed and the object), so that a
 /// resumed run gets the labels an uninterrupted one got.
+#[derive(Clone)]
 pub struct Labeller {
     pub gt: GroundTruth,
     seed: u64,
