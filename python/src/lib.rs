@@ -113,6 +113,11 @@ fn apply_overrides(cfg: ReachConfig, overrides: &[(String, String)]) -> PyResult
             }
             node = t.get_mut(*part).expect("checked above");
         }
+        // each setting read back on its own, so that an error names its key
+        table
+            .clone()
+            .try_into::<ReachConfig>()
+            .map_err(|e: toml::de::Error| error::Error::new_err(format!("config: {key} = {value}: {}", e.message())))?;
     }
     let cfg: ReachConfig = table
         .try_into()
