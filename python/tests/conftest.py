@@ -17,13 +17,19 @@ def binary() -> pathlib.Path:
     return path
 
 
-@pytest.fixture(scope="session")
+_RUNS: dict = {}
+
+
+@pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory) -> pathlib.Path:
-    """A whole run of the tiny preset (nothing is learned; its artifacts have the real shapes)."""
-    out = tmp_path_factory.mktemp("runs") / "tiny"
-    subprocess.run(
-        [str(binary()), "run", "--preset", "tiny", "--seed", "1", "--quiet", "--out", str(out)],
-        check=True,
-        capture_output=True,
-    )
-    return out
+    """A whole run of the tiny preset (nothing is learned; its artifacts have the real shapes),
+    trained once per pytest process."""
+    if "tiny" not in _RUNS:
+        out = tmp_path_factory.mktemp("runs") / "tiny"
+        subprocess.run(
+            [str(binary()), "run", "--preset", "tiny", "--seed", "1", "--quiet", "--out", str(out)],
+            check=True,
+            capture_output=True,
+        )
+        _RUNS["tiny"] = out
+    return _RUNS["tiny"]
