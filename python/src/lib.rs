@@ -20,7 +20,9 @@ use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use std::path::PathBuf;
 use within_reach_sim::World;
+use within_reach_stages::config::Preset;
 use within_reach_stages::reach::ReachConfig;
+use within_reach_stages::run_dir::{PipelineRun, WHOLE_RUN, stage_config};
 use world::{PyWorld, load_world, object_set};
 
 /// How to build a core: what a constructor was given.
@@ -30,7 +32,7 @@ struct Spec {
     run: Option<PathBuf>,
     reward: RewardKind,
     objects: String,
-    preset: String,
+    preset: Option<String>,
     ground_truth: bool,
     overrides: Vec<(String, String)>,
     urdf: Option<PathBuf>,
@@ -65,7 +67,10 @@ impl Spec {
                             run.display()
                         )));
                     }
-                    let mut cfg = ReachConfig::preset(parse_preset(&spec.preset).map_err(PyValueError::new_err)?);
+                    let mut cfg = match &spec.preset {
+                        Some(p) => ReachConfig::preset(parse_preset(p).map_err(PyValueError::new_err)?),
+                        None => run_reach_config(run).unwrap_or_else(|| ReachConfig::preset(Preset::Quick)),
+                    };
                     cfg.object_set = set;
                     let cfg = apply_overrides(cfg, &spec.overrides)?;
                     let labeller = spec
@@ -82,6 +87,13 @@ impl Spec {
             }
         })
     }
+}
+
+/// The stage-3 settings a whole run was trained with (its `config.toml`), if `dir` is one.
+fn run_reach_config(dir: &std::path::Path) -> Option<ReachConfig> {
+    stage_config::<PipelineRun>(dir, WHOLE_RUN, "pipeline")
+        .ok()
+        .map(|r| r.pipeline.reach)
 }
 
 /// `key=value` settings of stage 3's config, as `--set` takes them on the command line.
@@ -229,7 +241,7 @@ fn spec(
     run: Option<PathBuf>,
     reward: &str,
     objects: &str,
-    preset: &str,
+    preset: Option<&str>,
     ground_truth: bool,
     config: Option<&Bound<'_, PyDict>>,
     urdf: Option<PathBuf>,
@@ -238,7 +250,9 @@ fn spec(
 ) -> PyResult<Spec> {
     let reward = RewardKind::parse(reward).map_err(PyValueError::new_err)?;
     object_set(objects)?;
-    parse_preset(preset).map_err(PyValueError::new_err)?;
+    if let Some(p) = preset {
+        parse_preset(p).map_err(PyValueError::new_err)?;
+    }
     let mut overrides = Vec::new();
     if let Some(c) = config {
         if task != "reach" {
@@ -273,7 +287,7 @@ fn spec(
         run,
         reward,
         objects: objects.into(),
-        preset: preset.into(),
+        preset: preset.map(String::from),
         ground_truth,
         overrides,
         urdf,
@@ -301,7 +315,7 @@ impl EnvCore {
 impl EnvCore {
     /// `task`: "fixation", "hand_eye" or "reach"; see `within_reach.envs` for the arguments.
     #[new]
-    #[pyo3(signature = (task, run=None, reward="robot", objects="seen", preset="quick", ground_truth=true, config=None, urdf=None, roles=None, sim_config=None))]
+    #[pyo3(signature = (task, run=None, reward="robot", objects="seen", preset=None, ground_truth=true, config=None, urdf=None, roles=None, sim_config=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -309,7 +323,7 @@ impl EnvCore {
         run: Option<PathBuf>,
         reward: &str,
         objects: &str,
-        preset: &str,
+        preset: Option<&str>,
         ground_truth: bool,
         config: Option<&Bound<'_, PyDict>>,
         urdf: Option<PathBuf>,
@@ -409,7 +423,7 @@ impl VecEnvCore {
 #[pymethods]
 impl VecEnvCore {
     #[new]
-    #[pyo3(signature = (task, num_envs, run=None, reward="robot", objects="seen", preset="quick", ground_truth=true, config=None, urdf=None, roles=None, sim_config=None))]
+    #[pyo3(signature = (task, num_envs, run=None, reward="robot", objects="seen", preset=None, ground_truth=true, config=None, urdf=None, roles=None, sim_config=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -418,7 +432,7 @@ impl VecEnvCore {
         run: Option<PathBuf>,
         reward: &str,
         objects: &str,
-        preset: &str,
+        preset: Option<&str>,
         ground_truth: bool,
         config: Option<&Bound<'_, PyDict>>,
         urdf: Option<PathBuf>,

@@ -186,3 +186,12 @@ def test_registered():
     for env_id in IDS:
         assert env_id in gym.registry
     within_reach.register_envs()  # again: no error
+
+
+def test_reach_takes_the_runs_own_settings_unless_a_preset_is_named(tiny_run):
+    own = ReachEnv(tiny_run, ground_truth=False).config
+    quick = ReachEnv(tiny_run, ground_truth=False, preset="quick").config
+    alone = ReachEnv(tiny_run / "hand_eye", ground_truth=False).config
+    assert own["max_steps"] == 5  # the tiny preset's N_max, as the run was trained
+    assert quick["max_steps"] == 100 and alone == quick
+    assert ReachEnv(tiny_run, ground_truth=False, config={"max_steps": 7}).config["max_steps"] == 7

@@ -166,14 +166,15 @@ class ReachEnv(_TaskEnv):
 
     Arguments: ``run`` (required: a whole run or a stage-2 directory), ``reward`` ("robot" or
     "oracle"), ``objects`` ("seen" or "unseen"), ``preset`` ("quick", "paper" or "tiny": stage
-    3's settings), ``config`` (a dict of stage 3's keys over the preset, e.g.
+    3's settings; by default those the run was trained with, or the quick preset's for a
+    stage-2 directory alone), ``config`` (a dict of stage 3's keys over the preset, e.g.
     ``{"max_steps": 50}``), ``ground_truth`` (``info["reachable"]``; building it takes about a
     second), ``urdf``/``roles``, ``sim_config``, ``render_mode``.
     """
 
     _task = "reach"
 
-    def __init__(self, run, reward="robot", objects="seen", preset="quick", render_mode=None, **kwargs):
+    def __init__(self, run, reward="robot", objects="seen", preset=None, render_mode=None, **kwargs):
         super().__init__(render_mode, run=run, reward=reward, objects=objects, preset=preset, **kwargs)
 
     @property
@@ -251,7 +252,7 @@ class ReachVectorEnv(_TaskVectorEnv):
 
     _task = "reach"
 
-    def __init__(self, num_envs=1, run=None, reward="robot", objects="seen", preset="quick", render_mode=None, **kwargs):
+    def __init__(self, num_envs=1, run=None, reward="robot", objects="seen", preset=None, render_mode=None, **kwargs):
         if run is None:
             raise ValueError("run: Reach needs a trained run directory (a whole run, or a stage-2 directory)")
         super().__init__(num_envs, render_mode, run=run, reward=reward, objects=objects, preset=preset, **kwargs)
