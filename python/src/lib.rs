@@ -19,7 +19,6 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use std::path::PathBuf;
-use within_reach_sim::World;
 use within_reach_stages::config::Preset;
 use within_reach_stages::reach::ReachConfig;
 use within_reach_stages::run_dir::{PipelineRun, WHOLE_RUN, stage_config};
@@ -527,14 +526,6 @@ impl VecEnvCore {
     }
 }
 
-/// The world a core would be built on (for checks from Python).
-#[pyfunction]
-#[pyo3(signature = (urdf=None, roles=None, sim_config=None))]
-fn default_world(urdf: Option<PathBuf>, roles: Option<PathBuf>, sim_config: Option<PathBuf>) -> PyResult<PyWorld> {
-    let world: World = load_world(urdf, roles, sim_config)?;
-    Ok(PyWorld { world })
-}
-
 #[pymodule]
 fn _within_reach(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<error::Error>())?;
@@ -542,7 +533,6 @@ fn _within_reach(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EnvCore>()?;
     m.add_class::<VecEnvCore>()?;
     m.add_class::<world::Reachability>()?;
-    m.add_function(wrap_pyfunction!(default_world, m)?)?;
     m.add_function(wrap_pyfunction!(world::oracle_palm_centre, m)?)?;
     m.add_function(wrap_pyfunction!(world::oracle_object_centre, m)?)?;
     m.add_function(wrap_pyfunction!(world::oracle_object, m)?)?;
