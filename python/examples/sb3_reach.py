@@ -71,8 +71,8 @@ def main() -> None:
         env_kwargs={"run": a.run, "ground_truth": False},
     )
     n_actions = env.action_space.shape[0]
-    # exploration at 40% of the action bound, as the quick preset's noise is about
-    sigma = 0.4 * float(env.action_space.high[0])
+    # Stable-Baselines3 adds the noise in its [-1, 1] action space: 0.4 is 40% of the bound
+    sigma = 0.4
     common = {"learning_starts": 2000, "gamma": 0.95, "seed": a.seed, "verbose": 1, "train_freq": 1, "gradient_steps": 1}
     if a.algo == "sac":
         model = SAC("MlpPolicy", env, **common)
