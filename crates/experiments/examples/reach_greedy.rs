@@ -6,12 +6,14 @@
 //! EXPERIMENTS.md, "Stage 3: the policy without noise" and the greedy column of "Stage 3: guarded
 //! steps" (`guarded_halvings = 2`):
 //!
-//! `cargo run --release -p within-reach-experiments --example reach_greedy -- STAGE3_DIR [N] [SEED] [--guard K]`
+//! `cargo run --release -p within-reach-experiments --example reach_greedy -- STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE]`
 //!
 //! - `STAGE3_DIR`: a stage-3 directory (`RUN/reach`).
 //! - `N` (default 300): episodes.
 //! - `SEED` (default 77): the placements' seed.
 //! - `--guard K`: `guarded_halvings = K` at evaluation instead of the run's own.
+//! - `--slide MODE`: `slide = MODE` (`off`, `then_backward`, `stay`) at evaluation instead of the
+//!   run's own (EXPERIMENTS.md, "Stage 3: sliding along the contact").
 //!
 //! EXPERIMENTS.md's `GUARD=6 reach_greedy -- D/reach 400` is `reach_greedy -- D/reach 400 --guard 6`.
 //! Run time on 2 cores (estimate): 1-2 min for 300 episodes (a ground-truth label each).
@@ -23,15 +25,16 @@ use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::predict;
-use within_reach_stages::reach::{Fixator, run_greedy_episode};
+use within_reach_stages::reach::{Fixator, Slide, run_greedy_episode};
 use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
 
 fn main() {
-    let args = Args::parse("usage: reach_greedy STAGE3_DIR [N] [SEED] [--guard K]", &[]);
+    let args = Args::parse("usage: reach_greedy STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE]", &[]);
     let dir: PathBuf = args.required(0, "STAGE3_DIR");
     let n: usize = args.positional_or(1, "N", 300);
     let seed: u64 = args.positional_or(2, "SEED", 77);
     let guard: Option<usize> = args.option("guard");
+    let slide: Option<Slide> = args.option("slide");
     args.finish();
     let dir = dir.as_path();
     let world = World::default_robot(SimConfig::default()).unwrap();
@@ -44,6 +47,9 @@ fn main() {
     } = load_reach(dir, &world).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     if let Some(k) = guard {
         run.reach.guarded_halvings = k;
+    }
+    if let Some(m) = slide {
+        run.reach.slide = m;
     }
     let mut labeller = Labeller::new(&world, 5);
     let mut task = stage1.run.fixation.head_task(&world);

@@ -30,6 +30,14 @@
 //!   refuses a whole step that would penetrate, where Gazebo's arm stops at the contact; with
 //!   k > 0 the robot's motor layer creeps to the contact by halving the refused command
 //!   ([`guarded_step`]). The quick preset uses 2 (EXPERIMENTS.md, "Stage 3: guarded steps").
+//! - **Sliding along the contact** (`slide`, default `off` in both presets): Gazebo's arm is
+//!   stopped by a contact only in the direction that pushes into it; with `then_backward` or
+//!   `stay` the motor layer moves what the contact refused of a command joint by joint, keeping
+//!   each accepted part ([`contact_step`]). Under `then_backward` the step is still blocked (`A1:
+//!   "if blocked: apply a backward action"` follows, as after a guarded step); under `stay` only a
+//!   command that moved the arm not at all is, so the listing's `A1: "else: ... apply a_t"` branch
+//!   continues from where the arm slid, as the paper's arm would, where its "blocked" is an arm
+//!   whose movement the contact stops (EXPERIMENTS.md, "Stage 3: sliding along the contact").
 //! - **T_buf's rows** are one-step, as the listing's `(s_t, a_t, r_t, s_{t+1})` (n-step rows
 //!   were not adopted: EXPERIMENTS.md, "Stage 3: n-step rows").
 //! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
@@ -153,6 +161,39 @@ pub struct ReachConfig {
     /// border are touched more often at no cost in speed, where 6 loses near the body what it
     /// gains at the border (EXPERIMENTS.md, "Stage 3: guarded steps").
     pub guarded_halvings: usize,
+    /// What the motor layer does with the part of a command the contact refused (not in the
+    /// paper; see [`contact_step`]): `off` (default, both presets) nothing; `then_backward` moves
+    /// the refused remainder along the contact, joint by joint, and the step stays a blockage
+    /// (Algorithm 1's backward action follows); `stay` the same, and the step is a blockage only
+    /// when the arm could not move at all (EXPERIMENTS.md, "Stage 3: sliding along the contact").
+    pub slide: Slide,
+}
+
+/// How a refused step slides along the contact ([`ReachConfig::slide`], [`contact_step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Slide {
+    /// No sliding: the arm stays where the (guarded) step stopped it.
+    #[default]
+    Off,
+    /// Slide; the step is still "blocked" unless the whole command got done, so Algorithm 1's
+    /// backward action returns the arm to its last contact-free configuration next.
+    ThenBackward,
+    /// Slide; the step is "blocked" only when no part of the command moved the arm: an arm that
+    /// moved along the contact stays there, as Gazebo's does, and the policy acts from there.
+    Stay,
+}
+
+impl std::str::FromStr for Slide {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "off" => Ok(Slide::Off),
+            "then_backward" => Ok(Slide::ThenBackward),
+            "stay" => Ok(Slide::Stay),
+            _ => Err(format!("expected off, then_backward or stay, got {s:?}")),
+        }
+    }
 }
 
 impl Default for ReachConfig {
@@ -204,6 +245,7 @@ impl ReachConfig {
             re_alpha_batches: 1,
             checkpoint_every: 500,
             guarded_halvings: 0,
+            slide: Slide::Off,
         }
     }
 }
@@ -417,6 +459,57 @@ pub fn guarded_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize) -> A
     }
 }
 
+/// One arm step of the command `a` as the robot's motor layer executes it
+/// (`ReachConfig::guarded_halvings`, `ReachConfig::slide`): the [`guarded_step`], then, with
+/// `slide` on and the command not done, the slide along the contact. Gazebo's arm, in the paper,
+/// is stopped by a contact in the direction that pushes into it and keeps moving in the others;
+/// with nothing but the simulator's refusal the motor layer does the same: what the guarded step
+/// left of the (clamped) command, `a - (q_after - q_before)`, is tried one joint at a time, the
+/// joint with the largest remainder first (ties: the lower index), each as a guarded step of its
+/// own (so a joint moves up to the contact too), and every accepted part is kept. No geometry,
+/// any arm. A palm touch ends the slide (the success is felt when it happens). The outcome is
+/// the touch report where the arm ended; `blocked` is, for [`Slide::ThenBackward`], whether any
+/// part of the command was refused, and for [`Slide::Stay`], whether the arm did not move at all.
+/// With [`Slide::Off`] this is [`guarded_step`].
+pub fn contact_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize, slide: Slide) -> ArmOutcome {
+    if slide == Slide::Off {
+        return guarded_step(world, a, halvings);
+    }
+    let before = world.arm_angles();
+    let mut out = guarded_step(world, a, halvings);
+    if !out.blocked || out.palm_object {
+        return out;
+    }
+    let m = world.config().max_arm_delta;
+    let done = world.arm_angles();
+    let rest: [f32; ARM_DOF] =
+        std::array::from_fn(|i| if a[i].is_finite() { a[i].clamp(-m, m) - (done[i] - before[i]) } else { 0.0 });
+    let mut order: [usize; ARM_DOF] = std::array::from_fn(|i| i);
+    // stable: equal remainders keep the joints' order
+    order.sort_by(|&i, &j| rest[j].abs().total_cmp(&rest[i].abs()));
+    let mut refused = false;
+    for i in order {
+        if rest[i] == 0.0 {
+            continue;
+        }
+        let mut d = [0.0f32; ARM_DOF];
+        d[i] = rest[i];
+        // a refused part leaves the arm and its touch report as they were: `o` always reports
+        // where the arm is now
+        let o = guarded_step(world, &d, halvings);
+        refused |= o.blocked;
+        out = o;
+        if o.palm_object {
+            break;
+        }
+    }
+    let blocked = match slide {
+        Slide::Stay => world.arm_angles() == before,
+        _ => refused,
+    };
+    ArmOutcome { blocked, ..out }
+}
+
 /// Whether an outcome touches nothing (the backward action returns to such configurations).
 fn contact_free(out: &ArmOutcome) -> bool {
     !out.blocked && !out.palm_object && !out.palm_table && !out.touch.iter().any(|&t| t)
@@ -611,7 +704,7 @@ pub fn train<R: Rng>(
                 for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
                     *ai = (*ai + j).clamp(bounds.min[i], bounds.max[i]);
                 }
-                out = guarded_step(world, &a, cfg.guarded_halvings);
+                out = contact_step(world, &a, cfg.guarded_halvings, cfg.slide);
                 // A1: "compute r_t, sense s_{t+1}; add (s_t, a_t, r_t, s_{t+1}) to T_buf"
                 let q2 = world.arm_angles();
                 let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
@@ -724,7 +817,7 @@ pub fn run_greedy_episode(
             for (i, ai) in a.iter_mut().enumerate() {
                 *ai = ai.clamp(bounds.min[i], bounds.max[i]);
             }
-            out = guarded_step(world, &a, cfg.guarded_halvings);
+            out = contact_step(world, &a, cfg.guarded_halvings, cfg.slide);
             if contact_free(&out) {
                 last_free = world.arm_angles();
             }

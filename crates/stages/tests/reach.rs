@@ -7,7 +7,8 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, guarded_step, reward, state, train,
+    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, Slide, contact_step, guarded_step, reward, state,
+    train,
 };
 
 #[test]
@@ -59,6 +60,10 @@ fn defaults_are_the_papers_tables() {
         ReachConfig::preset(within_reach_stages::config::Preset::Quick).guarded_halvings,
         2
     );
+    // neither preset slides along a contact (EXPERIMENTS.md, "Stage 3: sliding along the contact")
+    for p in within_reach_stages::config::Preset::ALL {
+        assert_eq!(ReachConfig::preset(p).slide, Slide::Off, "{p}");
+    }
     let e = ReachConfig {
         guarded_halvings: 21,
         ..ReachConfig::default()
@@ -406,5 +411,88 @@ fn guarded_steps_stop_at_the_contact_along_the_command() {
     assert!(
         refused >= 20 && moved >= 10 && checked >= 10,
         "refused {refused}, moved {moved}, checked {checked}"
+    );
+}
+
+/// Sliding along the contact: over seeded random walks near the table with an object, a command
+/// the simulator refuses moves the arm, with either sliding mode, at least as far as the guarded
+/// step along every joint and never beyond the command (each joint between the guarded step's
+/// displacement and the command), never into a penetration, with the touch report of where it
+/// ended; `then_backward` and `stay` move the arm alike and differ only in `blocked`; `off` is the
+/// guarded step; accepted commands are plain steps; the same world and command give the same
+/// result.
+#[test]
+fn sliding_moves_along_the_contact_never_into_it() {
+    use rand::Rng;
+    use within_reach_sim::ObjectSet;
+    use within_reach_sim::bench::REACH_POSE;
+    let k = 2;
+    let mut w = World::default_robot(SimConfig::default()).unwrap();
+    let m = w.config().max_arm_delta;
+    let mut r = ChaCha8Rng::seed_from_u64(22);
+    let (mut refused, mut further, mut stuck, mut completed) = (0, 0, 0, 0);
+    for _ in 0..40 {
+        w.place_random_object(ObjectSet::Seen, &mut r);
+        if w.reset_arm(&REACH_POSE).blocked {
+            continue; // an object drawn into the arm
+        }
+        for _ in 0..60 {
+            let before = w.arm_angles();
+            let d: [f32; 7] = std::array::from_fn(|_| r.random_range(-0.12f32..0.12));
+            let mut guarded = w.clone();
+            let g = guarded_step(&mut guarded, &d, k);
+            let mut off = w.clone();
+            assert_eq!(contact_step(&mut off, &d, k, Slide::Off), g, "off is the guarded step");
+            assert_eq!(off.arm_angles(), guarded.arm_angles());
+            let mut back = w.clone();
+            let ob = contact_step(&mut back, &d, k, Slide::ThenBackward);
+            let mut stay = w.clone();
+            let os = contact_step(&mut stay, &d, k, Slide::Stay);
+            let mut again = w.clone();
+            assert_eq!(contact_step(&mut again, &d, k, Slide::Stay), os, "deterministic");
+            assert_eq!(again.arm_angles(), stay.arm_angles(), "deterministic");
+            assert_eq!(back.arm_angles(), stay.arm_angles(), "the two modes move alike");
+            assert_eq!(ArmOutcome { blocked: false, ..ob }, ArmOutcome { blocked: false, ..os });
+            if !g.blocked {
+                let mut plain = w.clone();
+                assert_eq!(plain.step_arm(&d), os, "an accepted command is a plain step");
+                assert_eq!(stay.arm_angles(), plain.arm_angles());
+                w = plain;
+                continue;
+            }
+            refused += 1;
+            let (ga, after) = (guarded.arm_angles(), stay.arm_angles());
+            for i in 0..7 {
+                let (lo, hi) = {
+                    let (a, b) = (ga[i] - before[i], d[i].clamp(-m, m));
+                    (a.min(b), a.max(b))
+                };
+                let moved = after[i] - before[i];
+                assert!(
+                    moved >= lo - 1e-6 && moved <= hi + 1e-6,
+                    "joint {i} moved {moved}, outside [{lo}, {hi}] (guarded step to command)"
+                );
+            }
+            if (0..7).any(|i| (after[i] - ga[i]).abs() > 1e-6) {
+                further += 1;
+            }
+            // where it ended: no penetration, and the outcome is what is felt there
+            let felt = w.clone().reset_arm(&after);
+            assert!(!felt.blocked, "the slide ended in a penetration");
+            assert_eq!(ArmOutcome { blocked: os.blocked, ..felt }, os);
+            assert_eq!(os.blocked, after == before, "stay: blocked only when the arm did not move");
+            if after == before {
+                stuck += 1;
+            }
+            if !ob.blocked {
+                completed += 1;
+            }
+            // the walk goes on from where the slide ended, mostly in contact
+            w = stay;
+        }
+    }
+    assert!(
+        refused >= 20 && further >= 10,
+        "refused {refused}, slid further than the guarded step {further}, stuck {stuck}, completed {completed}"
     );
 }
