@@ -76,6 +76,20 @@ pub struct LinePlot<'a> {
     pub y_range: Option<(f64, f64)>,
 }
 
+/// A horizontal reference line of a line plot ([`write_line_plot_with`]): its value on the y
+/// axis and its label (e.g. a figure the paper reports).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    pub y: f64,
+    pub label: String,
+}
+
+impl Reference {
+    pub fn new(y: f64, label: impl Into<String>) -> Self {
+        Reference { y, label: label.into() }
+    }
+}
+
 const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
@@ -130,7 +144,11 @@ fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, p: &LinePlot<'_>) -> Result<(), String>
+fn draw_lines<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    p: &LinePlot<'_>,
+    references: &[Reference],
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -176,6 +194,22 @@ where
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| e.to_string())?;
+    // the reference lines under the curves; their labels over them (below)
+    let grey = RGBColor(90, 90, 90);
+    let shown: Vec<&Reference> = references
+        .iter()
+        .filter(|r| r.y.is_finite() && (y0..=y1).contains(&r.y))
+        .collect();
+    for r in &shown {
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(x0, r.y), (x1, r.y)],
+                8,
+                5,
+                grey.stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?;
+    }
     for (k, s) in p.series.iter().enumerate() {
         let c = COLOURS[k % COLOURS.len()];
         if let Some((lo, hi)) = &s.band {
@@ -194,6 +228,21 @@ where
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
+    // each reference's label at the right end just above its line, on a light box so that a curve
+    // passing there does not hide it
+    for r in &shown {
+        let font = ("sans-serif", 13).into_font();
+        let (w, h) = root.estimate_text_size(&r.label, &font).map_err(|e| e.to_string())?;
+        let (w, h) = (w as i32, h as i32);
+        let (px, py) = chart.backend_coord(&(x1, r.y));
+        root.draw(&Rectangle::new(
+            [(px - w - 8, py - h - 5), (px - 2, py - 2)],
+            WHITE.mix(0.85).filled(),
+        ))
+        .map_err(|e| e.to_string())?;
+        root.draw(&Text::new(r.label.clone(), (px - w - 5, py - h - 4), font.color(&grey)))
+            .map_err(|e| e.to_string())?;
+    }
     if p.series.iter().any(|s| !s.label.is_empty()) {
         chart
             .configure_series_labels()
@@ -209,16 +258,31 @@ where
 
 /// Writes `p` as `stem.png` and `stem.svg` (atomically).
 pub fn write_line_plot(stem: &Path, p: &LinePlot<'_>) -> Result<(), PlotError> {
+    write_line_plot_with(stem, p, &[])
+}
+
+/// [`write_line_plot`] with horizontal reference lines, dashed grey under the curves, each
+/// labelled at its right end; a line outside the y range is not drawn.
+pub fn write_line_plot_with(stem: &Path, p: &LinePlot<'_>, references: &[Reference]) -> Result<(), PlotError> {
     register_font();
     let (w, h) = (900u32, 560u32);
     let png_path = stem.with_extension("png");
     let mut buf = vec![0u8; (w * h * 3) as usize];
-    draw_lines(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(), p)
-        .map_err(|e| draw_err(&png_path, e))?;
+    draw_lines(
+        BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+        p,
+        references,
+    )
+    .map_err(|e| draw_err(&png_path, e))?;
     write_png(&png_path, w, h, &buf)?;
     let svg_path = stem.with_extension("svg");
     let mut svg = String::new();
-    draw_lines(SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(), p).map_err(|e| draw_err(&svg_path, e))?;
+    draw_lines(
+        SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(),
+        p,
+        references,
+    )
+    .map_err(|e| draw_err(&svg_path, e))?;
     atomic_write(&svg_path, svg.as_bytes()).map_err(|source| PlotError::Io {
         path: svg_path.display().to_string(),
         source,
@@ -444,6 +508,40 @@ mod tests {
             y,
             band: None,
         }
+    }
+
+    /// Reference lines are drawn dashed with their labels; one outside the y range is left out.
+    #[test]
+    fn reference_lines_are_drawn_with_their_labels() {
+        let tmp = tempfile::tempdir().unwrap();
+        let x: Vec<f64> = (0..100).map(|i| i as f64).collect();
+        let p = plot(vec![line(x.clone(), x.iter().map(|v| 0.9 * v).collect())]);
+        let stem = tmp.path().join("plain");
+        write_line_plot(&stem, &p).unwrap();
+        let plain = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+        let references = [
+            Reference::new(95.0, "paper ~95%"),
+            Reference::new(10.0, "paper <10%"),
+            Reference::new(150.0, "off the chart"),
+        ];
+        let stem = tmp.path().join("refs");
+        write_line_plot_with(&stem, &p, &references).unwrap();
+        let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+        assert!(
+            svg.contains("paper ~95%") && svg.contains("paper &lt;10%"),
+            "the labels"
+        );
+        assert!(!svg.contains("off the chart"), "a reference outside the y range");
+        assert!(!plain.contains("paper"));
+        // dashes: many short segments more than without the references
+        let lines = |s: &str| s.matches("<line").count() + s.matches("<polyline").count();
+        assert!(
+            lines(&svg) >= lines(&plain) + 20,
+            "{} against {}",
+            lines(&svg),
+            lines(&plain)
+        );
+        assert!(stem.with_extension("png").exists());
     }
 
     #[test]

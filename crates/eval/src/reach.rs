@@ -15,7 +15,7 @@ use within_reach_stages::run_dir::{ReachArtifacts, files, read_csv};
 
 use crate::fixation::{EvalError, csv_column};
 use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
-use crate::plot::{HeatMap, LinePlot, Series, convex_hull, write_heat_map, write_line_plot};
+use crate::plot::{HeatMap, LinePlot, Reference, Series, convex_hull, write_heat_map, write_line_plot_with};
 
 /// The ground-truth labeller of stage-3 episodes: whether the palm can touch the object now on
 /// the table, by the simulator's own kinematics ([`GroundTruth`]). Stateless between queries
@@ -170,7 +170,19 @@ impl ReachLog {
     }
 }
 
-/// Fig. 4 of one run: `fig4.png/.svg` and `fig4.csv` in `dir`, from `dir/metrics.csv`.
+/// The paper's own figures, Fig. 4's dashed reference lines (Section III: reaching performance
+/// converges to about 95%, the reachability prediction error falls below 10%).
+pub fn fig4_references() -> Vec<Reference> {
+    vec![paper_reaching(), Reference::new(10.0, "paper <10%")]
+}
+
+/// The paper's reaching performance, about 95% (Section III), as a reference line.
+pub fn paper_reaching() -> Reference {
+    Reference::new(95.0, "paper ~95%")
+}
+
+/// Fig. 4 of one run: `fig4.png/.svg` and `fig4.csv` in `dir`, from `dir/metrics.csv`, with the
+/// paper's figures as reference lines ([`fig4_references`]).
 pub fn write_reach_curves(dir: &Path) -> Result<PathBuf, EvalError> {
     let log = read_reach_log(dir)?;
     let window = (log.success.len() / 40).max(10);
@@ -186,7 +198,7 @@ pub fn write_reach_curves(dir: &Path) -> Result<PathBuf, EvalError> {
         }
     })?;
     let stem = dir.join("fig4");
-    write_line_plot(
+    write_line_plot_with(
         &stem,
         &LinePlot {
             title: "Reaching performance and reachability prediction error",
@@ -208,6 +220,7 @@ pub fn write_reach_curves(dir: &Path) -> Result<PathBuf, EvalError> {
             ],
             y_range: Some((0.0, 100.0)),
         },
+        &fig4_references(),
     )?;
     Ok(stem.with_extension("png"))
 }

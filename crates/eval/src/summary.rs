@@ -16,7 +16,7 @@ use within_reach_stages::run_dir::{
 
 use crate::fixation::{EvalError, evaluate_fixation};
 use crate::hand_eye::{evaluate_hand_eye, hand_positions};
-use crate::plot::{LinePlot, Series, mean_ci95, write_line_plot};
+use crate::plot::{LinePlot, Series, mean_ci95, write_line_plot_with};
 use crate::reach::{Labeller, ReachLog, reach_map, read_reach_log, write_reach_map};
 
 /// The headline figures of a run (`summary.json`).
@@ -246,7 +246,7 @@ pub fn write_fig4(dir: &Path, logs: &[ReachLog]) -> Result<PathBuf, EvalError> {
         logs.len(),
         if several { "s, mean and 95% interval" } else { "" }
     );
-    write_line_plot(
+    write_line_plot_with(
         &stem,
         &LinePlot {
             title: &title,
@@ -268,6 +268,7 @@ pub fn write_fig4(dir: &Path, logs: &[ReachLog]) -> Result<PathBuf, EvalError> {
             ],
             y_range: Some((0.0, 100.0)),
         },
+        &crate::reach::fig4_references(),
     )?;
     Ok(stem.with_extension("png"))
 }
@@ -424,7 +425,7 @@ pub fn sweep_report(out: &Path, groups: &[(String, Vec<PathBuf>)]) -> Result<Vec
     })?;
     atomic_write(&out.join("report.csv"), csv.as_bytes()).map_err(RunDirError::from)?;
     if !series.is_empty() {
-        write_line_plot(
+        write_line_plot_with(
             &out.join("fig4-groups"),
             &LinePlot {
                 title: "Reaching performance per group (mean and 95% interval over runs)",
@@ -433,6 +434,7 @@ pub fn sweep_report(out: &Path, groups: &[(String, Vec<PathBuf>)]) -> Result<Vec
                 series,
                 y_range: Some((0.0, 100.0)),
             },
+            &[crate::reach::paper_reaching()],
         )?;
     }
     Ok(table)

@@ -29,7 +29,10 @@ use within_reach_stages::reach::{Fixator, Slide, run_greedy_episode};
 use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
 
 fn main() {
-    let args = Args::parse("usage: reach_greedy STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE]", &[]);
+    let args = Args::parse(
+        "usage: reach_greedy STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE]",
+        &[],
+    );
     let dir: PathBuf = args.required(0, "STAGE3_DIR");
     let n: usize = args.positional_or(1, "N", 300);
     let seed: u64 = args.positional_or(2, "SEED", 77);

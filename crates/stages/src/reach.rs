@@ -482,8 +482,13 @@ pub fn contact_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize, slid
     }
     let m = world.config().max_arm_delta;
     let done = world.arm_angles();
-    let rest: [f32; ARM_DOF] =
-        std::array::from_fn(|i| if a[i].is_finite() { a[i].clamp(-m, m) - (done[i] - before[i]) } else { 0.0 });
+    let rest: [f32; ARM_DOF] = std::array::from_fn(|i| {
+        if a[i].is_finite() {
+            a[i].clamp(-m, m) - (done[i] - before[i])
+        } else {
+            0.0
+        }
+    });
     let mut order: [usize; ARM_DOF] = std::array::from_fn(|i| i);
     // stable: equal remainders keep the joints' order
     order.sort_by(|&i, &j| rest[j].abs().total_cmp(&rest[i].abs()));

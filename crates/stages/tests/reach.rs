@@ -7,8 +7,7 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, Slide, contact_step, guarded_step, reward, state,
-    train,
+    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, Slide, contact_step, guarded_step, reward, state, train,
 };
 
 #[test]
@@ -479,8 +478,18 @@ fn sliding_moves_along_the_contact_never_into_it() {
             // where it ended: no penetration, and the outcome is what is felt there
             let felt = w.clone().reset_arm(&after);
             assert!(!felt.blocked, "the slide ended in a penetration");
-            assert_eq!(ArmOutcome { blocked: os.blocked, ..felt }, os);
-            assert_eq!(os.blocked, after == before, "stay: blocked only when the arm did not move");
+            assert_eq!(
+                ArmOutcome {
+                    blocked: os.blocked,
+                    ..felt
+                },
+                os
+            );
+            assert_eq!(
+                os.blocked,
+                after == before,
+                "stay: blocked only when the arm did not move"
+            );
             if after == before {
                 stuck += 1;
             }
