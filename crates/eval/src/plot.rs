@@ -231,8 +231,8 @@ where
     // each reference's label at the right end just above its line, on a light box so that a curve
     // passing there does not hide it
     for r in &shown {
-        let font = ("sans-serif", 13).into_font();
-        let (w, h) = root.estimate_text_size(&r.label, &font).map_err(|e| e.to_string())?;
+        let style = TextStyle::from(("sans-serif", 13).into_font()).color(&grey);
+        let (w, h) = root.estimate_text_size(&r.label, &style).map_err(|e| e.to_string())?;
         let (w, h) = (w as i32, h as i32);
         let (px, py) = chart.backend_coord(&(x1, r.y));
         root.draw(&Rectangle::new(
@@ -240,7 +240,7 @@ where
             WHITE.mix(0.85).filled(),
         ))
         .map_err(|e| e.to_string())?;
-        root.draw(&Text::new(r.label.clone(), (px - w - 5, py - h - 4), font.color(&grey)))
+        root.draw(&Text::new(r.label.clone(), (px - w - 5, py - h - 4), style))
             .map_err(|e| e.to_string())?;
     }
     if p.series.iter().any(|s| !s.label.is_empty()) {
