@@ -14,7 +14,7 @@
 //!   projection (`"oracle"`).
 //! - **Reach** (stage 3, Algorithm 1): a random object placed and fixated by the run's pi_fix
 //!   (`q_cam_fix`), the arm at q0; the state is the paper's 18 values; actions are `delta q`
-//!   within the preset's bounds, executed with its guarded steps; the reward is eq. (10) with the
+//!   within the preset's bounds, executed with its guarded steps (and sliding, when set); the reward is eq. (10) with the
 //!   run's f_eta (`"robot"`), or with the palm centre's true fixation angles in its place
 //!   (`"oracle"`, a perfect f_eta); terminated when the palm touches the object, truncated after
 //!   N_max steps. A refused step is followed at once by the backward action (one step of the
@@ -32,6 +32,7 @@ use within_reach_eval::reach::Labeller;
 use within_reach_learn::Regressor;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::roles::ARM_DOF;
+use within_reach_sim::scene::Object;
 use within_reach_sim::{ArmOutcome, ObjectSet, Side, World, WorldState};
 use within_reach_stages::config::Preset;
 use within_reach_stages::fixation::{
@@ -39,7 +40,7 @@ use within_reach_stages::fixation::{
 };
 use within_reach_stages::hand_eye::{HandEyeConfig, HandTarget, predict};
 use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser, REST_ARM};
-use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, guarded_step, reward, state};
+use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, contact_step, reward, state};
 use within_reach_stages::run_dir::{load_fixation, load_hand_eye, run_dirs};
 use within_reach_stages::tasks::HeadTask;
 
@@ -423,14 +424,34 @@ impl Core {
                 }
                 restore(&mut c.task.world, &c.initial);
                 // A1: "reset arm joints and place the object at random on the table; fixate the
-                // object with pi_fix"
-                let mut fixator = Fixator {
-                    config: &c.s12.fixation,
-                    policy: &mut c.s12.policy,
-                    localiser: &mut c.s12.localiser,
-                };
-                c.q_cam = fixator.place_and_fixate(&mut c.task, c.cfg.object_set, &mut c.rng);
-                c.reachable = c.labeller.as_mut().map(|l| l.label(&c.task.world));
+                // object with pi_fix"; the ground truth's search runs beside the fixation (it
+                // depends on the object only, and draws from a stream of its own)
+                let object = Object::random(c.cfg.object_set, &mut c.rng);
+                let ReachCore {
+                    task,
+                    s12,
+                    labeller,
+                    rng,
+                    ..
+                } = &mut **c;
+                let labelled = labeller.as_mut().map(|l| {
+                    let mut w = task.world.clone();
+                    w.place_object(Some(object.clone()));
+                    (l, w)
+                });
+                let (q_cam, reachable) = rayon::join(
+                    || {
+                        let mut fixator = Fixator {
+                            config: &s12.fixation,
+                            policy: &mut s12.policy,
+                            localiser: &mut s12.localiser,
+                        };
+                        fixator.fixate_object(task, object, rng)
+                    },
+                    || labelled.map(|(l, w)| l.label(&w)),
+                );
+                c.q_cam = q_cam;
+                c.reachable = reachable;
                 // A1: "move the arm to q0_robot"
                 c.out = c.task.world.reset_arm(&c.cfg.q0);
                 c.last_free = c.cfg.q0;
@@ -472,8 +493,8 @@ impl Core {
                 let b = &c.cfg.ddpg.action_bounds;
                 let a: [f32; ARM_DOF] = std::array::from_fn(|i| action[i].clamp(b.min[i], b.max[i]));
                 let world = &mut c.task.world;
-                // A1: "apply a_t", with the preset's guarded steps
-                let out = guarded_step(world, &a, c.cfg.guarded_halvings);
+                // A1: "apply a_t", with the preset's guarded steps and sliding
+                let out = contact_step(world, &a, c.cfg.guarded_halvings, c.cfg.slide);
                 c.t += 1;
                 // A1: "compute r_t, sense s_{t+1}"
                 let q2 = world.arm_angles();
