@@ -25,9 +25,7 @@ pub fn numbers(obj: &Bound<'_, PyAny>, shape: &[usize], what: &str) -> PyResult<
                 a.dtype()
             )));
         }
-        let flat = a
-            .call_method1("astype", ("float32",))?
-            .call_method0("ravel")?;
+        let flat = a.call_method1("astype", ("float32",))?.call_method0("ravel")?;
         let flat = flat.cast::<PyArray1<f32>>()?;
         flat.readonly().as_slice()?.to_vec()
     } else {
@@ -65,9 +63,12 @@ fn flatten(obj: &Bound<'_, PyAny>, depth: usize, what: &str) -> PyResult<Vec<f64
             .map(|v| vec![v])
             .map_err(|_| PyTypeError::new_err(format!("{what}: expected numbers, got {}", type_name(obj))));
     }
-    let seq = obj
-        .try_iter()
-        .map_err(|_| PyTypeError::new_err(format!("{what}: expected a sequence of numbers, got {}", type_name(obj))))?;
+    let seq = obj.try_iter().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{what}: expected a sequence of numbers, got {}",
+            type_name(obj)
+        ))
+    })?;
     let mut out = Vec::new();
     for item in seq {
         out.extend(flatten(&item?, depth - 1, what)?);

@@ -39,7 +39,7 @@ use within_reach_stages::fixation::{
     FixationConfig, FixationPolicy, FixationReward, FixationTarget, Perceived, start_episode,
 };
 use within_reach_stages::hand_eye::{HandEyeConfig, HandTarget, predict};
-use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser};
 use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, contact_step, reward, state};
 use within_reach_stages::run_dir::{load_fixation, load_hand_eye, run_dirs};
 use within_reach_stages::tasks::HeadTask;
@@ -124,7 +124,10 @@ pub struct Spaces {
 /// What a head task looks at.
 pub enum HeadTarget {
     /// Stage 1: an object, found by the robot's anomaly localiser or the oracle's projection.
-    Object { localiser: Box<AnomalyLocaliser>, kind: RewardKind },
+    Object {
+        localiser: Box<AnomalyLocaliser>,
+        kind: RewardKind,
+    },
     /// Stage 2: the own hand, found by the finger motion or the oracle's palm projection.
     Hand { target: HandTarget, kind: RewardKind },
 }
@@ -157,7 +160,12 @@ impl HeadCore {
     /// Stage 1's task with the quick preset's settings; the localiser is a stage-1 run's
     /// (`run`: a stage-1 directory or a whole run) or, without one, recorded here from the
     /// empty scene as stage 1 does (a few seconds).
-    pub fn fixation(world: &World, run: Option<&Path>, kind: RewardKind, objects: ObjectSet) -> Result<Self, pyo3::PyErr> {
+    pub fn fixation(
+        world: &World,
+        run: Option<&Path>,
+        kind: RewardKind,
+        objects: ObjectSet,
+    ) -> Result<Self, pyo3::PyErr> {
         let (cfg, localiser) = match run {
             Some(dir) => {
                 let d = stage_dir(dir, run_dirs::FIXATION);
@@ -173,7 +181,7 @@ impl HeadCore {
         };
         let mut task = cfg.head_task(world);
         task.config.object_set = objects;
-        task.world.reset_arm(&REST_ARM);
+        task.rest_arm();
         Ok(HeadCore {
             initial: task.world.state(),
             colour: task.world.config().colour_cameras,
@@ -213,10 +221,9 @@ impl HeadCore {
         let limits = w.head_limits();
         let mut low: Vec<f32> = limits.iter().map(|l| l[0]).collect();
         let mut high: Vec<f32> = limits.iter().map(|l| l[1]).collect();
-        if let Some([lo, hi]) = self.task.config.tilt_range {
-            low[0] = low[0].max(lo);
-            high[0] = high[0].min(hi);
-        }
+        let [lo, hi] = self.task.tilt_range();
+        low[0] = low[0].max(lo);
+        high[0] = high[0].min(hi);
         let c = w.config();
         let mut image_shape = vec![c.image_height, c.image_width];
         if self.colour {
@@ -251,7 +258,11 @@ impl HeadCore {
 /// A stage's directory inside a whole run (`dir/<stage>`), or `dir` itself.
 fn stage_dir(dir: &Path, stage: &str) -> PathBuf {
     let d = dir.join(stage);
-    if d.join("config.toml").exists() { d } else { dir.to_path_buf() }
+    if d.join("config.toml").exists() {
+        d
+    } else {
+        dir.to_path_buf()
+    }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -308,13 +319,19 @@ fn contact_free(out: &ArmOutcome) -> bool {
 
 impl ReachCore {
     /// Stage 3 on `world` with `cfg` and a run's stages 1-2; `labeller` gives `info`'s ground truth.
-    pub fn new(world: &World, cfg: ReachConfig, s12: Stage12, kind: RewardKind, labeller: Option<Labeller>) -> Result<Self, pyo3::PyErr> {
+    pub fn new(
+        world: &World,
+        cfg: ReachConfig,
+        s12: Stage12,
+        kind: RewardKind,
+        labeller: Option<Labeller>,
+    ) -> Result<Self, pyo3::PyErr> {
         cfg.validate().map_err(learn_error)?;
         let task = s12.fixation.head_task(world);
         Ok(ReachCore {
             initial: task.world.state(),
             task,
-            last_free: cfg.q0,
+            last_free: cfg.q0(world),
             cfg,
             s12,
             kind,
@@ -398,12 +415,11 @@ impl Core {
                 let task = &mut c.task;
                 c.perceived = match &mut c.target {
                     HeadTarget::Object { localiser, kind } => {
-                        task.world.reset_arm(&REST_ARM);
-                        let p = match kind {
+                        task.rest_arm();
+                        match kind {
                             RewardKind::Robot => start_episode(task, localiser.as_mut(), rng),
                             RewardKind::Oracle => start_episode(task, &mut OracleLocaliser, rng),
-                        };
-                        p
+                        }
                     }
                     HeadTarget::Hand { target, kind } => {
                         let p = target.start(task, rng);
@@ -453,8 +469,9 @@ impl Core {
                 c.q_cam = q_cam;
                 c.reachable = reachable;
                 // A1: "move the arm to q0_robot"
-                c.out = c.task.world.reset_arm(&c.cfg.q0);
-                c.last_free = c.cfg.q0;
+                let q0 = c.cfg.q0(&c.task.world);
+                c.out = c.task.world.reset_arm(&q0);
+                c.last_free = q0;
                 c.t = 0;
                 c.info = Info {
                     reachable: c.reachable,

@@ -3,7 +3,12 @@
 
 use pyo3::prelude::*;
 
-pyo3::create_exception!(within_reach, Error, pyo3::exceptions::PyValueError, "A robot, a run directory or a setting that within-reach refuses; the message says what and where.");
+pyo3::create_exception!(
+    within_reach,
+    Error,
+    pyo3::exceptions::PyValueError,
+    "A robot, a run directory or a setting that within-reach refuses; the message says what and where."
+);
 
 /// The simulator's refusal (a URDF, a roles file, the simulator's settings).
 pub fn sim_error(e: within_reach_sim::SimError) -> PyErr {

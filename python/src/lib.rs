@@ -42,7 +42,12 @@ struct Spec {
 impl Spec {
     /// Builds `n` cores (the world, the run's artifacts and the ground truth loaded once).
     fn build(&self, py: Python<'_>, n: usize) -> PyResult<Vec<Core>> {
-        let world = load_world(self.urdf.clone(), self.roles.clone(), self.sim_config.clone())?;
+        let world = load_world(
+            self.urdf.clone(),
+            self.roles.clone(),
+            self.sim_config.clone(),
+            self.run.as_deref(),
+        )?;
         let set = object_set(&self.objects)?;
         let spec = self.clone();
         py.detach(move || -> PyResult<Vec<Core>> {
@@ -140,11 +145,23 @@ fn apply_overrides(cfg: ReachConfig, overrides: &[(String, String)]) -> PyResult
 fn spaces_dict<'py>(py: Python<'py>, s: &Spaces, kind: &str) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("kind", kind)?;
-    d.set_item("vector_low", array_f32(py, s.vector_low.clone(), &[s.vector_low.len()])?)?;
-    d.set_item("vector_high", array_f32(py, s.vector_high.clone(), &[s.vector_high.len()])?)?;
+    d.set_item(
+        "vector_low",
+        array_f32(py, s.vector_low.clone(), &[s.vector_low.len()])?,
+    )?;
+    d.set_item(
+        "vector_high",
+        array_f32(py, s.vector_high.clone(), &[s.vector_high.len()])?,
+    )?;
     d.set_item("image_shape", s.image_shape.clone())?;
-    d.set_item("action_low", array_f32(py, s.action_low.clone(), &[s.action_low.len()])?)?;
-    d.set_item("action_high", array_f32(py, s.action_high.clone(), &[s.action_high.len()])?)?;
+    d.set_item(
+        "action_low",
+        array_f32(py, s.action_low.clone(), &[s.action_low.len()])?,
+    )?;
+    d.set_item(
+        "action_high",
+        array_f32(py, s.action_high.clone(), &[s.action_high.len()])?,
+    )?;
     Ok(d)
 }
 
@@ -213,22 +230,37 @@ fn infos_py<'py>(py: Python<'py>, infos: &[Info], kind: &str) -> PyResult<Bound<
                 "reachable",
                 array_bool(py, infos.iter().map(|i| i.reachable.unwrap_or(false)).collect()),
             )?;
-            d.set_item("_reachable", array_bool(py, infos.iter().map(|i| i.reachable.is_some()).collect()))?;
+            d.set_item(
+                "_reachable",
+                array_bool(py, infos.iter().map(|i| i.reachable.is_some()).collect()),
+            )?;
         }
         let touch: Vec<bool> = infos.iter().flat_map(|i| i.outcome.touch).collect();
         let areas = touch.len() / n.max(1);
-        d.set_item("touch", PyArrayMethods::reshape(&numpy::PyArray1::from_vec(py, touch), [n, areas])?)?;
+        d.set_item(
+            "touch",
+            PyArrayMethods::reshape(&numpy::PyArray1::from_vec(py, touch), [n, areas])?,
+        )?;
         d.set_item("_touch", all())?;
-        d.set_item("palm_table", array_bool(py, infos.iter().map(|i| i.outcome.palm_table).collect()))?;
+        d.set_item(
+            "palm_table",
+            array_bool(py, infos.iter().map(|i| i.outcome.palm_table).collect()),
+        )?;
         d.set_item("_palm_table", all())?;
-        d.set_item("t", numpy::PyArray1::from_vec(py, infos.iter().map(|i| i.t as i64).collect()))?;
+        d.set_item(
+            "t",
+            numpy::PyArray1::from_vec(py, infos.iter().map(|i| i.t as i64).collect()),
+        )?;
         d.set_item("_t", all())?;
     } else {
         let p: Vec<f32> = infos.iter().flat_map(perceived_values).collect();
         d.set_item("perceived", array_f32(py, p, &[n, 2, 2])?)?;
         d.set_item("_perceived", all())?;
         let seen: Vec<bool> = infos.iter().flat_map(seen_values).collect();
-        d.set_item("seen", PyArrayMethods::reshape(&numpy::PyArray1::from_vec(py, seen), [n, 2])?)?;
+        d.set_item(
+            "seen",
+            PyArrayMethods::reshape(&numpy::PyArray1::from_vec(py, seen), [n, 2])?,
+        )?;
         d.set_item("_seen", all())?;
     }
     Ok(d)
@@ -273,10 +305,15 @@ fn spec(
                 format!("{s:?}")
             } else {
                 let l = v.cast::<PyList>().map_err(|_| {
-                    PyValueError::new_err(format!("config: {key}: a number, a bool, a string or a list of numbers"))
+                    PyValueError::new_err(format!(
+                        "config: {key}: a number, a bool, a string or a list of numbers"
+                    ))
                 })?;
                 let nums = numbers(l.as_any(), &[l.len()], &format!("config: {key}"))?;
-                format!("[{}]", nums.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(", "))
+                format!(
+                    "[{}]",
+                    nums.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(", ")
+                )
             };
             overrides.push((key, value));
         }
@@ -329,7 +366,18 @@ impl EnvCore {
         roles: Option<PathBuf>,
         sim_config: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let s = spec(task, run, reward, objects, preset, ground_truth, config, urdf, roles, sim_config)?;
+        let s = spec(
+            task,
+            run,
+            reward,
+            objects,
+            preset,
+            ground_truth,
+            config,
+            urdf,
+            roles,
+            sim_config,
+        )?;
         let core = s.build(py, 1)?.pop().expect("one core");
         Ok(EnvCore {
             spaces: core.spaces(),
@@ -439,9 +487,22 @@ impl VecEnvCore {
         sim_config: Option<PathBuf>,
     ) -> PyResult<Self> {
         if num_envs == 0 || num_envs > 4096 {
-            return Err(PyValueError::new_err(format!("num_envs: {num_envs}; expected 1 to 4096")));
+            return Err(PyValueError::new_err(format!(
+                "num_envs: {num_envs}; expected 1 to 4096"
+            )));
         }
-        let s = spec(task, run, reward, objects, preset, ground_truth, config, urdf, roles, sim_config)?;
+        let s = spec(
+            task,
+            run,
+            reward,
+            objects,
+            preset,
+            ground_truth,
+            config,
+            urdf,
+            roles,
+            sim_config,
+        )?;
         let cores = s.build(py, num_envs)?;
         Ok(VecEnvCore {
             spaces: cores[0].spaces(),
@@ -463,11 +524,18 @@ impl VecEnvCore {
     /// Resets every environment; `seeds` (one per environment, or None each) restart their
     /// streams. Returns (observations, infos).
     #[pyo3(signature = (seeds=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seeds: Option<Vec<Option<u64>>>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<Vec<Option<u64>>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let n = self.cores.len();
         let seeds = seeds.unwrap_or_else(|| vec![None; n]);
         if seeds.len() != n {
-            return Err(PyValueError::new_err(format!("seed: {} seeds for {n} environments", seeds.len())));
+            return Err(PyValueError::new_err(format!(
+                "seed: {} seeds for {n} environments",
+                seeds.len()
+            )));
         }
         let cores = &mut self.cores;
         let infos: Vec<Info> = py.detach(|| cores.par_iter_mut().zip(seeds).map(|(c, s)| c.reset(s)).collect());
@@ -483,7 +551,13 @@ impl VecEnvCore {
         &mut self,
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyDict>,
+    )> {
         let n = self.cores.len();
         let ad = self.cores[0].action_dim();
         let a = numbers(actions, &[n, ad], "actions")?;
@@ -494,7 +568,13 @@ impl VecEnvCore {
                 .par_iter_mut()
                 .zip(a.par_chunks(ad))
                 .zip(resets.par_iter())
-                .map(|((c, a), &reset)| if reset { (Step::default(), c.reset(None)) } else { c.step(a) })
+                .map(|((c, a), &reset)| {
+                    if reset {
+                        (Step::default(), c.reset(None))
+                    } else {
+                        c.step(a)
+                    }
+                })
                 .collect()
         });
         for (r, (s, _)) in self.needs_reset.iter_mut().zip(&out) {
@@ -513,10 +593,9 @@ impl VecEnvCore {
     /// The overview image of environment `index`.
     #[pyo3(signature = (index=0))]
     fn render<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyAny>> {
-        let c = self
-            .cores
-            .get(index)
-            .ok_or_else(|| PyValueError::new_err(format!("index: {index}; there are {} environments", self.cores.len())))?;
+        let c = self.cores.get(index).ok_or_else(|| {
+            PyValueError::new_err(format!("index: {index}; there are {} environments", self.cores.len()))
+        })?;
         world::overview(py, c.world())
     }
 

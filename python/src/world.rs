@@ -11,11 +11,12 @@ use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
 use within_reach_sim::scene::{Colour, Object, ObjectKind, ObjectSet, ObjectShape};
-use within_reach_sim::{ArmOutcome, GreyImage, RgbImage, SimConfig, World};
+use within_reach_sim::{ArmOutcome, GreyImage, RgbImage, RobotFiles, SimConfig, World};
 
 /// The simulated robot, table and object.
 ///
-/// `World()` is the built-in robot; `World(urdf=PATH, roles=PATH)` loads another one;
+/// `World()` is the built-in robot; `World(urdf=FOLDER)` (a robot folder: its URDF and roles.toml) or
+/// `World(urdf=URDF, roles=TOML)` loads another one;
 /// `sim_config=PATH` reads the simulator's settings (image size, contact tolerance, step bounds)
 /// from a TOML file. Angles are radians, positions metres, images uint8 (height, width[, 3]).
 #[pyclass(name = "World", module = "within_reach")]
@@ -24,8 +25,15 @@ pub struct PyWorld {
     pub world: World,
 }
 
-/// The robot and simulator a constructor asks for.
-pub fn load_world(urdf: Option<PathBuf>, roles: Option<PathBuf>, sim_config: Option<PathBuf>) -> PyResult<World> {
+/// The robot and simulator a constructor asks for: `urdf` a robot folder or a URDF file (its
+/// roles `roles`, else `roles.toml` beside it), the built-in robot without it; with `run`, that
+/// run's own robot (refused if `urdf` names another).
+pub fn load_world(
+    urdf: Option<PathBuf>,
+    roles: Option<PathBuf>,
+    sim_config: Option<PathBuf>,
+    run: Option<&std::path::Path>,
+) -> PyResult<World> {
     let config = match &sim_config {
         Some(p) => {
             let text = std::fs::read_to_string(p)
@@ -34,13 +42,29 @@ pub fn load_world(urdf: Option<PathBuf>, roles: Option<PathBuf>, sim_config: Opt
         }
         None => SimConfig::default(),
     };
-    match (urdf, roles) {
-        (None, None) => World::default_robot(config).map_err(sim_error),
-        (Some(u), Some(r)) => World::from_files(&u, &r, config).map_err(sim_error),
-        _ => Err(PyValueError::new_err(
-            "urdf and roles go together: give both (a robot description and its roles file) or neither (the built-in robot)",
-        )),
-    }
+    let asked = match (urdf, roles) {
+        (None, None) => None,
+        (Some(u), r) => Some(RobotFiles::load(&u, r.as_deref()).map_err(sim_error)?),
+        (None, Some(_)) => {
+            return Err(PyValueError::new_err(
+                "roles needs urdf: a robot folder or URDF file (roles names its roles file when it is not the \
+                 roles.toml beside it)",
+            ));
+        }
+    };
+    let files = match run.filter(|d| d.is_dir()) {
+        Some(dir) => {
+            let trained =
+                within_reach_stages::run_robot::trained_robot(dir).map_err(|e| Error::new_err(e.to_string()))?;
+            if let Some(a) = &asked {
+                within_reach_stages::run_robot::refuse_other(dir, &trained, a)
+                    .map_err(|e| Error::new_err(e.to_string()))?;
+            }
+            trained
+        }
+        None => asked.unwrap_or_else(RobotFiles::builtin),
+    };
+    World::from_robot(files, config).map_err(sim_error)
 }
 
 /// The outcome of an arm move as a dict.
@@ -92,7 +116,7 @@ impl PyWorld {
     #[pyo3(signature = (urdf=None, roles=None, sim_config=None))]
     fn new(urdf: Option<PathBuf>, roles: Option<PathBuf>, sim_config: Option<PathBuf>) -> PyResult<Self> {
         Ok(PyWorld {
-            world: load_world(urdf, roles, sim_config)?,
+            world: load_world(urdf, roles, sim_config, None)?,
         })
     }
 
@@ -198,7 +222,15 @@ impl PyWorld {
     /// (box) or (radius, radius, half height) (cylinder) or (radius, radius, radius), metres, at
     /// (`x`, `y`) on the table top, turned by `yaw` radians.
     #[pyo3(signature = (shape, colour, size, x, y, yaw=0.0))]
-    fn place_object(&mut self, shape: &str, colour: &str, size: &Bound<'_, PyAny>, x: f32, y: f32, yaw: f32) -> PyResult<()> {
+    fn place_object(
+        &mut self,
+        shape: &str,
+        colour: &str,
+        size: &Bound<'_, PyAny>,
+        x: f32,
+        y: f32,
+        yaw: f32,
+    ) -> PyResult<()> {
         let shape = ObjectShape::ALL
             .into_iter()
             .find(|s| lower_debug(s) == shape)
@@ -341,11 +373,20 @@ pub fn overview<'py>(py: Python<'py>, world: &World) -> PyResult<Bound<'py, PyAn
 /// Where a world point (3,) falls in a camera's image ("left" or "right"): (u, v) pixels, or
 /// None behind the camera.
 #[pyfunction]
-pub fn oracle_project<'py>(py: Python<'py>, world: &PyWorld, side: &str, point: &Bound<'py, PyAny>) -> PyResult<Option<Bound<'py, PyAny>>> {
+pub fn oracle_project<'py>(
+    py: Python<'py>,
+    world: &PyWorld,
+    side: &str,
+    point: &Bound<'py, PyAny>,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
     let side = match side {
         "left" => within_reach_sim::Side::Left,
         "right" => within_reach_sim::Side::Right,
-        other => return Err(PyValueError::new_err(format!("side: {other:?}; expected \"left\" or \"right\""))),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "side: {other:?}; expected \"left\" or \"right\""
+            )));
+        }
     };
     let p: [f32; 3] = vector(point, "point")?;
     oracle(&world.world)
@@ -356,7 +397,11 @@ pub fn oracle_project<'py>(py: Python<'py>, world: &PyWorld, side: &str, point: 
 
 /// The head angles (3,) that fixate a world point with both cameras, or None.
 #[pyfunction]
-pub fn oracle_fixation_angles<'py>(py: Python<'py>, world: &PyWorld, point: &Bound<'py, PyAny>) -> PyResult<Option<Bound<'py, PyAny>>> {
+pub fn oracle_fixation_angles<'py>(
+    py: Python<'py>,
+    world: &PyWorld,
+    point: &Bound<'py, PyAny>,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
     let p: [f32; 3] = vector(point, "point")?;
     oracle(&world.world)
         .fixation_angles(within_reach_sim::math::Vec3::new(p[0], p[1], p[2]))

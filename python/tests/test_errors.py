@@ -1,5 +1,6 @@
 """Bad arguments are Python exceptions that say what is wrong, never a crash."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -80,8 +81,12 @@ def test_bad_reset_arguments(reach):
 
 
 def test_bad_worlds(tmp_path):
-    with pytest.raises(ValueError, match="urdf and roles"):
+    with pytest.raises(ValueError, match="roles needs urdf"):
+        within_reach.World(roles=tmp_path / "roles.toml")
+    with pytest.raises(within_reach.Error, match="cannot read"):
         within_reach.World(urdf=tmp_path / "robot.urdf")
+    with pytest.raises(within_reach.Error, match="no .urdf file"):
+        within_reach.World(urdf=tmp_path)
     with pytest.raises(within_reach.Error):
         within_reach.World(urdf=tmp_path / "robot.urdf", roles=tmp_path / "roles.toml")
     bad = tmp_path / "sim.toml"
@@ -108,3 +113,18 @@ def test_bad_world_calls():
         within_reach.oracle.project(w, "middle", [0, 0.8, 0])
     with pytest.raises(ValueError, match="objects"):
         w.place_random_object(1, objects="everything")
+
+
+def test_a_run_is_stepped_on_its_own_robot(tiny_run, tmp_path):
+    # the run keeps the robot it trained on; an environment on it refuses another robot
+    assert (tiny_run / "robot" / "roles.toml").is_file()
+    other = tmp_path / "variant"
+    other.mkdir()
+    (other / "robot.urdf").write_text((tiny_run / "robot" / "robot.urdf").read_text())
+    roles = (tiny_run / "robot" / "roles.toml").read_text()
+    (other / "roles.toml").write_text(roles.replace("q0 = [-0.2,", "q0 = [-0.25,"))
+    with pytest.raises(within_reach.Error, match="trained on another robot"):
+        gym.make("WithinReach/Reach-v0", run=tiny_run, urdf=other)
+    env = gym.make("WithinReach/Reach-v0", run=tiny_run, urdf=tiny_run / "robot")
+    env.reset(seed=0)
+    env.close()

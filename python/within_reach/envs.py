@@ -139,7 +139,8 @@ class FixationEnv(_TaskEnv):
 
     Arguments: ``run`` (a stage-1 directory or a whole run: its localiser gives the reward),
     ``reward`` ("robot" or "oracle"), ``objects`` ("seen" or "unseen"), ``urdf``/``roles``
-    (another robot), ``sim_config`` (the simulator's settings, TOML), ``render_mode``.
+    (another robot: a robot folder, or a URDF and its roles file; with ``run``, the run's own
+    robot is used and another one is refused), ``sim_config`` (the simulator's settings, TOML), ``render_mode``.
     """
 
     _task = "fixation"

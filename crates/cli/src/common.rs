@@ -4,18 +4,55 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use within_reach_run::Progress;
-use within_reach_sim::{SimConfig, World};
+use within_reach_sim::{RobotFiles, SimConfig, World};
 use within_reach_stages::config::Preset;
 
-/// Where the robot comes from: the shipped one by default.
+/// Which robot: a folder (its URDF, `roles.toml`, its meshes) or a URDF file; the built-in one by
+/// default.
 #[derive(Debug, clap::Args)]
-pub struct RobotArgs {
-    /// Robot URDF (default: the robot shipped in assets/, compiled in).
-    #[arg(long, requires = "roles")]
+pub struct BodyArgs {
+    /// Robot: a folder holding one URDF and its roles.toml (e.g. assets/robots/within-reach), or
+    /// a URDF file (its roles: --roles, else roles.toml beside it). Default: the built-in robot
+    /// (assets/robots/within-reach, compiled in). A run keeps a copy in DIR/robot, which later
+    /// commands on it use.
+    #[arg(long)]
     pub robot: Option<PathBuf>,
-    /// Roles file (TOML) naming the URDF's head, arm, cameras, palm and touch areas.
+    /// Roles file (TOML) naming the URDF's head, arm, cameras, palm and touch areas and the
+    /// postures chosen for the robot, when it is not the robot folder's roles.toml.
     #[arg(long, requires = "robot")]
     pub roles: Option<PathBuf>,
+}
+
+impl BodyArgs {
+    /// The robot asked for, read (not yet checked), or `None` for the default.
+    pub fn asked(&self) -> Result<Option<RobotFiles>> {
+        self.robot
+            .as_deref()
+            .map(|p| RobotFiles::load(p, self.roles.as_deref()))
+            .transpose()
+            .map_err(Into::into)
+    }
+
+    /// The world a new run or stage trains in: the robot asked for, or the built-in one, with
+    /// the default simulator settings.
+    pub fn new_world(&self) -> Result<World> {
+        let files = self.asked()?.unwrap_or_else(RobotFiles::builtin);
+        Ok(World::from_robot(files, SimConfig::default())?)
+    }
+
+    /// The world to continue or evaluate the run or stage `dir` in: its own robot (refused if
+    /// `--robot` names another).
+    pub fn world_of(&self, dir: &std::path::Path) -> Result<World> {
+        Ok(within_reach_stages::run_robot::world_of(dir, self.asked()?.as_ref())?)
+    }
+}
+
+/// Where the robot comes from, and the simulator's settings: for the commands that look at a
+/// robot rather than train it (`render`, `bench sim`, `check`).
+#[derive(Debug, clap::Args)]
+pub struct RobotArgs {
+    #[command(flatten)]
+    pub body: BodyArgs,
     /// Simulator settings (TOML; see `SimConfig`).
     #[arg(long)]
     pub sim_config: Option<PathBuf>,
@@ -35,11 +72,8 @@ pub fn load_world(args: &RobotArgs, size: Option<(usize, usize)>) -> Result<Worl
         config.image_height = h;
         config.validate("--size")?;
     }
-    let world = match (&args.robot, &args.roles) {
-        (Some(urdf), Some(roles)) => World::from_files(urdf, roles, config)?,
-        _ => World::default_robot(config)?,
-    };
-    Ok(world)
+    let files = args.body.asked()?.unwrap_or_else(RobotFiles::builtin);
+    Ok(World::from_robot(files, config)?)
 }
 
 /// What a run or a stage is trained with: a preset, a file over it, `--set` over both.
@@ -59,11 +93,6 @@ pub struct ConfigArgs {
     /// reward=oracle` (`train fixation`).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
-}
-
-/// The built-in robot with the default simulator settings: what training and evaluation use.
-pub fn default_world() -> Result<World> {
-    Ok(World::default_robot(SimConfig::default())?)
 }
 
 /// `--preset NAME`.

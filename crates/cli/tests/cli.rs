@@ -94,7 +94,7 @@ fn a_malformed_urdf_is_an_error_naming_the_file() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let urdf = dir.path().join("broken.urdf");
     std::fs::write(&urdf, "<robot name='x'><link name='a'>").expect("write");
-    let roles = assets().join("roles.toml");
+    let roles = assets().join("robots/within-reach/roles.toml");
     let o = run(&[
         "check",
         "--robot",
@@ -110,10 +110,10 @@ fn a_malformed_urdf_is_an_error_naming_the_file() {
 #[test]
 fn roles_naming_a_missing_joint_is_an_error_naming_file_and_joint() {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let roles_text = std::fs::read_to_string(assets().join("roles.toml")).expect("shipped roles");
+    let roles_text = std::fs::read_to_string(assets().join("robots/within-reach/roles.toml")).expect("shipped roles");
     let roles = dir.path().join("bad_roles.toml");
     std::fs::write(&roles, roles_text.replace("\"wrist_yaw\"", "\"wrist_twist\"")).expect("write");
-    let urdf = assets().join("within_reach.urdf");
+    let urdf = assets().join("robots/within-reach/robot.urdf");
     let o = run(&[
         "check",
         "--robot",
@@ -125,7 +125,7 @@ fn roles_naming_a_missing_joint_is_an_error_naming_file_and_joint() {
     let e = stderr(&o);
     assert!(e.contains("bad_roles.toml") && e.contains("wrist_twist"), "{e}");
     // and the shipped pair is fine
-    let good = assets().join("roles.toml");
+    let good = assets().join("robots/within-reach/roles.toml");
     let o = run(&[
         "check",
         "--robot",
@@ -614,6 +614,32 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
         "the retrained stage 3 gives the same metrics (but the wall time)"
     );
 
+    // the run keeps the robot it trained on; evaluating it on another is refused
+    assert_eq!(
+        std::fs::read_to_string(out.join("robot/roles.toml")).unwrap(),
+        within_reach_sim::assets::ROLES
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("robot/robot.urdf")).unwrap(),
+        within_reach_sim::assets::URDF
+    );
+    let other = variant_robot(dir.path());
+    let o = run(&["eval", out_s, "--fast", "--robot", other.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("trained on another robot") && e.contains("roles.toml line"),
+        "{e}"
+    );
+    let o = run(&[
+        "eval",
+        out_s,
+        "--fast",
+        "--robot",
+        assets().join("robots/within-reach").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "the same robot from its folder: {}", stderr(&o));
+
     // a run directory with a broken stage is a clear error
     let f_eta = out.join("hand_eye/f_eta.safetensors");
     let bytes = std::fs::read(&f_eta).unwrap();
@@ -622,6 +648,99 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("f_eta.safetensors"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
+
+/// The built-in robot's folder copied into `parent/variant` with another q0: another robot.
+fn variant_robot(parent: &Path) -> std::path::PathBuf {
+    let d = parent.join("variant");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("robot.urdf"), within_reach_sim::assets::URDF).unwrap();
+    let roles = within_reach_sim::assets::ROLES.replace("q0 = [-0.2, 0.05,", "q0 = [-0.25, 0.05,");
+    assert_ne!(roles, within_reach_sim::assets::ROLES);
+    std::fs::write(d.join("roles.toml"), roles).unwrap();
+    d
+}
+
+/// `--robot FOLDER` on `train`: the stage keeps a copy of its robot, the next stage trains on that
+/// copy, and asking it for another robot is refused before anything is written. A folder that is
+/// not a robot's is a clear error.
+#[test]
+fn a_stage_trains_on_the_robot_asked_for_keeps_it_and_refuses_another() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let variant = variant_robot(dir.path());
+    let (s1, s2) = (dir.path().join("s1"), dir.path().join("s2"));
+    let o = run(&[
+        "train",
+        "fixation",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--robot",
+        variant.to_str().unwrap(),
+        "--out",
+        s1.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let kept = std::fs::read_to_string(s1.join("robot/roles.toml")).unwrap();
+    assert_eq!(kept, std::fs::read_to_string(variant.join("roles.toml")).unwrap());
+
+    let built_in = assets().join("robots/within-reach");
+    let o = run(&[
+        "train",
+        "hand-eye",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--from",
+        s1.to_str().unwrap(),
+        "--robot",
+        built_in.to_str().unwrap(),
+        "--out",
+        s2.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("trained on another robot") && e.contains("roles.toml line") && e.contains("q0"),
+        "{e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!s2.exists(), "nothing written");
+
+    let o = run(&[
+        "train",
+        "hand-eye",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--from",
+        s1.to_str().unwrap(),
+        "--out",
+        s2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(s2.join("robot/roles.toml")).unwrap(), kept);
+
+    for (path, needle) in [
+        (dir.path().join("missing"), "cannot read"),
+        (s1.clone(), "holds no .urdf file"),
+    ] {
+        let o = run(&[
+            "train",
+            "fixation",
+            "--preset",
+            "tiny",
+            "--quiet",
+            "--robot",
+            path.to_str().unwrap(),
+            "--out",
+            dir.path().join("never").to_str().unwrap(),
+        ]);
+        assert!(!o.status.success());
+        let e = stderr(&o);
+        assert!(e.contains(needle) && e.contains(path.to_str().unwrap()), "{e}");
+        assert!(!dir.path().join("never").exists());
+    }
 }
 
 /// `train reach --resume` and `train hand-eye --resume`: a run stopped after a checkpoint (here

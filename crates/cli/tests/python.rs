@@ -30,12 +30,22 @@ fn the_python_package_passes_its_tests() {
     let venv = root.join("target/python-venv");
     let python = venv.join("bin/python");
     if !python.exists() {
-        run("python3 -m venv", Command::new("python3").arg("-m").arg("venv").arg(&venv));
+        run(
+            "python3 -m venv",
+            Command::new("python3").arg("-m").arg("venv").arg(&venv),
+        );
     }
     run(
         "pip install ./python[test]",
         Command::new(&python)
-            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "./python[test]"])
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+                "./python[test]",
+            ])
             .env("CARGO_TARGET_DIR", root.join("target/python-build"))
             .current_dir(&root),
     );

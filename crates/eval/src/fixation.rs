@@ -10,7 +10,7 @@ use serde::Serialize;
 use within_reach_sim::oracle::{Label, oracle};
 use within_reach_sim::{GreyImage, ObjectSet, Side, World};
 use within_reach_stages::fixation::run_policy_episode;
-use within_reach_stages::perception::{ObjectLocaliser, REST_ARM};
+use within_reach_stages::perception::ObjectLocaliser;
 use within_reach_stages::run_dir::{FixationArtifacts, RunDirError, files, read_csv};
 
 use crate::plot::{LinePlot, PlotError, Series, write_line_plot};
@@ -114,7 +114,7 @@ pub fn evaluate_set(world: &World, art: &mut FixationArtifacts, set: ObjectSet, 
     let cfg = &art.run.fixation;
     let mut task = cfg.head_task(world);
     task.config.object_set = set;
-    task.world.reset_arm(&REST_ARM);
+    task.rest_arm();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut proj, mut centroid, mut steps) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..episodes {

@@ -172,7 +172,7 @@ pub fn evaluate_hand_eye(
 ) -> HandEyeEval {
     let cfg = art.run.hand_eye.clone();
     let limits = world.arm_limits();
-    let domain = cfg.domain(&limits);
+    let domain = cfg.domain(world);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let inside = map_eval(world, art, poses, &mut rng, |rng| {
         Some(std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1])))

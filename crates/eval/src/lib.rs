@@ -11,6 +11,7 @@ pub mod hand_eye;
 pub mod plot;
 pub mod reach;
 pub mod render;
+pub mod robot_check;
 pub mod summary;
 
 pub use ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};

@@ -5,7 +5,7 @@ use rand::SeedableRng;
 use within_reach_eval::fixation::{OracleLocaliser, evaluate_set, fixation_error};
 use within_reach_sim::{ObjectSet, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, RewardSource, train};
-use within_reach_stages::perception::{AnomalyLocaliser, REST_ARM};
+use within_reach_stages::perception::AnomalyLocaliser;
 use within_reach_stages::run_dir::{FixationArtifacts, FixationRun};
 
 #[test]
@@ -49,7 +49,7 @@ fn fixation_ddpg_learns_to_fixate_with_the_oracle_reward() {
 fn fixation_error_is_zero_at_the_oracles_fixation_angles() {
     use within_reach_sim::oracle::oracle;
     let mut world = World::default_robot(SimConfig::default()).expect("robot");
-    world.reset_arm(&REST_ARM);
+    world.reset_arm(&world.roles().posture.rest.clone());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
     let mut checked = 0;
     for _ in 0..20 {

@@ -33,7 +33,7 @@ use std::time::Instant;
 use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, ObjectSet, Side, SimConfig, World};
-use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser};
 
 const USAGE: &str = "usage: anomaly_loc [VIEWS] [EPOCHS] [--ae] [--ae-ch A,B,..] [--mstep RAD] [--sigmas S] \
 [--minerr E] [--erode N] [--floor F] [--weighted] [--wide] [--ascii KIND [--mapv | --empty]] [--why] [--miss] \
@@ -61,7 +61,7 @@ fn main() {
         std::fs::create_dir_all(d).unwrap_or_else(|e| panic!("{}: {e}", d.display()));
     }
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
-    w.reset_arm(&REST_ARM);
+    w.reset_arm(&w.roles().posture.rest.clone());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut cfg = AnomalyConfig {
         background_views: views,

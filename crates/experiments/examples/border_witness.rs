@@ -24,7 +24,6 @@ use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::Object;
 use within_reach_sim::{ObjectSet, SimConfig, World};
-use within_reach_stages::hand_eye::ARM_CENTRE;
 
 #[derive(Default)]
 struct Band {
@@ -43,6 +42,7 @@ fn main() {
     let out_of_reach = read_out_of_reach_cells(&fig5).unwrap_or_else(|e| args.fail(e));
 
     let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
+    let arm_centre = world.roles().posture.q0;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let gt = GroundTruth::build(&world, &GroundTruthConfig::default(), &mut rng);
     let limits = world.arm_limits();
@@ -59,7 +59,7 @@ fn main() {
         let d = nearest_distance(&out_of_reach, (x as f64, y as f64));
         let b = &mut bands[edges.iter().position(|&e| d < e).unwrap_or(edges.len() - 1)];
         b.n += 1;
-        b.travel += (0..7).map(|i| (q[i] - ARM_CENTRE[i]).abs()).fold(0.0, f32::max);
+        b.travel += (0..7).map(|i| (q[i] - arm_centre[i]).abs()).fold(0.0, f32::max);
         let margin = (0..7)
             .map(|i| (q[i] - limits[i][0]).min(limits[i][1] - q[i]))
             .fold(f32::INFINITY, f32::min);
@@ -69,13 +69,13 @@ fn main() {
         // the palm pad is on the hand's -z side
         b.palm_down += -(oracle(&w).palm_pose().rotation * Vec3::new(0.0, 0.0, -1.0)).z;
         // the straight path from q0 in steps of at most 0.1 rad
-        w.reset_arm(&ARM_CENTRE);
-        let span = (0..7).map(|i| (q[i] - ARM_CENTRE[i]).abs()).fold(0.0, f32::max);
+        w.reset_arm(&arm_centre);
+        let span = (0..7).map(|i| (q[i] - arm_centre[i]).abs()).fold(0.0, f32::max);
         let steps = (span / 0.1).ceil().max(1.0) as usize;
         let mut refused = 0;
         for k in 1..=steps {
             let t = k as f32 / steps as f32;
-            let next: [f32; 7] = std::array::from_fn(|i| ARM_CENTRE[i] + t * (q[i] - ARM_CENTRE[i]));
+            let next: [f32; 7] = std::array::from_fn(|i| arm_centre[i] + t * (q[i] - arm_centre[i]));
             let out = w.move_arm_to(&next);
             refused += out.blocked as usize;
         }

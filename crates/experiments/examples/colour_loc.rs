@@ -17,14 +17,14 @@ use std::collections::BTreeMap;
 use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, ObjectSet, RgbImage, Side, SimConfig, World};
-use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser};
 
 fn main() {
     let args = Args::parse("usage: colour_loc [VIEWS]", &[]);
     let n: usize = args.positional_or(0, "VIEWS", 300);
     args.finish();
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
-    w.reset_arm(&REST_ARM);
+    w.reset_arm(&w.roles().posture.rest.clone());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let grey_cfg = AnomalyConfig {
         colour: false,

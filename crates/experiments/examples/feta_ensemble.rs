@@ -51,7 +51,7 @@ fn main() {
     let world = World::default_robot(SimConfig::default()).unwrap();
     let art = load_hand_eye(dir, &world).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     let cfg = art.run.hand_eye.clone();
-    let domain = cfg.domain(&world.arm_limits());
+    let domain = cfg.domain(&world);
     // held-out labelled poses (oracle), as `eval hand-eye` draws them
     let mut rng = ChaCha8Rng::seed_from_u64(1_000_003);
     let mut w = world.clone();

@@ -56,7 +56,7 @@ fn main() {
     world.place_object(None);
 
     // held-out poses of the run's domain, labelled by the oracle (as `eval hand-eye` draws them)
-    let domain = cfg.domain(&world.arm_limits());
+    let domain = cfg.domain(&world);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1_000_003);
     let mut held: Vec<([f32; ARM_DOF], [f32; 3])> = Vec::new();
     while held.len() < poses {

@@ -31,7 +31,7 @@ fn main() {
         let cfg = art.run.fixation.clone();
         let mut task = cfg.head_task(&world);
         task.config.object_set = set;
-        task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
+        task.world.reset_arm(&world.roles().posture.rest.clone());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let (mut ok, mut timeout_fail, mut stop_fail, mut timeout_ok) = (0, 0, 0, 0);
         let mut stop_errs = Vec::new();

@@ -15,7 +15,7 @@ use within_reach_learn::{Ddpg, ReplayBuffer};
 use within_reach_sim::{GreyImage, ObjectSet, SimConfig, World};
 use within_reach_stages::config::Preset;
 use within_reach_stages::fixation::{FixationConfig, observe};
-use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser};
 
 fn median_ms(mut f: impl FnMut(), n: usize) -> f64 {
     let mut t: Vec<f64> = (0..n)
@@ -39,7 +39,7 @@ fn main() {
     for colour in [false, true] {
         cfg.anomaly.colour = colour;
         let mut world = World::default_robot(SimConfig::default()).expect("robot");
-        world.reset_arm(&REST_ARM);
+        world.reset_arm(&world.roles().posture.rest.clone());
         world.set_colour_cameras(colour);
         let t = Instant::now();
         let (mut loc, _) = AnomalyLocaliser::train(&world, &cfg.anomaly, &mut rng).expect("memory");

@@ -132,7 +132,7 @@ fn main() {
     if debug {
         use within_reach_stages::perception::ObjectLocaliser;
         let mut task = cfg.head_task(&world);
-        task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
+        task.world.reset_arm(&world.roles().posture.rest.clone());
         let mut erng = rand_chacha::ChaCha8Rng::seed_from_u64(1000);
         let mut shown = 0;
         for ep in 0..60 {
@@ -169,7 +169,7 @@ fn main() {
     for set in [ObjectSet::Seen, ObjectSet::Unseen] {
         let mut task = cfg.head_task(&world);
         task.config.object_set = set;
-        task.world.reset_arm(&within_reach_stages::perception::REST_ARM);
+        task.world.reset_arm(&world.roles().posture.rest.clone());
         let mut errs = Vec::new();
         let mut erng = rand_chacha::ChaCha8Rng::seed_from_u64(1000);
         let (mut proj, mut perc) = (Vec::new(), Vec::new());

@@ -2,13 +2,13 @@
 //! robot learns about objects): random collision-free configurations within the limits, scored
 //! by the arm pixels over 40 random head angles (the anomaly localiser's training range), the
 //! best refined on 600 others (seed 7). A design aid that uses the simulator's geometry; the
-//! learner only ever receives the resulting joint angles. Backs `REST_ARM` in
+//! learner only ever receives the resulting joint angles. Backs the roles file's `arm.rest` in
 //! crates/stages/src/perception.rs; EXPERIMENTS.md, "World: design-time poses and points (q0,
 //! the rest pose, the hand point)":
 //!
 //! `cargo run --release -p within-reach-experiments --example rest_arm_search -- [CONFIGS]`
 //!
-//! - `CONFIGS` (default 1500): random configurations screened (besides the current `REST_ARM`).
+//! - `CONFIGS` (default 1500): random configurations screened (besides the current the roles file's `arm.rest`).
 //!
 //! Run time on 2 cores: about 2 min at the default (measured).
 use rand::{Rng, SeedableRng};
@@ -16,7 +16,6 @@ use rayon::prelude::*;
 use within_reach_experiments::Args;
 use within_reach_sim::oracle::{Label, oracle};
 use within_reach_sim::{Side, SimConfig, World};
-use within_reach_stages::perception::REST_ARM;
 
 fn arm_pixels(world: &World, q: &[f32; 7], heads: &[[f32; 3]]) -> Option<usize> {
     let mut w = world.clone();
@@ -47,6 +46,7 @@ fn main() {
     let configs: usize = args.positional_or(0, "CONFIGS", 1500);
     args.finish();
     let world = World::default_robot(SimConfig::default()).expect("robot");
+    let rest_arm = world.roles().posture.rest;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let heads = |n: usize, rng: &mut rand_chacha::ChaCha8Rng| -> Vec<[f32; 3]> {
         (0..n)
@@ -65,15 +65,15 @@ fn main() {
     let mut cands: Vec<[f32; 7]> = (0..configs)
         .map(|_| std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1])))
         .collect();
-    cands.push(REST_ARM);
+    cands.push(rest_arm);
     let mut scored: Vec<(usize, [f32; 7])> = cands
         .par_iter()
         .filter_map(|q| arm_pixels(&world, q, &screen).map(|n| (n, *q)))
         .collect();
     scored.sort_by_key(|s| s.0);
     println!(
-        "REST_ARM now: {:?} arm pixels over the check views",
-        arm_pixels(&world, &REST_ARM, &check)
+        "arm.rest now: {:?} arm pixels over the check views",
+        arm_pixels(&world, &rest_arm, &check)
     );
     // local refinement around the best: perturbations scored on the check views
     let (mut best_n, mut best) = (

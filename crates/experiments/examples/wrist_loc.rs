@@ -1,6 +1,6 @@
 //! Design-time check: where the changed pixels of a pre-defined motion centre, for the index
 //! finger's flexion (stage 2's) and for a back-and-forth turn of one wrist joint, against the
-//! oracle's projection of the palm centre, on stage 2's arm domain (`ARM_CENTRE` +- 0.8 rad) with
+//! oracle's projection of the palm centre, on stage 2's arm domain (`arm_centre` +- 0.8 rad) with
 //! the hand in view (300 poses, seed 5). A check of whether a wrist motion would give a point
 //! nearer the palm; EXPERIMENTS.md, "World: design-time poses and points (q0, the rest pose,
 //! the hand point)" (no figure recorded):
@@ -16,7 +16,6 @@ use rand::{Rng, SeedableRng};
 use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, ObjectSet, Side, SimConfig, World};
-use within_reach_stages::hand_eye::ARM_CENTRE;
 use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion, weighted_centroid};
 
 fn main() {
@@ -28,6 +27,7 @@ fn main() {
         args.fail(format!("--joint {joint}: expected 0 to 6"));
     }
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
+    let arm_centre = w.roles().posture.q0;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let lim = w.arm_limits();
     let (iw, ih) = (w.config().image_width, w.config().image_height);
@@ -35,7 +35,7 @@ fn main() {
     while n < 300 {
         w.place_random_object(ObjectSet::Seen, &mut rng);
         let q: [f32; 7] =
-            std::array::from_fn(|i| (ARM_CENTRE[i] + rng.random_range(-0.8..0.8)).clamp(lim[i][0], lim[i][1]));
+            std::array::from_fn(|i| (arm_centre[i] + rng.random_range(-0.8..0.8)).clamp(lim[i][0], lim[i][1]));
         if w.reset_arm(&q).blocked {
             continue;
         }

@@ -112,14 +112,15 @@ pub fn bench_reach(
     times.sort_by(f64::total_cmp);
     let update_ms = times[times.len() / 2];
     let mut w = world.clone();
-    w.reset_arm(&cfg.q0);
+    let q0 = cfg.q0(world);
+    w.reset_arm(&q0);
     let mut arm = Vec::new();
     for _ in 0..20 {
         let t = Instant::now();
         for _ in 0..200 {
             let d: [f32; 7] = std::array::from_fn(|_| rng.random_range(-0.05..0.05));
             if w.step_arm(&d).blocked {
-                w.reset_arm(&cfg.q0);
+                w.reset_arm(&q0);
             }
         }
         arm.push(t.elapsed().as_secs_f64() * 1e6 / 200.0);
@@ -132,7 +133,7 @@ pub fn bench_reach(
         fixator.place_and_fixate(&mut task, within_reach_sim::ObjectSet::Seen, &mut rng);
     }
     let fixation_ms = t.elapsed().as_secs_f64() * 1e3 / n_fix as f64;
-    let q = cfg.q0;
+    let q = q0;
     let t = Instant::now();
     for _ in 0..2000 {
         std::hint::black_box(predict(&mut f_eta, &q));

@@ -19,8 +19,9 @@ pub enum RunError {
     Config(#[from] ConfigError),
     #[error(transparent)]
     Learn(#[from] LearnError),
+    /// The simulator's error (boxed: the error stays small).
     #[error(transparent)]
-    Sim(#[from] SimError),
+    Sim(Box<SimError>),
     /// A request refused before any work, nothing changed: `what` names the argument and the
     /// path (`--from DIR`), `reason` says why and what to do.
     #[error("{what}: {reason}")]
@@ -35,6 +36,12 @@ pub enum RunError {
         #[source]
         source: std::io::Error,
     },
+}
+
+impl From<SimError> for RunError {
+    fn from(e: SimError) -> Self {
+        RunError::Sim(Box::new(e))
+    }
 }
 
 impl RunError {

@@ -6,6 +6,7 @@
 //! | path | what |
 //! |---|---|
 //! | `config.toml` | the seed and the three resolved configs, written before the first step |
+//! | `robot/` | the robot trained on: its URDF and roles file ([`within_reach_stages::run_robot`]) |
 //! | `fixation/` | stage 1 (`within-reach train fixation`'s layout) |
 //! | `hand_eye/` | stage 2, `from = "fixation"` |
 //! | `reach/` | stage 3, `from = "hand_eye"`, with `fig4.*` |
@@ -131,6 +132,7 @@ pub fn run_pipeline(
     run.pipeline.validate()?;
     let _lock = RunLock::acquire(dir)?;
     create_run_dir(dir)?;
+    within_reach_stages::run_robot::keep_robot(dir, world)?;
     atomic_write(
         &dir.join(files::CONFIG),
         to_toml(run).map_err(RunDirError::from)?.as_bytes(),
@@ -294,6 +296,7 @@ pub fn evaluate(
 pub fn resume_pipeline(dir: &Path, world: &World, progress: &mut dyn FnMut(Progress<'_>)) -> Result<Summary, RunError> {
     let _lock = RunLock::acquire(dir)?;
     let run = resumable(dir)?;
+    within_reach_stages::run_robot::keep_robot(dir, world)?;
     let eval = evaluation_of(dir, progress)?;
     for (stage, done) in STAGE_DONE {
         let d = dir.join(stage);

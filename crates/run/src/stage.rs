@@ -259,6 +259,7 @@ pub fn train(
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<StageDone, RunError> {
     let _lock = crate::lock::RunLock::acquire(dir)?;
+    within_reach_stages::run_robot::keep_robot(dir, world)?;
     let mut recent = VecDeque::new();
     let next = run.stage().eval_command().map(|c| format!("{c} {}", dir.display()));
     match run {

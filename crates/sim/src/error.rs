@@ -12,6 +12,9 @@ pub enum SimError {
         #[source]
         source: std::io::Error,
     },
+    /// A robot folder does not hold what a robot folder holds.
+    #[error("robot folder {dir}: {message}")]
+    RobotFolder { dir: PathBuf, message: String },
     /// The URDF is not well-formed XML or not a URDF.
     #[error("{file}: malformed URDF: {message}")]
     UrdfParse { file: String, message: String },

@@ -27,6 +27,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bench;
+pub mod body;
 pub mod config;
 pub mod error;
 pub mod image;
@@ -40,6 +41,7 @@ pub mod scene;
 pub mod shape;
 pub mod world;
 
+pub use body::RobotFiles;
 pub use config::SimConfig;
 pub use error::SimError;
 pub use image::{GreyImage, RgbImage};
@@ -48,16 +50,18 @@ pub use roles::Roles;
 pub use scene::{Colour, ObjectKind, ObjectSet, ObjectShape, Scene};
 pub use world::{ArmOutcome, Side, World, WorldState};
 
-/// Path of the default robot URDF shipped in `assets/`, relative to the workspace root.
-pub const DEFAULT_URDF: &str = "assets/within_reach.urdf";
-/// Path of the default roles file shipped in `assets/`, relative to the workspace root.
-pub const DEFAULT_ROLES: &str = "assets/roles.toml";
+/// Folder of the default robot, relative to the workspace root.
+pub const DEFAULT_ROBOT: &str = "assets/robots/within-reach";
+/// Path of the default robot URDF, relative to the workspace root.
+pub const DEFAULT_URDF: &str = "assets/robots/within-reach/robot.urdf";
+/// Path of the default roles file, relative to the workspace root.
+pub const DEFAULT_ROLES: &str = "assets/robots/within-reach/roles.toml";
 
 /// The default robot and roles, compiled into the library so that a binary works from any
 /// directory. `World::default_robot` uses these.
 pub mod assets {
-    /// Text of `assets/within_reach.urdf`.
-    pub const URDF: &str = include_str!("../../../assets/within_reach.urdf");
-    /// Text of `assets/roles.toml`.
-    pub const ROLES: &str = include_str!("../../../assets/roles.toml");
+    /// Text of `assets/robots/within-reach/robot.urdf`.
+    pub const URDF: &str = include_str!("../../../assets/robots/within-reach/robot.urdf");
+    /// Text of `assets/robots/within-reach/roles.toml`.
+    pub const ROLES: &str = include_str!("../../../assets/robots/within-reach/roles.toml");
 }

@@ -1,5 +1,7 @@
 //! The roles file: which URDF joints and links are the head's, the arm's, the cameras, the palm
-//! and the touch areas. With it, another URDF can be dropped in without code changes.
+//! and the touch areas, and the postures and ranges a person chooses when setting a robot up (the
+//! arm's rest posture, q0, stage 2's arm domain, the head's ranges). With it, another URDF can be
+//! dropped in without code changes: nothing body-specific stays in the learning code.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -31,6 +33,12 @@ struct HeadRoles {
     tilt: String,
     pan_left: String,
     pan_right: String,
+    #[serde(default)]
+    tilt_range: Option<[f32; 2]>,
+    #[serde(default)]
+    start_tilt: Option<[f32; 2]>,
+    #[serde(default)]
+    start_pan: Option<[f32; 2]>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -38,6 +46,10 @@ struct HeadRoles {
 struct ArmRoles {
     joints: Vec<String>,
     finger: String,
+    rest: Option<Vec<f32>>,
+    q0: Option<Vec<f32>>,
+    #[serde(default)]
+    domain: Option<Vec<[f32; 2]>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -81,6 +93,33 @@ pub struct Roles {
     pub touch_links: [usize; TOUCH_AREAS],
     /// Link pairs never checked for collision.
     pub ignore_pairs: Vec<(usize, usize)>,
+    /// The postures and ranges a person chose for this body.
+    pub posture: Posture,
+}
+
+/// The body-specific choices of a roles file: where the arm rests while the head looks at the
+/// table, where it starts reaching, where stage 2 moves it, where the head may look. A person
+/// decides them when setting a robot up (the paper's q0 is one); `within-reach check` tells
+/// whether they do what they are for (it may use geometry: it is the person's tool).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Posture {
+    /// `arm.rest`: the arm's posture while the cameras look for an object (out of their view).
+    pub rest: [f32; ARM_DOF],
+    /// `arm.q0`: where the arm starts every stage-3 episode (the hand in view of both cameras);
+    /// the centre of stage 2's arm domain unless `arm.domain` is given.
+    pub q0: [f32; ARM_DOF],
+    /// `arm.domain`: each arm joint's range for stage 2's random poses, or `None` (a half-width
+    /// around q0, the stage's `arm_half_width`).
+    pub domain: Option<[[f32; 2]; ARM_DOF]>,
+    /// `head.tilt_range`: the range the tilt is kept in during the fixation stages (the table in
+    /// view); default: the tilt joint's limits.
+    pub tilt_range: [f32; 2],
+    /// `head.start_tilt`: the range an episode's random initial tilt is drawn from; default:
+    /// `tilt_range`.
+    pub start_tilt: [f32; 2],
+    /// `head.start_pan`: the range each pan's random initial angle is drawn from; default: the
+    /// pan joints' common limits.
+    pub start_pan: [f32; 2],
 }
 
 impl Roles {
@@ -209,7 +248,15 @@ impl Roles {
                 });
             }
         }
+        let posture = resolve_posture(
+            &raw,
+            file,
+            robot,
+            &arm_joints,
+            [head_tilt_joint, pan_left_joint, pan_right_joint],
+        )?;
         Ok(Roles {
+            posture,
             head_q: [tilt, pan_left, pan_right],
             head_tilt_joint,
             arm_q,
@@ -222,6 +269,123 @@ impl Roles {
         })
     }
 }
+
+/// The postures and ranges of `raw`, checked against the joints' limits: present where required,
+/// one value per arm joint, finite, within the limits, each range non-empty.
+fn resolve_posture(
+    raw: &RolesFile,
+    file: &str,
+    robot: &Robot,
+    arm_joints: &[usize; ARM_DOF],
+    head_joints: [usize; 3],
+) -> Result<Posture, SimError> {
+    let bad = |message: String| SimError::RolesParse {
+        file: file.to_string(),
+        message,
+    };
+    let limits = |j: usize| [robot.joints[j].lower, robot.joints[j].upper];
+    let arm_limits: Vec<[f32; 2]> = arm_joints.iter().map(|&j| limits(j)).collect();
+    let pose = |key: &str, what: &str, v: &Option<Vec<f32>>| -> Result<[f32; ARM_DOF], SimError> {
+        let v = v.as_ref().ok_or_else(|| {
+            bad(format!(
+                "missing `{key}`: {what}, one angle (radians) per arm joint, shoulder to wrist; \
+                 `within-reach check` tells whether a posture does what it is for"
+            ))
+        })?;
+        if v.len() != ARM_DOF {
+            return Err(bad(format!(
+                "`{key}` has {} values; it needs one per arm joint ({ARM_DOF}, as in arm.joints)",
+                v.len()
+            )));
+        }
+        let mut out = [0.0f32; ARM_DOF];
+        for (i, (&a, &[lo, hi])) in v.iter().zip(&arm_limits).enumerate() {
+            if !a.is_finite() || a < lo - LIMIT_SLACK || a > hi + LIMIT_SLACK {
+                return Err(bad(format!(
+                    "`{key}[{i}]` = {a} is outside arm joint `{}`'s limits [{lo}, {hi}]",
+                    robot.joints[arm_joints[i]].name
+                )));
+            }
+            out[i] = a.clamp(lo, hi);
+        }
+        Ok(out)
+    };
+    let rest = pose(
+        "arm.rest",
+        "the arm's rest posture while the cameras look for an object, out of their view",
+        &raw.arm.rest,
+    )?;
+    let q0 = pose(
+        "arm.q0",
+        "where the arm starts every reaching episode, the hand in view of both cameras",
+        &raw.arm.q0,
+    )?;
+    let range = |key: &str, r: [f32; 2], within: [f32; 2], of: &str| -> Result<[f32; 2], SimError> {
+        let [lo, hi] = r;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(bad(format!(
+                "`{key}` = [{lo}, {hi}] must be two finite angles, low < high"
+            )));
+        }
+        if lo < within[0] - LIMIT_SLACK || hi > within[1] + LIMIT_SLACK {
+            return Err(bad(format!(
+                "`{key}` = [{lo}, {hi}] is not within {of} [{}, {}]",
+                within[0], within[1]
+            )));
+        }
+        Ok([lo.max(within[0]), hi.min(within[1])])
+    };
+    let domain = match &raw.arm.domain {
+        None => None,
+        Some(d) => {
+            if d.len() != ARM_DOF {
+                return Err(bad(format!(
+                    "`arm.domain` has {} ranges; it needs one [low, high] per arm joint ({ARM_DOF})",
+                    d.len()
+                )));
+            }
+            let mut out = [[0.0f32; 2]; ARM_DOF];
+            for i in 0..ARM_DOF {
+                let of = format!("arm joint `{}`'s limits", robot.joints[arm_joints[i]].name);
+                out[i] = range(&format!("arm.domain[{i}]"), d[i], arm_limits[i], &of)?;
+            }
+            Some(out)
+        }
+    };
+    let tilt_name = &robot.joints[head_joints[0]].name;
+    let tilt_limits = limits(head_joints[0]);
+    let tilt_range = match raw.head.tilt_range {
+        Some(r) => range(
+            "head.tilt_range",
+            r,
+            tilt_limits,
+            &format!("head.tilt `{tilt_name}`'s limits"),
+        )?,
+        None => tilt_limits,
+    };
+    let start_tilt = match raw.head.start_tilt {
+        Some(r) => range("head.start_tilt", r, tilt_range, "head.tilt_range")?,
+        None => tilt_range,
+    };
+    let [l, r] = [limits(head_joints[1]), limits(head_joints[2])];
+    let pan_limits = [l[0].max(r[0]), l[1].min(r[1])];
+    let start_pan = match raw.head.start_pan {
+        Some(p) => range("head.start_pan", p, pan_limits, "both pan joints' limits")?,
+        None => pan_limits,
+    };
+    Ok(Posture {
+        rest,
+        q0,
+        domain,
+        tilt_range,
+        start_tilt,
+        start_pan,
+    })
+}
+
+/// How far outside a joint's limits (radians) a posture may be written and still be read as at the
+/// limit: the rounding of a value copied from a URDF's decimals.
+const LIMIT_SLACK: f32 = 1e-4;
 
 /// The indices the names of a roles file resolved to, for [`check_consistency`].
 struct Resolved<'a> {

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::body::RobotFiles;
 use crate::config::SimConfig;
 use crate::error::SimError;
 use crate::image::GreyImage;
@@ -98,6 +99,7 @@ struct ContactModel {
 /// The simulated robot at its table.
 #[derive(Debug, Clone)]
 pub struct World {
+    files: Arc<RobotFiles>,
     robot: Arc<Robot>,
     roles: Arc<Roles>,
     config: SimConfig,
@@ -118,18 +120,34 @@ pub struct World {
 const PALM: usize = TOUCH_AREAS;
 
 impl World {
-    /// A world with the robot and roles shipped in `assets/` (compiled in).
+    /// A world with the robot shipped in `assets/robots/within-reach` (compiled in).
     pub fn default_robot(config: SimConfig) -> Result<Self, SimError> {
-        let robot = Robot::from_urdf_str(crate::assets::URDF, crate::DEFAULT_URDF)?;
-        let roles = Roles::from_toml_str(crate::assets::ROLES, crate::DEFAULT_ROLES, &robot)?;
-        Self::new(robot, roles, config)
+        Self::from_robot(RobotFiles::builtin(), config)
     }
 
     /// A world from a URDF file and a roles file.
     pub fn from_files(urdf: &Path, roles: &Path, config: SimConfig) -> Result<Self, SimError> {
-        let robot = Robot::from_urdf_file(urdf)?;
-        let roles = Roles::from_file(roles, &robot)?;
-        Self::new(robot, roles, config)
+        Self::from_robot(RobotFiles::load(urdf, Some(roles))?, config)
+    }
+
+    /// A world of the robot `files` (which it keeps: [`World::robot_files`]).
+    pub fn from_robot(files: RobotFiles, config: SimConfig) -> Result<Self, SimError> {
+        let (robot, roles) = files.parse()?;
+        let mut world = Self::new(robot, roles, config)?;
+        world.files = Arc::new(files);
+        Ok(world)
+    }
+
+    /// The files this world's robot was read from (a run directory keeps a copy of them).
+    /// A world made with [`World::new`] from parsed parts has no files but its origin.
+    pub fn robot_files(&self) -> &RobotFiles {
+        &self.files
+    }
+
+    /// The roles of this world's robot: which joints and links do what, and the postures and
+    /// ranges chosen for it ([`crate::roles::Posture`]).
+    pub fn roles(&self) -> &Roles {
+        &self.roles
     }
 
     /// A world from a robot and its roles; the arm and head start at the zero configuration
@@ -182,6 +200,13 @@ impl World {
         let mut poses = vec![Pose::IDENTITY; robot.links.len()];
         robot.forward_kinematics(&q, &mut poses);
         let mut world = World {
+            files: Arc::new(RobotFiles {
+                origin: "a robot built in memory".into(),
+                urdf_name: "robot.urdf".into(),
+                urdf: String::new(),
+                roles: String::new(),
+                labels: [String::new(), String::new()],
+            }),
             scratch_q: q.clone(),
             scratch_poses: poses.clone(),
             robot: Arc::new(robot),
@@ -534,11 +559,6 @@ impl World {
     #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn robot_arc(&self) -> Arc<Robot> {
         self.robot.clone()
-    }
-
-    #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
-    pub(crate) fn roles(&self) -> &Roles {
-        &self.roles
     }
 
     #[cfg_attr(not(feature = "oracle"), allow(dead_code))]

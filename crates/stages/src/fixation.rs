@@ -68,7 +68,7 @@ use within_reach_learn::{ActionBounds, AdamConfig, Ddpg, DdpgConfig, NoiseConfig
 use within_reach_sim::{GreyImage, World};
 
 use crate::config::Preset;
-use crate::perception::{AnomalyConfig, BackgroundModel, Foreground, ObjectLocaliser, REST_ARM};
+use crate::perception::{AnomalyConfig, BackgroundModel, Foreground, ObjectLocaliser};
 use crate::tasks::{FixationTaskConfig, HeadTask};
 
 /// Head draws at most at the start of an episode, looking for the object in both images.
@@ -359,9 +359,10 @@ impl FixationConfig {
         for (key, [lo, hi]) in [
             ("task.initial_tilt", t.initial_tilt),
             ("task.initial_pan", t.initial_pan),
+            ("task.tilt_range", t.tilt_range),
         ]
         .into_iter()
-        .chain(t.tilt_range.map(|r| ("task.tilt_range", r)))
+        .filter_map(|(k, r)| r.map(|r| (k, r)))
         {
             if !(lo <= hi && lo.is_finite() && hi.is_finite()) {
                 return Err(bad(
@@ -902,7 +903,7 @@ pub fn train<R: Rng>(
 ) -> within_reach_learn::Result<FixationPolicy> {
     cfg.validate()?;
     let mut world = world.clone();
-    world.reset_arm(&REST_ARM);
+    world.reset_arm(&world.roles().posture.rest.clone());
     let mut task = cfg.head_task(&world);
     let mut state = match resume {
         Some(st) => st,

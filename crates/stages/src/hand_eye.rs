@@ -34,7 +34,8 @@
 //!   (`f_eta_epochs` passes, a held-out `f_eta_holdout` share of the pairs for a validation
 //!   error in the robot's own terms).
 //! - **The arm's domain** (not given): each joint uniform within `arm_half_width` (default
-//!   0.8 rad, clamped to the limits) of [`ARM_CENTRE`], or the explicit `arm_domain`. Wide,
+//!   0.8 rad, clamped to the limits) of the robot's `arm.q0`, or the robot's `arm.domain`, or
+//!   the explicit `arm_domain`. Wide,
 //!   because stage 3 reaches over the whole table on f_eta's word, as the paper's discussion of
 //!   its Fig. 5 suggests (EXPERIMENTS.md, "Stage 2: the arm domain's width (0.5 or 0.8 rad)"). A draw is kept if the arm touches nothing, and
 //!   the head is redrawn (up to [`START_DRAWS`] times, the arm too) until the finger motion shows
@@ -63,13 +64,6 @@ use crate::tasks::{FixationTaskConfig, HeadTask};
 /// figures, preset by preset"): the run warns.
 pub const FEW_PAIRS: usize = 50;
 
-/// The centre of stage 2's arm domain and stage 3's `q0`: the palm above the middle of the table
-/// (about (-0.1, 0.68, 0.2) m), facing down, the hand seen by the finger motion. Found at design
-/// time with the oracle, as a person would pose the robot (EXPERIMENTS.md, "World: design-time
-/// poses and points (q0, the rest pose, the hand point)"):
-/// `cargo run --release -p within-reach-experiments --example arm_centre_search`.
-pub const ARM_CENTRE: [f32; ARM_DOF] = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25];
-
 /// Where the hand-fixation policy's weights start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -89,9 +83,9 @@ pub struct HandEyeConfig {
     pub task: FixationTaskConfig,
     /// The finger motion that localises the hand.
     pub finger: FingerMotionConfig,
-    /// Centre of the arm poses drawn, radians (default [`ARM_CENTRE`]: the hand above the middle
-    /// of the table).
-    pub arm_centre: [f32; ARM_DOF],
+    /// Centre of the arm poses drawn, radians (default: the robot's `arm.q0`, in its roles file;
+    /// the built-in robot's puts the hand above the middle of the table).
+    pub arm_centre: Option<[f32; ARM_DOF]>,
     /// Half-width of each joint's range around `arm_centre`, radians (clamped to the limits,
     /// which cut joints 1, 2, 3, 5 and 7 to 0.43-0.68 at 0.8). Ignored when `arm_domain` is given.
     /// Default 0.8 (both presets): stage 3 reaches over the whole table, and where f_eta has no
@@ -99,7 +93,9 @@ pub struct HandEyeConfig {
     /// coverage, its gain in reaching being within the seeds' spread (EXPERIMENTS.md, "Stage 2:
     /// the arm domain's width (0.5 or 0.8 rad)").
     pub arm_half_width: f32,
-    /// Explicit per-joint ranges `[[low, high]; 7]` of the arm poses, radians.
+    /// Explicit per-joint ranges `[[low, high]; 7]` of the arm poses, radians (default: the
+    /// robot's `arm.domain` if its roles file gives one, else `arm_half_width` around
+    /// `arm_centre`).
     pub arm_domain: Option<Vec<[f32; 2]>>,
     /// Puts a random object on the table each episode (default false).
     pub with_object: bool,
@@ -192,7 +188,7 @@ impl HandEyeConfig {
         HandEyeConfig {
             task: stage1.task.clone(),
             finger: FingerMotionConfig::default(),
-            arm_centre: ARM_CENTRE,
+            arm_centre: None,
             arm_half_width: 0.8,
             arm_domain: None,
             with_object: false,
@@ -271,16 +267,24 @@ impl HandEyeConfig {
         }
     }
 
-    /// The per-joint ranges arm poses are drawn from, for an arm with `limits`.
-    pub fn domain(&self, limits: &[[f32; 2]; ARM_DOF]) -> [[f32; 2]; ARM_DOF] {
-        match &self.arm_domain {
-            Some(d) => std::array::from_fn(|i| d[i]),
-            None => std::array::from_fn(|i| {
-                let [lo, hi] = limits[i];
-                let c = self.arm_centre[i];
-                [(c - self.arm_half_width).max(lo), (c + self.arm_half_width).min(hi)]
-            }),
+    /// The per-joint ranges arm poses are drawn from on `world`'s robot: `arm_domain`, else the
+    /// robot's `arm.domain`, else `arm_half_width` around `arm_centre` (the robot's q0 unless
+    /// given), clamped to the joints' limits.
+    pub fn domain(&self, world: &World) -> [[f32; 2]; ARM_DOF] {
+        let posture = &world.roles().posture;
+        if let Some(d) = &self.arm_domain {
+            return std::array::from_fn(|i| d[i]);
         }
+        if let Some(d) = posture.domain {
+            return d;
+        }
+        let limits = world.arm_limits();
+        let centre = self.arm_centre.unwrap_or(posture.q0);
+        std::array::from_fn(|i| {
+            let [lo, hi] = limits[i];
+            let c = centre[i];
+            [(c - self.arm_half_width).max(lo), (c + self.arm_half_width).min(hi)]
+        })
     }
 
     /// A head task on `world` with this stage's task settings, its cameras the ones the actor's
@@ -319,8 +323,10 @@ impl HandEyeConfig {
                 format!("must be positive, got {}", self.arm_half_width),
             ));
         }
-        if self.arm_centre.iter().any(|v| !v.is_finite()) {
-            return Err(bad("arm_centre", format!("must be finite, got {:?}", self.arm_centre)));
+        if let Some(c) = self.arm_centre
+            && c.iter().any(|v| !v.is_finite())
+        {
+            return Err(bad("arm_centre", format!("must be finite, got {c:?}")));
         }
         if let Some(d) = &self.arm_domain {
             if d.len() != ARM_DOF {
@@ -387,7 +393,7 @@ impl HandTarget {
     /// The target of `cfg` for `world`'s arm.
     pub fn new(cfg: &HandEyeConfig, world: &World) -> Self {
         HandTarget {
-            domain: cfg.domain(&world.arm_limits()),
+            domain: cfg.domain(world),
             finger: cfg.finger.clone(),
             with_object: cfg.with_object,
         }

@@ -12,4 +12,5 @@ pub mod hand_eye;
 pub mod perception;
 pub mod reach;
 pub mod run_dir;
+pub mod run_robot;
 pub mod tasks;

@@ -210,11 +210,12 @@ impl BackgroundMemory {
     pub fn record(world: &World, config: &AnomalyConfig) -> Self {
         let mut scene = world.clone();
         scene.place_object(None);
-        scene.reset_arm(&REST_ARM);
+        scene.reset_arm(&world.roles().posture.rest);
         scene.set_colour_cameras(config.colour);
         let step = config.memory_step;
         let count = |r: [f32; 2]| ((r[1] - r[0]) / step).ceil() as usize + 1;
-        let (nt, np) = (count(config.tilt), count(config.pan));
+        let (tilt, pan) = config.view_ranges(world);
+        let (nt, np) = (count(tilt), count(pan));
         let px = world.config().image_width * world.config().image_height;
         let channels = config.channels();
         let n = px * channels;
@@ -225,7 +226,7 @@ impl BackgroundMemory {
         }
         for ti in 0..nt {
             for pj in 0..np {
-                let (t, p) = (config.tilt[0] + ti as f32 * step, config.pan[0] + pj as f32 * step);
+                let (t, p) = (tilt[0] + ti as f32 * step, pan[0] + pj as f32 * step);
                 scene.set_head(&[t, p, p]); // one render gives both eyes at (t, p)
                 scene.render_stereo(&mut l, &mut r);
                 let k = ti * np + pj;
@@ -235,8 +236,8 @@ impl BackgroundMemory {
             }
         }
         BackgroundMemory {
-            tilt0: config.tilt[0],
-            pan0: config.pan[0],
+            tilt0: tilt[0],
+            pan0: pan[0],
             step,
             nt,
             np,
@@ -377,13 +378,14 @@ pub struct AnomalyConfig {
     pub background_views: usize,
     /// Training epochs over them (default 6).
     pub epochs: usize,
-    /// Range of the head's tilt over the training views, radians (default [-1.15, -0.15]: the
-    /// fixation task's tilt range with a margin; steeper, the cameras see the robot's own torso,
-    /// whose sharp shading edges the autoencoder reconstructs worst).
-    pub tilt: [f32; 2],
-    /// Range of the pans over the training views, radians (default [-1.2, 1.2]: the joints'
-    /// limits; outside the memory's grid the views no longer match).
-    pub pan: [f32; 2],
+    /// Range of the head's tilt over the training views, radians (default: the robot's
+    /// `head.tilt_range` widened by [`VIEW_TILT_MARGIN`] on each side, within the joint's limits;
+    /// the built-in robot's [-1.15, -0.15]; steeper, the cameras see the robot's own torso, whose
+    /// sharp shading edges the autoencoder reconstructs worst).
+    pub tilt: Option<[f32; 2]>,
+    /// Range of the pans over the training views, radians (default: the pan joints' limits,
+    /// [-1.2, 1.2] on the built-in robot; outside the memory's grid the views no longer match).
+    pub pan: Option<[f32; 2]>,
     /// A pixel is anomalous when its (smoothed) error exceeds the image's mean error by this many
     /// standard deviations (default 0: the memory's errors on the empty scene are so small that
     /// the absolute `min_error` alone separates the object; a relative threshold kept only the
@@ -444,8 +446,8 @@ impl Default for AnomalyConfig {
         AnomalyConfig {
             background_views: 3000,
             epochs: 6,
-            tilt: [-1.15, -0.15],
-            pan: [-1.2, 1.2],
+            tilt: None,
+            pan: None,
             threshold_sigmas: 0.0,
             min_error: 0.0003,
             min_pixels: 2,
@@ -469,23 +471,39 @@ impl AnomalyConfig {
         if self.colour { 3 } else { 1 }
     }
 
-    /// Random head angles within the training ranges (tilt, pan_left, pan_right).
-    pub fn random_head(&self, rng: &mut impl Rng) -> [f32; 3] {
+    /// The tilt and pan ranges of the training views on `world`'s robot: `tilt` and `pan`, else
+    /// the robot's tilt range with a margin and its pans' limits.
+    pub fn view_ranges(&self, world: &World) -> ([f32; 2], [f32; 2]) {
+        let head = world.head_limits();
+        let tilt = self.tilt.unwrap_or_else(|| {
+            // in f64, so that the built-in robot's [-1.1, -0.2] gives exactly [-1.15, -0.15]
+            let [lo, hi] = world.roles().posture.tilt_range;
+            [
+                ((lo as f64 - VIEW_TILT_MARGIN) as f32).max(head[0][0]),
+                ((hi as f64 + VIEW_TILT_MARGIN) as f32).min(head[0][1]),
+            ]
+        });
+        let pan = self
+            .pan
+            .unwrap_or([head[1][0].max(head[2][0]), head[1][1].min(head[2][1])]);
+        (tilt, pan)
+    }
+
+    /// Random head angles within the training ranges on `world` (tilt, pan_left, pan_right).
+    pub fn random_head(&self, world: &World, rng: &mut impl Rng) -> [f32; 3] {
+        let (tilt, pan) = self.view_ranges(world);
         [
-            rng.random_range(self.tilt[0]..=self.tilt[1]),
-            rng.random_range(self.pan[0]..=self.pan[1]),
-            rng.random_range(self.pan[0]..=self.pan[1]),
+            rng.random_range(tilt[0]..=tilt[1]),
+            rng.random_range(pan[0]..=pan[1]),
+            rng.random_range(pan[0]..=pan[1]),
         ]
     }
 }
 
-/// The arm's rest configuration while the cameras learn about objects: raised, turned outwards
-/// and folded behind the shoulder, out of the views of the cameras (a joint-space command, no
-/// kinematic model for the learner). Chosen at design time with the experiments crate's
-/// `rest_arm_search` example: it leaves few arm pixels in the anomaly localiser's views, where
-/// the earlier pose's visible arm was what the autoencoder reconstructed worst (false anomalies;
-/// EXPERIMENTS.md, "World: design-time poses and points (q0, the rest pose, the hand point)").
-pub const REST_ARM: [f32; 7] = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26];
+/// How much wider than the robot's `head.tilt_range` the localiser's training views reach on each
+/// side, radians: the fixation task clamps the tilt to that range, and its views near the ends
+/// interpolate between the memory's grid points.
+pub const VIEW_TILT_MARGIN: f64 = 0.05;
 
 /// Object localisation by anomaly detection: a convolutional autoencoder trained on views
 /// without the object; the per-pixel reconstruction error is the anomaly map and the object's
@@ -561,12 +579,12 @@ impl AnomalyLocaliser {
         }
         let mut scene = world.clone();
         scene.place_object(None);
-        scene.reset_arm(&REST_ARM);
+        scene.reset_arm(&world.roles().posture.rest);
         let n = config.background_views;
         let mut data = vec![0.0f32; 2 * n.div_ceil(2) * w * h];
         let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
         for k in 0..n.div_ceil(2) {
-            let head = config.random_head(rng);
+            let head = config.random_head(&scene, rng);
             scene.set_head(&head);
             scene.render_stereo(&mut l, &mut r);
             to_unit(&l, &mut data[(2 * k) * w * h..(2 * k + 1) * w * h]);
@@ -582,7 +600,7 @@ impl AnomalyLocaliser {
         // --- calibration: the largest error an empty view produces ---
         let mut peaks = Vec::with_capacity(2 * config.calibration_views.div_ceil(2));
         for _ in 0..config.calibration_views.div_ceil(2) {
-            let head = config.random_head(rng);
+            let head = config.random_head(&scene, rng);
             scene.set_head(&head);
             scene.render_stereo(&mut l, &mut r);
             loc.compute_maps(head, &l, &r);

@@ -40,8 +40,9 @@
 //!   whose movement the contact stops (EXPERIMENTS.md, "Stage 3: sliding along the contact").
 //! - **T_buf's rows** are one-step, as the listing's `(s_t, a_t, r_t, s_{t+1})` (n-step rows
 //!   were not adopted: EXPERIMENTS.md, "Stage 3: n-step rows").
-//! - **q0** (not given) is [`crate::hand_eye::ARM_CENTRE`], the centre of stage 2's arm domain:
-//!   the hand above the middle of the table. During fixation the arm is at [`REST_ARM`], out of
+//! - **q0** (not given) is the robot's `arm.q0`, from its roles file (a person's choice when
+//!   setting the robot up; the built-in robot's is the centre of stage 2's arm domain, the hand
+//!   above the middle of the table). During fixation the arm is at the robot's `arm.rest`, out of
 //!   the cameras' view, as in stage 1.
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`; the
 //!   angles' unit (not given) is radians, the simulator's (a unit folds into `shaping_scale`;
@@ -86,8 +87,8 @@ use crate::fixation::{
     FixationConfig, FixationPolicy, FixationTarget, Perceived, after_episode, run_policy_episode, run_target_episode,
     saccade_until_seen,
 };
-use crate::hand_eye::{ARM_CENTRE, predict};
-use crate::perception::{ObjectLocaliser, REST_ARM};
+use crate::hand_eye::predict;
+use crate::perception::ObjectLocaliser;
 use crate::tasks::HeadTask;
 
 /// Width of the state: camera angles, arm angles, touch bits.
@@ -124,8 +125,9 @@ pub struct ReachConfig {
     /// N_max: steps per episode (Table I: 100, both presets: EXPERIMENTS.md, "Stage 3: the episode
     /// count and the episode length").
     pub max_steps: usize,
-    /// q0: where the arm starts each episode after the fixation (default [`ARM_CENTRE`]).
-    pub q0: [f32; ARM_DOF],
+    /// q0: where the arm starts each episode after the fixation (default: the robot's `arm.q0`,
+    /// in its roles file).
+    pub q0: Option<[f32; ARM_DOF]>,
     /// Objects drawn (default the seen set).
     pub object_set: ObjectSet,
     /// r_touch (eq. 8: 1).
@@ -231,7 +233,7 @@ impl ReachConfig {
             },
             episodes: 40_000,
             max_steps: 100,
-            q0: ARM_CENTRE,
+            q0: None,
             object_set: ObjectSet::Seen,
             touch_reward: 1.0,
             contact_reward: -0.01,
@@ -251,6 +253,11 @@ impl ReachConfig {
 }
 
 impl ReachConfig {
+    /// q0 on `world`'s robot: the config's, else the robot's `arm.q0`.
+    pub fn q0(&self, world: &World) -> [f32; ARM_DOF] {
+        self.q0.unwrap_or(world.roles().posture.q0)
+    }
+
     /// A named preset: `paper` (Tables I-III), `quick` (the same method at a laptop's scale),
     /// `tiny` (seconds, for tests).
     pub fn preset(preset: Preset) -> Self {
@@ -395,8 +402,10 @@ impl ReachConfig {
                 format!("must be at most 20, got {}", self.guarded_halvings),
             ));
         }
-        if self.q0.iter().any(|v| !v.is_finite()) {
-            return Err(bad("q0", format!("must be finite, got {:?}", self.q0)));
+        if let Some(q0) = self.q0
+            && q0.iter().any(|v| !v.is_finite())
+        {
+            return Err(bad("q0", format!("must be finite, got {q0:?}")));
         }
         Ok(())
     }
@@ -532,7 +541,7 @@ impl Fixator<'_> {
     /// Algorithm 1's "reset arm joints and place the object ... fixate the object with pi_fix": the arm to its rest pose, a random object of `set` on the table, the head at
     /// random, then pi_fix until it is done; returns `q_cam_fix`.
     pub fn place_and_fixate(&mut self, task: &mut HeadTask, set: ObjectSet, rng: &mut impl Rng) -> [f32; 3] {
-        task.world.reset_arm(&REST_ARM);
+        task.rest_arm();
         task.config.object_set = set;
         run_policy_episode(self.config, task, self.policy, self.localiser, rng);
         task.world.head_angles()
@@ -541,7 +550,7 @@ impl Fixator<'_> {
     /// pi_fix on a given object (Fig. 5's grid): the arm at rest, the object placed, the head at
     /// random until the localiser sees it in both images, pi_fix until done; returns `q_cam_fix`.
     pub fn fixate_object(&mut self, task: &mut HeadTask, object: Object, rng: &mut impl Rng) -> [f32; 3] {
-        task.world.reset_arm(&REST_ARM);
+        task.rest_arm();
         task.world.place_object(Some(object));
         let mut target = FixedObjectTarget {
             localiser: &mut *self.localiser,
@@ -685,8 +694,9 @@ pub fn train<R: Rng>(
         let predicted = predict_reachable(&mut st.re_alpha, &q_cam);
         // A1: "move the arm to q0_robot"
         let world = &mut task.world;
-        let mut out = world.reset_arm(&cfg.q0);
-        let mut last_free = cfg.q0;
+        let q0 = cfg.q0(world);
+        let mut out = world.reset_arm(&q0);
+        let mut last_free = q0;
         noise.reset();
         let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
         // A1: "while not cond:"
@@ -804,8 +814,9 @@ pub fn run_greedy_episode(
 ) -> within_reach_learn::Result<(bool, usize)> {
     let q_cam = fixator.place_and_fixate(task, cfg.object_set, rng);
     let world = &mut task.world;
-    let mut out = world.reset_arm(&cfg.q0);
-    let mut last_free = cfg.q0;
+    let q0 = cfg.q0(world);
+    let mut out = world.reset_arm(&q0);
+    let mut last_free = q0;
     let bounds = &cfg.ddpg.action_bounds;
     let mut s = Vec::with_capacity(STATE_DIM);
     on_step(world);

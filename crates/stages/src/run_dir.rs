@@ -41,6 +41,12 @@ pub mod files {
     pub const SUMMARY: &str = "summary.json";
 }
 
+impl From<within_reach_sim::SimError> for RunDirError {
+    fn from(e: within_reach_sim::SimError) -> Self {
+        RunDirError::Sim(Box::new(e))
+    }
+}
+
 /// What went wrong running or reading a stage directory.
 #[derive(Debug, thiserror::Error)]
 pub enum RunDirError {
@@ -48,6 +54,13 @@ pub enum RunDirError {
     Config(#[from] ConfigError),
     #[error(transparent)]
     Learn(#[from] LearnError),
+    /// The robot a run keeps could not be read or built (boxed: the error stays small).
+    #[error(transparent)]
+    Sim(Box<within_reach_sim::SimError>),
+    /// A run or stage asked to continue on a robot other than the one it trained on: `--robot
+    /// X: DIR was trained on another robot (...): the first difference`.
+    #[error("{0}; leave --robot out to use the run's own copy, nothing was changed")]
+    OtherRobot(String),
     /// A file or directory could not be read, written or created.
     #[error("{}: {source}", path.display())]
     Io {

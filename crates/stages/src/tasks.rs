@@ -15,15 +15,17 @@ pub struct FixationTaskConfig {
     /// Bound of each head action component, radians per step (default 0.12: a step can cover
     /// about 9 px of a 64 px, 45 degree image).
     pub action_bound: f32,
-    /// Range of the random initial tilt, radians (default [-1.05, -0.35]: looking at the table).
-    pub initial_tilt: [f32; 2],
-    /// Range of the random initial pans, radians (default [-0.6, 0.6]).
-    pub initial_pan: [f32; 2],
+    /// Range of the random initial tilt, radians (default: the robot's `head.start_tilt`, in its
+    /// roles file; the built-in robot's [-1.05, -0.35] looks at the table).
+    pub initial_tilt: Option<[f32; 2]>,
+    /// Range of the random initial pans, radians (default: the robot's `head.start_pan`; the
+    /// built-in robot's [-0.6, 0.6]).
+    pub initial_pan: Option<[f32; 2]>,
     /// Objects drawn for training (default: the seen set).
     pub object_set: ObjectSet,
-    /// Range the tilt is kept in during episodes, radians (default [-1.1, -0.2]: the table in
-    /// view; below it the cameras look at the robot's own body, where a policy found false
-    /// anomalies to fixate). `None`: the joint's own limits.
+    /// Range the tilt is kept in during episodes, radians (default: the robot's
+    /// `head.tilt_range`; the built-in robot's [-1.1, -0.2] keeps the table in view: below it the
+    /// cameras look at the robot's own body, where a policy found false anomalies to fixate).
     pub tilt_range: Option<[f32; 2]>,
 }
 
@@ -32,10 +34,10 @@ impl Default for FixationTaskConfig {
         FixationTaskConfig {
             max_steps: 16,
             action_bound: 0.12,
-            initial_tilt: [-1.05, -0.35],
-            initial_pan: [-0.6, 0.6],
+            initial_tilt: None,
+            initial_pan: None,
             object_set: ObjectSet::Seen,
-            tilt_range: Some([-1.1, -0.2]),
+            tilt_range: None,
         }
     }
 }
@@ -64,12 +66,26 @@ impl HeadTask {
 
     /// Random initial head angles (tilt, pan_left, pan_right) within the configured ranges.
     pub fn random_head(&self, rng: &mut impl Rng) -> [f32; 3] {
-        let c = &self.config;
+        let posture = &self.world.roles().posture;
+        let tilt = self.config.initial_tilt.unwrap_or(posture.start_tilt);
+        let pan = self.config.initial_pan.unwrap_or(posture.start_pan);
         [
-            rng.random_range(c.initial_tilt[0]..=c.initial_tilt[1]),
-            rng.random_range(c.initial_pan[0]..=c.initial_pan[1]),
-            rng.random_range(c.initial_pan[0]..=c.initial_pan[1]),
+            rng.random_range(tilt[0]..=tilt[1]),
+            rng.random_range(pan[0]..=pan[1]),
+            rng.random_range(pan[0]..=pan[1]),
         ]
+    }
+
+    /// The range the tilt is kept in: the config's `tilt_range`, else the robot's.
+    pub fn tilt_range(&self) -> [f32; 2] {
+        self.config.tilt_range.unwrap_or(self.world.roles().posture.tilt_range)
+    }
+
+    /// The arm to the robot's rest posture (`arm.rest` in its roles file: out of the cameras'
+    /// view while they look for an object).
+    pub fn rest_arm(&mut self) {
+        let rest = self.world.roles().posture.rest;
+        self.world.reset_arm(&rest);
     }
 
     /// Starts an object-fixation episode: a random object at a random place, the head at random
@@ -93,12 +109,11 @@ impl HeadTask {
         let b = self.config.action_bound;
         self.world
             .step_head(&action.map(|a| if a.is_finite() { a.clamp(-b, b) } else { 0.0 }));
-        if let Some([lo, hi]) = self.config.tilt_range {
-            let mut h = self.world.head_angles();
-            if h[0] < lo || h[0] > hi {
-                h[0] = h[0].clamp(lo, hi);
-                self.world.set_head(&h);
-            }
+        let [lo, hi] = self.tilt_range();
+        let mut h = self.world.head_angles();
+        if h[0] < lo || h[0] > hi {
+            h[0] = h[0].clamp(lo, hi);
+            self.world.set_head(&h);
         }
         self.t += 1;
         self.render();

@@ -29,7 +29,7 @@ fn an_anomaly_actor_trains_loads_and_carries_its_foreground_into_stage_2() {
     // the cameras the stage reads (colour ones by default)
     let mut w = art.run.fixation.head_task(&world).world;
     assert!(w.config().colour_cameras);
-    w.reset_arm(&within_reach_stages::perception::REST_ARM);
+    w.reset_arm(&w.roles().posture.rest.clone());
     w.place_random_object(
         within_reach_sim::ObjectSet::Seen,
         &mut rand_chacha::ChaCha8Rng::seed_from_u64(3),

@@ -19,7 +19,7 @@ fn sets_apply_at_any_depth_and_integers_become_floats() {
     assert_eq!(c.episodes, 7);
     assert_eq!(c.ddpg.gamma, 1.0);
     assert_eq!(c.reward, RewardSource::Oracle);
-    assert_eq!(c.task.initial_pan, [-0.1, 0.2]);
+    assert_eq!(c.task.initial_pan, Some([-0.1, 0.2]));
     // the rest is untouched
     let d = FixationConfig::default();
     assert_eq!(c.task.max_steps, d.task.max_steps);

@@ -100,8 +100,13 @@ fn the_head_task_keeps_the_tilt_in_its_range_and_bounds_actions() {
     use within_reach_stages::tasks::{FixationTaskConfig, HeadTask};
     let world = World::default_robot(SimConfig::default()).expect("robot");
     let cfg = FixationTaskConfig::default();
-    let [lo, hi] = cfg.tilt_range.expect("a default tilt range");
     let mut task = HeadTask::new(world, cfg.clone());
+    let [lo, hi] = task.tilt_range();
+    assert_eq!(
+        [lo, hi],
+        task.world.roles().posture.tilt_range,
+        "the robot's range by default"
+    );
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
     task.reset_object(&mut rng);
     let mut done = false;

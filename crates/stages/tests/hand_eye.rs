@@ -12,7 +12,7 @@ fn the_arm_domain_is_centred_and_clamped_to_the_limits() {
     let w = World::default_robot(SimConfig::default()).unwrap();
     let lim = w.arm_limits();
     let cfg = HandEyeConfig::default();
-    let d = cfg.domain(&lim);
+    let d = cfg.domain(&w);
     for i in 0..7 {
         assert!(
             d[i][0] >= lim[i][0] && d[i][1] <= lim[i][1],
@@ -27,7 +27,7 @@ fn the_arm_domain_is_centred_and_clamped_to_the_limits() {
         arm_domain: Some(vec![[0.0, 0.1]; 7]),
         ..HandEyeConfig::default()
     };
-    assert_eq!(explicit.domain(&lim), [[0.0, 0.1]; 7]);
+    assert_eq!(explicit.domain(&w), [[0.0, 0.1]; 7]);
     assert!(
         HandEyeConfig {
             arm_domain: Some(vec![[0.0, 0.1]; 6]),

@@ -83,14 +83,14 @@ fn visible_centroid(w: &World, side: Side) -> Option<[f32; 2]> {
 
 #[test]
 fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
-    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser, REST_ARM};
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, ObjectLocaliser};
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
-    w.reset_arm(&REST_ARM);
+    w.reset_arm(&w.roles().posture.rest.clone());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let cfg = AnomalyConfig {
         memory_step: 0.03,
-        tilt: [-1.1, -0.3],
-        pan: [-0.8, 0.8],
+        tilt: Some([-1.1, -0.3]),
+        pan: Some([-0.8, 0.8]),
         ..Default::default()
     };
     let (mut loc, _) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("records");
@@ -138,13 +138,13 @@ fn the_background_memory_localiser_finds_objects_and_ignores_the_empty_scene() {
 #[test]
 fn a_colour_memory_finds_the_objects_whose_grey_is_the_tables() {
     use within_reach_sim::scene::Colour;
-    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, Foreground, ObjectLocaliser, REST_ARM};
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, Foreground, ObjectLocaliser};
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
-    w.reset_arm(&REST_ARM);
+    w.reset_arm(&w.roles().posture.rest.clone());
     let cfg = AnomalyConfig {
         memory_step: 0.03,
-        tilt: [-1.1, -0.3],
-        pan: [-0.8, 0.8],
+        tilt: Some([-1.1, -0.3]),
+        pan: Some([-0.8, 0.8]),
         ..Default::default()
     };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
@@ -269,14 +269,14 @@ fn bright_centroid(map: &[f32], w: usize, t: f32) -> (usize, [f32; 2]) {
 #[test]
 fn the_foreground_shows_low_and_high_contrast_objects_alike_at_full_scale() {
     use within_reach_sim::scene::{Colour, Object};
-    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, Foreground, REST_ARM};
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser, Foreground};
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
-    w.reset_arm(&REST_ARM);
+    w.reset_arm(&w.roles().posture.rest.clone());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
     let cfg = AnomalyConfig {
         memory_step: 0.03,
-        tilt: [-1.1, -0.3],
-        pan: [-0.8, 0.8],
+        tilt: Some([-1.1, -0.3]),
+        pan: Some([-0.8, 0.8]),
         ..Default::default()
     };
     let (loc, _) = AnomalyLocaliser::train(&w, &cfg, &mut rng).expect("records");
@@ -319,4 +319,19 @@ fn the_foreground_shows_low_and_high_contrast_objects_alike_at_full_scale() {
     }
     // (in empty views the normalisation stretches the memory's interpolation error: with this
     // test's 0.03 rad grid, 18 pixels per view above 0.2 on average; no claim is made there)
+}
+
+#[test]
+fn the_localisers_views_on_the_built_in_robot_span_the_ranges_it_was_tuned_with() {
+    // the robot's tilt range with the margin, computed from the roles file: the same f32 values
+    // as the constants stage 1 was tuned with, so that the default robot's runs are unchanged
+    let w = World::default_robot(SimConfig::default()).unwrap();
+    let (tilt, pan) = within_reach_stages::perception::AnomalyConfig::default().view_ranges(&w);
+    assert_eq!(tilt, [-1.15f32, -0.15]);
+    assert_eq!(pan, [-1.2f32, 1.2]);
+    let given = within_reach_stages::perception::AnomalyConfig {
+        tilt: Some([-0.9, -0.3]),
+        ..Default::default()
+    };
+    assert_eq!(given.view_ranges(&w).0, [-0.9, -0.3]);
 }

@@ -150,7 +150,7 @@ fn near_table(episodes: usize) -> ReachConfig {
     let mut cfg = ReachConfig::preset(within_reach_stages::config::Preset::Tiny);
     cfg.episodes = episodes;
     cfg.max_steps = 12;
-    cfg.q0 = within_reach_sim::bench::REACH_POSE;
+    cfg.q0 = Some(within_reach_sim::bench::REACH_POSE);
     cfg.ddpg.replay_capacity = 1000;
     cfg.noise.sigma = vec![0.3; 7];
     cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);

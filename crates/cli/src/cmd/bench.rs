@@ -3,7 +3,7 @@
 use anyhow::{Result, bail};
 use within_reach_stages::config::Preset;
 
-use crate::common::{RobotArgs, default_world, load_world, parse_preset};
+use crate::common::{RobotArgs, load_world, parse_preset};
 
 #[derive(Debug, clap::Subcommand)]
 pub enum What {
@@ -134,7 +134,7 @@ fn bench_reach(json: bool, preset: Preset, episodes: usize, threads: Option<usiz
     {
         bail!("--threads {t}: expected 1 to 64");
     }
-    let world = default_world()?;
+    let world = within_reach_sim::World::default_robot(within_reach_sim::SimConfig::default())?;
     let r = within_reach_run::bench::bench_reach(&world, preset, episodes, threads, 1)?;
     if json {
         println!("{}", serde_json::to_string(&r)?);

@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use within_reach_eval::summary::{EvalOptions, Summary};
 use within_reach_stages::hand_eye::FEW_PAIRS;
 
-use crate::common::default_world;
+use crate::common::BodyArgs;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -18,6 +18,8 @@ pub struct Args {
     fast: bool,
     #[command(subcommand)]
     stage: Option<Stage>,
+    #[command(flatten)]
+    body: BodyArgs,
 }
 
 #[derive(Debug, clap::Subcommand)]
@@ -66,7 +68,7 @@ pub fn run(args: Args) -> Result<()> {
             let dir = args.dir.context(
                 "expected a run directory (`within-reach eval DIR`) or a stage (`within-reach eval fixation DIR`)",
             )?;
-            let world = default_world()?;
+            let world = args.body.world_of(&dir)?;
             let fast = args.fast.then(EvalOptions::tiny);
             let s = within_reach_run::pipeline::evaluate(&dir, &world, fast.as_ref(), &mut |p| {
                 if let within_reach_run::Progress::Warning(w) = p {
@@ -81,7 +83,7 @@ pub fn run(args: Args) -> Result<()> {
             episodes,
             seed,
             json,
-        }) => fixation(&dir, episodes, seed, json),
+        }) => fixation(&args.body, &dir, episodes, seed, json),
         Some(Stage::HandEye {
             dir,
             episodes,
@@ -89,7 +91,7 @@ pub fn run(args: Args) -> Result<()> {
             seed,
             half_width,
             json,
-        }) => hand_eye(&dir, episodes, poses, seed, half_width, json),
+        }) => hand_eye(&args.body, &dir, episodes, poses, seed, half_width, json),
     }
 }
 
@@ -140,11 +142,11 @@ pub fn print_summary(dir: &Path, s: &Summary) {
     }
 }
 
-fn fixation(dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<()> {
+fn fixation(body: &BodyArgs, dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<()> {
     if episodes == 0 {
         bail!("--episodes 0: expected at least one episode per object set");
     }
-    let world = default_world()?;
+    let world = body.world_of(dir)?;
     let mut art = within_reach_stages::run_dir::load_fixation(dir, &world)?;
     let r = within_reach_eval::fixation::evaluate_fixation(&world, &mut art, episodes, seed);
     if json {
@@ -170,7 +172,15 @@ fn fixation(dir: &Path, episodes: usize, seed: u64, json: bool) -> Result<()> {
     Ok(())
 }
 
-fn hand_eye(dir: &Path, episodes: usize, poses: usize, seed: u64, half_width: Option<f32>, json: bool) -> Result<()> {
+fn hand_eye(
+    body: &BodyArgs,
+    dir: &Path,
+    episodes: usize,
+    poses: usize,
+    seed: u64,
+    half_width: Option<f32>,
+    json: bool,
+) -> Result<()> {
     if episodes == 0 || poses == 0 {
         bail!("--episodes and --poses must be at least 1");
     }
@@ -179,9 +189,9 @@ fn hand_eye(dir: &Path, episodes: usize, poses: usize, seed: u64, half_width: Op
     {
         bail!("--half-width {w}: must be a positive number of radians");
     }
-    let world = default_world()?;
+    let world = body.world_of(dir)?;
     let mut art = within_reach_stages::run_dir::load_hand_eye(dir, &world)?;
-    let trained = art.run.hand_eye.domain(&world.arm_limits());
+    let trained = art.run.hand_eye.domain(&world);
     if let Some(w) = half_width {
         within_reach_eval::hand_eye::evaluate_on_half_width(&mut art, w);
     }

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{RobotArgs, default_world, load_world};
+use crate::common::{RobotArgs, load_world};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -36,7 +36,7 @@ pub fn run(args: Args) -> Result<()> {
             // the episode is the run's own: its robot and cameras
             let given = [
                 ("--size", args.size.is_some()),
-                ("--robot", args.robot.robot.is_some()),
+                ("--robot", args.robot.body.robot.is_some()),
                 ("--sim-config", args.robot.sim_config.is_some()),
             ];
             if let Some((flag, _)) = given.iter().find(|(_, g)| *g) {
@@ -103,7 +103,7 @@ fn render_episode(run_dir: &Path, out: &Path, seed: u64) -> Result<()> {
         bail!("--out {}: exists and is not a directory", out.display());
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let world = default_world()?;
+    let world = within_reach_stages::run_robot::world_of(&d3, None)?;
     let gif = out.join("episode.gif");
     let r = within_reach_eval::render::render_episode(&d3, &world, seed, &gif)?;
     println!(

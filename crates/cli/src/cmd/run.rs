@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use within_reach_run::pipeline::{self, RunRequest};
 
-use crate::common::{Bars, ConfigArgs, default_world, stopped_or};
+use crate::common::{Bars, BodyArgs, ConfigArgs, stopped_or};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -31,13 +31,15 @@ pub struct Args {
     /// No progress bars (plain lines every 10% instead).
     #[arg(long)]
     quiet: bool,
+    #[command(flatten)]
+    body: BodyArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
     let mut bars = Bars::new(args.quiet);
     if let Some(dir) = &args.resume {
         pipeline::resumable(dir)?;
-        let world = default_world()?;
+        let world = args.body.world_of(dir)?;
         println!("resuming {}", dir.display());
         crate::common::stop_on_signals();
         let s = pipeline::resume_pipeline(dir, &world, &mut |p| bars.on(p))
@@ -55,7 +57,11 @@ pub fn run(args: Args) -> Result<()> {
     };
     // every refusal before the world is built: nothing is created then
     pipeline::prepare(&req)?;
-    let world = default_world()?;
+    let world = if args.if_needed && out.join(within_reach_stages::run_dir::files::CONFIG).exists() {
+        args.body.world_of(&out)?
+    } else {
+        args.body.new_world()?
+    };
     if args.if_needed {
         crate::common::stop_on_signals();
         let done = pipeline::run_if_needed(&out, &req, &world, &mut |p| bars.on(p))

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use within_reach_run::stage::{self, TrainRequest};
 
-use crate::common::{Bars, ConfigArgs, default_world};
+use crate::common::{Bars, BodyArgs, ConfigArgs};
 
 #[derive(Debug, clap::Subcommand)]
 pub enum Stage {
@@ -51,6 +51,8 @@ pub struct Args {
     /// No progress bar (plain lines every 10% instead).
     #[arg(long)]
     quiet: bool,
+    #[command(flatten)]
+    body: BodyArgs,
 }
 
 impl Args {
@@ -84,7 +86,13 @@ pub fn run(which: Stage) -> Result<()> {
             from,
         })?
     };
-    let world = default_world()?;
+    // a new stage 1 trains on the robot asked for; a stage from another, or resumed, on that
+    // directory's own robot (refused if --robot names another)
+    let world = match (resume, from) {
+        (true, _) => args.body.world_of(dir)?,
+        (false, Some(from)) => args.body.world_of(from)?,
+        (false, None) => args.body.new_world()?,
+    };
     println!(
         "{} {} {} {} {}",
         if resume { "resuming" } else { "training" },

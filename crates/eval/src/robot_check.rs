@@ -1,0 +1,258 @@
+//! `within-reach check`'s look at a robot's postures and ranges: whether each choice of its roles
+//! file does what it is for, measured with the simulator's geometry (the person's tool, never the
+//! learner's), and what a reasonable value would be where it can tell.
+//!
+//! | key | what is checked |
+//! |---|---|
+//! | `arm.q0` | the arm touches nothing there; the head can fixate the palm within its ranges, and then sees palm pixels in both images |
+//! | `arm.rest` | the arm touches nothing; over the head's start ranges it covers few of the cameras' pixels |
+//! | `head.start_tilt`, `head.start_pan` | in the middle of the ranges the table fills a fair share of both images |
+//! | stage 2's domain | the share of its random arm poses that touch nothing and show the palm to a head within its ranges |
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::render::PixelLabel;
+use within_reach_sim::{Side, World};
+use within_reach_stages::hand_eye::HandEyeConfig;
+
+/// How a finding reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The choice does what it is for.
+    Ok,
+    /// It works, but a person may want another value.
+    Warning,
+    /// It cannot work: the stages would fail or learn from nonsense.
+    Problem,
+}
+
+/// One line of the check.
+#[derive(Debug, Clone)]
+pub struct Finding {
+    pub verdict: Verdict,
+    /// The roles file's key (or stage) it is about.
+    pub key: &'static str,
+    pub message: String,
+}
+
+/// Most of the pixels the arm at rest may cover in any view of the head's start ranges before the
+/// check warns: stage 1's memory of the empty scene is recorded with the arm there.
+const REST_PIXELS_WARN: f64 = 0.02;
+/// Least share of the pixels the table should fill at the middle of the head's start ranges.
+const TABLE_PIXELS_WARN: f64 = 0.25;
+/// Stage-2 poses drawn for the domain's figures.
+const DOMAIN_POSES: usize = 200;
+
+/// Checks `world`'s postures and ranges (the arm and head are moved on a copy).
+pub fn check_robot(world: &World) -> Vec<Finding> {
+    let mut w = world.clone();
+    w.place_object(None);
+    let p = w.roles().posture.clone();
+    let mut out = Vec::new();
+    let arm_links = {
+        let o = oracle(&w);
+        let (robot, roles) = (o.robot(), o.roles());
+        robot.subtree(robot.joints[roles.arm_first_joint].child)
+    };
+    let palm_links = w.roles().palm_links.clone();
+    let pan_range = p.start_pan;
+    let in_ranges = |h: &[f32; 3], w: &World| {
+        let lim = w.head_limits();
+        h[0] >= p.tilt_range[0] - 1e-4
+            && h[0] <= p.tilt_range[1] + 1e-4
+            && (1..3).all(|i| h[i] >= lim[i][0] && h[i] <= lim[i][1])
+    };
+    let share = |w: &World, what: &dyn Fn(&PixelLabel) -> bool| -> [f64; 2] {
+        let o = oracle(w);
+        Side::BOTH.map(|s| {
+            let labels = o.labels(s);
+            labels.iter().filter(|l| what(l)).count() as f64 / labels.len().max(1) as f64
+        })
+    };
+
+    // q0: no contact, the palm fixatable and seen
+    let at_q0 = w.reset_arm(&p.q0);
+    if at_q0.blocked {
+        out.push(Finding {
+            verdict: Verdict::Problem,
+            key: "arm.q0",
+            message: format!(
+                "the arm at q0 {:?} touches the body or the table; every reaching episode starts there",
+                p.q0
+            ),
+        });
+    } else {
+        let palm = oracle(&w).palm_centre();
+        match oracle(&w).fixation_angles(palm) {
+            Some(h) if in_ranges(&h, &w) => {
+                w.set_head(&h);
+                let seen = share(&w, &|l| matches!(l, PixelLabel::Robot(k) if palm_links.contains(k)));
+                let verdict = if seen.iter().all(|&s| s > 0.0) {
+                    Verdict::Ok
+                } else {
+                    Verdict::Problem
+                };
+                out.push(Finding {
+                    verdict,
+                    key: "arm.q0",
+                    message: format!(
+                        "the palm at q0 is at ({:.2}, {:.2}, {:.2}) m; the head fixates it at tilt {:.2}, pans {:.2} / {:.2} \
+                         rad, where it covers {:.1}% / {:.1}% of the left / right image{}",
+                        palm.x,
+                        palm.y,
+                        palm.z,
+                        h[0],
+                        h[1],
+                        h[2],
+                        100.0 * seen[0],
+                        100.0 * seen[1],
+                        if verdict == Verdict::Ok {
+                            ""
+                        } else {
+                            ": hidden in one image (stage 2 finds the hand by its finger's motion, which it must see)"
+                        }
+                    ),
+                });
+            }
+            Some(h) => out.push(Finding {
+                verdict: Verdict::Problem,
+                key: "arm.q0",
+                message: format!(
+                    "the head fixates the palm at q0 only at tilt {:.2}, pans {:.2} / {:.2} rad, outside head.tilt_range \
+                     {:?} or the pans' limits: choose a q0 with the hand in front of the head, above the table",
+                    h[0], h[1], h[2], p.tilt_range
+                ),
+            }),
+            None => out.push(Finding {
+                verdict: Verdict::Problem,
+                key: "arm.q0",
+                message: "no head angles within the joints' limits fixate the palm at q0: choose a q0 with the hand in \
+                          front of the head, above the table"
+                    .into(),
+            }),
+        }
+    }
+
+    // rest: no contact, out of view over the start ranges
+    let at_rest = w.reset_arm(&p.rest);
+    if at_rest.blocked {
+        out.push(Finding {
+            verdict: Verdict::Problem,
+            key: "arm.rest",
+            message: format!("the arm at rest {:?} touches the body or the table", p.rest),
+        });
+    } else {
+        let mut worst = (0.0f64, [0.0f32; 3]);
+        for tilt in [
+            p.start_tilt[0],
+            0.5 * (p.start_tilt[0] + p.start_tilt[1]),
+            p.start_tilt[1],
+        ] {
+            for pan in [pan_range[0], 0.5 * (pan_range[0] + pan_range[1]), pan_range[1]] {
+                let h = [tilt, pan, pan];
+                w.set_head(&h);
+                let s = share(&w, &|l| matches!(l, PixelLabel::Robot(k) if arm_links.contains(k)));
+                let m = s[0].max(s[1]);
+                if m > worst.0 {
+                    worst = (m, h);
+                }
+            }
+        }
+        out.push(Finding {
+            verdict: if worst.0 <= REST_PIXELS_WARN {
+                Verdict::Ok
+            } else {
+                Verdict::Warning
+            },
+            key: "arm.rest",
+            message: if worst.0 == 0.0 {
+                "the arm at rest is out of both cameras' view over the head's start ranges".into()
+            } else {
+                format!(
+                    "the arm at rest covers up to {:.1}% of an image over the head's start ranges (at tilt {:.2}, pans \
+                     {:.2}){}",
+                    100.0 * worst.0,
+                    worst.1[0],
+                    worst.1[1],
+                    if worst.0 <= REST_PIXELS_WARN {
+                        ""
+                    } else {
+                        "; stage 1 looks for objects with the arm there, and an arm in view is a false object: fold it \
+                         away from the table"
+                    }
+                )
+            },
+        });
+    }
+
+    // the head's start ranges: the table in view
+    let mid = [
+        0.5 * (p.start_tilt[0] + p.start_tilt[1]),
+        0.5 * (pan_range[0] + pan_range[1]),
+        0.5 * (pan_range[0] + pan_range[1]),
+    ];
+    w.set_head(&mid);
+    let table = share(&w, &|l| matches!(l, PixelLabel::Table));
+    let t = table[0].min(table[1]);
+    out.push(Finding {
+        verdict: if t >= TABLE_PIXELS_WARN {
+            Verdict::Ok
+        } else {
+            Verdict::Warning
+        },
+        key: "head.start_tilt",
+        message: format!(
+            "in the middle of the start ranges (tilt {:.2}, pans {:.2}) the table fills {:.0}% / {:.0}% of the left / \
+             right image{}",
+            mid[0],
+            mid[1],
+            100.0 * table[0],
+            100.0 * table[1],
+            if t >= TABLE_PIXELS_WARN {
+                ""
+            } else {
+                "; the fixation stages start there and look for objects on the table: aim the ranges at it"
+            }
+        ),
+    });
+
+    // stage 2's arm domain
+    let domain = HandEyeConfig::default().domain(&w);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut free, mut seen) = (0usize, 0usize);
+    for _ in 0..DOMAIN_POSES {
+        let q: [f32; within_reach_sim::roles::ARM_DOF] =
+            std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1]));
+        if w.reset_arm(&q).blocked {
+            continue;
+        }
+        free += 1;
+        let palm = oracle(&w).palm_centre();
+        if oracle(&w).fixation_angles(palm).is_some_and(|h| in_ranges(&h, &w)) {
+            seen += 1;
+        }
+    }
+    let n = DOMAIN_POSES as f64;
+    out.push(Finding {
+        verdict: if seen as f64 >= 0.2 * n {
+            Verdict::Ok
+        } else {
+            Verdict::Warning
+        },
+        key: "arm.domain",
+        message: format!(
+            "of {DOMAIN_POSES} random poses of stage 2's arm domain, {:.0}% touch nothing and {:.0}% put the palm where \
+             the head can fixate it within its ranges{}",
+            100.0 * free as f64 / n,
+            100.0 * seen as f64 / n,
+            if seen as f64 >= 0.2 * n {
+                ""
+            } else {
+                ": stage 2 learns f_eta from those; centre the domain (arm.q0 or arm.domain) on poses with the hand in \
+                 front of the head"
+            }
+        ),
+    });
+    out
+}
