@@ -591,6 +591,13 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
     let stage1_policy = std::fs::read(out.join("fixation/policy.safetensors")).unwrap();
     let reach_metrics = std::fs::read_to_string(out.join("reach/metrics.csv")).unwrap();
     std::fs::remove_file(out.join("reach/summary.json")).unwrap();
+    // on another robot it is refused, and nothing is moved
+    let other = variant_robot(dir.path());
+    let o = run(&["run", "--resume", out_s, "--quiet", "--robot", other.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("trained on another robot") && e.contains("q0"), "{e}");
+    assert!(!out.join("reach.interrupted-1").exists(), "nothing moved: {e}");
     let o = run(&["run", "--resume", out_s, "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
@@ -899,4 +906,47 @@ fn train_resume_continues_a_killed_stage_exactly_and_refuses_what_it_cannot() {
     assert_eq!(early_metrics, read(&early.join("metrics.csv")), "left as it was");
     assert_eq!(straight_metrics, read(&straight.join("metrics.csv")), "left as it was");
     assert_eq!(std::fs::read_dir(&nothing).unwrap().count(), 0);
+}
+
+/// `check` measures what each posture of the roles file does: the built-in robot's pass; a q0
+/// whose hand no head angle can fixate is a problem (non-zero exit), a rest posture in the
+/// cameras' view a warning.
+#[test]
+fn check_reports_what_each_posture_does() {
+    let o = run(&[
+        "check",
+        "--robot",
+        assets().join("robots/within-reach").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    for key in [
+        "ok: arm.q0:",
+        "ok: arm.rest:",
+        "ok: head.start_tilt:",
+        "ok: arm.domain:",
+    ] {
+        assert!(text.contains(key), "{key} in {text}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("robot.urdf"), within_reach_sim::assets::URDF).unwrap();
+    let roles = within_reach_sim::assets::ROLES
+        .replace(
+            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",
+            "q0 = [1.4, 0.6, 0.0, 0.0, 0.0, 0.0, 0.0]",
+        )
+        .replace(
+            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]",
+            "rest = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",
+        );
+    std::fs::write(dir.path().join("roles.toml"), roles).unwrap();
+    let o = run(&["check", "--robot", dir.path().to_str().unwrap()]);
+    assert!(!o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(text.contains("problem: arm.q0: no head angles"), "{text}");
+    assert!(
+        text.contains("warning: arm.rest:") && text.contains("fold it away"),
+        "{text}"
+    );
+    assert!(stderr(&o).contains("1 problem(s)"), "{}", stderr(&o));
 }

@@ -1,8 +1,9 @@
-//! A robot as data: its URDF and its roles file, read from a folder (or two files) or built in,
-//! and copied into every run directory so that a run is evaluated and resumed on the body it
-//! trained on.
+//! A robot as data: its URDF, its roles file and its collision meshes, read from a folder (or
+//! two files) or built in, and copied into every run directory so that a run is evaluated and
+//! resumed on the body it trained on.
 
-use std::path::{Path, PathBuf};
+use std::collections::BTreeMap;
+use std::path::{Component, Path, PathBuf};
 
 use crate::error::SimError;
 use crate::robot::Robot;
@@ -24,6 +25,18 @@ pub struct RobotFiles {
     pub roles: String,
     /// How the URDF and the roles file are named in messages (their paths).
     pub labels: [String; 2],
+    /// The collision meshes the URDF names, by the filename it gives them.
+    pub meshes: MeshFiles,
+}
+
+/// A robot's mesh files, by the filename its URDF gives (`package://...`, a relative path).
+pub type MeshFiles = BTreeMap<String, MeshFile>;
+
+/// One mesh file: where it was read from (its extension gives the format) and its bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MeshFile {
+    pub path: PathBuf,
+    pub bytes: Vec<u8>,
 }
 
 impl RobotFiles {
@@ -35,6 +48,7 @@ impl RobotFiles {
             urdf: crate::assets::URDF.into(),
             roles: crate::assets::ROLES.into(),
             labels: [crate::DEFAULT_URDF.into(), crate::DEFAULT_ROLES.into()],
+            meshes: MeshFiles::new(),
         }
     }
 
@@ -51,12 +65,16 @@ impl RobotFiles {
             (path.to_path_buf(), roles.map_or(beside, Path::to_path_buf))
         };
         let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| SimError::io(p, e));
+        let urdf = read(&urdf_path)?;
+        let urdf_dir = urdf_path.parent().unwrap_or(Path::new("."));
+        let meshes = read_meshes(&urdf, &urdf_path.display().to_string(), urdf_dir)?;
         Ok(RobotFiles {
+            meshes,
             origin: path.display().to_string(),
             urdf_name: urdf_path
                 .file_name()
                 .map_or_else(|| "robot.urdf".into(), |n| n.to_string_lossy().into_owned()),
-            urdf: read(&urdf_path)?,
+            urdf,
             roles: read(&roles_path)?,
             labels: [urdf_path.display().to_string(), roles_path.display().to_string()],
         })
@@ -64,18 +82,33 @@ impl RobotFiles {
 
     /// The robot and its roles, parsed and checked; errors name the file as `origin` shows it.
     pub fn parse(&self) -> Result<(Robot, Roles), SimError> {
-        let robot = Robot::from_urdf_str(&self.urdf, &self.labels[0])?;
+        let robot = Robot::from_urdf_with_meshes(&self.urdf, &self.labels[0], &self.meshes)?;
         let roles = Roles::from_toml_str(&self.roles, &self.labels[1], &robot)?;
         Ok((robot, roles))
     }
 
-    /// Writes the robot into the folder `dir` (created): the URDF under its name and `roles.toml`.
-    /// `RobotFiles::load(dir, None)` reads back the same texts.
+    /// Writes the robot into the folder `dir` (created): the URDF under its name, `roles.toml`,
+    /// and each mesh where the URDF's filename finds it from there (a relative path under `dir`,
+    /// `package://PKG/REST` as `dir/PKG/REST`). `RobotFiles::load(dir, None)` reads back the same
+    /// texts and meshes. A mesh named by an absolute path (or one leaving the folder with `..`)
+    /// is not copied: the copy's URDF names the same file.
     pub fn save(&self, dir: &Path) -> Result<(), SimError> {
         std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
         for (name, text) in [(self.urdf_name.as_str(), &self.urdf), (ROLES_FILE, &self.roles)] {
             let p = dir.join(name);
             std::fs::write(&p, text).map_err(|e| SimError::io(&p, e))?;
+        }
+        for (filename, mesh) in &self.meshes {
+            let rel = filename.strip_prefix("package://").unwrap_or(filename);
+            let rel = Path::new(rel);
+            if filename.starts_with("file://") || !rel.components().all(|c| matches!(c, Component::Normal(_))) {
+                continue;
+            }
+            let p = dir.join(rel);
+            if let Some(parent) = p.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| SimError::io(parent, e))?;
+            }
+            std::fs::write(&p, &mesh.bytes).map_err(|e| SimError::io(&p, e))?;
         }
         Ok(())
     }
@@ -83,6 +116,17 @@ impl RobotFiles {
     /// Where `self` and `other` first differ (the file and line, both versions), or `None` when
     /// they are the same robot (same texts; where they were read from does not matter).
     pub fn difference(&self, other: &RobotFiles) -> Option<String> {
+        let names = |m: &MeshFiles| m.keys().cloned().collect::<Vec<_>>();
+        if names(&self.meshes) != names(&other.meshes) {
+            return Some(format!(
+                "the meshes differ: {:?} here, {:?} there",
+                names(&self.meshes),
+                names(&other.meshes)
+            ));
+        }
+        if let Some((f, _)) = self.meshes.iter().find(|(f, m)| other.meshes[*f].bytes != m.bytes) {
+            return Some(format!("mesh `{f}` has other contents"));
+        }
         for (file, a, b) in [
             (self.urdf_name.as_str(), &self.urdf, &other.urdf),
             (ROLES_FILE, &self.roles, &other.roles),
@@ -105,6 +149,33 @@ impl RobotFiles {
         }
         None
     }
+}
+
+/// The collision meshes the URDF `text` (the file `label`, in `urdf_dir`) names, read. A URDF that
+/// does not parse has none here: parsing it reports its error.
+fn read_meshes(text: &str, label: &str, urdf_dir: &Path) -> Result<MeshFiles, SimError> {
+    let mut out = MeshFiles::new();
+    let Ok(urdf) = urdf_rs::read_from_string(text) else {
+        return Ok(out);
+    };
+    for l in &urdf.links {
+        for (k, c) in l.collision.iter().enumerate() {
+            let urdf_rs::Geometry::Mesh { filename, .. } = &c.geometry else {
+                continue;
+            };
+            if out.contains_key(filename) {
+                continue;
+            }
+            let path = crate::mesh::resolve(filename, urdf_dir).map_err(|message| SimError::UrdfInvalid {
+                file: label.to_string(),
+                item: format!("link `{}` collision #{k}", l.name),
+                message: format!("mesh {message}"),
+            })?;
+            let bytes = std::fs::read(&path).map_err(|e| SimError::io(&path, e))?;
+            out.insert(filename.clone(), MeshFile { path, bytes });
+        }
+    }
+    Ok(out)
 }
 
 /// The one `*.urdf` file in `dir`, or an error saying what the folder holds.

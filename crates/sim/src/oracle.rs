@@ -320,7 +320,7 @@ impl<'a> Oracle<'a> {
                         name: link.name.clone(),
                         arm: arm.contains(&li),
                     },
-                    primitive: s.primitive,
+                    primitive: s.primitive.clone(),
                     pose,
                     parry: s.parry.clone(),
                     parry_pose: pose * s.parry_offset,
@@ -331,7 +331,7 @@ impl<'a> Oracle<'a> {
         let mut add = |owner: ShapeOwner, s: &crate::shape::PlacedShape| {
             out.push(WorldShape {
                 owner,
-                primitive: s.primitive,
+                primitive: s.primitive.clone(),
                 pose: s.pose_in_link,
                 parry: s.parry.clone(),
                 parry_pose: s.pose_in_link * s.parry_offset,

@@ -108,7 +108,7 @@ pub struct Renderer {
 
 /// A shape prepared for one frame.
 struct Item<'a> {
-    primitive: Primitive,
+    primitive: &'a Primitive,
     albedo: [f32; 3],
     surface: Surface,
     label: PixelLabel,
@@ -180,7 +180,7 @@ impl Renderer {
             let near = cam.pose.inverse_transform_point(world.translation).y - radius;
             let rot_inv = Mat3::from_quat(world.rotation.inverse());
             items.push(Item {
-                primitive: shape.primitive,
+                primitive: &shape.primitive,
                 albedo: shape.albedo,
                 surface,
                 label,
@@ -205,7 +205,8 @@ impl Renderer {
                 add(s, poses[li] * s.pose_in_link, Surface::Plain, PixelLabel::Robot(li));
             }
         }
-        if let Primitive::Cuboid { half } = scene.table.primitive {
+        if let Primitive::Cuboid { half } = &scene.table.primitive {
+            let half = *half;
             let c = scene.table.pose_in_link.translation;
             let axis_aligned = scene.table.pose_in_link.rotation.abs_diff_eq(Rot3::IDENTITY, 1e-7);
             if axis_aligned && cam.pose.translation.z > c.z + half.z {
@@ -380,6 +381,7 @@ fn local_half_extents(p: &Primitive) -> Vec3 {
         Primitive::Sphere { radius } => Vec3::splat(radius),
         Primitive::Capsule { half_length, radius } => Vec3::new(radius, radius, half_length + radius),
         Primitive::Cylinder { half_length, radius } => Vec3::new(radius, radius, half_length),
+        Primitive::Mesh(ref m) => m.half_extents,
     }
 }
 

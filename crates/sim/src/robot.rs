@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use crate::body::MeshFiles;
 use crate::error::SimError;
 use crate::math::{Pose, Rot3, Vec3, pose_from_xyz_rpy};
 use crate::shape::{PlacedShape, Primitive};
@@ -73,8 +74,15 @@ impl Robot {
         Self::from_urdf_str(&text, &path.display().to_string())
     }
 
-    /// Parses URDF text; `file` names it in errors.
+    /// Parses URDF text; `file` names it in errors. Its collision meshes, if any, cannot be read
+    /// from text alone: [`Robot::from_urdf_with_meshes`] (or a robot folder, `RobotFiles`).
     pub fn from_urdf_str(text: &str, file: &str) -> Result<Self, SimError> {
+        Self::from_urdf_with_meshes(text, file, &MeshFiles::new())
+    }
+
+    /// Parses URDF text with the bytes of the collision meshes it names (`meshes`, by the
+    /// filename the URDF gives); `file` names it in errors.
+    pub fn from_urdf_with_meshes(text: &str, file: &str, meshes: &MeshFiles) -> Result<Self, SimError> {
         let urdf = urdf_rs::read_from_string(text).map_err(|e| SimError::UrdfParse {
             file: file.to_string(),
             message: e.to_string(),
@@ -135,15 +143,26 @@ impl Robot {
             for (k, c) in l.collision.iter().enumerate() {
                 let item = || format!("link `{}` collision #{k}", l.name);
                 check_pose(&c.origin).map_err(|e| invalid(item(), e))?;
-                let Some(primitive) = primitive_of(&c.geometry).map_err(|e| invalid(item(), e))? else {
-                    let filename = match &c.geometry {
-                        urdf_rs::Geometry::Mesh { filename, .. } => filename.as_str(),
-                        _ => "",
-                    };
-                    return Err(invalid(
-                        item(),
-                        format!("mesh `{filename}` is not supported: use box, sphere, capsule or cylinder"),
-                    ));
+                let primitive = match primitive_of(&c.geometry).map_err(|e| invalid(item(), e))? {
+                    Some(p) => p,
+                    None => {
+                        let urdf_rs::Geometry::Mesh { filename, scale } = &c.geometry else {
+                            unreachable!("primitive_of gives None for meshes only")
+                        };
+                        let Some(mesh) = meshes.get(filename) else {
+                            return Err(invalid(
+                                item(),
+                                format!(
+                                    "mesh `{filename}` was not read: a URDF with meshes is read from its file or \
+                                     folder (`--robot FOLDER`), where its mesh paths resolve"
+                                ),
+                            ));
+                        };
+                        let scale = scale.map_or([1.0; 3], |s| [s[0] as f32, s[1] as f32, s[2] as f32]);
+                        let shape = crate::mesh::MeshShape::from_bytes(&mesh.bytes, &mesh.path, scale)
+                            .map_err(|e| invalid(item(), format!("mesh `{filename}` ({}) {e}", mesh.path.display())))?;
+                        Primitive::Mesh(shape)
+                    }
                 };
                 let pose = pose_from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0);
                 shapes.push(PlacedShape::new(primitive, pose, albedo));

@@ -2,12 +2,16 @@
 //! (analytic ray intersections, much faster per pixel than parry's support-map ray casts for
 //! capsules and cylinders; `tests/render.rs` checks both agree).
 
+use std::sync::Arc;
+
 use parry3d::shape::{Ball, Capsule, Cuboid, Cylinder, SharedShape};
 
 use crate::math::{Pose, Rot3, Vec3};
+use crate::mesh::MeshShape;
 
-/// A convex primitive in its own local frame. Capsules and cylinders lie along local z, as in URDF.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A shape in its own local frame: a convex primitive, or a triangle mesh. Capsules and cylinders
+/// lie along local z, as in URDF.
+#[derive(Debug, Clone)]
 pub enum Primitive {
     /// A box of the given half extents.
     Cuboid { half: Vec3 },
@@ -17,6 +21,40 @@ pub enum Primitive {
     Capsule { half_length: f32, radius: f32 },
     /// A solid cylinder of height `2 * half_length` along z.
     Cylinder { half_length: f32, radius: f32 },
+    /// A triangle mesh: the cameras see its triangles, contacts use its convex hull.
+    Mesh(Arc<MeshShape>),
+}
+
+impl PartialEq for Primitive {
+    fn eq(&self, other: &Self) -> bool {
+        use Primitive::*;
+        match (self, other) {
+            (Cuboid { half: a }, Cuboid { half: b }) => a == b,
+            (Sphere { radius: a }, Sphere { radius: b }) => a == b,
+            (
+                Capsule {
+                    half_length: a,
+                    radius: r,
+                },
+                Capsule {
+                    half_length: b,
+                    radius: s,
+                },
+            ) => a == b && r == s,
+            (
+                Cylinder {
+                    half_length: a,
+                    radius: r,
+                },
+                Cylinder {
+                    half_length: b,
+                    radius: s,
+                },
+            ) => a == b && r == s,
+            (Mesh(a), Mesh(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
 }
 
 impl Primitive {
@@ -27,6 +65,7 @@ impl Primitive {
             Primitive::Sphere { radius } => radius,
             Primitive::Capsule { half_length, radius } => half_length + radius,
             Primitive::Cylinder { half_length, radius } => (half_length * half_length + radius * radius).sqrt(),
+            Primitive::Mesh(ref m) => m.radius,
         }
     }
 
@@ -44,6 +83,7 @@ impl Primitive {
                 // Rx(+90 deg) maps parry's y axis onto this crate's z axis.
                 Pose::from_rotation(Rot3::from_rotation_x(std::f32::consts::FRAC_PI_2)),
             ),
+            Primitive::Mesh(ref m) => (m.hull.clone(), Pose::IDENTITY),
         }
     }
 
@@ -56,6 +96,7 @@ impl Primitive {
             Primitive::Sphere { radius } => ray_sphere(origin, dir, Vec3::ZERO, radius),
             Primitive::Capsule { half_length, radius } => ray_capsule(origin, dir, half_length, radius),
             Primitive::Cylinder { half_length, radius } => ray_cylinder(origin, dir, half_length, radius),
+            Primitive::Mesh(ref m) => m.ray_local(origin, dir),
         }
     }
 }

@@ -206,6 +206,7 @@ impl World {
                 urdf: String::new(),
                 roles: String::new(),
                 labels: [String::new(), String::new()],
+                meshes: Default::default(),
             }),
             scratch_q: q.clone(),
             scratch_poses: poses.clone(),

@@ -1,0 +1,167 @@
+//! Triangle meshes of a URDF (STL, OBJ, COLLADA, read by `mesh-loader`): where a mesh's file is
+//! (`package://`, `file://` and relative paths, resolved without ROS), and the shape made of it:
+//! its convex hull for contacts, its triangles (in a bounding-volume hierarchy, parry's) for the
+//! cameras' rays.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use parry3d::query::{Ray, RayCast};
+use parry3d::shape::{SharedShape, TriMesh};
+
+use crate::math::Vec3;
+
+/// Largest distance of a mesh's vertex from its frame's origin, metres, before the mesh is taken
+/// for a mistake of scale (millimetres read as metres, say).
+pub const MAX_MESH_RADIUS: f32 = 5.0;
+/// Smallest extent a mesh may have, metres: below it, it is a point or a mistake of scale.
+pub const MIN_MESH_EXTENT: f32 = 1e-4;
+
+/// A mesh shape in its own frame (after the URDF's `scale`).
+#[derive(Debug)]
+pub struct MeshShape {
+    /// The triangles, for the cameras.
+    pub triangles: TriMesh,
+    /// The convex hull, for contacts.
+    pub hull: SharedShape,
+    /// Largest distance of a vertex from the origin.
+    pub radius: f32,
+    /// Half extents of the smallest box centred on the origin that holds the mesh.
+    pub half_extents: Vec3,
+}
+
+impl MeshShape {
+    /// Reads a mesh file's bytes (`path` gives the format by its extension: .stl, .obj, .dae)
+    /// and applies `scale`. The error says what is wrong (for the caller to name file and link).
+    pub fn from_bytes(bytes: &[u8], path: &Path, scale: [f32; 3]) -> Result<Arc<Self>, String> {
+        if scale.iter().any(|s| !s.is_finite() || *s <= 0.0 || *s > 1000.0) {
+            return Err(format!("scale {scale:?} must be three positive factors (at most 1000)"));
+        }
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if !matches!(ext.as_str(), "stl" | "obj" | "dae") {
+            return Err(format!(
+                "`.{ext}` is not a mesh format this loader reads (STL, OBJ or COLLADA .dae)"
+            ));
+        }
+        let loader = mesh_loader::Loader::default().merge_meshes(true);
+        let scene = loader
+            .load_from_slice(bytes, path)
+            .map_err(|e| format!("cannot be read as {}: {e}", ext.to_uppercase()))?;
+        let mut vertices = Vec::new();
+        let mut indices = Vec::new();
+        for m in &scene.meshes {
+            let base = vertices.len() as u32;
+            vertices.extend(
+                m.vertices
+                    .iter()
+                    .map(|v| Vec3::new(v[0] * scale[0], v[1] * scale[1], v[2] * scale[2])),
+            );
+            for f in &m.faces {
+                if f.iter().any(|&i| i as usize >= m.vertices.len()) {
+                    return Err(format!("a face names vertex {f:?} of {}", m.vertices.len()));
+                }
+                indices.push([base + f[0], base + f[1], base + f[2]]);
+            }
+        }
+        if indices.is_empty() {
+            return Err("holds no triangles (an empty or truncated file?)".into());
+        }
+        if let Some(v) = vertices.iter().find(|v| !v.is_finite()) {
+            return Err(format!("has a vertex that is not a finite number: {v:?}"));
+        }
+        let radius = vertices.iter().map(|v| v.length()).fold(0.0f32, f32::max);
+        let (lo, hi) = vertices
+            .iter()
+            .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| {
+                (lo.min(*v), hi.max(*v))
+            });
+        let extent = (hi - lo).max_element();
+        if radius > MAX_MESH_RADIUS || extent < MIN_MESH_EXTENT {
+            return Err(format!(
+                "spans {extent} m and reaches {radius} m from its origin after scale {scale:?}: an absurd size \
+                 for a robot's part (a mesh in millimetres wants scale=\"0.001 0.001 0.001\")"
+            ));
+        }
+        let flat = || "is flat or degenerate: its convex hull has no volume, so it cannot collide".to_string();
+        let hull = SharedShape::convex_hull(&vertices).ok_or_else(flat)?;
+        if hull.mass_properties(1.0).mass() < MIN_MESH_EXTENT.powi(3) {
+            return Err(flat());
+        }
+        let half_extents = lo.abs().max(hi.abs());
+        let triangles = TriMesh::new(vertices, indices).map_err(|e| format!("is not a usable triangle mesh: {e}"))?;
+        Ok(Arc::new(MeshShape {
+            triangles,
+            hull,
+            radius,
+            half_extents,
+        }))
+    }
+
+    /// First intersection of the ray `origin + t * dir` (`t > 0`) with the triangles, as `(t,
+    /// normal facing the ray)`.
+    #[inline]
+    pub fn ray_local(&self, origin: Vec3, dir: Vec3) -> Option<(f32, Vec3)> {
+        let hit = self
+            .triangles
+            .cast_local_ray_and_get_normal(&Ray::new(origin, dir), f32::MAX, false)?;
+        if hit.time_of_impact <= 0.0 {
+            return None;
+        }
+        let n = if hit.normal.dot(dir) > 0.0 {
+            -hit.normal
+        } else {
+            hit.normal
+        };
+        Some((hit.time_of_impact, n))
+    }
+}
+
+/// Where the mesh `filename` of a URDF in the folder `urdf_dir` is: `package://PKG/REST` is REST
+/// in a folder named PKG found in the URDF's folder or one of its parents (or their children),
+/// or in `ROS_PACKAGE_PATH`'s folders; `file://PATH` is PATH; anything else is relative to the
+/// URDF's folder. The error lists where it looked.
+pub fn resolve(filename: &str, urdf_dir: &Path) -> Result<PathBuf, String> {
+    if let Some(rest) = filename.strip_prefix("package://") {
+        let (pkg, rel) = rest
+            .split_once('/')
+            .ok_or_else(|| format!("`{filename}` names no file in its package"))?;
+        let mut roots: Vec<PathBuf> = urdf_dir.ancestors().map(Path::to_path_buf).collect();
+        if let Ok(rpp) = std::env::var("ROS_PACKAGE_PATH") {
+            roots.extend(std::env::split_paths(&rpp));
+        }
+        let mut tried = Vec::new();
+        for root in &roots {
+            // the package folder is the root itself, or one of its children
+            for candidate in [root.clone(), root.join(pkg)] {
+                if candidate.file_name().is_some_and(|n| n == pkg) {
+                    let p = candidate.join(rel);
+                    if p.is_file() {
+                        return Ok(p);
+                    }
+                    tried.push(p.display().to_string());
+                }
+            }
+        }
+        return Err(format!(
+            "`{filename}`: no folder `{pkg}` holding `{rel}` in the URDF's folder, its parents or ROS_PACKAGE_PATH \
+             (looked for {})",
+            if tried.is_empty() {
+                "none".into()
+            } else {
+                tried.join(", ")
+            }
+        ));
+    }
+    let p = match filename.strip_prefix("file://") {
+        Some(abs) => PathBuf::from(abs),
+        None => urdf_dir.join(filename),
+    };
+    if p.is_file() {
+        Ok(p)
+    } else {
+        Err(format!("`{filename}`: {} does not exist", p.display()))
+    }
+}

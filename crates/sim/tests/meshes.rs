@@ -1,0 +1,286 @@
+//! Meshes: a box written as STL, OBJ and COLLADA gives the contacts and the images of the
+//! primitive box it replaces; mesh paths resolve (`package://`, relative) with their `scale`; a
+//! bad mesh is an error naming the file and the link; a robot folder's copy keeps its meshes.
+use rand::{Rng, SeedableRng};
+use within_reach_sim::body::RobotFiles;
+use within_reach_sim::oracle::oracle;
+use within_reach_sim::{GreyImage, SimConfig, World};
+
+const URDF: &str = within_reach_sim::assets::URDF;
+const ROLES: &str = within_reach_sim::assets::ROLES;
+/// The hand's collision box in the built-in URDF.
+const HAND_BOX: &str = r#"<collision><origin xyz="0 0.055 0.0" rpy="0 0 0"/><geometry><box size="0.075 0.09 0.026"/></geometry></collision>"#;
+const HALF: [f32; 3] = [0.0375, 0.045, 0.013];
+
+/// The 8 corners and 12 outward-facing triangles of a box of half extents `h` (times `k`).
+fn box_mesh(h: [f32; 3], k: f32) -> (Vec<[f32; 3]>, Vec<[usize; 3]>) {
+    let v: Vec<[f32; 3]> = (0..8)
+        .map(|i| {
+            let s = |b: usize| if i & b != 0 { 1.0 } else { -1.0 };
+            [s(1) * h[0] * k, s(2) * h[1] * k, s(4) * h[2] * k]
+        })
+        .collect();
+    // faces as quads of corner indices, counter-clockwise seen from outside
+    let quads = [
+        [0, 2, 6, 4], // -x
+        [1, 5, 7, 3], // +x
+        [0, 4, 5, 1], // -y
+        [2, 3, 7, 6], // +y
+        [0, 1, 3, 2], // -z
+        [4, 6, 7, 5], // +z
+    ];
+    let t = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    (v, t)
+}
+
+fn stl(v: &[[f32; 3]], t: &[[usize; 3]]) -> String {
+    let mut s = String::from("solid box\n");
+    for f in t {
+        s += "facet normal 0 0 0\nouter loop\n";
+        for &i in f {
+            s += &format!("vertex {} {} {}\n", v[i][0], v[i][1], v[i][2]);
+        }
+        s += "endloop\nendfacet\n";
+    }
+    s + "endsolid box\n"
+}
+
+fn obj(v: &[[f32; 3]], t: &[[usize; 3]]) -> String {
+    let mut s = String::new();
+    for p in v {
+        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    for f in t {
+        s += &format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
+    }
+    s
+}
+
+fn dae(v: &[[f32; 3]], t: &[[usize; 3]]) -> String {
+    let pos: Vec<String> = v.iter().map(|p| format!("{} {} {}", p[0], p[1], p[2])).collect();
+    let idx: Vec<String> = t.iter().map(|f| format!("{} {} {}", f[0], f[1], f[2])).collect();
+    format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit meter="1" name="meter"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="box" name="box"><mesh>
+      <source id="box-pos"><float_array id="box-pos-array" count="{n}">{pos}</float_array>
+        <technique_common><accessor source="#box-pos-array" count="{nv}" stride="3">
+          <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+        </accessor></technique_common></source>
+      <vertices id="box-vtx"><input semantic="POSITION" source="#box-pos"/></vertices>
+      <triangles count="{nt}"><input semantic="VERTEX" source="#box-vtx" offset="0"/><p>{idx}</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes><visual_scene id="scene">
+    <node id="box-node"><instance_geometry url="#box"/></node>
+  </visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"##,
+        n = v.len() * 3,
+        nv = v.len(),
+        nt = t.len(),
+        pos = pos.join(" "),
+        idx = idx.join(" ")
+    )
+}
+
+/// A robot folder in `dir` whose hand collides and is drawn as the mesh `filename` (holding
+/// `contents`, at `rel` under the folder), with `extra` attributes on the mesh element.
+fn mesh_robot(dir: &std::path::Path, filename: &str, rel: &str, contents: &str, extra: &str) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join(rel);
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(&path, contents).unwrap();
+    let mesh = format!(
+        r#"<collision><origin xyz="0 0.055 0.0" rpy="0 0 0"/><geometry><mesh filename="{filename}"{extra}/></geometry></collision>"#
+    );
+    assert!(URDF.contains(HAND_BOX));
+    std::fs::write(dir.join("robot.urdf"), URDF.replace(HAND_BOX, &mesh)).unwrap();
+    std::fs::write(dir.join("roles.toml"), ROLES).unwrap();
+    dir.to_path_buf()
+}
+
+fn world_of(dir: &std::path::Path) -> World {
+    World::from_robot(
+        RobotFiles::load(dir, None).expect("the folder reads"),
+        SimConfig::default(),
+    )
+    .expect("it builds")
+}
+
+/// Both camera images with the head fixating the palm at arm pose `q`.
+fn images(w: &mut World, q: &[f32; 7]) -> (GreyImage, GreyImage) {
+    w.reset_arm(q);
+    let palm = oracle(w).palm_centre();
+    let head = oracle(w).fixation_angles(palm).expect("the palm can be fixated");
+    w.set_head(&head);
+    let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
+    w.render_stereo(&mut l, &mut r);
+    (l, r)
+}
+
+/// Pixels whose grey differs by more than 8 levels.
+fn differing(a: &GreyImage, b: &GreyImage) -> usize {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(x, y)| x.abs_diff(**y) > 8)
+        .count()
+}
+
+#[test]
+fn a_box_as_stl_obj_or_collada_collides_and_looks_like_the_primitive_box() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (v, t) = box_mesh(HALF, 1.0);
+    let (vmm, _) = box_mesh(HALF, 1000.0);
+    let folders = [
+        (
+            "stl",
+            mesh_robot(
+                &tmp.path().join("stl"),
+                "meshes/hand.stl",
+                "meshes/hand.stl",
+                &stl(&v, &t),
+                "",
+            ),
+        ),
+        (
+            "obj",
+            mesh_robot(&tmp.path().join("obj"), "hand.obj", "hand.obj", &obj(&v, &t), ""),
+        ),
+        (
+            "dae",
+            mesh_robot(
+                &tmp.path().join("dae"),
+                "meshes/hand.dae",
+                "meshes/hand.dae",
+                &dae(&v, &t),
+                "",
+            ),
+        ),
+        // millimetres with the URDF's scale, found as a ROS package among the folder's children
+        (
+            "package, scale",
+            mesh_robot(
+                &tmp.path().join("pkg-robot"),
+                "package://hand_description/meshes/hand.stl",
+                "hand_description/meshes/hand.stl",
+                &stl(&vmm, &t),
+                r#" scale="0.001 0.001 0.001""#,
+            ),
+        ),
+    ];
+    let mut reference = World::default_robot(SimConfig::default()).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let limits = reference.arm_limits();
+    let poses: Vec<[f32; 7]> = (0..300)
+        .map(|_| std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1])))
+        .collect();
+    let q0 = reference.roles().posture.q0;
+    let (rl, rr) = images(&mut reference, &q0);
+    for (name, dir) in &folders {
+        let mut w = world_of(dir);
+        let (l, r) = images(&mut w, &q0);
+        let px = l.pixels.len();
+        let (dl, dr) = (differing(&rl, &l), differing(&rr, &r));
+        assert!(
+            dl <= px / 200 && dr <= px / 200,
+            "{name}: {dl} / {dr} of {px} pixels differ"
+        );
+        let mut agree = 0;
+        for q in &poses {
+            let (a, b) = (reference.reset_arm(q), w.reset_arm(q));
+            if a.blocked == b.blocked && a.touch == b.touch && a.palm_table == b.palm_table {
+                agree += 1;
+            }
+        }
+        assert!(agree >= 297, "{name}: {agree} of 300 arm poses have the same contacts");
+    }
+    // the folder's copy keeps its mesh where the URDF finds it
+    let copy = tmp.path().join("copy");
+    let files = RobotFiles::load(&folders[3].1, None).unwrap();
+    files.save(&copy).unwrap();
+    assert!(copy.join("hand_description/meshes/hand.stl").is_file());
+    let back = RobotFiles::load(&copy, None).unwrap();
+    assert_eq!(back.difference(&files), None);
+    World::from_robot(back, SimConfig::default()).expect("the copy builds");
+    let mut changed = files.clone();
+    changed.meshes.values_mut().next().unwrap().bytes.push(b'\n');
+    assert!(files.difference(&changed).unwrap().contains("other contents"));
+}
+
+#[test]
+fn a_bad_mesh_is_an_error_naming_the_file_and_the_link() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (v, t) = box_mesh(HALF, 1.0);
+    let good = stl(&v, &t);
+    let flat: Vec<[f32; 3]> = v.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    let cases: Vec<(&str, String, &str, Vec<&str>)> = vec![
+        (
+            "truncated.stl",
+            good[..good.len() / 2].to_string(),
+            "",
+            vec!["truncated.stl", "hand"],
+        ),
+        (
+            "empty.obj",
+            "# nothing\n".into(),
+            "",
+            vec!["empty.obj", "hand", "no triangles"],
+        ),
+        (
+            "huge.stl",
+            good.clone(),
+            r#" scale="1000 1000 1000""#,
+            vec!["huge.stl", "hand", "absurd size"],
+        ),
+        (
+            "flat.stl",
+            stl(&flat, &t),
+            "",
+            vec!["flat.stl", "hand", "flat or degenerate"],
+        ),
+        (
+            "shape.ply",
+            good.clone(),
+            "",
+            vec!["shape.ply", "hand", "not a mesh format"],
+        ),
+        (
+            "negative.stl",
+            good.clone(),
+            r#" scale="-1 1 1""#,
+            vec!["negative.stl", "hand", "scale"],
+        ),
+    ];
+    for (file, contents, extra, needles) in cases {
+        let dir = mesh_robot(&tmp.path().join(file), file, file, &contents, extra);
+        let e = match RobotFiles::load(&dir, None).and_then(|f| World::from_robot(f, SimConfig::default())) {
+            Ok(_) => panic!("{file}: must be refused"),
+            Err(e) => e.to_string(),
+        };
+        for n in needles {
+            assert!(e.contains(n), "{file}: `{n}` missing from: {e}");
+        }
+    }
+    // a file that is not there, and a package nobody has
+    for filename in ["meshes/missing.stl", "package://nobody/meshes/hand.stl"] {
+        let dir = tmp.path().join("missing");
+        mesh_robot(&dir, filename, "unused.stl", &good, "");
+        let e = RobotFiles::load(&dir, None).expect_err(filename).to_string();
+        assert!(e.contains(filename) && e.contains("hand"), "{e}");
+    }
+    // meshes need the URDF's folder: from text alone they are refused, naming the mesh
+    let dir = mesh_robot(&tmp.path().join("text"), "hand.stl", "hand.stl", &good, "");
+    let text = std::fs::read_to_string(dir.join("robot.urdf")).unwrap();
+    let e = within_reach_sim::Robot::from_urdf_str(&text, "robot.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("hand.stl") && e.contains("--robot FOLDER"), "{e}");
+}
