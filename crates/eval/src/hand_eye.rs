@@ -29,7 +29,7 @@ pub fn hand_point(world: &World, motion: &FingerMotionConfig) -> Vec3 {
     let mut w = world.clone();
     let start = w.finger_angle();
     let (mut acc, mut n) = (Vec3::ZERO, 0.0f32);
-    for a in std::iter::once(start).chain(motion.angles.iter().copied()) {
+    for a in std::iter::once(start).chain(motion.positions(world)) {
         w.set_finger(a);
         for link in HAND_POINT_LINKS {
             if let Some(p) = oracle(&w).link_pose(link) {

@@ -56,7 +56,7 @@ fn main() {
         n += 1;
         let mut motion = FingerMotionConfig::default();
         if let Some(a) = &angles {
-            motion.angles = a.clone();
+            motion.angles = Some(a.clone());
         }
         if let Some(r) = rest {
             w.set_finger(r);

@@ -25,8 +25,10 @@ pub struct Link {
 pub enum JointKind {
     /// Rigid.
     Fixed,
-    /// Rotation about `axis`, within limits.
+    /// Rotation about `axis`, within limits (radians).
     Revolute,
+    /// Translation along `axis`, within limits (metres): a sliding finger.
+    Prismatic,
 }
 
 /// One joint of the tree.
@@ -191,24 +193,30 @@ impl Robot {
             let kind = match j.joint_type {
                 urdf_rs::JointType::Fixed => JointKind::Fixed,
                 urdf_rs::JointType::Revolute => JointKind::Revolute,
+                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
                 ref other => {
                     return Err(invalid(
                         item,
-                        format!("type {other:?} is not supported (revolute or fixed)"),
+                        format!("type {other:?} is not supported (revolute, prismatic or fixed)"),
                     ));
                 }
             };
             check_joint_numbers(j, kind).map_err(|e| invalid(item.clone(), e))?;
             let axis = Vec3::new(j.axis.xyz[0] as f32, j.axis.xyz[1] as f32, j.axis.xyz[2] as f32);
             let (lower, upper) = (j.limit.lower as f32, j.limit.upper as f32);
-            if kind == JointKind::Revolute {
+            if kind != JointKind::Fixed {
                 if axis.length() <= 1e-6 {
                     let [x, y, z] = j.axis.xyz.0;
+                    let moves = if kind == JointKind::Revolute {
+                        "a revolute joint turns about"
+                    } else {
+                        "a prismatic joint slides along"
+                    };
                     return Err(invalid(
                         item,
                         format!(
-                            "axis xyz=\"{x} {y} {z}\" has (nearly) zero length; a revolute joint turns \
-                             about a non-zero axis, e.g. xyz=\"0 0 1\""
+                            "axis xyz=\"{x} {y} {z}\" has (nearly) zero length; {moves} a non-zero axis, e.g. \
+                             xyz=\"0 0 1\""
                         ),
                     ));
                 }
@@ -278,7 +286,7 @@ impl Robot {
             let mut j = raw[ji].clone();
             j.parent = new_of_old[j.parent];
             j.child = new_of_old[j.child];
-            if j.kind == JointKind::Revolute {
+            if j.kind != JointKind::Fixed {
                 j.q_index = Some(dof);
                 dof += 1;
             }
@@ -320,7 +328,11 @@ impl Robot {
         for j in &self.joints {
             let mut pose = out[j.parent] * j.origin;
             if let Some(qi) = j.q_index {
-                pose.rotation *= Rot3::from_axis_angle(j.axis, q[qi]);
+                if j.kind == JointKind::Revolute {
+                    pose.rotation *= Rot3::from_axis_angle(j.axis, q[qi]);
+                } else {
+                    pose.translation += pose.rotation * (j.axis * q[qi]);
+                }
             }
             out[j.child] = pose;
         }
@@ -455,13 +467,20 @@ fn check_joint_numbers(j: &urdf_rs::Joint, kind: JointKind) -> Result<(), String
     check_pose(&j.origin)?;
     finite(&j.axis.xyz.0, "axis xyz")?;
     let l = &j.limit;
-    if kind == JointKind::Revolute {
+    if kind != JointKind::Fixed {
         for (v, what) in [(l.lower, "limit lower"), (l.upper, "limit upper")] {
             if let Some(problem) = not_finite(v) {
-                return Err(format!(
-                    "{what} {problem}; a revolute joint needs finite limits in radians, e.g. \
-                     lower=\"-1.57\" upper=\"1.57\""
-                ));
+                return Err(if kind == JointKind::Revolute {
+                    format!(
+                        "{what} {problem}; a revolute joint needs finite limits in radians, e.g. \
+                         lower=\"-1.57\" upper=\"1.57\""
+                    )
+                } else {
+                    format!(
+                        "{what} {problem}; a prismatic joint needs finite limits in metres, e.g. \
+                         lower=\"0\" upper=\"0.04\""
+                    )
+                });
             }
         }
     }

@@ -50,6 +50,8 @@ struct ArmRoles {
     q0: Option<Vec<f32>>,
     #[serde(default)]
     domain: Option<Vec<[f32; 2]>>,
+    #[serde(default)]
+    finger_motion: Option<Vec<f32>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -120,6 +122,10 @@ pub struct Posture {
     /// `head.start_pan`: the range each pan's random initial angle is drawn from; default: the
     /// pan joints' common limits.
     pub start_pan: [f32; 2],
+    /// `arm.finger_motion`: the finger positions stage 2's pre-defined motion visits in turn
+    /// (radians, or metres for a sliding finger); default: 10% inside its lower limit, 10% inside
+    /// its upper limit, and back.
+    pub finger_motion: Vec<f32>,
 }
 
 impl Roles {
@@ -137,7 +143,8 @@ impl Roles {
             file: file.to_string(),
             message: e.to_string(),
         })?;
-        let revolute = |key: &str, name: &str| -> Result<(usize, usize), SimError> {
+        // a moving joint's indices; `sliding_ok`: a prismatic joint will do too (the finger)
+        let moving = |key: &str, name: &str, sliding_ok: bool| -> Result<(usize, usize), SimError> {
             let err = |problem: &str| SimError::RolesJoint {
                 file: file.to_string(),
                 key: key.to_string(),
@@ -146,11 +153,16 @@ impl Roles {
             };
             let ji = robot.joint(name).ok_or_else(|| err("which the URDF does not have"))?;
             let j = &robot.joints[ji];
-            if j.kind != JointKind::Revolute {
-                return Err(err("which is not a revolute joint"));
+            match j.kind {
+                JointKind::Revolute => {}
+                JointKind::Prismatic if sliding_ok => {}
+                JointKind::Prismatic => return Err(err("which is a prismatic joint; this role needs a revolute one")),
+                JointKind::Fixed if sliding_ok => return Err(err("which is not a revolute or prismatic joint")),
+                JointKind::Fixed => return Err(err("which is not a revolute joint")),
             }
-            Ok((ji, j.q_index.expect("revolute joints have a configuration index")))
+            Ok((ji, j.q_index.expect("moving joints have a configuration index")))
         };
+        let revolute = |key: &str, name: &str| moving(key, name, false);
         let link = |key: &str, name: &str| -> Result<usize, SimError> {
             robot.link(name).ok_or_else(|| SimError::RolesLink {
                 file: file.to_string(),
@@ -178,7 +190,7 @@ impl Roles {
             arm_q[i] = qi;
         }
         let arm_first_joint = arm_joints[0];
-        let (finger_joint, finger_q) = revolute("arm.finger", &raw.arm.finger)?;
+        let (finger_joint, finger_q) = moving("arm.finger", &raw.arm.finger, true)?;
         let mut camera_links = [0usize; 2];
         for (i, side) in ["left", "right"].iter().enumerate() {
             let cam = raw.cameras.get(*side).ok_or_else(|| SimError::RolesParse {
@@ -254,6 +266,7 @@ impl Roles {
             robot,
             &arm_joints,
             [head_tilt_joint, pan_left_joint, pan_right_joint],
+            finger_joint,
         )?;
         Ok(Roles {
             posture,
@@ -278,6 +291,7 @@ fn resolve_posture(
     robot: &Robot,
     arm_joints: &[usize; ARM_DOF],
     head_joints: [usize; 3],
+    finger_joint: usize,
 ) -> Result<Posture, SimError> {
     let bad = |message: String| SimError::RolesParse {
         file: file.to_string(),
@@ -373,7 +387,35 @@ fn resolve_posture(
         Some(p) => range("head.start_pan", p, pan_limits, "both pan joints' limits")?,
         None => pan_limits,
     };
+    let finger = &robot.joints[finger_joint];
+    let (flo, fhi) = (finger.lower, finger.upper);
+    let finger_motion = match &raw.arm.finger_motion {
+        None => {
+            let m = 0.1 * (fhi - flo);
+            vec![flo + m, fhi - m, flo + m]
+        }
+        Some(v) => {
+            if v.len() < 2 {
+                return Err(bad(format!(
+                    "`arm.finger_motion` has {} positions; the motion visits at least 2 (e.g. [{flo}, {fhi}, {flo}])",
+                    v.len()
+                )));
+            }
+            if let Some((i, a)) = v
+                .iter()
+                .enumerate()
+                .find(|(_, a)| !a.is_finite() || **a < flo - LIMIT_SLACK || **a > fhi + LIMIT_SLACK)
+            {
+                return Err(bad(format!(
+                    "`arm.finger_motion[{i}]` = {a} is outside arm.finger `{}`'s limits [{flo}, {fhi}]",
+                    finger.name
+                )));
+            }
+            v.clone()
+        }
+    };
     Ok(Posture {
+        finger_motion,
         rest,
         q0,
         domain,

@@ -52,6 +52,7 @@ fn the_built_in_robots_postures_are_the_values_its_runs_were_tuned_with() {
     assert_eq!(p.start_tilt, [-1.05f32, -0.35]);
     assert_eq!(p.start_pan, [-0.6f32, 0.6]);
     assert_eq!(p.domain, None);
+    assert_eq!(p.finger_motion, vec![-1.1f32, 0.3, -1.1]);
 }
 
 #[test]
@@ -167,4 +168,52 @@ fn a_robot_folder_round_trips_and_differences_are_named() {
     let f = RobotFiles::load(&dir.path().join("second.urdf"), None).unwrap();
     let e = World::from_robot(f, SimConfig::default()).unwrap_err().to_string();
     assert!(e.contains("roles.toml") && e.contains("missing `arm.q0`"), "{e}");
+}
+
+#[test]
+fn a_sliding_finger_is_a_prismatic_joint_that_moves_its_link_along_the_axis() {
+    use within_reach_sim::oracle::oracle;
+    let urdf = URDF.replace(
+        r#"<axis xyz="1 0 0"/>
+    <limit lower="-1.2" upper="0.4" effort="10" velocity="2"/>"#,
+        r#"<axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.02" effort="10" velocity="2"/>"#,
+    );
+    assert_ne!(urdf, URDF, "the index joint's axis and limits are in the shipped URDF");
+    let urdf = urdf.replacen(
+        r#"<joint name="index_proximal_joint" type="revolute">"#,
+        r#"<joint name="index_proximal_joint" type="prismatic">"#,
+        1,
+    );
+    let roles = with_line("finger_motion", None);
+    let robot = Robot::from_urdf_str(&urdf, "robot.urdf").expect("a prismatic joint loads");
+    let roles = Roles::from_toml_str(&roles, "roles.toml", &robot).expect("a sliding finger");
+    let motion = roles.posture.finger_motion.clone();
+    assert_eq!(motion.len(), 3);
+    assert!(
+        (motion[0] - 0.002).abs() < 1e-6 && (motion[1] - 0.018).abs() < 1e-6,
+        "{motion:?}"
+    );
+    let mut w = World::new(robot, roles, SimConfig::default()).unwrap();
+    w.set_finger(0.0);
+    let a = oracle(&w).link_pose("index_proximal").unwrap();
+    w.set_finger(0.015);
+    assert!((w.finger_angle() - 0.015).abs() < 1e-6);
+    let b = oracle(&w).link_pose("index_proximal").unwrap();
+    let moved = b.translation - a.translation;
+    // the axis is in the joint's frame, which is the link's at the joint's zero
+    let along = a.rotation * within_reach_sim::math::Vec3::new(0.0, 1.0, 0.0);
+    assert!((moved - along * 0.015).length() < 1e-5, "moved {moved:?}");
+    assert!(
+        b.rotation.abs_diff_eq(a.rotation, 1e-6),
+        "a slide does not turn the link"
+    );
+
+    // a head or arm role on a prismatic joint is refused, naming it
+    let text = ROLES.replace(r#"tilt = "head_tilt""#, r#"tilt = "index_proximal_joint""#);
+    let robot = Robot::from_urdf_str(&urdf, "robot.urdf").unwrap();
+    let e = Roles::from_toml_str(&text, "roles.toml", &robot)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("head.tilt") && e.contains("prismatic"), "{e}");
 }

@@ -92,9 +92,10 @@ pub fn weighted_centroid(map: &[f32], width: usize, threshold: f32) -> Option<Bl
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FingerMotionConfig {
-    /// Finger angles visited in turn, radians (default: curled, open, curled: a back-and-forth
-    /// flexion of the index, the pre-defined motion).
-    pub angles: Vec<f32>,
+    /// Finger positions visited in turn, radians (metres for a sliding finger) (default: the
+    /// robot's `arm.finger_motion`, in its roles file; the built-in robot's curls, opens and
+    /// curls the index, the pre-defined motion).
+    pub angles: Option<Vec<f32>>,
     /// Grey levels (0-255) a pixel must change by to count as moving (default 12: above the
     /// renderer's quantisation, below the contrast of a finger on the table).
     pub threshold: f32,
@@ -107,10 +108,19 @@ pub struct FingerMotionConfig {
     pub largest_blob_only: bool,
 }
 
+impl FingerMotionConfig {
+    /// The finger positions of the motion on `world`'s robot: `angles`, else its roles file's.
+    pub fn positions(&self, world: &World) -> Vec<f32> {
+        self.angles
+            .clone()
+            .unwrap_or_else(|| world.roles().posture.finger_motion.clone())
+    }
+}
+
 impl Default for FingerMotionConfig {
     fn default() -> Self {
         FingerMotionConfig {
-            angles: vec![-1.1, 0.3, -1.1],
+            angles: None,
             threshold: 12.0,
             min_pixels: 3,
             largest_blob_only: false,
@@ -124,14 +134,15 @@ impl Default for FingerMotionConfig {
 pub fn locate_hand_by_finger_motion(world: &mut World, cfg: &FingerMotionConfig) -> [Option<[f32; 2]>; 2] {
     let start = world.finger_angle();
     let (w, h) = (world.config().image_width, world.config().image_height);
-    let mut frames: Vec<[GreyImage; 2]> = Vec::with_capacity(cfg.angles.len() + 1);
+    let positions = cfg.positions(world);
+    let mut frames: Vec<[GreyImage; 2]> = Vec::with_capacity(positions.len() + 1);
     let grab = |world: &World| {
         let (mut l, mut r) = (GreyImage::default(), GreyImage::default());
         world.render_stereo(&mut l, &mut r);
         [l, r]
     };
     frames.push(grab(world));
-    for &a in &cfg.angles {
+    for &a in &positions {
         // a refused finger move (it would push into something) simply shows no motion
         world.set_finger(a);
         frames.push(grab(world));
