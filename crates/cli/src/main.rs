@@ -51,6 +51,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // a closed pipe (`within-reach check | head`) ends the process quietly, as it does other
+    // Unix tools, instead of a panic on the next print
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of one signal before any thread is started
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(args),

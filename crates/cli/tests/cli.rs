@@ -950,3 +950,78 @@ fn check_reports_what_each_posture_does() {
     );
     assert!(stderr(&o).contains("1 problem(s)"), "{}", stderr(&o));
 }
+
+/// The tiny preset end to end on a body with meshes: the built-in robot with every box of its
+/// collision shapes written as an STL mesh (in millimetres, with the URDF's scale, under a ROS
+/// package path). The run keeps the meshes in its copy, and `eval` reads the copy.
+#[test]
+fn the_tiny_pipeline_runs_on_a_body_with_meshes() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let body = dir.path().join("mesh-body");
+    let meshes = body.join("body_description/meshes");
+    std::fs::create_dir_all(&meshes).unwrap();
+    let mut urdf = within_reach_sim::assets::URDF.to_string();
+    let mut n = 0;
+    while let Some(start) = urdf.find("<box size=\"") {
+        let rest = &urdf[start + 11..];
+        let end = rest.find('"').unwrap();
+        let size: Vec<f32> = rest[..end].split_whitespace().map(|v| v.parse().unwrap()).collect();
+        let h = [size[0] / 2.0 * 1000.0, size[1] / 2.0 * 1000.0, size[2] / 2.0 * 1000.0];
+        let corner = |i: usize| {
+            let s = |b: usize| if i & b != 0 { 1.0 } else { -1.0 };
+            [s(1) * h[0], s(2) * h[1], s(4) * h[2]]
+        };
+        let quads = [
+            [0, 2, 6, 4],
+            [1, 5, 7, 3],
+            [0, 4, 5, 1],
+            [2, 3, 7, 6],
+            [0, 1, 3, 2],
+            [4, 6, 7, 5],
+        ];
+        let mut stl = String::from("solid b\n");
+        for q in quads {
+            for f in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+                stl += "facet normal 0 0 0\nouter loop\n";
+                for i in f {
+                    let c = corner(i);
+                    stl += &format!("vertex {} {} {}\n", c[0], c[1], c[2]);
+                }
+                stl += "endloop\nendfacet\n";
+            }
+        }
+        stl += "endsolid b\n";
+        std::fs::write(meshes.join(format!("box{n}.stl")), stl).unwrap();
+        let mesh =
+            format!("<mesh filename=\"package://body_description/meshes/box{n}.stl\" scale=\"0.001 0.001 0.001\"/>");
+        urdf.replace_range(start..start + 11 + end + 3, &mesh);
+        n += 1;
+    }
+    assert!(n >= 4, "the built-in robot has boxes: {n}");
+    std::fs::write(body.join("robot.urdf"), &urdf).unwrap();
+    std::fs::write(body.join("roles.toml"), within_reach_sim::assets::ROLES).unwrap();
+    let o = run(&["check", "--robot", body.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let out = dir.path().join("run");
+    let o = run(&[
+        "run",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--robot",
+        body.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("summary.json").exists());
+    // box0 is the torso's visual (not read: the cameras draw the collision shapes), box1 its collision
+    assert!(
+        out.join("robot/body_description/meshes/box1.stl").is_file(),
+        "the copy keeps its meshes"
+    );
+    assert!(!out.join("robot/body_description/meshes/box0.stl").exists());
+    let o = run(&["eval", out.to_str().unwrap(), "--fast"]);
+    assert!(o.status.success(), "eval on the run's own copy: {}", stderr(&o));
+}
