@@ -31,7 +31,6 @@ use within_reach_eval::fixation::OracleLocaliser;
 use within_reach_eval::reach::Labeller;
 use within_reach_learn::Regressor;
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::roles::ARM_DOF;
 use within_reach_sim::scene::Object;
 use within_reach_sim::{ArmOutcome, ObjectSet, Side, World, WorldState};
 use within_reach_stages::config::Preset;
@@ -40,7 +39,7 @@ use within_reach_stages::fixation::{
 };
 use within_reach_stages::hand_eye::{HandEyeConfig, HandTarget, predict};
 use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser};
-use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, contact_step, reward, state};
+use within_reach_stages::reach::{Fixator, ReachConfig, contact_step, reward, state, state_dim_of};
 use within_reach_stages::run_dir::{load_fixation, load_hand_eye, run_dirs};
 use within_reach_stages::tasks::HeadTask;
 
@@ -301,7 +300,7 @@ pub struct ReachCore {
     rng: ChaCha8Rng,
     q_cam: [f32; 3],
     out: ArmOutcome,
-    last_free: [f32; ARM_DOF],
+    last_free: Vec<f32>,
     t: usize,
     reachable: Option<bool>,
     info: Info,
@@ -314,7 +313,7 @@ fn restore(world: &mut World, state: &WorldState) {
 }
 
 fn contact_free(out: &ArmOutcome) -> bool {
-    !out.blocked && !out.palm_object && !out.palm_table && !out.touch.iter().any(|&t| t)
+    !out.blocked && !out.palm_object && !out.palm_table && !out.touch.any()
 }
 
 impl ReachCore {
@@ -326,7 +325,8 @@ impl ReachCore {
         kind: RewardKind,
         labeller: Option<Labeller>,
     ) -> Result<Self, pyo3::PyErr> {
-        cfg.validate().map_err(learn_error)?;
+        // the config bound to this robot's arm and hand (it validates)
+        let cfg = cfg.for_body(world).map_err(learn_error)?;
         let task = s12.fixation.head_task(world);
         Ok(ReachCore {
             initial: task.world.state(),
@@ -338,7 +338,7 @@ impl ReachCore {
             labeller,
             rng: ChaCha8Rng::seed_from_u64(0),
             q_cam: [0.0; 3],
-            out: ArmOutcome::default(),
+            out: world.touch(),
             t: 0,
             reachable: None,
             info: Info::default(),
@@ -351,9 +351,9 @@ impl ReachCore {
         let arm = w.arm_limits();
         let mut low: Vec<f32> = head.iter().chain(&arm).map(|l| l[0]).collect();
         let mut high: Vec<f32> = head.iter().chain(&arm).map(|l| l[1]).collect();
-        low.extend([0.0; within_reach_sim::roles::TOUCH_AREAS]);
-        high.extend([1.0; within_reach_sim::roles::TOUCH_AREAS]);
-        debug_assert_eq!(low.len(), STATE_DIM);
+        low.extend(vec![0.0; w.touch_areas()]);
+        high.extend(vec![1.0; w.touch_areas()]);
+        debug_assert_eq!(low.len(), state_dim_of(w));
         let b = &self.cfg.ddpg.action_bounds;
         let m = w.config().max_arm_delta;
         Spaces {
@@ -385,7 +385,7 @@ impl Core {
     pub fn action_dim(&self) -> usize {
         match self {
             Core::Head(_) => 3,
-            Core::Reach(_) => ARM_DOF,
+            Core::Reach(c) => c.task.world.arm_dof(),
         }
     }
 
@@ -508,7 +508,7 @@ impl Core {
             }
             Core::Reach(c) => {
                 let b = &c.cfg.ddpg.action_bounds;
-                let a: [f32; ARM_DOF] = std::array::from_fn(|i| action[i].clamp(b.min[i], b.max[i]));
+                let a: Vec<f32> = (0..b.len()).map(|i| action[i].clamp(b.min[i], b.max[i])).collect();
                 let world = &mut c.task.world;
                 // A1: "apply a_t", with the preset's guarded steps and sliding
                 let out = contact_step(world, &a, c.cfg.guarded_halvings, c.cfg.slide);
@@ -572,7 +572,7 @@ impl Core {
                 }
             }
             Core::Reach(c) => {
-                let mut s = Vec::with_capacity(STATE_DIM);
+                let mut s = Vec::with_capacity(state_dim_of(&c.task.world));
                 state(&c.q_cam, &c.task.world.arm_angles(), &c.out.touch, &mut s);
                 obs.vector.extend(s);
             }

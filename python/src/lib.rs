@@ -235,7 +235,7 @@ fn infos_py<'py>(py: Python<'py>, infos: &[Info], kind: &str) -> PyResult<Bound<
                 array_bool(py, infos.iter().map(|i| i.reachable.is_some()).collect()),
             )?;
         }
-        let touch: Vec<bool> = infos.iter().flat_map(|i| i.outcome.touch).collect();
+        let touch: Vec<bool> = infos.iter().flat_map(|i| i.outcome.touch.to_vec()).collect();
         let areas = touch.len() / n.max(1);
         d.set_item(
             "touch",

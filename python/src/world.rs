@@ -1,7 +1,7 @@
 //! `within_reach.World`: the simulator as the learner sees it (joint angles, pixels, touch), and
 //! the oracle's geometry in functions of their own that `within_reach.oracle` exposes.
 
-use crate::convert::{array_bool, array_f32, array_u8, vector};
+use crate::convert::{array_bool, array_f32, array_u8, numbers, vector};
 use crate::error::{Error, sim_error};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -9,7 +9,6 @@ use pyo3::types::PyDict;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
-use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
 use within_reach_sim::scene::{Colour, Object, ObjectKind, ObjectSet, ObjectShape};
 use within_reach_sim::{ArmOutcome, GreyImage, RgbImage, RobotFiles, SimConfig, World};
 
@@ -106,8 +105,8 @@ fn lower_debug(v: impl std::fmt::Debug) -> String {
     format!("{v:?}").to_lowercase()
 }
 
-fn limits_array<'py, const N: usize>(py: Python<'py>, l: &[[f32; 2]; N]) -> PyResult<Bound<'py, PyAny>> {
-    array_f32(py, l.iter().flatten().copied().collect(), &[N, 2])
+fn limits_array<'py>(py: Python<'py>, l: &[[f32; 2]]) -> PyResult<Bound<'py, PyAny>> {
+    array_f32(py, l.iter().flatten().copied().collect(), &[l.len(), 2])
 }
 
 #[pymethods]
@@ -120,10 +119,16 @@ impl PyWorld {
         })
     }
 
-    /// The arm's joint angles (7,).
+    /// The arm's joint angles (arm_dof,), shoulder to wrist.
     #[getter]
     fn arm_angles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        array_f32(py, self.world.arm_angles().to_vec(), &[ARM_DOF])
+        array_f32(py, self.world.arm_angles(), &[self.world.arm_dof()])
+    }
+
+    /// The number of arm joints (the roles file's `arm.joints`).
+    #[getter]
+    fn arm_dof(&self) -> usize {
+        self.world.arm_dof()
     }
 
     /// The head's angles (tilt, pan_left, pan_right).
@@ -138,7 +143,7 @@ impl PyWorld {
         self.world.finger_angle()
     }
 
-    /// The arm's joint limits (7, 2): low, high.
+    /// The arm's joint limits (arm_dof, 2): low, high.
     #[getter]
     fn arm_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         limits_array(py, &self.world.arm_limits())
@@ -163,30 +168,30 @@ impl PyWorld {
         self.world.config().max_arm_delta
     }
 
-    /// The number of touch areas.
+    /// The number of touch areas (the roles file's `touch.areas`).
     #[getter]
     fn touch_areas(&self) -> usize {
-        TOUCH_AREAS
+        self.world.touch_areas()
     }
 
-    /// Moves the arm by `delta` (7,), each component clamped to `max_arm_delta` and the result
+    /// Moves the arm by `delta` (arm_dof,), each component clamped to `max_arm_delta` and the result
     /// to the limits. A move that would push a link into the table, the object or the body is
     /// refused: the arm stays and the outcome's `blocked` is set.
     fn step_arm<'py>(&mut self, py: Python<'py>, delta: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-        let d: [f32; ARM_DOF] = vector(delta, "delta")?;
+        let d = numbers(delta, &[self.world.arm_dof()], "delta")?;
         outcome_dict(py, &self.world.step_arm(&d))
     }
 
-    /// Moves the arm to `q` (7,) (clamped), refused like a step if it would penetrate.
+    /// Moves the arm to `q` (arm_dof,) (clamped), refused like a step if it would penetrate.
     fn move_arm_to<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-        let q: [f32; ARM_DOF] = vector(q, "q")?;
+        let q = numbers(q, &[self.world.arm_dof()], "q")?;
         outcome_dict(py, &self.world.move_arm_to(&q))
     }
 
-    /// Places the arm at `q` (7,) unconditionally, as a reset does; `blocked` says whether it
+    /// Places the arm at `q` (arm_dof,) unconditionally, as a reset does; `blocked` says whether it
     /// penetrates.
     fn reset_arm<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-        let q: [f32; ARM_DOF] = vector(q, "q")?;
+        let q = numbers(q, &[self.world.arm_dof()], "q")?;
         outcome_dict(py, &self.world.reset_arm(&q))
     }
 

@@ -20,8 +20,9 @@ simulator's geometry in its place.
 ``WithinReach/Reach-v0`` (stage 3, Algorithm 1)
     ``run=DIR``: a trained run (``within-reach run``) or a stage-2 directory. Each episode
     places a random object, fixates it with the run's pi_fix (the gaze ``q_cam_fix``) and puts
-    the arm at q0. Observation: the paper's 18 values (``q_cam_fix``, the 7 arm angles, the 8
-    touch bits). Action: ``delta q`` (7,) within the preset's bounds. Reward: eq. (10) with the
+    the arm at q0. Observation: ``q_cam_fix`` (3), the arm angles (one per arm joint) and the
+    touch bits (one per touch area): the paper's 18 values on the built-in robot (7 joints, 8
+    areas). Action: ``delta q``, one per arm joint, within the preset's bounds. Reward: eq. (10) with the
     run's f_eta (``"robot"``), or with the palm's true fixation angles (``"oracle"``).
     Terminated when the palm touches the object; truncated after N_max steps. A refused step is
     followed by the backward action (one step of the budget) and the observation is the state

@@ -15,11 +15,11 @@ pub struct BodyArgs {
     /// a URDF file (its roles: --roles, else roles.toml beside it). Default: the built-in robot
     /// (assets/robots/within-reach, compiled in). A run keeps a copy in DIR/robot, which later
     /// commands on it use.
-    #[arg(long)]
+    #[arg(long, global = true)]
     pub robot: Option<PathBuf>,
     /// Roles file (TOML) naming the URDF's head, arm, cameras, palm and touch areas and the
     /// postures chosen for the robot, when it is not the robot folder's roles.toml.
-    #[arg(long, requires = "robot")]
+    #[arg(long, requires = "robot", global = true)]
     pub roles: Option<PathBuf>,
 }
 

@@ -1,6 +1,6 @@
 //! The binary as a user meets it: outputs on success, a clear message and a non-zero exit on
 //! bad input.
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn run(args: &[&str]) -> Output {
@@ -958,45 +958,9 @@ fn check_reports_what_each_posture_does() {
 fn the_tiny_pipeline_runs_on_a_body_with_meshes() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let body = dir.path().join("mesh-body");
-    let meshes = body.join("body_description/meshes");
-    std::fs::create_dir_all(&meshes).unwrap();
-    let mut urdf = within_reach_sim::assets::URDF.to_string();
-    let mut n = 0;
-    while let Some(start) = urdf.find("<box size=\"") {
-        let rest = &urdf[start + 11..];
-        let end = rest.find('"').unwrap();
-        let size: Vec<f32> = rest[..end].split_whitespace().map(|v| v.parse().unwrap()).collect();
-        let h = [size[0] / 2.0 * 1000.0, size[1] / 2.0 * 1000.0, size[2] / 2.0 * 1000.0];
-        let corner = |i: usize| {
-            let s = |b: usize| if i & b != 0 { 1.0 } else { -1.0 };
-            [s(1) * h[0], s(2) * h[1], s(4) * h[2]]
-        };
-        let quads = [
-            [0, 2, 6, 4],
-            [1, 5, 7, 3],
-            [0, 4, 5, 1],
-            [2, 3, 7, 6],
-            [0, 1, 3, 2],
-            [4, 6, 7, 5],
-        ];
-        let mut stl = String::from("solid b\n");
-        for q in quads {
-            for f in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-                stl += "facet normal 0 0 0\nouter loop\n";
-                for i in f {
-                    let c = corner(i);
-                    stl += &format!("vertex {} {} {}\n", c[0], c[1], c[2]);
-                }
-                stl += "endloop\nendfacet\n";
-            }
-        }
-        stl += "endsolid b\n";
-        std::fs::write(meshes.join(format!("box{n}.stl")), stl).unwrap();
-        let mesh =
-            format!("<mesh filename=\"package://body_description/meshes/box{n}.stl\" scale=\"0.001 0.001 0.001\"/>");
-        urdf.replace_range(start..start + 11 + end + 3, &mesh);
-        n += 1;
-    }
+    let (urdf, n) =
+        within_reach_sim::mesh::write_boxes_as_meshes(within_reach_sim::assets::URDF, &body, "body_description")
+            .unwrap();
     assert!(n >= 4, "the built-in robot has boxes: {n}");
     std::fs::write(body.join("robot.urdf"), &urdf).unwrap();
     std::fs::write(body.join("roles.toml"), within_reach_sim::assets::ROLES).unwrap();
@@ -1024,4 +988,105 @@ fn the_tiny_pipeline_runs_on_a_body_with_meshes() {
     assert!(!out.join("robot/body_description/meshes/box0.stl").exists());
     let o = run(&["eval", out.to_str().unwrap(), "--fast"]);
     assert!(o.status.success(), "eval on the run's own copy: {}", stderr(&o));
+}
+
+/// The built-in robot with a 6-joint arm (its wrist yaw fixed) and 6 touch areas (the proximal
+/// areas of the index and middle fingers no longer sensed), in `dir/six`.
+fn six_joint_body(dir: &Path) -> PathBuf {
+    let body = dir.join("six");
+    std::fs::create_dir_all(&body).unwrap();
+    let urdf = within_reach_sim::assets::URDF.replace(
+        "<joint name=\"wrist_yaw\" type=\"revolute\">",
+        "<joint name=\"wrist_yaw\" type=\"fixed\">",
+    );
+    assert_ne!(urdf, within_reach_sim::assets::URDF);
+    let roles = within_reach_sim::assets::ROLES
+        .replace(", \"wrist_yaw\"]", "]")
+        .replace(
+            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]",
+            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67]",
+        )
+        .replace(
+            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",
+            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2]",
+        )
+        .replace("areas = [\"index_proximal\", ", "areas = [")
+        .replace("\"middle_proximal\", ", "");
+    std::fs::write(body.join("robot.urdf"), urdf).unwrap();
+    std::fs::write(body.join("roles.toml"), roles).unwrap();
+    body
+}
+
+/// The tiny preset end to end on a body of 6 arm joints and 6 touch areas, the presets unchanged:
+/// stage 2's pairs have one column per joint, stage 3's networks take the 15-value state and
+/// give a 6-value action, `eval` reads the run's copy, and the run refuses the 7-joint robot.
+#[test]
+fn the_tiny_pipeline_runs_on_an_arm_of_six_joints() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let body = six_joint_body(dir.path());
+    let world = within_reach_sim::World::from_robot(
+        within_reach_sim::RobotFiles::load(&body, None).unwrap(),
+        within_reach_sim::SimConfig::default(),
+    )
+    .unwrap();
+    assert_eq!((world.arm_dof(), world.touch_areas()), (6, 6));
+    let out = dir.path().join("run");
+    let o = run(&[
+        "run",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--robot",
+        body.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pairs = std::fs::read_to_string(out.join("hand_eye/pairs.csv")).unwrap();
+    assert_eq!(pairs.lines().next(), Some("q0,q1,q2,q3,q4,q5,tilt,pan_left,pan_right"));
+    // the reaching policy's first layer reads 3 + 6 + 6 values, its last gives 6
+    let cfg = within_reach_stages::reach::ReachConfig::preset(within_reach_stages::config::Preset::Tiny);
+    let bound = cfg.for_body(&world).unwrap();
+    assert_eq!((bound.ddpg.obs_dim, bound.ddpg.action_dim), (15, 6));
+    assert_eq!(bound.noise.sigma, vec![0.01, 0.01, 0.01, 0.04, 0.04, 0.04]);
+    // per-joint values of another length are refused against the body, naming the key
+    let mut wrong = cfg.clone();
+    wrong.q0 = Some(vec![0.0; 7]);
+    let e = wrong.for_body(&world).unwrap_err().to_string();
+    assert!(e.contains("q0") && e.contains("6 joints"), "{e}");
+    let mut wrong = cfg.clone();
+    wrong.noise.sigma = vec![0.1; 5];
+    let e = wrong.for_body(&world).unwrap_err().to_string();
+    assert!(e.contains("noise.sigma"), "{e}");
+    within_reach_learn::Ddpg::load(&out.join("reach/policy.safetensors"), &bound.ddpg)
+        .expect("the saved policy has the 6-joint widths");
+    let o = run(&["eval", out.to_str().unwrap(), "--fast"]);
+    assert!(o.status.success(), "eval on the run's own copy: {}", stderr(&o));
+    // a stage's evaluation takes the robot after the subcommand too
+    let stage2 = out.join("hand_eye");
+    let o = run(&[
+        "eval",
+        "hand-eye",
+        stage2.to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--poses",
+        "5",
+        "--robot",
+        body.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "eval hand-eye DIR --robot: {}", stderr(&o));
+    // an unfinished run (its completion file gone) resumed on the 7-joint robot is refused
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    let builtin = assets().join("robots/within-reach");
+    let o = run(&[
+        "run",
+        "--resume",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--robot",
+        builtin.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("trained on another robot"), "{}", stderr(&o));
 }

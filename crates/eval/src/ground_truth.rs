@@ -59,7 +59,6 @@ impl Default for GroundTruthConfig {
 
 #[derive(Debug, Clone, Copy)]
 struct Entry {
-    q: [f32; 7],
     palm: Vec3,
 }
 
@@ -72,6 +71,9 @@ const MARGIN: f32 = 0.25;
 pub struct GroundTruth {
     config: GroundTruthConfig,
     entries: Vec<Entry>,
+    /// The entries' arm angles, `arm_dof` per entry, in the entries' order.
+    qs: Vec<f32>,
+    arm_dof: usize,
     nbx: usize,
     nby: usize,
     bins: Vec<Vec<u32>>,
@@ -93,11 +95,15 @@ impl GroundTruth {
         let nby = ((TABLE_Y[1] - TABLE_Y[0] + 2.0 * MARGIN) / BIN).ceil() as usize;
         let mut bins = vec![Vec::new(); nbx * nby];
         let mut entries = Vec::new();
+        let mut qs = Vec::new();
         let mut w = world.clone();
         w.place_object(None);
         let limits = w.arm_limits();
+        let mut q = vec![0.0f32; limits.len()];
         for _ in 0..config.library_samples {
-            let q: [f32; 7] = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
+            for (qi, &[lo, hi]) in q.iter_mut().zip(&limits) {
+                *qi = rng.random_range(lo..=hi);
+            }
             if w.reset_arm(&q).blocked {
                 continue;
             }
@@ -107,12 +113,15 @@ impl GroundTruth {
             }
             if let Some((bx, by)) = bin_of(palm.x, palm.y, nbx, nby) {
                 bins[by * nbx + bx].push(entries.len() as u32);
-                entries.push(Entry { q, palm });
+                entries.push(Entry { palm });
+                qs.extend_from_slice(&q);
             }
         }
         GroundTruth {
             config: config.clone(),
             entries,
+            qs,
+            arm_dof: limits.len(),
             nbx,
             nby,
             bins,
@@ -126,7 +135,7 @@ impl GroundTruth {
 
     /// Whether the palm can touch `object` (placed in a copy of `world`): a witness
     /// configuration, or `None` if the search found none.
-    pub fn witness(&self, world: &World, object: &Object, rng: &mut impl Rng) -> Option<[f32; 7]> {
+    pub fn witness(&self, world: &World, object: &Object, rng: &mut impl Rng) -> Option<Vec<f32>> {
         let cfg = &self.config;
         let mut w = world.clone();
         w.place_object(Some(object.clone()));
@@ -164,7 +173,8 @@ impl GroundTruth {
             if tried == cfg.candidates {
                 break;
             }
-            let mut q = self.entries[e as usize].q;
+            let n = self.arm_dof;
+            let mut q = self.qs[e as usize * n..(e as usize + 1) * n].to_vec();
             let out = w.reset_arm(&q);
             if out.blocked {
                 continue;
@@ -185,10 +195,12 @@ impl GroundTruth {
                 let dq = damped_least_squares(&jac, dp, 0.05);
                 let scale = if failures == 0 { 1.0 } else { 0.5 };
                 let noise = if failures == 0 { 0.0 } else { 0.15 };
-                let next: [f32; 7] = std::array::from_fn(|i| {
-                    let v = q[i] + scale * dq[i] + noise * rng.random_range(-1.0f32..1.0);
-                    v.clamp(limits[i][0], limits[i][1])
-                });
+                let next: Vec<f32> = (0..n)
+                    .map(|i| {
+                        let v = q[i] + scale * dq[i] + noise * rng.random_range(-1.0f32..1.0);
+                        v.clamp(limits[i][0], limits[i][1])
+                    })
+                    .collect();
                 let out = w.move_arm_to(&next);
                 if out.blocked {
                     failures += 1;
@@ -208,8 +220,8 @@ impl GroundTruth {
     }
 }
 
-/// `J^T (J J^T + lambda^2 Id)^-1 dp` for a 3 x 7 Jacobian given as 7 columns.
-fn damped_least_squares(jac: &[Vec3; 7], dp: Vec3, lambda: f32) -> [f32; 7] {
+/// `J^T (J J^T + lambda^2 Id)^-1 dp` for a 3 x n Jacobian given as its n columns.
+fn damped_least_squares(jac: &[Vec3], dp: Vec3, lambda: f32) -> Vec<f32> {
     let mut a = [[0.0f64; 3]; 3];
     for c in jac {
         let c = [c.x as f64, c.y as f64, c.z as f64];
@@ -224,7 +236,9 @@ fn damped_least_squares(jac: &[Vec3; 7], dp: Vec3, lambda: f32) -> [f32; 7] {
     }
     let b = [dp.x as f64, dp.y as f64, dp.z as f64];
     let y = within_reach_sim::math::solve3(a, b).unwrap_or([0.0; 3]);
-    std::array::from_fn(|k| (jac[k].x as f64 * y[0] + jac[k].y as f64 * y[1] + jac[k].z as f64 * y[2]) as f32)
+    jac.iter()
+        .map(|c| (c.x as f64 * y[0] + c.y as f64 * y[1] + c.z as f64 * y[2]) as f32)
+        .collect()
 }
 
 /// Ground truth over a regular grid of object positions on the table, for one object template.

@@ -7,7 +7,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::roles::ARM_DOF;
 use within_reach_sim::{Side, World};
 use within_reach_stages::fixation::run_target_episode;
 use within_reach_stages::hand_eye::{HandEyePair, HandTarget, predict};
@@ -17,21 +16,33 @@ use within_reach_stages::run_dir::HandEyeArtifacts;
 use crate::fixation::{MISS_PX, quantile};
 
 /// The links whose origins, averaged over the finger motion's angles, are the hand's point as the
-/// finger motion sees it: 0.99 px median from the localiser's centroid, against 1.58 px for the
-/// medial link's origin alone and 5.97 px for the palm centre
-/// (`cargo run --release -p within-reach-experiments --example finger_loc -- --point sweep`).
-pub const HAND_POINT_LINKS: [&str; 2] = ["index_medial", "index_distal"];
+/// finger motion sees it: what the driven finger joint (`arm.finger`) moves beyond its own link
+/// (on the built-in robot the index's medial and distal links: 0.99 px median from the
+/// localiser's centroid, against 1.58 px for the medial link's origin alone and 5.97 px for the
+/// palm centre: `cargo run --release -p within-reach-experiments --example finger_loc -- --point
+/// sweep`), or the finger joint's own link when it carries no other (a one-link finger).
+pub fn hand_point_links(world: &World) -> Vec<String> {
+    let robot = oracle(world).robot();
+    let finger_q = world.roles().finger_q;
+    let Some(joint) = robot.joints.iter().find(|j| j.q_index == Some(finger_q)) else {
+        return Vec::new();
+    };
+    let carried = robot.subtree(joint.child);
+    let links = if carried.len() > 1 { &carried[1..] } else { &carried[..] };
+    links.iter().map(|&l| robot.links[l].name.clone()).collect()
+}
 
 /// The hand's point the finger motion localises, in world coordinates: the mean of the origins
-/// of [`HAND_POINT_LINKS`] at the finger's current angle and at each angle of `motion`, i.e. the
-/// middle of what moves (the palm centre for a robot without those links).
+/// of [`hand_point_links`] at the finger's current angle and at each angle of `motion`, i.e. the
+/// middle of what moves (the palm centre for a robot without such links).
 pub fn hand_point(world: &World, motion: &FingerMotionConfig) -> Vec3 {
+    let links = hand_point_links(world);
     let mut w = world.clone();
     let start = w.finger_angle();
     let (mut acc, mut n) = (Vec3::ZERO, 0.0f32);
     for a in std::iter::once(start).chain(motion.positions(world)) {
         w.set_finger(a);
-        for link in HAND_POINT_LINKS {
+        for link in &links {
             if let Some(p) = oracle(&w).link_pose(link) {
                 acc += p.translation;
                 n += 1.0;
@@ -76,13 +87,9 @@ pub struct HandEyeEval {
 
 /// A held-out arm pose: the arm touches nothing and both the hand's point and the palm can be
 /// fixated within the head's limits; with their fixation angles.
-pub fn labelled_pose(
-    world: &mut World,
-    q: &[f32; ARM_DOF],
-    motion: &FingerMotionConfig,
-) -> Option<([f32; 3], [f32; 3])> {
+pub fn labelled_pose(world: &mut World, q: &[f32], motion: &FingerMotionConfig) -> Option<([f32; 3], [f32; 3])> {
     let out = world.reset_arm(q);
-    if out.blocked || out.palm_table || out.palm_object || out.touch.iter().any(|&t| t) {
+    if out.blocked || out.palm_table || out.palm_object || out.touch.any() {
         return None;
     }
     let o = oracle(world);
@@ -108,7 +115,7 @@ fn map_eval(
     art: &mut HandEyeArtifacts,
     poses: usize,
     rng: &mut ChaCha8Rng,
-    mut draw: impl FnMut(&mut ChaCha8Rng) -> Option<[f32; ARM_DOF]>,
+    mut draw: impl FnMut(&mut ChaCha8Rng) -> Option<Vec<f32>>,
 ) -> MapEval {
     let mut w = world.clone();
     w.place_object(None);
@@ -175,14 +182,14 @@ pub fn evaluate_hand_eye(
     let domain = cfg.domain(world);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let inside = map_eval(world, art, poses, &mut rng, |rng| {
-        Some(std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1])))
+        Some(domain.iter().map(|&[lo, hi]| rng.random_range(lo..=hi)).collect())
     });
     // poses within the limits but outside the domain, by rejection: none when the domain covers
     // the limits (a half-width of pi or more), and at most OUTSIDE_DRAWS draws per pose
     let room = domain.iter().zip(&limits).any(|([lo, hi], [a, b])| lo > a || hi < b);
     let outside = map_eval(world, art, if room { poses } else { 0 }, &mut rng, |rng| {
         (0..OUTSIDE_DRAWS).find_map(|_| {
-            let q: [f32; ARM_DOF] = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
+            let q: Vec<f32> = limits.iter().map(|&[lo, hi]| rng.random_range(lo..=hi)).collect();
             q.iter().zip(&domain).any(|(v, [lo, hi])| v < lo || v > hi).then_some(q)
         })
     });

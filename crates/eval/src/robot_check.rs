@@ -222,8 +222,7 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let (mut free, mut seen) = (0usize, 0usize);
     for _ in 0..DOMAIN_POSES {
-        let q: [f32; within_reach_sim::roles::ARM_DOF] =
-            std::array::from_fn(|i| rng.random_range(domain[i][0]..=domain[i][1]));
+        let q: Vec<f32> = domain.iter().map(|&[lo, hi]| rng.random_range(lo..=hi)).collect();
         if w.reset_arm(&q).blocked {
             continue;
         }

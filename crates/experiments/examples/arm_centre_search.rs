@@ -27,7 +27,7 @@ fn main() {
     for _ in 0..poses {
         let q: [f32; 7] = std::array::from_fn(|i| rng.random_range(lim[i][0]..lim[i][1]));
         let out = w.reset_arm(&q);
-        if out.blocked || out.touch.iter().any(|&t| t) || out.palm_table {
+        if out.blocked || out.touch.any() || out.palm_table {
             continue;
         }
         let o = oracle(&w);

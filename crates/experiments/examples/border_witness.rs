@@ -42,7 +42,7 @@ fn main() {
     let out_of_reach = read_out_of_reach_cells(&fig5).unwrap_or_else(|e| args.fail(e));
 
     let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
-    let arm_centre = world.roles().posture.q0;
+    let arm_centre = world.roles().posture.q0.clone();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let gt = GroundTruth::build(&world, &GroundTruthConfig::default(), &mut rng);
     let limits = world.arm_limits();

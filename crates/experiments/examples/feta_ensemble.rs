@@ -23,7 +23,8 @@ use within_reach_eval::hand_eye::{angle_error_deg, hand_point, labelled_pose};
 use within_reach_experiments::Args;
 use within_reach_learn::Regressor;
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::roles::ARM_DOF;
+/// The built-in robot's arm joints (this experiment is about its f_eta).
+const ARM_DOF: usize = 7;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::{fit_f_eta, predict};
 use within_reach_stages::run_dir::load_hand_eye;

@@ -30,7 +30,7 @@ fn main() {
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let lim = w.arm_limits();
-    let mid = w.roles().posture.q0;
+    let mid = w.roles().posture.q0.clone();
     let mut sample = |count: usize, rng: &mut rand_chacha::ChaCha8Rng| {
         let (mut x, mut y, mut tries) = (Vec::new(), Vec::new(), 0);
         while x.len() / 7 < count {

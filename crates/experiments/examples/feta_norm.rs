@@ -18,7 +18,8 @@ use rand::{Rng, SeedableRng};
 use within_reach_eval::hand_eye::{angle_error_deg, labelled_pose};
 use within_reach_experiments::Args;
 use within_reach_learn::Regressor;
-use within_reach_sim::roles::ARM_DOF;
+/// The built-in robot's arm joints (this experiment is about its f_eta).
+const ARM_DOF: usize = 7;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::{HandEyePair, fit_f_eta, predict};
 use within_reach_stages::run_dir::load_hand_eye;
@@ -66,14 +67,14 @@ fn main() {
         }
     }
 
-    let xs: Vec<f32> = art.pairs.iter().flat_map(|p| p.q_robot).collect();
+    let xs: Vec<f32> = art.pairs.iter().flat_map(|p| p.q_robot.iter().copied()).collect();
     let ys: Vec<f32> = art.pairs.iter().flat_map(|p| p.q_cam).collect();
     let (sx, sy) = (stats(&xs, ARM_DOF), stats(&ys, 3));
     let scaled: Vec<HandEyePair> = art
         .pairs
         .iter()
         .map(|p| HandEyePair {
-            q_robot: std::array::from_fn(|i| (p.q_robot[i] - sx[i].0) / sx[i].1),
+            q_robot: (0..ARM_DOF).map(|i| (p.q_robot[i] - sx[i].0) / sx[i].1).collect(),
             q_cam: std::array::from_fn(|i| (p.q_cam[i] - sy[i].0) / sy[i].1),
         })
         .collect();

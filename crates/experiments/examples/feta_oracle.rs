@@ -69,7 +69,7 @@ fn main() {
         };
         own_err.push(angle_error_deg(&p.q_cam, &q_cam));
         pairs.push(HandEyePair {
-            q_robot: p.q_robot,
+            q_robot: p.q_robot.clone(),
             q_cam,
         });
     }
@@ -99,7 +99,7 @@ fn main() {
         .to_string();
     let text = within_reach_stages::config::to_toml(&run).expect("config");
     std::fs::write(out.join(files::CONFIG), text).expect("write config");
-    write_pairs(&out.join(hand_eye_files::PAIRS), &pairs).expect("write pairs");
+    write_pairs(&out.join(hand_eye_files::PAIRS), world.arm_dof(), &pairs).expect("write pairs");
     f.save(&out.join(hand_eye_files::F_ETA)).expect("save f_eta");
     println!(
         "{}: {} pairs ({} skipped), target {}; the robot's labels are {:.2} deg (median) from it; \

@@ -2,7 +2,7 @@
 //! the palm centre and of a point of the index finger, on 300 random arm poses with the hand in
 //! view (seed 5). Backs EXPERIMENTS.md, "Stage 2: the hand localiser and the hand's point" and
 //! "World: design-time poses and points (q0, the rest pose, the hand point)" (the hand point
-//! `HAND_POINT_LINKS` in crates/eval/src/hand_eye.rs: the mean of the index's medial and distal
+//! `hand_point_links` in crates/eval/src/hand_eye.rs: the mean of the index's medial and distal
 //! link origins over the motion, `--point sweep`):
 //!
 //! `cargo run --release -p within-reach-experiments --example finger_loc -- [OPTIONS]`

@@ -76,7 +76,7 @@ fn main() {
                 first = false;
             }
             let a = w.arm_angles();
-            if last_angles == Some(a) {
+            if last_angles.as_ref() == Some(&a) {
                 stalled += 1;
             }
             last_angles = Some(a);

@@ -46,7 +46,13 @@ fn main() {
     let configs: usize = args.positional_or(0, "CONFIGS", 1500);
     args.finish();
     let world = World::default_robot(SimConfig::default()).expect("robot");
-    let rest_arm = world.roles().posture.rest;
+    let rest_arm: [f32; 7] = world
+        .roles()
+        .posture
+        .rest
+        .clone()
+        .try_into()
+        .expect("the built-in robot's 7 arm joints");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let heads = |n: usize, rng: &mut rand_chacha::ChaCha8Rng| -> Vec<[f32; 3]> {
         (0..n)

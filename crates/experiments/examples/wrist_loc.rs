@@ -27,7 +27,7 @@ fn main() {
         args.fail(format!("--joint {joint}: expected 0 to 6"));
     }
     let mut w = World::default_robot(SimConfig::default()).expect("robot");
-    let arm_centre = w.roles().posture.q0;
+    let arm_centre = w.roles().posture.q0.clone();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let lim = w.arm_limits();
     let (iw, ih) = (w.config().image_width, w.config().image_height);

@@ -13,11 +13,12 @@ use crate::inverting::ActionBounds;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DdpgConfig {
-    /// Observation width: stage 3 uses 3 camera + 7 arm angles + 8 touch bits = 18. With an
+    /// Observation width: stage 3 uses 3 camera angles + one per arm joint + one bit per touch
+    /// area (18 on the paper's robot). With an
     /// `encoder`, the observation is the image's `channels * height * width` pixels (row-major
     /// `[c, h, w]`) followed by `obs_dim - c*h*w` vector values.
     pub obs_dim: usize,
-    /// Action width: stage 3's `delta q_robot`, 7.
+    /// Action width: stage 3's `delta q_robot`, one per arm joint (7 on the paper's robot).
     pub action_dim: usize,
     /// Actor hidden widths (Section II.C: 200, 150).
     pub actor_hidden: Vec<usize>,

@@ -53,13 +53,16 @@ pub fn bench_reach(
     use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
     use within_reach_stages::hand_eye::{HandEyeConfig, predict};
     use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
-    use within_reach_stages::reach::{Fixator, ReachConfig, STATE_DIM, train};
+    use within_reach_stages::reach::{Fixator, ReachConfig, train};
     let err = |e: within_reach_learn::LearnError| RunError::from(e);
     let mut cfg = ReachConfig::preset(preset);
     cfg.episodes = episodes;
     if let Some(t) = threads {
         cfg.ddpg.threads = t;
     }
+    // the widths of `world`'s arm and hand
+    let cfg = cfg.for_body(world).map_err(err)?;
+    let (obs, act) = (cfg.ddpg.obs_dim, cfg.ddpg.action_dim);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // pi_fix as the pixel actor of stage 1 (the cost of its forward passes is what matters)
     let fcfg = FixationConfig {
@@ -77,7 +80,7 @@ pub fn bench_reach(
         within_reach_stages::perception::Foreground::of(&localiser),
     )
     .map_err(err)?;
-    let mut f_eta = Regressor::new(&HandEyeConfig::default().f_eta, &mut rng).map_err(err)?;
+    let mut f_eta = Regressor::new(&HandEyeConfig::default().f_eta_for(act), &mut rng).map_err(err)?;
     let mut fixator = Fixator {
         config: &fcfg,
         policy: &mut policy,
@@ -95,9 +98,9 @@ pub fn bench_reach(
     let mut agent = Ddpg::new(&cfg.ddpg, &mut rng).map_err(err)?;
     let mut replay = ReplayBuffer::for_config(&cfg.ddpg).map_err(err)?;
     for _ in 0..cfg.ddpg.batch_size.max(1000) {
-        let s: Vec<f32> = (0..STATE_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let s2: Vec<f32> = (0..STATE_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let a: Vec<f32> = (0..7).map(|_| rng.random_range(-0.05..0.05)).collect();
+        let s: Vec<f32> = (0..obs).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let s2: Vec<f32> = (0..obs).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let a: Vec<f32> = (0..act).map(|_| rng.random_range(-0.05..0.05)).collect();
         let r = rng.random_range(-0.3..0.0);
         replay.push(&s, &a, r, &s2, false, false).map_err(err)?;
     }
@@ -118,7 +121,7 @@ pub fn bench_reach(
     for _ in 0..20 {
         let t = Instant::now();
         for _ in 0..200 {
-            let d: [f32; 7] = std::array::from_fn(|_| rng.random_range(-0.05..0.05));
+            let d: Vec<f32> = (0..act).map(|_| rng.random_range(-0.05..0.05)).collect();
             if w.step_arm(&d).blocked {
                 w.reset_arm(&q0);
             }

@@ -130,6 +130,9 @@ pub fn run_pipeline(
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary, RunError> {
     run.pipeline.validate()?;
+    // the per-joint settings must fit this robot's arm before anything is written
+    run.pipeline.hand_eye.check_body(world)?;
+    run.pipeline.reach.for_body(world)?;
     let _lock = RunLock::acquire(dir)?;
     create_run_dir(dir)?;
     within_reach_stages::run_robot::keep_robot(dir, world)?;

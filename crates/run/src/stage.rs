@@ -258,6 +258,14 @@ pub fn train(
     world: &World,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<StageDone, RunError> {
+    // the per-joint settings must fit this robot's arm before anything is written
+    match run {
+        StageRun::Fixation(_) => {}
+        StageRun::HandEye(r) => r.hand_eye.check_body(world)?,
+        StageRun::Reach(r) => {
+            r.reach.for_body(world)?;
+        }
+    }
     let _lock = crate::lock::RunLock::acquire(dir)?;
     within_reach_stages::run_robot::keep_robot(dir, world)?;
     let mut recent = VecDeque::new();

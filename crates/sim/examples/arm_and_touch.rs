@@ -22,7 +22,6 @@
 use std::path::PathBuf;
 
 use within_reach_sim::bench::REACH_POSE;
-use within_reach_sim::roles::ARM_DOF;
 use within_reach_sim::scene::Object;
 use within_reach_sim::{ArmOutcome, Colour, GreyImage, ObjectKind, ObjectShape, Side, SimConfig, World};
 
@@ -74,12 +73,17 @@ fn options() -> Options {
     o
 }
 
-fn bits(t: &[bool]) -> String {
-    t.iter().map(|&b| if b { '1' } else { '0' }).collect()
+fn bits(t: &within_reach_sim::Touch) -> String {
+    t.iter().map(|b| if b { '1' } else { '0' }).collect()
 }
 
 fn report(label: &str, w: &World, out: &ArmOutcome) {
-    let q = w.arm_angles().map(|v| format!("{v:+.3}")).join(" ");
+    let q = w
+        .arm_angles()
+        .iter()
+        .map(|v| format!("{v:+.3}"))
+        .collect::<Vec<_>>()
+        .join(" ");
     println!(
         "{label:>8}  [{q}]  blocked {:5}  touch {}  finger-object {:5}  palm-object {:5}",
         out.blocked,
@@ -126,12 +130,13 @@ fn main() {
     render(&world, &opts.out, "before");
 
     // six steps down, then two requests far beyond the bound, up
-    let mut deltas = vec![[0.0f32; ARM_DOF]; 6];
+    let n = world.arm_dof();
+    let mut deltas = vec![vec![0.0f32; n]; 6];
     for d in &mut deltas {
         d[1] = -opts.step;
     }
     for _ in 0..2 {
-        let mut d = [0.0f32; ARM_DOF];
+        let mut d = vec![0.0f32; n];
         d[1] = 0.5;
         deltas.push(d);
     }
@@ -156,7 +161,7 @@ fn main() {
             assert_eq!(after, before, "a refused step leaves the arm where it was");
         }
         blocked += out.blocked as usize;
-        touched += (out.palm_object || out.touch.iter().any(|&t| t)) as usize;
+        touched += (out.palm_object || out.touch.any()) as usize;
     }
     render(&world, &opts.out, "after");
     println!(

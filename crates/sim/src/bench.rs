@@ -7,7 +7,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::image::GreyImage;
-use crate::roles::ARM_DOF;
 use crate::scene::ObjectSet;
 use crate::world::World;
 
@@ -45,8 +44,9 @@ impl Default for SimBenchOptions {
     }
 }
 
-/// A configuration near the table: the arm reaching forward and down, where contacts happen.
-pub const REACH_POSE: [f32; ARM_DOF] = [0.5, -0.2, -0.9, -1.5, 1.5, 0.8, -0.1];
+/// A configuration of a 7-joint arm near the table: the built-in robot reaching forward and
+/// down, where contacts happen. An arm of another joint count starts at its roles file's q0.
+pub const REACH_POSE: [f32; 7] = [0.5, -0.2, -0.9, -1.5, 1.5, 0.8, -0.1];
 
 /// Random arm steps near the table (so that the contact code is exercised), then stereo renders.
 pub fn run(world: &World, opts: &SimBenchOptions) -> SimBenchReport {
@@ -54,20 +54,26 @@ pub fn run(world: &World, opts: &SimBenchOptions) -> SimBenchReport {
     let mut w = world.clone();
     w.place_random_object(ObjectSet::Seen, &mut rng);
     // pre-drawn deltas so that random number generation is not measured
-    let deltas: Vec<[f32; ARM_DOF]> = (0..4096)
-        .map(|_| std::array::from_fn(|_| rng.random_range(-0.05..0.05)))
+    let n = w.arm_dof();
+    let deltas: Vec<Vec<f32>> = (0..4096)
+        .map(|_| (0..n).map(|_| rng.random_range(-0.05..0.05)).collect())
         .collect();
-    w.reset_arm(&REACH_POSE);
+    let start_pose = if n == REACH_POSE.len() {
+        REACH_POSE.to_vec()
+    } else {
+        w.roles().posture.q0.clone()
+    };
+    w.reset_arm(&start_pose);
     let (mut steps, mut blocked, mut touched) = (0u64, 0u64, 0u64);
     let start = Instant::now();
     while start.elapsed().as_secs_f64() < opts.seconds {
         for k in 0..4096 {
             if k % 100 == 0 {
-                w.reset_arm(&REACH_POSE);
+                w.reset_arm(&start_pose);
             }
             let out = w.step_arm(&deltas[k]);
             blocked += out.blocked as u64;
-            touched += (out.touch.iter().any(|&t| t) || out.palm_object || out.palm_table) as u64;
+            touched += (out.touch.any() || out.palm_object || out.palm_table) as u64;
         }
         steps += 4096;
     }

@@ -41,6 +41,7 @@ pub mod robot;
 pub mod roles;
 pub mod scene;
 pub mod shape;
+pub mod touch;
 pub mod world;
 
 pub use body::RobotFiles;
@@ -50,6 +51,7 @@ pub use image::{GreyImage, RgbImage};
 pub use robot::Robot;
 pub use roles::Roles;
 pub use scene::{Colour, ObjectKind, ObjectSet, ObjectShape, Scene};
+pub use touch::Touch;
 pub use world::{ArmOutcome, Side, World, WorldState};
 
 /// Folder of the default robot, relative to the workspace root.

@@ -165,3 +165,61 @@ pub fn resolve(filename: &str, urdf_dir: &Path) -> Result<PathBuf, String> {
         Err(format!("`{filename}`: {} does not exist", p.display()))
     }
 }
+
+/// The mesh twin of a URDF made of primitives, for tests and benchmarks: every `<box size="..."/>`
+/// of `urdf` becomes an ASCII STL file `dir/PACKAGE/meshes/box{n}.stl` in millimetres, named by
+/// `package://PACKAGE/meshes/box{n}.stl` with the URDF's scale 0.001, so that the twin is the same
+/// body through the mesh path (loader, scale, package lookup, convex hulls, triangle ray casts).
+/// Returns the twin's URDF text (save it in `dir` with the roles file) and the number of boxes.
+pub fn write_boxes_as_meshes(urdf: &str, dir: &Path, package: &str) -> std::io::Result<(String, usize)> {
+    let meshes = dir.join(package).join("meshes");
+    std::fs::create_dir_all(&meshes)?;
+    let mut urdf = urdf.to_string();
+    let mut n = 0;
+    let open = "<box size=\"";
+    while let Some(start) = urdf.find(open) {
+        let rest = &urdf[start + open.len()..];
+        let end = rest
+            .find('"')
+            .ok_or_else(|| std::io::Error::other("a <box size=\"...\"> without its closing quote"))?;
+        let size: Vec<f32> = rest[..end]
+            .split_whitespace()
+            .map(|v| v.parse().map_err(|_| std::io::Error::other(format!("box size {v:?}"))))
+            .collect::<Result<_, _>>()?;
+        if size.len() != 3 {
+            return Err(std::io::Error::other(format!("a box of {} sizes", size.len())));
+        }
+        let h = [size[0] * 500.0, size[1] * 500.0, size[2] * 500.0];
+        let corner = |i: usize| {
+            let s = |b: usize| if i & b != 0 { 1.0 } else { -1.0 };
+            [s(1) * h[0], s(2) * h[1], s(4) * h[2]]
+        };
+        let quads = [
+            [0, 2, 6, 4],
+            [1, 5, 7, 3],
+            [0, 4, 5, 1],
+            [2, 3, 7, 6],
+            [0, 1, 3, 2],
+            [4, 6, 7, 5],
+        ];
+        let mut stl = String::from("solid b\n");
+        for q in quads {
+            for f in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+                stl += "facet normal 0 0 0\nouter loop\n";
+                for i in f {
+                    let c = corner(i);
+                    stl += &format!("vertex {} {} {}\n", c[0], c[1], c[2]);
+                }
+                stl += "endloop\nendfacet\n";
+            }
+        }
+        stl += "endsolid b\n";
+        std::fs::write(meshes.join(format!("box{n}.stl")), stl)?;
+        let mesh = format!("<mesh filename=\"package://{package}/meshes/box{n}.stl\" scale=\"0.001 0.001 0.001\"/>");
+        // the element's end: the size's closing quote and "/>"
+        let tail = rest[end..].find("/>").map_or(end + 1, |k| end + k + 2);
+        urdf.replace_range(start..start + open.len() + tail, &mesh);
+        n += 1;
+    }
+    Ok((urdf, n))
+}

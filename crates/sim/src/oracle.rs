@@ -6,7 +6,6 @@
 use crate::image::RgbImage;
 use crate::math::{Pose, Vec3};
 use crate::render::{Camera, PixelLabel};
-use crate::roles::ARM_DOF;
 use crate::scene::Object;
 use crate::world::{Side, World};
 
@@ -59,7 +58,7 @@ impl<'a> Oracle<'a> {
     }
 
     /// The palm centre for the arm at `q_arm`, the rest of the robot as it is.
-    pub fn palm_centre_at(&self, q_arm: &[f32; ARM_DOF]) -> Vec3 {
+    pub fn palm_centre_at(&self, q_arm: &[f32]) -> Vec3 {
         let mut w = self.world.clone();
         w.reset_arm(q_arm);
         oracle(&w).palm_centre()
@@ -253,7 +252,7 @@ impl Oracle<'_> {
         w.place_object(None);
         let limits = w.arm_limits();
         for _ in 0..samples {
-            let q: [f32; ARM_DOF] = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
+            let q: Vec<f32> = limits.iter().map(|&[lo, hi]| rng.random_range(lo..=hi)).collect();
             let out = w.reset_arm(&q);
             if out.blocked {
                 continue;
@@ -350,7 +349,7 @@ impl<'a> Oracle<'a> {
 #[derive(Debug, Clone)]
 pub struct PalmProbe {
     robot: std::sync::Arc<crate::robot::Robot>,
-    arm_q: [usize; ARM_DOF],
+    arm_q: Vec<usize>,
     palm_link: usize,
     pad_in_link: Pose,
     q: Vec<f32>,
@@ -359,23 +358,24 @@ pub struct PalmProbe {
 
 impl PalmProbe {
     /// The palm centre (as [`Oracle::palm_centre`]) for the arm at `q_arm` (not clamped).
-    pub fn palm_centre(&mut self, q_arm: &[f32; ARM_DOF]) -> Vec3 {
-        for i in 0..ARM_DOF {
-            self.q[self.arm_q[i]] = q_arm[i];
+    pub fn palm_centre(&mut self, q_arm: &[f32]) -> Vec3 {
+        assert_eq!(q_arm.len(), self.arm_q.len(), "one angle per arm joint");
+        for (&qi, &v) in self.arm_q.iter().zip(q_arm) {
+            self.q[qi] = v;
         }
         self.robot.forward_kinematics(&self.q, &mut self.poses);
         (self.poses[self.palm_link] * self.pad_in_link).translation
     }
 
-    /// The 3 x 7 Jacobian of the palm centre with respect to the arm angles, by central
-    /// differences, and the palm centre itself.
-    pub fn palm_jacobian(&mut self, q_arm: &[f32; ARM_DOF]) -> (Vec3, [Vec3; ARM_DOF]) {
+    /// The 3 x n Jacobian of the palm centre with respect to the n arm angles (one column per
+    /// joint), by central differences, and the palm centre itself.
+    pub fn palm_jacobian(&mut self, q_arm: &[f32]) -> (Vec3, Vec<Vec3>) {
         let p = self.palm_centre(q_arm);
         let eps = 1e-3;
-        let mut jac = [Vec3::ZERO; ARM_DOF];
-        for i in 0..ARM_DOF {
-            let mut qp = *q_arm;
-            let mut qm = *q_arm;
+        let mut jac = vec![Vec3::ZERO; q_arm.len()];
+        for i in 0..q_arm.len() {
+            let mut qp = q_arm.to_vec();
+            let mut qm = q_arm.to_vec();
             qp[i] += eps;
             qm[i] -= eps;
             jac[i] = (self.palm_centre(&qp) - self.palm_centre(&qm)) / (2.0 * eps);
@@ -395,7 +395,7 @@ impl Oracle<'_> {
             .unwrap_or(Pose::IDENTITY);
         PalmProbe {
             robot: self.world.robot_arc(),
-            arm_q: self.world.roles().arm_q,
+            arm_q: self.world.roles().arm_q.clone(),
             palm_link: l,
             pad_in_link,
             q: self.world.q().to_vec(),

@@ -11,10 +11,10 @@ use serde::Deserialize;
 use crate::error::SimError;
 use crate::robot::{JointKind, Robot};
 
-/// Number of arm joints the paper's method drives (q_robot is 7-dimensional).
-pub const ARM_DOF: usize = 7;
-/// Number of touch areas in the paper's state (3 fingers x 3 areas, less one proximal area).
-pub const TOUCH_AREAS: usize = 8;
+/// The most touch areas a roles file may name ([`crate::Touch`] holds one bit per area).
+pub const MAX_TOUCH_AREAS: usize = 64;
+/// The most arm joints a roles file may name (a bound on the learner's input, not on the method).
+pub const MAX_ARM_JOINTS: usize = 32;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -81,8 +81,8 @@ pub struct Roles {
     pub head_q: [usize; 3],
     /// Joint index of the tilt joint (its child subtree is the head, hidden from the cameras).
     pub head_tilt_joint: usize,
-    /// Configuration indices of the 7 arm joints, shoulder to wrist.
-    pub arm_q: [usize; ARM_DOF],
+    /// Configuration indices of the arm joints (`arm.joints`, any count), shoulder to wrist.
+    pub arm_q: Vec<usize>,
     /// Joint index of the first arm joint (its child subtree moves with the arm).
     pub arm_first_joint: usize,
     /// Configuration index of the driven finger joint.
@@ -91,8 +91,8 @@ pub struct Roles {
     pub camera_links: [usize; 2],
     /// Links that form the palm (success is one of them touching the object).
     pub palm_links: Vec<usize>,
-    /// The 8 touch-area links, in state order.
-    pub touch_links: [usize; TOUCH_AREAS],
+    /// The touch-area links (`touch.areas`, any count), in state order.
+    pub touch_links: Vec<usize>,
     /// Link pairs never checked for collision.
     pub ignore_pairs: Vec<(usize, usize)>,
     /// The postures and ranges a person chose for this body.
@@ -106,13 +106,13 @@ pub struct Roles {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Posture {
     /// `arm.rest`: the arm's posture while the cameras look for an object (out of their view).
-    pub rest: [f32; ARM_DOF],
+    pub rest: Vec<f32>,
     /// `arm.q0`: where the arm starts every stage-3 episode (the hand in view of both cameras);
     /// the centre of stage 2's arm domain unless `arm.domain` is given.
-    pub q0: [f32; ARM_DOF],
+    pub q0: Vec<f32>,
     /// `arm.domain`: each arm joint's range for stage 2's random poses, or `None` (a half-width
     /// around q0, the stage's `arm_half_width`).
-    pub domain: Option<[[f32; 2]; ARM_DOF]>,
+    pub domain: Option<Vec<[f32; 2]>>,
     /// `head.tilt_range`: the range the tilt is kept in during the fixation stages (the table in
     /// view); default: the tilt joint's limits.
     pub tilt_range: [f32; 2],
@@ -129,6 +129,16 @@ pub struct Posture {
 }
 
 impl Roles {
+    /// The number of arm joints (`arm.joints`): q_robot's width and stage 3's action's.
+    pub fn arm_dof(&self) -> usize {
+        self.arm_q.len()
+    }
+
+    /// The number of touch areas (`touch.areas`): the touch bits of stage 3's state.
+    pub fn touch_areas(&self) -> usize {
+        self.touch_links.len()
+    }
+
     /// Reads a roles file and resolves it against `robot`.
     pub fn from_file(path: &Path, robot: &Robot) -> Result<Self, SimError> {
         let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
@@ -173,21 +183,21 @@ impl Roles {
         let (head_tilt_joint, tilt) = revolute("head.tilt", &raw.head.tilt)?;
         let (pan_left_joint, pan_left) = revolute("head.pan_left", &raw.head.pan_left)?;
         let (pan_right_joint, pan_right) = revolute("head.pan_right", &raw.head.pan_right)?;
-        if raw.arm.joints.len() != ARM_DOF {
+        let n_arm = raw.arm.joints.len();
+        if !(1..=MAX_ARM_JOINTS).contains(&n_arm) {
             return Err(SimError::RolesParse {
                 file: file.to_string(),
                 message: format!(
-                    "arm.joints must name {ARM_DOF} joints, it names {}",
-                    raw.arm.joints.len()
+                    "arm.joints must name between 1 and {MAX_ARM_JOINTS} joints, shoulder to wrist; it names {n_arm}"
                 ),
             });
         }
-        let mut arm_q = [0usize; ARM_DOF];
-        let mut arm_joints = [0usize; ARM_DOF];
+        let mut arm_q = Vec::with_capacity(n_arm);
+        let mut arm_joints = Vec::with_capacity(n_arm);
         for (i, name) in raw.arm.joints.iter().enumerate() {
             let (ji, qi) = revolute(&format!("arm.joints[{i}]"), name)?;
-            arm_joints[i] = ji;
-            arm_q[i] = qi;
+            arm_joints.push(ji);
+            arm_q.push(qi);
         }
         let arm_first_joint = arm_joints[0];
         let (finger_joint, finger_q) = moving("arm.finger", &raw.arm.finger, true)?;
@@ -215,18 +225,18 @@ impl Roles {
                 message: "touch.palm must name at least one link".into(),
             });
         }
-        if raw.touch.areas.len() != TOUCH_AREAS {
+        if raw.touch.areas.len() > MAX_TOUCH_AREAS {
             return Err(SimError::RolesParse {
                 file: file.to_string(),
                 message: format!(
-                    "touch.areas must name {TOUCH_AREAS} links, it names {}",
+                    "touch.areas names {} links; at most {MAX_TOUCH_AREAS} touch areas are supported",
                     raw.touch.areas.len()
                 ),
             });
         }
-        let mut touch_links = [0usize; TOUCH_AREAS];
+        let mut touch_links = Vec::with_capacity(raw.touch.areas.len());
         for (i, name) in raw.touch.areas.iter().enumerate() {
-            touch_links[i] = link(&format!("touch.areas[{i}]"), name)?;
+            touch_links.push(link(&format!("touch.areas[{i}]"), name)?);
         }
         let mut ignore_pairs = Vec::new();
         for (i, [a, b]) in raw.collision.ignore.iter().enumerate() {
@@ -237,7 +247,7 @@ impl Roles {
         }
         let resolved = Resolved {
             head_joints: [head_tilt_joint, pan_left_joint, pan_right_joint],
-            arm_joints,
+            arm_joints: &arm_joints,
             finger_joint,
             camera_links,
             palm_links: &palm_links,
@@ -289,7 +299,7 @@ fn resolve_posture(
     raw: &RolesFile,
     file: &str,
     robot: &Robot,
-    arm_joints: &[usize; ARM_DOF],
+    arm_joints: &[usize],
     head_joints: [usize; 3],
     finger_joint: usize,
 ) -> Result<Posture, SimError> {
@@ -299,20 +309,21 @@ fn resolve_posture(
     };
     let limits = |j: usize| [robot.joints[j].lower, robot.joints[j].upper];
     let arm_limits: Vec<[f32; 2]> = arm_joints.iter().map(|&j| limits(j)).collect();
-    let pose = |key: &str, what: &str, v: &Option<Vec<f32>>| -> Result<[f32; ARM_DOF], SimError> {
+    let n_arm = arm_joints.len();
+    let pose = |key: &str, what: &str, v: &Option<Vec<f32>>| -> Result<Vec<f32>, SimError> {
         let v = v.as_ref().ok_or_else(|| {
             bad(format!(
                 "missing `{key}`: {what}, one angle (radians) per arm joint, shoulder to wrist; \
                  `within-reach check` tells whether a posture does what it is for"
             ))
         })?;
-        if v.len() != ARM_DOF {
+        if v.len() != n_arm {
             return Err(bad(format!(
-                "`{key}` has {} values; it needs one per arm joint ({ARM_DOF}, as in arm.joints)",
+                "`{key}` has {} values; it needs one per arm joint ({n_arm}, as in arm.joints)",
                 v.len()
             )));
         }
-        let mut out = [0.0f32; ARM_DOF];
+        let mut out = vec![0.0f32; n_arm];
         for (i, (&a, &[lo, hi])) in v.iter().zip(&arm_limits).enumerate() {
             if !a.is_finite() || a < lo - LIMIT_SLACK || a > hi + LIMIT_SLACK {
                 return Err(bad(format!(
@@ -352,14 +363,14 @@ fn resolve_posture(
     let domain = match &raw.arm.domain {
         None => None,
         Some(d) => {
-            if d.len() != ARM_DOF {
+            if d.len() != n_arm {
                 return Err(bad(format!(
-                    "`arm.domain` has {} ranges; it needs one [low, high] per arm joint ({ARM_DOF})",
+                    "`arm.domain` has {} ranges; it needs one [low, high] per arm joint ({n_arm}, as in arm.joints)",
                     d.len()
                 )));
             }
-            let mut out = [[0.0f32; 2]; ARM_DOF];
-            for i in 0..ARM_DOF {
+            let mut out = vec![[0.0f32; 2]; n_arm];
+            for i in 0..n_arm {
                 let of = format!("arm joint `{}`'s limits", robot.joints[arm_joints[i]].name);
                 out[i] = range(&format!("arm.domain[{i}]"), d[i], arm_limits[i], &of)?;
             }
@@ -433,11 +444,11 @@ const LIMIT_SLACK: f32 = 1e-4;
 struct Resolved<'a> {
     /// Joint indices of (tilt, pan_left, pan_right).
     head_joints: [usize; 3],
-    arm_joints: [usize; ARM_DOF],
+    arm_joints: &'a [usize],
     finger_joint: usize,
     camera_links: [usize; 2],
     palm_links: &'a [usize],
-    touch_links: &'a [usize; TOUCH_AREAS],
+    touch_links: &'a [usize],
 }
 
 /// The roles' names exist; checks that they fit together, or says why not:
@@ -509,10 +520,10 @@ fn check_consistency(raw: &RolesFile, r: &Resolved, robot: &Robot) -> Result<(),
     }
 
     // the arm joints form one chain from the shoulder outwards
-    for k in 0..ARM_DOF - 1 {
+    for k in 0..r.arm_joints.len() - 1 {
         let (outer, inner) = (&robot.joints[r.arm_joints[k]], &robot.joints[r.arm_joints[k + 1]]);
         if !robot.carries(outer.child, inner.parent) {
-            let mut sorted = r.arm_joints;
+            let mut sorted = r.arm_joints.to_vec();
             sorted.sort_by_key(|&j| robot.depth(robot.joints[j].child));
             let is_chain = sorted
                 .windows(2)
@@ -610,8 +621,8 @@ fn check_consistency(raw: &RolesFile, r: &Resolved, robot: &Robot) -> Result<(),
     for (b, &lb) in r.touch_links.iter().enumerate() {
         if let Some(a) = r.touch_links[..b].iter().position(|&la| la == lb) {
             return Err(format!(
-                "touch area `{}` is listed twice (touch.areas[{a}] and touch.areas[{b}]); each of the \
-                 {TOUCH_AREAS} touch areas is a link of its own",
+                "touch area `{}` is listed twice (touch.areas[{a}] and touch.areas[{b}]); each touch area is a \
+                 link of its own",
                 link_name(lb)
             ));
         }

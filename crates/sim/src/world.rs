@@ -16,8 +16,9 @@ use crate::image::GreyImage;
 use crate::math::{Pose, Vec3};
 use crate::render::{Camera, Renderer};
 use crate::robot::Robot;
-use crate::roles::{ARM_DOF, Roles, TOUCH_AREAS};
+use crate::roles::Roles;
 use crate::scene::{Object, ObjectSet, Scene};
+use crate::touch::Touch;
 
 /// Which robot camera.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -45,8 +46,9 @@ pub struct ArmOutcome {
     /// The move was refused: it would have pushed a link into the table, the object or the body
     /// beyond the contact tolerance. The arm did not move.
     pub blocked: bool,
-    /// The 8 touch areas (fingers), each in contact with the table or the object.
-    pub touch: [bool; TOUCH_AREAS],
+    /// The touch areas (the roles file's `touch.areas`, in order), each in contact with the
+    /// table or the object.
+    pub touch: Touch,
     /// The palm touches the object: success.
     pub palm_object: bool,
     /// The palm touches the table.
@@ -88,8 +90,8 @@ enum Obstacle {
 struct ContactModel {
     /// Shapes carried by the arm (they move with arm steps).
     arm_shapes: Vec<ShapeRef>,
-    /// Per arm shape: which touch area (0..8) it belongs to, or 8 for the palm, or none.
-    arm_shape_sensor: Vec<Option<usize>>,
+    /// Per arm shape: the palm, a touch area, or nothing.
+    arm_shape_sensor: Vec<Option<Sensor>>,
     /// Shapes of the body (not carried by the arm): obstacles for the arm.
     body_shapes: Vec<ShapeRef>,
     /// Per (arm shape, body shape): skip this pair.
@@ -110,6 +112,8 @@ pub struct World {
     renderer: Arc<Renderer>,
     limits: Arc<Vec<[f32; 2]>>,
     last_outcome: ArmOutcome,
+    /// A report of no contact, with this hand's number of touch areas.
+    no_touch: ArmOutcome,
     /// World (parry) poses of the body shapes, in `contact.body_shapes` order. The body moves only
     /// with the head, so this is refreshed when the head moves, not at every arm step.
     body_poses: Vec<Pose>,
@@ -117,7 +121,12 @@ pub struct World {
     scratch_poses: Vec<Pose>,
 }
 
-const PALM: usize = TOUCH_AREAS;
+/// What an arm shape senses with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Sensor {
+    Palm,
+    Area(usize),
+}
 
 impl World {
     /// A world with the robot shipped in `assets/robots/within-reach` (compiled in).
@@ -163,9 +172,9 @@ impl World {
                 let r = ShapeRef { link: li, shape: si };
                 if arm_links.contains(&li) {
                     let sensor = if roles.palm_links.contains(&li) {
-                        Some(PALM)
+                        Some(Sensor::Palm)
                     } else {
-                        roles.touch_links.iter().position(|&t| t == li)
+                        roles.touch_links.iter().position(|&t| t == li).map(Sensor::Area)
                     };
                     arm_shapes.push(r);
                     arm_shape_sensor.push(sensor);
@@ -190,6 +199,7 @@ impl World {
             skip,
         };
         let renderer = Renderer::new(&robot, &roles, &config);
+        let touch_areas = roles.touch_areas();
         let mut limits = vec![[0.0f32; 2]; robot.dof];
         for j in &robot.joints {
             if let Some(qi) = j.q_index {
@@ -220,6 +230,10 @@ impl World {
             renderer: Arc::new(renderer),
             limits: Arc::new(limits),
             last_outcome: ArmOutcome::default(),
+            no_touch: ArmOutcome {
+                touch: Touch::none(touch_areas),
+                ..ArmOutcome::default()
+            },
             body_poses: Vec::new(),
         };
         world.refresh_body_poses();
@@ -231,9 +245,19 @@ impl World {
     // Senses: what the learner may read
     // ---------------------------------------------------------------------------------------
 
-    /// The 7 arm joint angles (q_robot), radians, shoulder to wrist.
-    pub fn arm_angles(&self) -> [f32; ARM_DOF] {
-        std::array::from_fn(|i| self.q[self.roles.arm_q[i]])
+    /// The number of arm joints (q_robot's width: the roles file's `arm.joints`).
+    pub fn arm_dof(&self) -> usize {
+        self.roles.arm_q.len()
+    }
+
+    /// The number of touch areas (the roles file's `touch.areas`).
+    pub fn touch_areas(&self) -> usize {
+        self.roles.touch_links.len()
+    }
+
+    /// The arm joint angles (q_robot, [`World::arm_dof`] values), radians, shoulder to wrist.
+    pub fn arm_angles(&self) -> Vec<f32> {
+        self.roles.arm_q.iter().map(|&qi| self.q[qi]).collect()
     }
 
     /// The 3 camera joint angles (tilt, pan_left, pan_right), radians.
@@ -246,9 +270,9 @@ impl World {
         self.q[self.roles.finger_q]
     }
 
-    /// Lower and upper limits of the 7 arm joints.
-    pub fn arm_limits(&self) -> [[f32; 2]; ARM_DOF] {
-        std::array::from_fn(|i| self.limits_of(self.roles.arm_q[i]))
+    /// Lower and upper limits of the arm joints, shoulder to wrist.
+    pub fn arm_limits(&self) -> Vec<[f32; 2]> {
+        self.roles.arm_q.iter().map(|&qi| self.limits_of(qi)).collect()
     }
 
     /// Lower and upper limits of the 3 head joints.
@@ -318,31 +342,44 @@ impl World {
     // Actions
     // ---------------------------------------------------------------------------------------
 
-    /// Moves the arm by `delta` (7 values, radians), each clamped to `max_arm_delta`, the result
-    /// clamped to the joint limits. A move that would push a link into the table, the object or
-    /// the body beyond `contact_tolerance` is refused: the arm stays and `blocked` is set.
-    pub fn step_arm(&mut self, delta: &[f32; ARM_DOF]) -> ArmOutcome {
+    /// Moves the arm by `delta` (one value per arm joint, radians), each clamped to
+    /// `max_arm_delta`, the result clamped to the joint limits. A move that would push a link
+    /// into the table, the object or the body beyond `contact_tolerance` is refused: the arm
+    /// stays and `blocked` is set. Panics if `delta` is not [`World::arm_dof`] long.
+    pub fn step_arm(&mut self, delta: &[f32]) -> ArmOutcome {
+        self.check_arm_len("step_arm's delta", delta.len());
         let m = self.config.max_arm_delta;
-        let mut target = self.arm_angles();
-        for (t, d) in target.iter_mut().zip(delta) {
+        self.scratch_q.copy_from_slice(&self.q);
+        for (&qi, d) in self.roles.arm_q.iter().zip(delta) {
             // a NaN request is no move at all
             let d = if d.is_finite() { d.clamp(-m, m) } else { 0.0 };
-            *t += d;
+            let [lo, hi] = self.limits[qi];
+            self.scratch_q[qi] = (self.q[qi] + d).clamp(lo, hi);
         }
-        self.move_arm_to(&target)
+        self.try_commit()
     }
 
     /// Tries to put the arm at `q_arm` (clamped to the limits) in one move, with the same
-    /// refusal rule as [`World::step_arm`] but no bound on the size of the move.
-    pub fn move_arm_to(&mut self, q_arm: &[f32; ARM_DOF]) -> ArmOutcome {
+    /// refusal rule as [`World::step_arm`] but no bound on the size of the move. Panics if
+    /// `q_arm` is not [`World::arm_dof`] long.
+    pub fn move_arm_to(&mut self, q_arm: &[f32]) -> ArmOutcome {
+        self.check_arm_len("move_arm_to's q_arm", q_arm.len());
         self.scratch_q.copy_from_slice(&self.q);
-        for i in 0..ARM_DOF {
-            let qi = self.roles.arm_q[i];
-            let [lo, hi] = self.limits_of(qi);
-            let v = if q_arm[i].is_finite() { q_arm[i] } else { self.q[qi] };
+        for (&qi, &v) in self.roles.arm_q.iter().zip(q_arm) {
+            let [lo, hi] = self.limits[qi];
+            let v = if v.is_finite() { v } else { self.q[qi] };
             self.scratch_q[qi] = v.clamp(lo, hi);
         }
         self.try_commit()
+    }
+
+    fn check_arm_len(&self, what: &str, len: usize) {
+        assert_eq!(
+            len,
+            self.arm_dof(),
+            "{what} has {len} values; this robot's arm has {} joints",
+            self.arm_dof()
+        );
     }
 
     /// Sets the driven finger joint (clamped), refused like an arm step if it would penetrate.
@@ -360,12 +397,13 @@ impl World {
 
     /// Places the arm at `q_arm` (clamped) unconditionally, as a reset does, even if it is in
     /// contact; the outcome's `blocked` says whether it penetrates beyond the tolerance.
-    pub fn reset_arm(&mut self, q_arm: &[f32; ARM_DOF]) -> ArmOutcome {
-        for i in 0..ARM_DOF {
-            let qi = self.roles.arm_q[i];
-            let [lo, hi] = self.limits_of(qi);
-            if q_arm[i].is_finite() {
-                self.q[qi] = q_arm[i].clamp(lo, hi);
+    /// Panics if `q_arm` is not [`World::arm_dof`] long.
+    pub fn reset_arm(&mut self, q_arm: &[f32]) -> ArmOutcome {
+        self.check_arm_len("reset_arm's q_arm", q_arm.len());
+        for (&qi, &v) in self.roles.arm_q.iter().zip(q_arm) {
+            let [lo, hi] = self.limits[qi];
+            if v.is_finite() {
+                self.q[qi] = v.clamp(lo, hi);
             }
         }
         self.robot.forward_kinematics(&self.q, &mut self.poses);
@@ -489,7 +527,7 @@ impl World {
         let tol = self.config.contact_tolerance;
         let margin = self.config.touch_margin;
         let cm = &*self.contact;
-        let mut out = ArmOutcome::default();
+        let mut out = self.no_touch;
         let mut penetrating = false;
         let table = &self.scene.table;
         let table_pose = table.pose_in_link * table.parry_offset;
@@ -523,14 +561,14 @@ impl World {
                 }
                 if c.dist < margin {
                     match (sensor, obstacle) {
-                        (Some(PALM), Obstacle::Object) => out.palm_object = true,
-                        (Some(PALM), Obstacle::Table) => out.palm_table = true,
-                        (Some(k), Obstacle::Table) => {
-                            out.touch[k] = true;
+                        (Some(Sensor::Palm), Obstacle::Object) => out.palm_object = true,
+                        (Some(Sensor::Palm), Obstacle::Table) => out.palm_table = true,
+                        (Some(Sensor::Area(k)), Obstacle::Table) => {
+                            out.touch.set(k, true);
                             out.finger_table = true;
                         }
-                        (Some(k), Obstacle::Object) => {
-                            out.touch[k] = true;
+                        (Some(Sensor::Area(k)), Obstacle::Object) => {
+                            out.touch.set(k, true);
                             out.finger_object = true;
                         }
                         _ => {}

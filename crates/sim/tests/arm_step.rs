@@ -14,7 +14,7 @@ fn walk(
     seed: u64,
     episodes: usize,
     steps: usize,
-    mut visit: impl FnMut(&mut World, [f32; 7], [f32; 7], &within_reach_sim::ArmOutcome),
+    mut visit: impl FnMut(&mut World, Vec<f32>, [f32; 7], &within_reach_sim::ArmOutcome),
 ) {
     let mut w = world();
     let mut r = rng(seed);

@@ -115,7 +115,7 @@ fn world_of(dir: &std::path::Path) -> World {
 }
 
 /// Both camera images with the head fixating the palm at arm pose `q`.
-fn images(w: &mut World, q: &[f32; 7]) -> (GreyImage, GreyImage) {
+fn images(w: &mut World, q: &[f32]) -> (GreyImage, GreyImage) {
     w.reset_arm(q);
     let palm = oracle(w).palm_centre();
     let head = oracle(w).fixation_angles(palm).expect("the palm can be fixated");
@@ -182,7 +182,7 @@ fn a_box_as_stl_obj_or_collada_collides_and_looks_like_the_primitive_box() {
     let poses: Vec<[f32; 7]> = (0..300)
         .map(|_| std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1])))
         .collect();
-    let q0 = reference.roles().posture.q0;
+    let q0 = reference.roles().posture.q0.clone();
     let (rl, rr) = images(&mut reference, &q0);
     for (name, dir) in &folders {
         let mut w = world_of(dir);

@@ -217,3 +217,81 @@ fn a_sliding_finger_is_a_prismatic_joint_that_moves_its_link_along_the_axis() {
         .to_string();
     assert!(e.contains("head.tilt") && e.contains("prismatic"), "{e}");
 }
+
+#[test]
+fn an_arm_of_any_joint_count_and_a_hand_of_any_touch_areas_load_and_move() {
+    use rand::{Rng, SeedableRng};
+    // 6 joints (the wrist yaw fixed) and 6 touch areas
+    let urdf = URDF.replace(
+        r#"<joint name="wrist_yaw" type="revolute">"#,
+        r#"<joint name="wrist_yaw" type="fixed">"#,
+    );
+    let roles = ROLES
+        .replace(r#", "wrist_yaw"]"#, "]")
+        .replace(
+            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]",
+            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67]",
+        )
+        .replace(
+            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",
+            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2]",
+        )
+        .replace(r#"areas = ["index_proximal", "#, "areas = [")
+        .replace(r#""middle_proximal", "#, "");
+    let robot = Robot::from_urdf_str(&urdf, "robot.urdf").unwrap();
+    let r = Roles::from_toml_str(&roles, "roles.toml", &robot).expect("a 6-joint arm");
+    assert_eq!((r.arm_dof(), r.touch_areas()), (6, 6));
+    let mut w = World::new(robot, r, SimConfig::default()).unwrap();
+    assert_eq!((w.arm_dof(), w.touch_areas()), (6, 6));
+    assert_eq!((w.arm_angles().len(), w.arm_limits().len()), (6, 6));
+    // random steps: the report always has 6 areas, an accepted step moves by the clamped delta
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    w.reset_arm(&w.roles().posture.q0.clone());
+    for _ in 0..300 {
+        let before = w.arm_angles();
+        let d: Vec<f32> = (0..6).map(|_| rng.random_range(-0.1..0.1)).collect();
+        let out = w.step_arm(&d);
+        assert_eq!(out.touch.len(), 6);
+        let after = w.arm_angles();
+        if out.blocked {
+            assert_eq!(after, before);
+        } else {
+            let lim = w.arm_limits();
+            let m = w.config().max_arm_delta;
+            for i in 0..6 {
+                let want = (before[i] + d[i].clamp(-m, m)).clamp(lim[i][0], lim[i][1]);
+                assert!((after[i] - want).abs() < 1e-6);
+            }
+        }
+    }
+    // a hand with no touch areas but its palm, and an arm of one joint, are bodies too
+    let one = ROLES
+        .replace(
+            r#"joints = ["shoulder_yaw", "shoulder_pitch", "upper_arm_roll", "elbow", "wrist_roll", "wrist_pitch", "wrist_yaw"]"#,
+            r#"joints = ["shoulder_yaw"]"#,
+        )
+        .replace("rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]", "rest = [1.4]")
+        .replace("q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]", "q0 = [-0.2]");
+    let one = without_touch_areas(&one);
+    let r = Roles::from_toml_str(&one, "roles.toml", &robot_of(URDF)).expect("one joint, no touch areas");
+    assert_eq!((r.arm_dof(), r.touch_areas()), (1, 0));
+    let w = World::new(robot_of(URDF), r, SimConfig::default()).unwrap();
+    assert!(w.touch().touch.is_empty());
+    // no arm joint at all is refused
+    let none = ROLES.replace(
+        r#"joints = ["shoulder_yaw", "shoulder_pitch", "upper_arm_roll", "elbow", "wrist_roll", "wrist_pitch", "wrist_yaw"]"#,
+        "joints = []",
+    );
+    refused(&none, &["arm.joints must name between 1 and", "it names 0"]);
+}
+
+fn robot_of(urdf: &str) -> Robot {
+    Robot::from_urdf_str(urdf, "robot.urdf").unwrap()
+}
+
+/// `text` with its `areas = [...]` list (over several lines) emptied.
+fn without_touch_areas(text: &str) -> String {
+    let start = text.find("areas = [").expect("a touch.areas list");
+    let end = start + text[start..].find(']').unwrap();
+    format!("{}areas = []{}", &text[..start], &text[end + 1..])
+}

@@ -568,8 +568,8 @@ fn palm_and_touch_links_named_twice_are_refused() {
     let msg = roles_error(&replaced(ROLES, "\"index_medial\"", "\"index_proximal\"", 1), &r);
     assert_eq!(
         msg,
-        "roles.toml: touch area `index_proximal` is listed twice (touch.areas[0] and touch.areas[1]); each of the 8 \
-         touch areas is a link of its own"
+        "roles.toml: touch area `index_proximal` is listed twice (touch.areas[0] and touch.areas[1]); each touch area \
+         is a link of its own"
     );
 
     let msg = roles_error(

@@ -424,3 +424,53 @@ pub(crate) fn deserialize_derived_ddpg<'de, D: serde::Deserializer<'de>>(
     config.action_dim = act;
     Ok(config)
 }
+
+/// A per-joint list of a config (`key`) for an arm of `n` joints: the list itself when it has
+/// `n` values; one value for every joint; or a list written for the paper's 7-joint arm (Table
+/// III's noise, the presets' action bounds) read proportionally, joint `i` of `n` taking the
+/// entry under its middle, `floor((i + 1/2) 7 / n)`: the joints nearer the shoulder keep Table
+/// III's smaller sigma and those nearer the wrist its larger one (a 6-joint arm gets three of
+/// each). On 7 joints it is the list itself. Any other length is an error naming the key.
+pub fn per_joint(key: &str, values: &[f32], n: usize) -> within_reach_learn::Result<Vec<f32>> {
+    let paper = crate::reach::PAPER_ARM_JOINTS;
+    match values.len() {
+        len if len == n => Ok(values.to_vec()),
+        1 => Ok(vec![values[0]; n]),
+        len if len == paper => Ok((0..n).map(|i| values[(2 * i + 1) * paper / (2 * n)]).collect()),
+        len => Err(within_reach_learn::LearnError::InvalidConfig {
+            field: key.to_string(),
+            reason: format!(
+                "has {len} values; it needs one per arm joint ({n}), one for all, or the paper's {paper} (read \
+                 proportionally)"
+            ),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod per_joint_tests {
+    use super::per_joint;
+
+    #[test]
+    fn per_joint_lists_keep_their_shape_on_any_arm() {
+        let paper = [0.01, 0.01, 0.01, 0.01, 0.04, 0.04, 0.04];
+        assert_eq!(per_joint("k", &paper, 7).unwrap(), paper.to_vec());
+        assert_eq!(
+            per_joint("k", &paper, 6).unwrap(),
+            vec![0.01, 0.01, 0.01, 0.04, 0.04, 0.04]
+        );
+        assert_eq!(per_joint("k", &[0.2], 5).unwrap(), vec![0.2; 5]);
+        for n in 1..=20 {
+            let v = per_joint("k", &paper, n).unwrap();
+            assert_eq!(v.len(), n);
+            // the shoulder end keeps the small value, the wrist end the large, in order
+            assert_eq!(v[0], 0.01);
+            assert!(v.windows(2).all(|w| w[0] <= w[1]), "{n}: {v:?}");
+            if n >= 2 {
+                assert_eq!(v[n - 1], 0.04);
+            }
+        }
+        let err = per_joint("noise.sigma", &[0.1, 0.2, 0.3], 6).unwrap_err().to_string();
+        assert!(err.contains("noise.sigma") && err.contains("3 values"), "{err}");
+    }
+}

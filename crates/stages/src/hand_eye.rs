@@ -49,7 +49,6 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 use within_reach_learn::{Ddpg, DdpgConfig, NoiseConfig, Regressor, RegressorConfig, ReplayBuffer};
 use within_reach_sim::World;
-use within_reach_sim::roles::ARM_DOF;
 
 use crate::config::Preset;
 use crate::fixation::{
@@ -83,9 +82,10 @@ pub struct HandEyeConfig {
     pub task: FixationTaskConfig,
     /// The finger motion that localises the hand.
     pub finger: FingerMotionConfig,
-    /// Centre of the arm poses drawn, radians (default: the robot's `arm.q0`, in its roles file;
-    /// the built-in robot's puts the hand above the middle of the table).
-    pub arm_centre: Option<[f32; ARM_DOF]>,
+    /// Centre of the arm poses drawn, one angle per arm joint, radians (default: the robot's
+    /// `arm.q0`, in its roles file; the built-in robot's puts the hand above the middle of the
+    /// table).
+    pub arm_centre: Option<Vec<f32>>,
     /// Half-width of each joint's range around `arm_centre`, radians (clamped to the limits,
     /// which cut joints 1, 2, 3, 5 and 7 to 0.43-0.68 at 0.8). Ignored when `arm_domain` is given.
     /// Default 0.8 (both presets): stage 3 reaches over the whole table, and where f_eta has no
@@ -93,7 +93,7 @@ pub struct HandEyeConfig {
     /// coverage, its gain in reaching being within the seeds' spread (EXPERIMENTS.md, "Stage 2:
     /// the arm domain's width (0.5 or 0.8 rad)").
     pub arm_half_width: f32,
-    /// Explicit per-joint ranges `[[low, high]; 7]` of the arm poses, radians (default: the
+    /// Explicit per-joint ranges `[[low, high], ...]` of the arm poses, one per arm joint, radians (default: the
     /// robot's `arm.domain` if its roles file gives one, else `arm_half_width` around
     /// `arm_centre`).
     pub arm_domain: Option<Vec<[f32; 2]>>,
@@ -155,7 +155,9 @@ pub struct HandEyeConfig {
     /// error on the same pairs; from 6 px, near misses too, it adds pairs, not accuracy
     /// (EXPERIMENTS.md, "Stage 2: refining each pair's fixation").
     pub refine_from_px: f32,
-    /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32).
+    /// f_eta's network and Adam (default 7 -> 10 -> 5 -> 3, tanh, lr 1e-3, batch 32). The input
+    /// width is the robot's arm joints, derived ([`HandEyeConfig::f_eta_for`]): the first entry
+    /// of `f_eta.sizes` is replaced by it.
     pub f_eta: RegressorConfig,
     /// Passes over the pairs when fitting f_eta (default 8000: the 153-weight net converges
     /// slowly; EXPERIMENTS.md, "Stage 2: fitting f_eta (epochs, restarts, ensembles,
@@ -270,21 +272,52 @@ impl HandEyeConfig {
     /// The per-joint ranges arm poses are drawn from on `world`'s robot: `arm_domain`, else the
     /// robot's `arm.domain`, else `arm_half_width` around `arm_centre` (the robot's q0 unless
     /// given), clamped to the joints' limits.
-    pub fn domain(&self, world: &World) -> [[f32; 2]; ARM_DOF] {
+    /// The overrides' lengths are [`HandEyeConfig::check_body`]'s to check.
+    pub fn domain(&self, world: &World) -> Vec<[f32; 2]> {
         let posture = &world.roles().posture;
         if let Some(d) = &self.arm_domain {
-            return std::array::from_fn(|i| d[i]);
+            return d.clone();
         }
-        if let Some(d) = posture.domain {
-            return d;
+        if let Some(d) = &posture.domain {
+            return d.clone();
         }
         let limits = world.arm_limits();
-        let centre = self.arm_centre.unwrap_or(posture.q0);
-        std::array::from_fn(|i| {
-            let [lo, hi] = limits[i];
-            let c = centre[i];
-            [(c - self.arm_half_width).max(lo), (c + self.arm_half_width).min(hi)]
-        })
+        let centre = self.arm_centre.as_ref().unwrap_or(&posture.q0);
+        limits
+            .iter()
+            .zip(centre)
+            .map(|(&[lo, hi], &c)| [(c - self.arm_half_width).max(lo), (c + self.arm_half_width).min(hi)])
+            .collect()
+    }
+
+    /// f_eta's network for an arm of `arm_joints` joints: `f_eta` with its input width derived.
+    pub fn f_eta_for(&self, arm_joints: usize) -> RegressorConfig {
+        let mut c = self.f_eta.clone();
+        if let Some(first) = c.sizes.first_mut() {
+            *first = arm_joints;
+        }
+        c
+    }
+
+    /// Checks the per-joint overrides (`arm_centre`, `arm_domain`) against `world`'s arm: one
+    /// value per joint. The error names the key.
+    pub fn check_body(&self, world: &World) -> within_reach_learn::Result<()> {
+        let n = world.arm_dof();
+        let bad = |key: &str, len: usize| within_reach_learn::LearnError::InvalidConfig {
+            field: key.to_string(),
+            reason: format!("has {len} entries; this robot's arm has {n} joints (one per joint)"),
+        };
+        if let Some(c) = &self.arm_centre
+            && c.len() != n
+        {
+            return Err(bad("arm_centre", c.len()));
+        }
+        if let Some(d) = &self.arm_domain
+            && d.len() != n
+        {
+            return Err(bad("arm_domain", d.len()));
+        }
+        Ok(())
     }
 
     /// A head task on `world` with this stage's task settings, its cameras the ones the actor's
@@ -323,17 +356,14 @@ impl HandEyeConfig {
                 format!("must be positive, got {}", self.arm_half_width),
             ));
         }
-        if let Some(c) = self.arm_centre
+        if let Some(c) = &self.arm_centre
             && c.iter().any(|v| !v.is_finite())
         {
             return Err(bad("arm_centre", format!("must be finite, got {c:?}")));
         }
         if let Some(d) = &self.arm_domain {
-            if d.len() != ARM_DOF {
-                return Err(bad(
-                    "arm_domain",
-                    format!("needs {ARM_DOF} [low, high] ranges, got {}", d.len()),
-                ));
+            if d.is_empty() {
+                return Err(bad("arm_domain", "needs one [low, high] range per arm joint".into()));
             }
             if let Some((i, [lo, hi])) = d
                 .iter()
@@ -366,10 +396,10 @@ impl HandEyeConfig {
         }
         self.f_eta.validate()?;
         let s = &self.f_eta.sizes;
-        if s.first() != Some(&ARM_DOF) || s.last() != Some(&3) {
+        if s.len() < 2 || s.last() != Some(&3) {
             return Err(bad(
                 "f_eta.sizes",
-                format!("must map {ARM_DOF} arm angles to 3 camera angles, got {s:?}"),
+                format!("must map the arm angles (the first width, derived) to 3 camera angles, got {s:?}"),
             ));
         }
         if self.f_eta_epochs == 0 {
@@ -384,7 +414,7 @@ impl HandEyeConfig {
 
 /// Stage 2's target: the own hand at a random arm pose, found by the finger motion.
 pub struct HandTarget {
-    pub domain: [[f32; 2]; ARM_DOF],
+    pub domain: Vec<[f32; 2]>,
     pub finger: FingerMotionConfig,
     pub with_object: bool,
 }
@@ -401,12 +431,14 @@ impl HandTarget {
 
     /// A random arm pose of the domain that touches nothing (up to 100 draws; the last one
     /// otherwise).
-    pub fn random_arm(&self, world: &mut World, rng: &mut impl Rng) -> [f32; ARM_DOF] {
-        let mut q = [0.0; ARM_DOF];
+    pub fn random_arm(&self, world: &mut World, rng: &mut impl Rng) -> Vec<f32> {
+        let mut q = vec![0.0; self.domain.len()];
         for _ in 0..100 {
-            q = std::array::from_fn(|i| rng.random_range(self.domain[i][0]..=self.domain[i][1]));
+            for (qi, &[lo, hi]) in q.iter_mut().zip(&self.domain) {
+                *qi = rng.random_range(lo..=hi);
+            }
             let out = world.reset_arm(&q);
-            if !out.blocked && !out.palm_table && !out.palm_object && !out.touch.iter().any(|&t| t) {
+            if !out.blocked && !out.palm_table && !out.palm_object && !out.touch.any() {
                 break;
             }
         }
@@ -545,9 +577,10 @@ fn solve3(a: &[[f32; 3]; 3], b: &[f32; 3]) -> Option<[f32; 3]> {
 }
 
 /// One pair of the hand-eye database: the arm angles and the camera angles that fixated the hand.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HandEyePair {
-    pub q_robot: [f32; ARM_DOF],
+    /// One angle per arm joint.
+    pub q_robot: Vec<f32>,
     pub q_cam: [f32; 3],
 }
 
@@ -587,11 +620,13 @@ pub struct HandEye {
 }
 
 /// The camera angles f_eta predicts for `q_robot`: eq. (6).
-pub fn predict(f_eta: &mut Regressor, q_robot: &[f32; ARM_DOF]) -> [f32; 3] {
+/// Panics if `q_robot` is not as wide as f_eta's input (the robot's arm joints, which the
+/// stages check when they load f_eta).
+pub fn predict(f_eta: &mut Regressor, q_robot: &[f32]) -> [f32; 3] {
     let mut out = [0.0f32; 3];
     f_eta
         .predict(q_robot, 1, &mut out)
-        .expect("f_eta maps 7 arm angles to 3 camera angles");
+        .expect("f_eta maps the robot's arm angles to 3 camera angles");
     out
 }
 
@@ -604,15 +639,20 @@ pub fn fit_f_eta(
 ) -> within_reach_learn::Result<(Regressor, f32, f32)> {
     let n_val = ((pairs.len() as f64 * cfg.f_eta_holdout).round() as usize).min(pairs.len().saturating_sub(1));
     let (train, val) = pairs.split_at(pairs.len() - n_val);
-    let xs = |p: &[HandEyePair]| p.iter().flat_map(|p| p.q_robot).collect::<Vec<f32>>();
+    let xs = |p: &[HandEyePair]| p.iter().flat_map(|p| p.q_robot.iter().copied()).collect::<Vec<f32>>();
+    // f_eta's input is as wide as the pairs' arm angles
+    let net = match pairs.first() {
+        Some(p) => cfg.f_eta_for(p.q_robot.len()),
+        None => cfg.f_eta.clone(),
+    };
     let ys = |p: &[HandEyePair]| p.iter().flat_map(|p| p.q_cam).collect::<Vec<f32>>();
     // the best of `f_eta_restarts` initialisations by training loss (the robot's own measure)
-    let (mut f, mut mse) = (Regressor::new(&cfg.f_eta, rng)?, f32::NAN);
+    let (mut f, mut mse) = (Regressor::new(&net, rng)?, f32::NAN);
     if !train.is_empty() {
         let (x, y) = (xs(train), ys(train));
         mse = f.fit(&x, &y, train.len(), cfg.f_eta_epochs, rng)?;
         for _ in 1..cfg.f_eta_restarts {
-            let mut g = Regressor::new(&cfg.f_eta, rng)?;
+            let mut g = Regressor::new(&net, rng)?;
             let m = g.fit(&x, &y, train.len(), cfg.f_eta_epochs, rng)?;
             if m < mse {
                 (f, mse) = (g, m);
@@ -645,6 +685,12 @@ pub fn train<R: Rng>(
     mut on_episode: impl FnMut(&HandEyeEpisode),
 ) -> within_reach_learn::Result<HandEye> {
     cfg.validate()?;
+    cfg.check_body(world)?;
+    // f_eta's input is this robot's arm (its width derived, as the run directory loads it)
+    let cfg = &HandEyeConfig {
+        f_eta: cfg.f_eta_for(world.arm_dof()),
+        ..cfg.clone()
+    };
     check_foreground(cfg.actor_input, foreground.as_ref())?;
     let mut task = cfg.head_task(world, foreground.as_ref());
     let (mut state, mut collection) = match resume {

@@ -1,7 +1,7 @@
 //! # Stage 3: learning to touch, and to predict reachability (Algorithm 1)
 //!
 //! The paper's Section II.E. The robot fixates the object with pi_fix (stage 1), so that its
-//! camera angles `q_cam_fix` encode where the object is; then DDPG moves the 7 arm joints until the
+//! camera angles `q_cam_fix` encode where the object is; then DDPG moves the arm's joints until the
 //! palm touches it. The shaping reward compares `q_cam_fix` with `f_eta(q_robot)` (stage 2), the
 //! camera angles that would fixate the hand: no kinematic model anywhere. From episode `N_start`
 //! on, the pairs `(q_cam_fix, success)` fill a circular database D on which the reachability net
@@ -11,8 +11,11 @@
 //! printed in the paper (`A1: "..."`), in order.
 //!
 //! ## Deviations from the paper (and choices it leaves open)
-//! - **State** (18 values): `q_cam_fix` (3), `q_robot` (7), the 8 touch bits, raw radians and
-//!   0/1, as in the paper.
+//! - **State** (18 values on the paper's body): `q_cam_fix` (3), `q_robot` (one per arm joint:
+//!   7), the touch bits (one per touch area: 8), raw radians and 0/1, as in the paper. Another
+//!   body's widths come from its roles file ([`ReachConfig::for_body`]); Table III's per-joint
+//!   sigma, written for 7 joints, is read proportionally on an arm of another joint count (the
+//!   joints nearer the shoulder small, those nearer the wrist large: [`crate::config::per_joint`]).
 //! - **Action bound** (not given): each `delta q` component within `ddpg.action_bounds` (the
 //!   paper preset +-0.05 rad per step, the quick preset +-0.1: EXPERIMENTS.md, "Stage 3: the
 //!   action bound"), enforced by inverting gradients (the learning core) and clamped, with the
@@ -78,9 +81,8 @@ use within_reach_learn::{
     ActionBounds, AdamConfig, BinaryClassifier, ClassifierConfig, Ddpg, DdpgConfig, NoiseConfig, PaperNoise, Regressor,
     ReplayBuffer,
 };
-use within_reach_sim::roles::{ARM_DOF, TOUCH_AREAS};
 use within_reach_sim::scene::Object;
-use within_reach_sim::{ArmOutcome, ObjectSet, World};
+use within_reach_sim::{ArmOutcome, ObjectSet, Touch, World};
 
 use crate::config::Preset;
 use crate::fixation::{
@@ -91,8 +93,23 @@ use crate::hand_eye::predict;
 use crate::perception::ObjectLocaliser;
 use crate::tasks::HeadTask;
 
-/// Width of the state: camera angles, arm angles, touch bits.
-pub const STATE_DIM: usize = 3 + ARM_DOF + TOUCH_AREAS;
+/// The paper's robot's arm joints (q_robot is 7-dimensional there): the width Table III's per-joint
+/// noise and the presets' stage-3 widths are written for, until [`ReachConfig::for_body`] binds a
+/// config to a robot.
+pub const PAPER_ARM_JOINTS: usize = 7;
+/// The paper's robot's touch areas (3 fingers x 3 areas, less one proximal area).
+pub const PAPER_TOUCH_AREAS: usize = 8;
+
+/// Width of the state on a body of `arm_joints` arm joints and `touch_areas` touch areas: camera
+/// angles, arm angles, touch bits (the paper's: 3 + 7 + 8 = 18).
+pub fn state_dim(arm_joints: usize, touch_areas: usize) -> usize {
+    3 + arm_joints + touch_areas
+}
+
+/// The state's width on `world`'s robot.
+pub fn state_dim_of(world: &World) -> usize {
+    state_dim(world.arm_dof(), world.touch_areas())
+}
 
 /// Stage 3's `ddpg` table with its widths derived: the state, the arm's joints.
 mod arm_ddpg {
@@ -103,7 +120,12 @@ mod arm_ddpg {
     }
 
     pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<DdpgConfig, D::Error> {
-        crate::config::deserialize_derived_ddpg(d, |_| (super::STATE_DIM, super::ARM_DOF))
+        crate::config::deserialize_derived_ddpg(d, |_| {
+            (
+                super::state_dim(super::PAPER_ARM_JOINTS, super::PAPER_TOUCH_AREAS),
+                super::PAPER_ARM_JOINTS,
+            )
+        })
     }
 }
 
@@ -113,11 +135,14 @@ mod arm_ddpg {
 pub struct ReachConfig {
     /// DDPG (Table I: gamma 0.99, N_b 256, N_trans 60 000; critic 250-200, actor 200-150); the
     /// quick preset's changes and their reasons are at [`ReachConfig::preset`]. `ddpg.obs_dim`
-    /// ([`STATE_DIM`]) and `ddpg.action_dim` (the arm's joints) are derived, not keys.
+    /// ([`state_dim`]) and `ddpg.action_dim` (the arm's joints) are derived from the robot, not
+    /// keys ([`ReachConfig::for_body`]).
     #[serde(with = "arm_ddpg")]
     pub ddpg: DdpgConfig,
     /// Exploration noise, eq. (11) (Table III: theta 0.8, mu 0, sigma 0.01 for joints 1-4, 0.04
     /// for 5-7; the quick preset 4x sigma: EXPERIMENTS.md, "Stage 3: the exploration noise").
+    /// `sigma` holds one value per arm joint, or one for all, or the paper's 7, which an arm of
+    /// another joint count reads proportionally ([`crate::config::per_joint`]).
     pub noise: NoiseConfig,
     /// N_tot: training episodes (Table I: 40 000; the quick preset 8000: EXPERIMENTS.md, "Stage 3:
     /// the episode count and the episode length").
@@ -125,9 +150,9 @@ pub struct ReachConfig {
     /// N_max: steps per episode (Table I: 100, both presets: EXPERIMENTS.md, "Stage 3: the episode
     /// count and the episode length").
     pub max_steps: usize,
-    /// q0: where the arm starts each episode after the fixation (default: the robot's `arm.q0`,
-    /// in its roles file).
-    pub q0: Option<[f32; ARM_DOF]>,
+    /// q0: where the arm starts each episode after the fixation, one angle per arm joint
+    /// (default: the robot's `arm.q0`, in its roles file).
+    pub q0: Option<Vec<f32>>,
     /// Objects drawn (default the seen set).
     pub object_set: ObjectSet,
     /// r_touch (eq. 8: 1).
@@ -211,9 +236,9 @@ impl ReachConfig {
         let action_bound = 0.05;
         ReachConfig {
             ddpg: DdpgConfig {
-                obs_dim: STATE_DIM,
-                action_dim: ARM_DOF,
-                action_bounds: ActionBounds::uniform(ARM_DOF, -action_bound, action_bound),
+                obs_dim: state_dim(PAPER_ARM_JOINTS, PAPER_TOUCH_AREAS),
+                action_dim: PAPER_ARM_JOINTS,
+                action_bounds: ActionBounds::uniform(PAPER_ARM_JOINTS, -action_bound, action_bound),
                 // two update threads (the second on rayon's pool): faster at the paper's batch
                 // of 256 (EXPERIMENTS.md, "Stage 3: threads and other speed-neutral changes")
                 threads: 2,
@@ -254,8 +279,35 @@ impl ReachConfig {
 
 impl ReachConfig {
     /// q0 on `world`'s robot: the config's, else the robot's `arm.q0`.
-    pub fn q0(&self, world: &World) -> [f32; ARM_DOF] {
-        self.q0.unwrap_or(world.roles().posture.q0)
+    pub fn q0(&self, world: &World) -> Vec<f32> {
+        self.q0.clone().unwrap_or_else(|| world.roles().posture.q0.clone())
+    }
+
+    /// This config bound to `world`'s robot: the DDPG's widths derived from its arm joints and
+    /// touch areas ([`state_dim`]), the action bounds and the noise's sigma one per arm joint
+    /// ([`crate::config::per_joint`]), and `q0`, if given, checked to have one angle per joint.
+    /// On the paper's 7-joint, 8-area body (the built-in robot) it is the config itself.
+    pub fn for_body(&self, world: &World) -> within_reach_learn::Result<ReachConfig> {
+        use crate::config::per_joint;
+        let n = world.arm_dof();
+        let mut c = self.clone();
+        c.ddpg.obs_dim = state_dim_of(world);
+        c.ddpg.action_dim = n;
+        c.ddpg.action_bounds = ActionBounds {
+            min: per_joint("ddpg.action_bounds.min", &self.ddpg.action_bounds.min, n)?,
+            max: per_joint("ddpg.action_bounds.max", &self.ddpg.action_bounds.max, n)?,
+        };
+        c.noise.sigma = per_joint("noise.sigma", &self.noise.sigma, n)?;
+        if let Some(q0) = &self.q0
+            && q0.len() != n
+        {
+            return Err(within_reach_learn::LearnError::InvalidConfig {
+                field: "q0".into(),
+                reason: format!("has {} angles; this robot's arm has {n} joints", q0.len()),
+            });
+        }
+        c.validate()?;
+        Ok(c)
     }
 
     /// A named preset: `paper` (Tables I-III), `quick` (the same method at a laptop's scale),
@@ -294,7 +346,7 @@ impl ReachConfig {
                 c.ddpg.tau = 0.005;
                 // +-0.1 rad per step: the paper preset's 0.05 ended lower at 8000 episodes
                 // (EXPERIMENTS.md, "Stage 3: the action bound")
-                c.ddpg.action_bounds = ActionBounds::uniform(ARM_DOF, -0.1, 0.1);
+                c.ddpg.action_bounds = ActionBounds::uniform(PAPER_ARM_JOINTS, -0.1, 0.1);
                 // noise sigma 4x Table III's: learns faster and ends higher than 2x or 3x, and
                 // the policy relies on its noise to get out of a refused step (EXPERIMENTS.md,
                 // "Stage 3: the exploration noise")
@@ -341,19 +393,33 @@ impl ReachConfig {
             reason,
         };
         self.ddpg.validate()?;
-        if self.ddpg.encoder.is_some() || self.ddpg.action_dim != ARM_DOF {
-            return Err(bad(
-                "ddpg",
-                format!("stage 3's DDPG has no encoder and action_dim {ARM_DOF}"),
-            ));
+        let n = self.ddpg.action_dim;
+        if self.ddpg.encoder.is_some() {
+            return Err(bad("ddpg", "stage 3's DDPG has no encoder".into()));
         }
-        if self.ddpg.obs_dim != STATE_DIM {
+        if self.ddpg.obs_dim < state_dim(n, 0) {
             return Err(bad(
                 "ddpg.obs_dim",
-                format!("must be the state's width, {STATE_DIM}, got {}", self.ddpg.obs_dim),
+                format!(
+                    "must be the state's width, 3 + {n} arm joints + the touch areas, got {}",
+                    self.ddpg.obs_dim
+                ),
             ));
         }
-        self.noise.validate("noise", ARM_DOF)?;
+        if self.noise.sigma.len() != n && self.noise.sigma.len() != 1 && self.noise.sigma.len() != PAPER_ARM_JOINTS {
+            return Err(bad(
+                "noise.sigma",
+                format!(
+                    "needs one value per arm joint ({n}), one for all, or the paper's {PAPER_ARM_JOINTS}; got {}",
+                    self.noise.sigma.len()
+                ),
+            ));
+        }
+        if self.noise.sigma.len() == n {
+            self.noise.validate("noise", n)?;
+        } else {
+            self.noise.validate("noise", self.noise.sigma.len())?;
+        }
         self.re_alpha.validate()?;
         if self.re_alpha.sizes.first() != Some(&3) || self.re_alpha.sizes.last() != Some(&1) {
             return Err(bad(
@@ -402,7 +468,7 @@ impl ReachConfig {
                 format!("must be at most 20, got {}", self.guarded_halvings),
             ));
         }
-        if let Some(q0) = self.q0
+        if let Some(q0) = &self.q0
             && q0.iter().any(|v| !v.is_finite())
         {
             return Err(bad("q0", format!("must be finite, got {q0:?}")));
@@ -412,11 +478,11 @@ impl ReachConfig {
 }
 
 /// The state vector s_t: `q_cam_fix`, `q_robot`, the touch bits.
-pub fn state(q_cam: &[f32; 3], q_robot: &[f32; ARM_DOF], touch: &[bool; TOUCH_AREAS], out: &mut Vec<f32>) {
+pub fn state(q_cam: &[f32; 3], q_robot: &[f32], touch: &Touch, out: &mut Vec<f32>) {
     out.clear();
     out.extend(q_cam);
     out.extend(q_robot);
-    out.extend(touch.iter().map(|&t| t as u8 as f32));
+    out.extend(touch.iter().map(|t| t as u8 as f32));
 }
 
 /// r = r_touch + r_contact + r_shaping (eqs. 7-10) after a step with outcome `out`, the arm now at
@@ -444,7 +510,7 @@ pub fn reward(cfg: &ReachConfig, out: &ArmOutcome, q_cam_fix: &[f32; 3], q_cam_v
 /// outcome is that of the last accepted move (its touch bits, a palm touch), `blocked` set when
 /// the whole command could not be done, so that Algorithm 1's backward action follows unless the
 /// palm touches the object. No geometry: the refusal is the only signal.
-pub fn guarded_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize) -> ArmOutcome {
+pub fn guarded_step(world: &mut World, a: &[f32], halvings: usize) -> ArmOutcome {
     let out = world.step_arm(a);
     if !out.blocked || halvings == 0 {
         return out;
@@ -452,7 +518,10 @@ pub fn guarded_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize) -> A
     let (mut moved, mut last) = (false, out);
     // halves of the command the simulator executes (each component within its step bound)
     let m = world.config().max_arm_delta;
-    let mut rest = a.map(|v| if v.is_finite() { v.clamp(-m, m) } else { 0.0 });
+    let mut rest: Vec<f32> = a
+        .iter()
+        .map(|&v| if v.is_finite() { v.clamp(-m, m) } else { 0.0 })
+        .collect();
     for _ in 0..halvings {
         rest.iter_mut().for_each(|v| *v *= 0.5);
         let o = world.step_arm(&rest);
@@ -480,7 +549,7 @@ pub fn guarded_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize) -> A
 /// the touch report where the arm ended; `blocked` is, for [`Slide::ThenBackward`], whether any
 /// part of the command was refused, and for [`Slide::Stay`], whether the arm did not move at all.
 /// With [`Slide::Off`] this is [`guarded_step`].
-pub fn contact_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize, slide: Slide) -> ArmOutcome {
+pub fn contact_step(world: &mut World, a: &[f32], halvings: usize, slide: Slide) -> ArmOutcome {
     if slide == Slide::Off {
         return guarded_step(world, a, halvings);
     }
@@ -491,14 +560,16 @@ pub fn contact_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize, slid
     }
     let m = world.config().max_arm_delta;
     let done = world.arm_angles();
-    let rest: [f32; ARM_DOF] = std::array::from_fn(|i| {
-        if a[i].is_finite() {
-            a[i].clamp(-m, m) - (done[i] - before[i])
-        } else {
-            0.0
-        }
-    });
-    let mut order: [usize; ARM_DOF] = std::array::from_fn(|i| i);
+    let rest: Vec<f32> = (0..a.len())
+        .map(|i| {
+            if a[i].is_finite() {
+                a[i].clamp(-m, m) - (done[i] - before[i])
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..a.len()).collect();
     // stable: equal remainders keep the joints' order
     order.sort_by(|&i, &j| rest[j].abs().total_cmp(&rest[i].abs()));
     let mut refused = false;
@@ -506,7 +577,7 @@ pub fn contact_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize, slid
         if rest[i] == 0.0 {
             continue;
         }
-        let mut d = [0.0f32; ARM_DOF];
+        let mut d = vec![0.0f32; a.len()];
         d[i] = rest[i];
         // a refused part leaves the arm and its touch report as they were: `o` always reports
         // where the arm is now
@@ -526,7 +597,7 @@ pub fn contact_step(world: &mut World, a: &[f32; ARM_DOF], halvings: usize, slid
 
 /// Whether an outcome touches nothing (the backward action returns to such configurations).
 fn contact_free(out: &ArmOutcome) -> bool {
-    !out.blocked && !out.palm_object && !out.palm_table && !out.touch.iter().any(|&t| t)
+    !out.blocked && !out.palm_object && !out.palm_table && !out.touch.any()
 }
 
 /// pi_fix and what it needs: stage 1's config (its task and termination rule), its policy and the
@@ -672,7 +743,17 @@ pub fn train<R: Rng>(
     mut checkpoint: Option<CheckpointHook<'_, R>>,
     mut on_episode: impl FnMut(&ReachEpisode),
 ) -> within_reach_learn::Result<Reach> {
-    cfg.validate()?;
+    let cfg = &cfg.for_body(world)?;
+    if f_eta.config().sizes.first() != Some(&world.arm_dof()) {
+        return Err(within_reach_learn::LearnError::InvalidConfig {
+            field: "f_eta".into(),
+            reason: format!(
+                "maps {:?} arm angles, but this robot's arm has {} joints (was stage 2 trained on another robot?)",
+                f_eta.config().sizes.first(),
+                world.arm_dof()
+            ),
+        });
+    }
     // A1: "initialise D, T_buf, Q_phi, pi_theta, Re_alpha; n_eps <- 0" (or where a checkpoint left them)
     let mut st = match resume {
         Some(st) => st,
@@ -680,7 +761,9 @@ pub fn train<R: Rng>(
     };
     let mut noise = PaperNoise::new(cfg.noise.clone());
     let mut task = fixator.config.head_task(world);
-    let (mut s, mut s2) = (Vec::with_capacity(STATE_DIM), Vec::with_capacity(STATE_DIM));
+    let dim = state_dim_of(world);
+    let (mut s, mut s2) = (Vec::with_capacity(dim), Vec::with_capacity(dim));
+    let mut a = vec![0.0f32; world.arm_dof()];
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;
     let start = Instant::now();
@@ -714,7 +797,6 @@ pub fn train<R: Rng>(
                 // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
                 let q = world.arm_angles();
                 state(&q_cam, &q, &out.touch, &mut s);
-                let mut a = [0.0f32; ARM_DOF];
                 st.agent.act(&s, &mut a)?;
                 for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
                     *ai = (*ai + j).clamp(bounds.min[i], bounds.max[i]);
@@ -812,13 +894,15 @@ pub fn run_greedy_episode(
     rng: &mut impl Rng,
     mut on_step: impl FnMut(&World),
 ) -> within_reach_learn::Result<(bool, usize)> {
+    let cfg = &cfg.for_body(&task.world)?;
     let q_cam = fixator.place_and_fixate(task, cfg.object_set, rng);
     let world = &mut task.world;
     let q0 = cfg.q0(world);
     let mut out = world.reset_arm(&q0);
     let mut last_free = q0;
     let bounds = &cfg.ddpg.action_bounds;
-    let mut s = Vec::with_capacity(STATE_DIM);
+    let mut s = Vec::with_capacity(state_dim_of(world));
+    let mut a = vec![0.0f32; world.arm_dof()];
     on_step(world);
     for t in 0..cfg.max_steps {
         if out.blocked {
@@ -828,7 +912,6 @@ pub fn run_greedy_episode(
             }
         } else {
             state(&q_cam, &world.arm_angles(), &out.touch, &mut s);
-            let mut a = [0.0f32; ARM_DOF];
             agent.act(&s, &mut a)?;
             for (i, ai) in a.iter_mut().enumerate() {
                 *ai = ai.clamp(bounds.min[i], bounds.max[i]);

@@ -710,6 +710,7 @@ pub fn train_hand_eye(
     on_episode: impl FnMut(&HandEyeEpisode),
 ) -> Result<HandEyeOutcome, RunDirError> {
     run.hand_eye.validate()?;
+    run.hand_eye.check_body(world)?;
     let stage1_dir = resolve_from(dir, &run.from);
     let stage1 = load_fixation(&stage1_dir, world)?;
     let (input1, input2) = (stage1.run.fixation.actor_input, run.hand_eye.actor_input);
@@ -837,7 +838,7 @@ fn hand_eye_loop(
     log.finish()?;
     out.policy.agent.save(&dir.join(files::POLICY))?;
     out.f_eta.save(&dir.join(hand_eye_files::F_ETA))?;
-    write_pairs(&dir.join(hand_eye_files::PAIRS), &out.pairs)?;
+    write_pairs(&dir.join(hand_eye_files::PAIRS), world.arm_dof(), &out.pairs)?;
     let outcome = HandEyeOutcome {
         episodes: successes.len(),
         pairs: out.pairs.len(),
@@ -852,9 +853,13 @@ fn hand_eye_loop(
     Ok(outcome)
 }
 
-/// Writes stage 2's `pairs.csv` (what [`read_pairs`] reads).
-pub fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), RunDirError> {
-    let mut text = String::from("q0,q1,q2,q3,q4,q5,q6,tilt,pan_left,pan_right\n");
+/// Writes stage 2's `pairs.csv` (what [`read_pairs`] reads): one column per arm joint
+/// (`q0` ... `q{n-1}`, `arm_joints` of them), then the three camera angles.
+pub fn write_pairs(path: &Path, arm_joints: usize, pairs: &[HandEyePair]) -> Result<(), RunDirError> {
+    let mut names: Vec<String> = (0..arm_joints).map(|k| format!("q{k}")).collect();
+    names.extend(["tilt", "pan_left", "pan_right"].map(String::from));
+    let mut text = names.join(",");
+    text.push('\n');
     for p in pairs {
         let cells: Vec<String> = p.q_robot.iter().chain(&p.q_cam).map(|v| format!("{v:.6}")).collect();
         text.push_str(&cells.join(","));
@@ -867,18 +872,30 @@ pub fn write_pairs(path: &Path, pairs: &[HandEyePair]) -> Result<(), RunDirError
 /// Reads `pairs.csv` back.
 pub fn read_pairs(path: &Path) -> Result<Vec<HandEyePair>, RunDirError> {
     let (header, rows) = read_csv(path)?;
-    if header.len() != 10 {
-        return Err(data_err(path, format!("expected 10 columns, found {}", header.len())));
+    let n = header.len().saturating_sub(3);
+    let expected: Vec<String> = (0..n)
+        .map(|k| format!("q{k}"))
+        .chain(["tilt", "pan_left", "pan_right"].map(String::from))
+        .collect();
+    if n == 0 || header != expected {
+        return Err(data_err(
+            path,
+            format!(
+                "expected the columns q0, ..., q<n-1> (one per arm joint), tilt, pan_left, pan_right; found {}",
+                header.join(",")
+            ),
+        ));
     }
+    let width = n + 3;
     rows.iter()
         .enumerate()
         .map(|(i, r)| {
-            if r.len() != 10 || r.iter().any(|v| !v.is_finite()) {
-                return Err(data_err(path, format!("row {}: expected 10 numbers", i + 2)));
+            if r.len() != width || r.iter().any(|v| !v.is_finite()) {
+                return Err(data_err(path, format!("row {}: expected {width} numbers", i + 2)));
             }
             Ok(HandEyePair {
-                q_robot: std::array::from_fn(|k| r[k] as f32),
-                q_cam: std::array::from_fn(|k| r[7 + k] as f32),
+                q_robot: r[..n].iter().map(|&v| v as f32).collect(),
+                q_cam: std::array::from_fn(|k| r[n + k] as f32),
             })
         })
         .collect()
@@ -914,7 +931,10 @@ pub fn load_hand_eye(dir: &Path, world: &World) -> Result<HandEyeArtifacts, RunD
     run.hand_eye.validate()?;
     let cfg = &run.hand_eye;
     let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &cfg.policy_ddpg())?;
-    let f_eta = Regressor::load(&require(dir, hand_eye_files::F_ETA, stage)?, &cfg.f_eta)?;
+    let f_eta = Regressor::load(
+        &require(dir, hand_eye_files::F_ETA, stage)?,
+        &cfg.f_eta_for(world.arm_dof()),
+    )?;
     let pairs = read_pairs(&require(dir, hand_eye_files::PAIRS, stage)?)?;
     let stage1_dir = resolve_from(dir, &run.from);
     let foreground = stage2_foreground_from(cfg, &stage1_dir, world)?;
@@ -1030,7 +1050,9 @@ pub fn train_reach(
     on_episode: impl FnMut(&ReachEpisode),
 ) -> Result<ReachOutcome, RunDirError> {
     run.reach.validate()?;
-    // the stages it starts from must load before anything is written
+    // the config must fit this robot's arm, and the stages it starts from must load, before
+    // anything is written
+    run.reach.for_body(world)?;
     load_hand_eye(&resolve_from(dir, &run.from), world)?;
     create_run_dir(dir)?;
     atomic_write(&dir.join(files::CONFIG), to_toml(run)?.as_bytes())?;
@@ -1051,7 +1073,7 @@ pub fn resume_reach(
     let run: ReachRun = stage_config(dir, stage, "reach")?;
     run.reach.validate()?;
     let resume = match within_reach_learn::checkpoint::latest_checkpoint(&dir.join(reach_files::CHECKPOINTS))? {
-        Some(ck) => Some(load_reach_checkpoint(&ck, &run.reach)?),
+        Some(ck) => Some(load_reach_checkpoint(&ck, &run.reach.for_body(world)?)?),
         None => None,
     };
     reach_loop(dir, &run, world, label, resume, on_episode)
@@ -1193,7 +1215,7 @@ pub fn load_reach(dir: &Path, world: &World) -> Result<ReachArtifacts, RunDirErr
     let stage = "stage-3 (reach)";
     let run: ReachRun = stage_config(dir, stage, "reach")?;
     run.reach.validate()?;
-    let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.reach.ddpg)?;
+    let agent = Ddpg::load(&require(dir, files::POLICY, stage)?, &run.reach.for_body(world)?.ddpg)?;
     let re_alpha = BinaryClassifier::load(&require(dir, reach_files::RE_ALPHA, stage)?, &run.reach.re_alpha)?;
     let stage2 = load_hand_eye(&resolve_from(dir, &run.from), world)?;
     let stage1 = load_fixation(&stage2.stage1_dir, world)?;

@@ -84,7 +84,7 @@ impl HeadTask {
     /// The arm to the robot's rest posture (`arm.rest` in its roles file: out of the cameras'
     /// view while they look for an object).
     pub fn rest_arm(&mut self) {
-        let rest = self.world.roles().posture.rest;
+        let rest = self.world.roles().posture.rest.clone();
         self.world.reset_arm(&rest);
     }
 

@@ -198,7 +198,7 @@ fn a_directory_of_another_stage_is_named_as_such() {
 fn the_ddpg_widths_are_derived_not_keys() {
     use within_reach_stages::config::{Preset, from_toml_file, to_toml};
     use within_reach_stages::hand_eye::HandEyeConfig;
-    use within_reach_stages::reach::{ReachConfig, STATE_DIM};
+    use within_reach_stages::reach::{PAPER_ARM_JOINTS, PAPER_TOUCH_AREAS, ReachConfig, state_dim};
     let dir = tempfile::tempdir().unwrap();
     for p in Preset::ALL {
         let reach = ReachConfig::preset(p);
@@ -225,7 +225,15 @@ fn the_ddpg_widths_are_derived_not_keys() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("ddpg.obs_dim") && e.contains("derived"), "{e}");
-    let same = resolve(&base, None, &[format!("ddpg.obs_dim={STATE_DIM}")]).unwrap();
+    let same = resolve(
+        &base,
+        None,
+        &[format!(
+            "ddpg.obs_dim={}",
+            state_dim(PAPER_ARM_JOINTS, PAPER_TOUCH_AREAS)
+        )],
+    )
+    .unwrap();
     assert_eq!(same, base);
     // stage 1's width follows its encoder: the pixels, then the 9-value perceived state
     let fovea = resolve(

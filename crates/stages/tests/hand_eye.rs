@@ -28,9 +28,22 @@ fn the_arm_domain_is_centred_and_clamped_to_the_limits() {
         ..HandEyeConfig::default()
     };
     assert_eq!(explicit.domain(&w), [[0.0, 0.1]; 7]);
+    // a domain of another length than the robot's arm is refused against the robot, naming the key
+    let six = HandEyeConfig {
+        arm_domain: Some(vec![[0.0, 0.1]; 6]),
+        ..HandEyeConfig::default()
+    };
+    assert!(six.validate().is_ok(), "the config alone does not know the arm");
+    let e = six.check_body(&w).unwrap_err().to_string();
+    assert!(e.contains("arm_domain") && e.contains("7 joints"), "{e}");
+    let centre = HandEyeConfig {
+        arm_centre: Some(vec![0.0; 8]),
+        ..HandEyeConfig::default()
+    };
+    assert!(centre.check_body(&w).unwrap_err().to_string().contains("arm_centre"));
     assert!(
         HandEyeConfig {
-            arm_domain: Some(vec![[0.0, 0.1]; 6]),
+            arm_domain: Some(Vec::new()),
             ..HandEyeConfig::default()
         }
         .validate()
@@ -131,7 +144,7 @@ fn f_eta_fits_a_smooth_map_and_reports_its_held_out_error() {
         .map(|_| {
             let q: [f32; 7] = std::array::from_fn(|_| rng.random_range(-0.5..0.5));
             HandEyePair {
-                q_robot: q,
+                q_robot: q.to_vec(),
                 q_cam: map(&q),
             }
         })

@@ -7,7 +7,7 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    Fixator, ReachConfig, ReachEpisode, ReachState, STATE_DIM, Slide, contact_step, guarded_step, reward, state, train,
+    Fixator, ReachConfig, ReachEpisode, ReachState, Slide, contact_step, guarded_step, reward, state, train,
 };
 
 #[test]
@@ -33,8 +33,14 @@ fn defaults_are_the_papers_tables() {
         (1.0, -0.01, 2.0)
     );
     assert!((c.shaping_scale - 1.0 / 30.0).abs() < 1e-9);
-    assert_eq!(c.ddpg.obs_dim, STATE_DIM);
-    assert_eq!(STATE_DIM, 18, "3 camera + 7 arm angles + 8 touch bits");
+    assert_eq!(c.ddpg.obs_dim, 18, "3 camera + 7 arm angles + 8 touch bits");
+    let w = World::default_robot(SimConfig::default()).unwrap();
+    assert_eq!(within_reach_stages::reach::state_dim_of(&w), 18);
+    assert_eq!(
+        c.for_body(&w).unwrap(),
+        c,
+        "the paper's body binds to the config itself"
+    );
     // DDPG's own settings, which the paper does not give: Lillicrap et al.'s
     assert_eq!(
         (c.ddpg.actor_adam.lr, c.ddpg.critic_adam.lr, c.ddpg.tau),
@@ -121,10 +127,10 @@ fn reward_is_touch_plus_contact_plus_shaping() {
     state(
         &fix,
         &[0.0; 7],
-        &[true, false, false, false, false, false, false, true],
+        &within_reach_sim::Touch::from_bools(&[true, false, false, false, false, false, false, true]),
         &mut s,
     );
-    assert_eq!(s.len(), STATE_DIM);
+    assert_eq!(s.len(), 18);
     assert_eq!(&s[..3], &fix);
     assert_eq!((s[10], s[11], s[17]), (1.0, 0.0, 1.0));
 }
@@ -150,7 +156,7 @@ fn near_table(episodes: usize) -> ReachConfig {
     let mut cfg = ReachConfig::preset(within_reach_stages::config::Preset::Tiny);
     cfg.episodes = episodes;
     cfg.max_steps = 12;
-    cfg.q0 = Some(within_reach_sim::bench::REACH_POSE);
+    cfg.q0 = Some(within_reach_sim::bench::REACH_POSE.to_vec());
     cfg.ddpg.replay_capacity = 1000;
     cfg.noise.sigma = vec![0.3; 7];
     cfg.ddpg.action_bounds = ActionBounds::uniform(7, -0.1, 0.1);
@@ -391,7 +397,8 @@ fn guarded_steps_stop_at_the_contact_along_the_command() {
                 .map(|j| j as f32 / 512.0)
                 .find(|&t| {
                     let mut c = w.clone();
-                    c.move_arm_to(&std::array::from_fn(|i| before[i] + t * dc[i])).blocked
+                    c.move_arm_to(&std::array::from_fn::<f32, 7, _>(|i| before[i] + t * dc[i]))
+                        .blocked
                 })
                 .unwrap();
             if f > 0.0 {

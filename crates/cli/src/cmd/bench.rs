@@ -46,6 +46,8 @@ pub enum What {
         /// default: the preset's, 2 for paper, 1 for quick).
         #[arg(long)]
         threads: Option<usize>,
+        #[command(flatten)]
+        robot: RobotArgs,
     },
 }
 
@@ -58,7 +60,8 @@ pub fn run(what: What) -> Result<()> {
             preset,
             episodes,
             threads,
-        } => bench_reach(json, preset, episodes, threads),
+            robot,
+        } => bench_reach(json, preset, episodes, threads, &robot),
     }
 }
 
@@ -125,7 +128,7 @@ fn bench_learn(json: bool, iters: usize, fast_only: bool) -> Result<()> {
     Ok(())
 }
 
-fn bench_reach(json: bool, preset: Preset, episodes: usize, threads: Option<usize>) -> Result<()> {
+fn bench_reach(json: bool, preset: Preset, episodes: usize, threads: Option<usize>, robot: &RobotArgs) -> Result<()> {
     if episodes == 0 {
         bail!("--episodes 0: expected at least one episode");
     }
@@ -134,7 +137,7 @@ fn bench_reach(json: bool, preset: Preset, episodes: usize, threads: Option<usiz
     {
         bail!("--threads {t}: expected 1 to 64");
     }
-    let world = within_reach_sim::World::default_robot(within_reach_sim::SimConfig::default())?;
+    let world = load_world(robot, None)?;
     let r = within_reach_run::bench::bench_reach(&world, preset, episodes, threads, 1)?;
     if json {
         println!("{}", serde_json::to_string(&r)?);
