@@ -33,7 +33,9 @@
 //!   refuses a whole step that would penetrate, where Gazebo's arm stops at the contact; with
 //!   k > 0 the robot's motor layer creeps to the contact by halving the refused command
 //!   ([`guarded_step`]). The quick preset uses 2 (EXPERIMENTS.md, "Stage 3: guarded steps").
-//! - **Sliding along the contact** (`slide`, default `off` in both presets): Gazebo's arm is
+//! - **Sliding along the contact** (`slide`: `off` in the paper preset, `stay` in the quick
+//!   preset, adopted on the held-out seeds: EXPERIMENTS.md, "Stage 3: sliding along the contact,
+//!   the held-out seeds 101-105"): Gazebo's arm is
 //!   stopped by a contact only in the direction that pushes into it; with `then_backward` or
 //!   `stay` the motor layer moves what the contact refused of a command joint by joint, keeping
 //!   each accepted part ([`contact_step`]). Under `then_backward` the step is still blocked (`A1:
@@ -55,7 +57,7 @@
 //! - **Presets**: `Default` and `paper` are Tables I-III; `quick` (8000 episodes) changes gamma
 //!   (0.95), eq. (10)'s scale and exponent (0.3, plain distance), the action bound, batch, tau,
 //!   the critic's learning rate (3e-4), the noise (4x Table III's sigma), N_trans (240 000),
-//!   N_start and N_D, and adds guarded steps, each explained with its EXPERIMENTS.md entry at
+//!   N_start and N_D, and adds guarded steps and sliding, each explained with its EXPERIMENTS.md entry at
 //!   [`ReachConfig::preset`].
 //! - **DDPG's own settings** (the paper gives none): Lillicrap et al.'s, learning rates 1e-4
 //!   (actor) and 1e-3 (critic), tau 0.001, and their L2 weight decay 1e-2 on the critic, without
@@ -189,10 +191,11 @@ pub struct ReachConfig {
     /// gains at the border (EXPERIMENTS.md, "Stage 3: guarded steps").
     pub guarded_halvings: usize,
     /// What the motor layer does with the part of a command the contact refused (not in the
-    /// paper; see [`contact_step`]): `off` (default, both presets) nothing; `then_backward` moves
+    /// paper; see [`contact_step`]): `off` (default, the paper preset) nothing; `then_backward` moves
     /// the refused remainder along the contact, joint by joint, and the step stays a blockage
     /// (Algorithm 1's backward action follows); `stay` the same, and the step is a blockage only
-    /// when the arm could not move at all (EXPERIMENTS.md, "Stage 3: sliding along the contact").
+    /// when the arm could not move at all, the quick preset's (EXPERIMENTS.md, "Stage 3: sliding
+    /// along the contact" and the held-out entry after it).
     pub slide: Slide,
 }
 
@@ -365,6 +368,11 @@ impl ReachConfig {
                 // guarded steps with 2 halvings: more touches at the reach border, at the same
                 // speed (EXPERIMENTS.md, "Stage 3: guarded steps")
                 c.guarded_halvings = 2;
+                // sliding along the contact, the arm staying where it slid: chosen on seeds 1-5,
+                // it held on the held-out seeds 101-105 (reaching 97.2 +- 1.6% over the last 10%
+                // against 94.1 +- 2.5%, the policy without noise at 89.8-95.4% against 74-81%:
+                // EXPERIMENTS.md, "Stage 3: sliding along the contact, the held-out seeds 101-105")
+                c.slide = Slide::Stay;
                 c
             }
             Preset::Tiny => {

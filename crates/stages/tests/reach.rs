@@ -65,9 +65,16 @@ fn defaults_are_the_papers_tables() {
         ReachConfig::preset(within_reach_stages::config::Preset::Quick).guarded_halvings,
         2
     );
-    // neither preset slides along a contact (EXPERIMENTS.md, "Stage 3: sliding along the contact")
-    for p in within_reach_stages::config::Preset::ALL {
-        assert_eq!(ReachConfig::preset(p).slide, Slide::Off, "{p}");
+    // the quick preset slides along a contact and stays there; the paper and tiny presets do not
+    // (EXPERIMENTS.md, "Stage 3: sliding along the contact, tuning seeds 3-5" and "Stage 3:
+    // sliding along the contact, the held-out seeds 101-105")
+    use within_reach_stages::config::Preset;
+    for (p, slide) in [
+        (Preset::Paper, Slide::Off),
+        (Preset::Quick, Slide::Stay),
+        (Preset::Tiny, Slide::Off),
+    ] {
+        assert_eq!(ReachConfig::preset(p).slide, slide, "{p}");
     }
     let e = ReachConfig {
         guarded_halvings: 21,
