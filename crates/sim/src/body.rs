@@ -25,7 +25,7 @@ pub struct RobotFiles {
     pub roles: String,
     /// How the URDF and the roles file are named in messages (their paths).
     pub labels: [String; 2],
-    /// The collision meshes the URDF names, by the filename it gives them.
+    /// The meshes (collision and visual) the URDF names, by the filename it gives them.
     pub meshes: MeshFiles,
 }
 
@@ -65,9 +65,10 @@ impl RobotFiles {
             (path.to_path_buf(), roles.map_or(beside, Path::to_path_buf))
         };
         let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| SimError::io(p, e));
-        let urdf = read(&urdf_path)?;
         let urdf_dir = urdf_path.parent().unwrap_or(Path::new("."));
-        let meshes = read_meshes(&urdf, &urdf_path.display().to_string(), urdf_dir)?;
+        let label = urdf_path.display().to_string();
+        let urdf = crate::mount::resolve_mounts(&read(&urdf_path)?, &label, urdf_dir)?;
+        let meshes = read_meshes(&urdf, &label, urdf_dir)?;
         Ok(RobotFiles {
             meshes,
             origin: path.display().to_string(),
@@ -151,7 +152,7 @@ impl RobotFiles {
     }
 }
 
-/// The collision meshes the URDF `text` (the file `label`, in `urdf_dir`) names, read. A URDF that
+/// The meshes (collision and visual) the URDF `text` (the file `label`, in `urdf_dir`) names, read. A URDF that
 /// does not parse has none here: parsing it reports its error.
 fn read_meshes(text: &str, label: &str, urdf_dir: &Path) -> Result<MeshFiles, SimError> {
     let mut out = MeshFiles::new();
@@ -159,8 +160,14 @@ fn read_meshes(text: &str, label: &str, urdf_dir: &Path) -> Result<MeshFiles, Si
         return Ok(out);
     };
     for l in &urdf.links {
-        for (k, c) in l.collision.iter().enumerate() {
-            let urdf_rs::Geometry::Mesh { filename, .. } = &c.geometry else {
+        let collisions = l
+            .collision
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (&c.geometry, "collision", k));
+        let visuals = l.visual.iter().enumerate().map(|(k, v)| (&v.geometry, "visual", k));
+        for (geometry, kind, k) in collisions.chain(visuals) {
+            let urdf_rs::Geometry::Mesh { filename, .. } = geometry else {
                 continue;
             };
             if out.contains_key(filename) {
@@ -168,7 +175,7 @@ fn read_meshes(text: &str, label: &str, urdf_dir: &Path) -> Result<MeshFiles, Si
             }
             let path = crate::mesh::resolve(filename, urdf_dir).map_err(|message| SimError::UrdfInvalid {
                 file: label.to_string(),
-                item: format!("link `{}` collision #{k}", l.name),
+                item: format!("link `{}` {kind} #{k}", l.name),
                 message: format!("mesh {message}"),
             })?;
             let bytes = std::fs::read(&path).map_err(|e| SimError::io(&path, e))?;

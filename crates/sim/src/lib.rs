@@ -15,9 +15,10 @@
 //! - The arm is position-controlled: a step adds a bounded `delta q`, clamped to the joint limits;
 //!   a step that would push a link into the table, the object or the body beyond
 //!   [`SimConfig::contact_tolerance`] is refused (`blocked`) and the arm stays where it was.
-//! - Cameras render the collision shapes (primitives, and meshes' triangles; coloured by each
-//!   link's URDF material) with Lambert shading; there are no shadows and no lens effects. A
-//!   mesh's contacts are its convex hull's.
+//! - Cameras render each link's visual shapes (primitives, and meshes' triangles, each in its
+//!   URDF material's colour; a link without visuals shows its collision shapes) with Lambert
+//!   shading; there are no shadows, textures or lens effects. A mesh's contacts are its convex
+//!   hull's.
 //!
 //! ## Frames
 //! World: z up, the robot faces +y, its base at the origin, the table top is the plane z = 0 over
@@ -34,6 +35,7 @@ pub mod error;
 pub mod image;
 pub mod math;
 pub mod mesh;
+pub mod mount;
 #[cfg(feature = "oracle")]
 pub mod oracle;
 pub mod render;

@@ -22,7 +22,7 @@ pub const MIN_MESH_EXTENT: f32 = 1e-4;
 pub struct MeshShape {
     /// The triangles, for the cameras.
     pub triangles: TriMesh,
-    /// The convex hull, for contacts.
+    /// The convex hull, for contacts (a bounding ball for a flat visual mesh, never queried).
     pub hull: SharedShape,
     /// Largest distance of a vertex from the origin.
     pub radius: f32,
@@ -32,8 +32,9 @@ pub struct MeshShape {
 
 impl MeshShape {
     /// Reads a mesh file's bytes (`path` gives the format by its extension: .stl, .obj, .dae)
-    /// and applies `scale`. The error says what is wrong (for the caller to name file and link).
-    pub fn from_bytes(bytes: &[u8], path: &Path, scale: [f32; 3]) -> Result<Arc<Self>, String> {
+    /// and applies `scale`. A mesh for `contacts` must enclose a volume; a visual one (only
+    /// drawn) may be flat. The error says what is wrong (for the caller to name file and link).
+    pub fn from_bytes(bytes: &[u8], path: &Path, scale: [f32; 3], contacts: bool) -> Result<Arc<Self>, String> {
         if scale.iter().any(|s| !s.is_finite() || *s <= 0.0 || *s > 1000.0) {
             return Err(format!("scale {scale:?} must be three positive factors (at most 1000)"));
         }
@@ -86,10 +87,14 @@ impl MeshShape {
             ));
         }
         let flat = || "is flat or degenerate: its convex hull has no volume, so it cannot collide".to_string();
-        let hull = SharedShape::convex_hull(&vertices).ok_or_else(flat)?;
-        if hull.mass_properties(1.0).mass() < MIN_MESH_EXTENT.powi(3) {
-            return Err(flat());
-        }
+        let hull =
+            SharedShape::convex_hull(&vertices).filter(|h| h.mass_properties(1.0).mass() >= MIN_MESH_EXTENT.powi(3));
+        let hull = match hull {
+            Some(h) => h,
+            None if contacts => return Err(flat()),
+            // a visual never enters a contact query: its bounding ball stands for the hull
+            None => SharedShape::ball(radius.max(MIN_MESH_EXTENT)),
+        };
         let half_extents = lo.abs().max(hi.abs());
         let triangles = TriMesh::new(vertices, indices).map_err(|e| format!("is not a usable triangle mesh: {e}"))?;
         Ok(Arc::new(MeshShape {

@@ -201,7 +201,7 @@ impl Renderer {
             if robot_camera && self.hidden_from_robot_cameras[li] {
                 continue;
             }
-            for s in &link.shapes {
+            for s in &link.visuals {
                 add(s, poses[li] * s.pose_in_link, Surface::Plain, PixelLabel::Robot(li));
             }
         }

@@ -1,5 +1,5 @@
 //! The robot model read from URDF: a `Vec` of links with parent joints and a pure forward
-//! kinematics function. Only revolute joints (and fixed ones) are supported.
+//! kinematics function. Revolute, prismatic and fixed joints are supported.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -16,8 +16,11 @@ pub struct Link {
     pub name: String,
     /// Index into [`Robot::joints`] of the joint whose child this link is (`None` for the root).
     pub parent_joint: Option<usize>,
-    /// Collision shapes in the link frame (also what the cameras draw).
+    /// Collision shapes in the link frame: contacts and touch.
     pub shapes: Vec<PlacedShape>,
+    /// What the cameras draw, in the link frame: the URDF's visual shapes, each in its own
+    /// material's colour, or the collision shapes for a link without visuals.
+    pub visuals: Vec<PlacedShape>,
 }
 
 /// The kind of a joint.
@@ -85,6 +88,15 @@ impl Robot {
     /// Parses URDF text with the bytes of the collision meshes it names (`meshes`, by the
     /// filename the URDF gives); `file` names it in errors.
     pub fn from_urdf_with_meshes(text: &str, file: &str, meshes: &MeshFiles) -> Result<Self, SimError> {
+        if crate::mount::has_mount(text) {
+            return Err(SimError::UrdfInvalid {
+                file: file.to_string(),
+                item: "<mount>".into(),
+                message: "a mounted URDF is found beside the body's: read the body from its file or folder \
+                          (`--robot FOLDER`)"
+                    .into(),
+            });
+        }
         let urdf = urdf_rs::read_from_string(text).map_err(|e| SimError::UrdfParse {
             file: file.to_string(),
             message: e.to_string(),
@@ -113,66 +125,79 @@ impl Robot {
             .collect();
 
         let mut link_index = HashMap::new();
+        // a mesh file named twice at one scale (as visual and collision, say) is read once
+        let mut mesh_cache: HashMap<(String, [u32; 3]), std::sync::Arc<crate::mesh::MeshShape>> = HashMap::new();
         let mut links = Vec::with_capacity(urdf.links.len());
         for l in &urdf.links {
             if link_index.insert(l.name.clone(), links.len()).is_some() {
                 return Err(invalid(format!("link `{}`", l.name), "is defined twice".into()));
             }
             check_inertial(&l.inertial).map_err(|e| invalid(format!("link `{}` inertial", l.name), e))?;
-            for (k, v) in l.visual.iter().enumerate() {
-                // visuals are not drawn (the cameras draw the collision shapes), but their numbers
-                // must make sense all the same
-                let checked = check_pose(&v.origin).and_then(|()| {
-                    if let Some(c) = v.material.as_ref().and_then(|m| m.color.as_ref()) {
-                        finite(&c.rgba.0, "material color rgba")?;
-                    }
-                    primitive_of(&v.geometry).map(|_| ())
-                });
-                checked.map_err(|e| invalid(format!("link `{}` visual #{k}", l.name), e))?;
-            }
-            let albedo = l
-                .visual
-                .first()
-                .and_then(|v| v.material.as_ref())
-                .and_then(|m| {
+            let material_colour = |m: Option<&urdf_rs::Material>| {
+                m.and_then(|m| {
                     m.color
                         .as_ref()
                         .map(|c| [c.rgba[0] as f32, c.rgba[1] as f32, c.rgba[2] as f32])
                         .or_else(|| materials.get(m.name.as_str()).copied())
                 })
-                .unwrap_or([0.7, 0.7, 0.7]);
+            };
+            // a link's collision shapes take the colour of its first visual (what the cameras
+            // draw of a link that has no visual), each visual its own
+            let albedo = material_colour(l.visual.first().and_then(|v| v.material.as_ref())).unwrap_or([0.7, 0.7, 0.7]);
+            let mut shape_of = |geometry: &urdf_rs::Geometry, item: &dyn Fn() -> String, contacts: bool| {
+                if let Some(p) = primitive_of(geometry).map_err(|e| invalid(item(), e))? {
+                    return Ok(p);
+                }
+                let urdf_rs::Geometry::Mesh { filename, scale } = geometry else {
+                    unreachable!("primitive_of gives None for meshes only")
+                };
+                let Some(mesh) = meshes.get(filename) else {
+                    return Err(invalid(
+                        item(),
+                        format!(
+                            "mesh `{filename}` was not read: a URDF with meshes is read from its file or \
+                             folder (`--robot FOLDER`), where its mesh paths resolve"
+                        ),
+                    ));
+                };
+                let scale = scale.map_or([1.0; 3], |s| [s[0] as f32, s[1] as f32, s[2] as f32]);
+                let key = (filename.clone(), scale.map(f32::to_bits));
+                if let Some(shape) = mesh_cache.get(&key) {
+                    return Ok(Primitive::Mesh(std::sync::Arc::clone(shape)));
+                }
+                let shape = crate::mesh::MeshShape::from_bytes(&mesh.bytes, &mesh.path, scale, contacts)
+                    .map_err(|e| invalid(item(), format!("mesh `{filename}` ({}) {e}", mesh.path.display())))?;
+                mesh_cache.insert(key, std::sync::Arc::clone(&shape));
+                Ok(Primitive::Mesh(shape))
+            };
             let mut shapes = Vec::new();
             for (k, c) in l.collision.iter().enumerate() {
                 let item = || format!("link `{}` collision #{k}", l.name);
                 check_pose(&c.origin).map_err(|e| invalid(item(), e))?;
-                let primitive = match primitive_of(&c.geometry).map_err(|e| invalid(item(), e))? {
-                    Some(p) => p,
-                    None => {
-                        let urdf_rs::Geometry::Mesh { filename, scale } = &c.geometry else {
-                            unreachable!("primitive_of gives None for meshes only")
-                        };
-                        let Some(mesh) = meshes.get(filename) else {
-                            return Err(invalid(
-                                item(),
-                                format!(
-                                    "mesh `{filename}` was not read: a URDF with meshes is read from its file or \
-                                     folder (`--robot FOLDER`), where its mesh paths resolve"
-                                ),
-                            ));
-                        };
-                        let scale = scale.map_or([1.0; 3], |s| [s[0] as f32, s[1] as f32, s[2] as f32]);
-                        let shape = crate::mesh::MeshShape::from_bytes(&mesh.bytes, &mesh.path, scale)
-                            .map_err(|e| invalid(item(), format!("mesh `{filename}` ({}) {e}", mesh.path.display())))?;
-                        Primitive::Mesh(shape)
-                    }
-                };
+                let primitive = shape_of(&c.geometry, &item, true)?;
                 let pose = pose_from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0);
                 shapes.push(PlacedShape::new(primitive, pose, albedo));
+            }
+            let mut visuals = Vec::new();
+            for (k, v) in l.visual.iter().enumerate() {
+                let item = || format!("link `{}` visual #{k}", l.name);
+                check_pose(&v.origin).map_err(|e| invalid(item(), e))?;
+                if let Some(c) = v.material.as_ref().and_then(|m| m.color.as_ref()) {
+                    finite(&c.rgba.0, "material color rgba").map_err(|e| invalid(item(), e))?;
+                }
+                let primitive = shape_of(&v.geometry, &item, false)?;
+                let pose = pose_from_xyz_rpy(v.origin.xyz.0, v.origin.rpy.0);
+                let colour = material_colour(v.material.as_ref()).unwrap_or(albedo);
+                visuals.push(PlacedShape::new(primitive, pose, colour));
+            }
+            if visuals.is_empty() {
+                visuals = shapes.clone();
             }
             links.push(Link {
                 name: l.name.clone(),
                 parent_joint: None,
                 shapes,
+                visuals,
             });
         }
 

@@ -10,6 +10,8 @@ const URDF: &str = within_reach_sim::assets::URDF;
 const ROLES: &str = within_reach_sim::assets::ROLES;
 /// The hand's collision box in the built-in URDF.
 const HAND_BOX: &str = r#"<collision><origin xyz="0 0.055 0.0" rpy="0 0 0"/><geometry><box size="0.075 0.09 0.026"/></geometry></collision>"#;
+/// The hand's visual box in the built-in URDF.
+const HAND_VISUAL: &str = r#"<visual><origin xyz="0 0.055 0.0" rpy="0 0 0"/><geometry><box size="0.075 0.09 0.026"/></geometry><material name="skin"/></visual>"#;
 const HALF: [f32; 3] = [0.0375, 0.045, 0.013];
 
 /// The 8 corners and 12 outward-facing triangles of a box of half extents `h` (times `k`).
@@ -93,15 +95,26 @@ fn dae(v: &[[f32; 3]], t: &[[usize; 3]]) -> String {
 /// A robot folder in `dir` whose hand collides and is drawn as the mesh `filename` (holding
 /// `contents`, at `rel` under the folder), with `extra` attributes on the mesh element.
 fn mesh_robot(dir: &std::path::Path, filename: &str, rel: &str, contents: &str, extra: &str) -> std::path::PathBuf {
+    let geometry = format!(r#"<geometry><mesh filename="{filename}"{extra}/></geometry>"#);
+    let collision = format!(r#"<collision><origin xyz="0 0.055 0.0" rpy="0 0 0"/>{geometry}</collision>"#);
+    let visual =
+        format!(r#"<visual><origin xyz="0 0.055 0.0" rpy="0 0 0"/>{geometry}<material name="skin"/></visual>"#);
+    hand_robot(dir, rel, contents, &visual, &collision)
+}
+
+/// A robot folder in `dir` whose hand's visual and collision elements are `visual` and
+/// `collision`, with the file `contents` at `rel` under the folder.
+fn hand_robot(dir: &std::path::Path, rel: &str, contents: &str, visual: &str, collision: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(dir).unwrap();
     let path = dir.join(rel);
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(&path, contents).unwrap();
-    let mesh = format!(
-        r#"<collision><origin xyz="0 0.055 0.0" rpy="0 0 0"/><geometry><mesh filename="{filename}"{extra}/></geometry></collision>"#
-    );
-    assert!(URDF.contains(HAND_BOX));
-    std::fs::write(dir.join("robot.urdf"), URDF.replace(HAND_BOX, &mesh)).unwrap();
+    assert!(URDF.contains(HAND_BOX) && URDF.contains(HAND_VISUAL));
+    std::fs::write(
+        dir.join("robot.urdf"),
+        URDF.replace(HAND_BOX, collision).replace(HAND_VISUAL, visual),
+    )
+    .unwrap();
     std::fs::write(dir.join("roles.toml"), ROLES).unwrap();
     dir.to_path_buf()
 }
@@ -213,6 +226,71 @@ fn a_box_as_stl_obj_or_collada_collides_and_looks_like_the_primitive_box() {
     let mut changed = files.clone();
     changed.meshes.values_mut().next().unwrap().bytes.push(b'\n');
     assert!(files.difference(&changed).unwrap().contains("other contents"));
+}
+
+/// Pixels of an RGB image that are clearly blue.
+fn blue(img: &within_reach_sim::RgbImage) -> usize {
+    img.pixels
+        .chunks(3)
+        .filter(|p| p[2] as u32 > 2 * (p[0] as u32 + p[1] as u32) + 20)
+        .count()
+}
+
+#[test]
+fn the_cameras_draw_the_visual_mesh_in_its_colour_and_contacts_use_the_collision_shape() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (v, t) = box_mesh(HALF, 1.0);
+    // drawn: a blue box 1.5 times the hand's, as OBJ; colliding: the hand's primitive box
+    let visual = r#"<visual><origin xyz="0 0.055 0.0" rpy="0 0 0"/><geometry><mesh filename="meshes/big_hand.obj" scale="1.5 1.5 1.5"/></geometry><material name="blue_probe"><color rgba="0.05 0.1 0.95 1"/></material></visual>"#;
+    let dir = hand_robot(
+        &tmp.path().join("visual"),
+        "meshes/big_hand.obj",
+        &obj(&v, &t),
+        visual,
+        HAND_BOX,
+    );
+    let mut w = world_of(&dir);
+    let mut reference = World::default_robot(SimConfig::default()).unwrap();
+    let q0 = reference.roles().posture.q0.clone();
+    let (rl, rr) = images(&mut reference, &q0);
+    let (l, r) = images(&mut w, &q0);
+    let px = l.pixels.len();
+    let (dl, dr) = (differing(&rl, &l), differing(&rr, &r));
+    assert!(
+        dl > px / 400 && dr > px / 400,
+        "the larger visual box changes the images: {dl} / {dr} of {px}"
+    );
+    let mut rgb = within_reach_sim::RgbImage::default();
+    let mut ref_rgb = within_reach_sim::RgbImage::default();
+    for side in [within_reach_sim::Side::Left, within_reach_sim::Side::Right] {
+        w.render_camera_rgb(side, &mut rgb);
+        reference.render_camera_rgb(side, &mut ref_rgb);
+        assert!(blue(&rgb) > px / 200, "{side:?}: {} blue pixels of {px}", blue(&rgb));
+        assert_eq!(blue(&ref_rgb), 0, "{side:?}: the built-in robot has no blue");
+    }
+    // contacts are the collision box's: exactly the built-in robot's
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let limits = reference.arm_limits();
+    for _ in 0..200 {
+        let q: Vec<f32> = limits.iter().map(|l| rng.random_range(l[0]..=l[1])).collect();
+        let (a, b) = (reference.reset_arm(&q), w.reset_arm(&q));
+        assert_eq!(
+            (a.blocked, a.touch, a.palm_table),
+            (b.blocked, b.touch, b.palm_table),
+            "at {q:?}"
+        );
+    }
+    // a flat visual mesh is drawn; a flat collision mesh is refused
+    let flat: Vec<[f32; 3]> = v.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    let flat_visual = r#"<visual><geometry><mesh filename="flat.stl"/></geometry></visual>"#;
+    let dir = hand_robot(
+        &tmp.path().join("flat"),
+        "flat.stl",
+        &stl(&flat, &t),
+        flat_visual,
+        HAND_BOX,
+    );
+    world_of(&dir);
 }
 
 #[test]
