@@ -949,6 +949,71 @@ fn check_reports_what_each_posture_does() {
         "{text}"
     );
     assert!(stderr(&o).contains("1 problem(s)"), "{}", stderr(&o));
+    // --suggest finds values that pass the check
+    let o = run(&["check", "--robot", dir.path().to_str().unwrap(), "--suggest", "20000"]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let line = |key: &str| {
+        text.lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("{key} in {text}"))
+            .split('#')
+            .next()
+            .unwrap()
+            .trim()
+            .to_string()
+    };
+    let (q0, rest) = (line("q0 = ["), line("rest = ["));
+    let roles = within_reach_sim::assets::ROLES
+        .replace("q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]", &q0)
+        .replace("rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]", &rest);
+    std::fs::write(dir.path().join("roles.toml"), roles).unwrap();
+    let o = run(&["check", "--robot", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "the suggested {q0} / {rest}: {}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(text.contains("ok: arm.q0:") && text.contains("ok: arm.rest:"), "{text}");
+    let o = run(&["check", "--robot", dir.path().to_str().unwrap(), "--suggest", "0"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--suggest 0"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// The tiny preset end to end on the Panda of `assets/robots/panda`: a third-party arm with
+/// meshes (visual ones for the cameras), prismatic fingers and 2 touch areas, mounted beside the
+/// built-in robot's head. The run's copy is one URDF that `eval` reads.
+#[test]
+fn the_tiny_pipeline_runs_on_the_panda_mounted_beside_the_head() {
+    let body = assets().join("robots/panda");
+    let o = run(&["check", "--robot", body.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let out = dir.path().join("run");
+    let o = run(&[
+        "run",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--robot",
+        body.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let urdf = std::fs::read_to_string(out.join("robot/body.urdf")).unwrap();
+    assert!(
+        !urdf.contains("<mount") && urdf.contains("panda_joint7"),
+        "the mount is resolved in the copy"
+    );
+    assert!(out.join("robot/franka_panda/meshes/visual/hand.obj").is_file());
+    assert!(out.join("robot/franka_panda/meshes/collision/hand.obj").is_file());
+    let pairs = std::fs::read_to_string(out.join("hand_eye/pairs.csv")).unwrap();
+    assert_eq!(
+        pairs.lines().next(),
+        Some("q0,q1,q2,q3,q4,q5,q6,tilt,pan_left,pan_right")
+    );
+    let o = run(&["eval", out.to_str().unwrap(), "--fast"]);
+    assert!(o.status.success(), "eval on the run's own copy: {}", stderr(&o));
 }
 
 /// The tiny preset end to end on a body with meshes: the built-in robot with every box of its
@@ -980,12 +1045,13 @@ fn the_tiny_pipeline_runs_on_a_body_with_meshes() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("summary.json").exists());
-    // box0 is the torso's visual (not read: the cameras draw the collision shapes), box1 its collision
-    assert!(
-        out.join("robot/body_description/meshes/box1.stl").is_file(),
-        "the copy keeps its meshes"
-    );
-    assert!(!out.join("robot/body_description/meshes/box0.stl").exists());
+    // box0 is the torso's visual (what the cameras draw), box1 its collision
+    for n in [0, 1] {
+        assert!(
+            out.join(format!("robot/body_description/meshes/box{n}.stl")).is_file(),
+            "the copy keeps its meshes"
+        );
+    }
     let o = run(&["eval", out.to_str().unwrap(), "--fast"]);
     assert!(o.status.success(), "eval on the run's own copy: {}", stderr(&o));
 }

@@ -13,6 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::render::PixelLabel;
+use within_reach_sim::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
 use within_reach_sim::{Side, World};
 use within_reach_stages::hand_eye::HandEyeConfig;
 
@@ -43,6 +44,136 @@ const REST_PIXELS_WARN: f64 = 0.02;
 const TABLE_PIXELS_WARN: f64 = 0.25;
 /// Stage-2 poses drawn for the domain's figures.
 const DOMAIN_POSES: usize = 200;
+
+/// The largest share of an image the arm links `arm_links` cover with the arm where it is, over
+/// nine views of the head's start ranges (corners, edges' middles, centre), and that view.
+fn rest_coverage(w: &mut World, arm_links: &[usize]) -> (f64, [f32; 3]) {
+    let p = w.roles().posture.clone();
+    let mut worst = (0.0f64, [0.0f32; 3]);
+    for tilt in [
+        p.start_tilt[0],
+        0.5 * (p.start_tilt[0] + p.start_tilt[1]),
+        p.start_tilt[1],
+    ] {
+        for pan in [p.start_pan[0], 0.5 * (p.start_pan[0] + p.start_pan[1]), p.start_pan[1]] {
+            let h = [tilt, pan, pan];
+            w.set_head(&h);
+            let o = oracle(w);
+            for s in Side::BOTH {
+                let labels = o.labels(s);
+                let covered = labels
+                    .iter()
+                    .filter(|l| matches!(l, PixelLabel::Robot(k) if arm_links.contains(k)))
+                    .count() as f64
+                    / labels.len().max(1) as f64;
+                if covered > worst.0 {
+                    worst = (covered, h);
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// What [`suggest_postures`] found: values for the roles file's `arm.q0` and `arm.rest`.
+#[derive(Debug, Clone)]
+pub struct Suggestion {
+    /// A pose with the palm nearest the point 0.15 m above the table's middle among those that
+    /// touch nothing and show the palm to both cameras with the head within its ranges, and where
+    /// its palm is; `None` when no drawn pose qualifies.
+    pub q0: Option<(Vec<f32>, [f32; 3])>,
+    /// The pose, of those that touch nothing, whose arm covers the least of any image over the
+    /// head's start ranges, and that share.
+    pub rest: Option<(Vec<f32>, f64)>,
+}
+
+/// Looks for `arm.q0` and `arm.rest` values among `poses` random arm poses within the joints'
+/// limits (drawn from `seed`), by the criteria [`check_robot`] applies: the person's tool for a
+/// new body, which may then refine them by hand.
+pub fn suggest_postures(world: &World, poses: usize, seed: u64) -> Suggestion {
+    let mut w = world.clone();
+    w.place_object(None);
+    let p = w.roles().posture.clone();
+    let arm_links = {
+        let o = oracle(&w);
+        let (robot, roles) = (o.robot(), o.roles());
+        robot.subtree(robot.joints[roles.arm_first_joint].child)
+    };
+    let palm_links = w.roles().palm_links.clone();
+    let goal = within_reach_sim::math::Vec3::new(
+        0.5 * (TABLE_X[0] + TABLE_X[1]),
+        0.5 * (TABLE_Y[0] + TABLE_Y[1]),
+        TABLE_TOP_Z + 0.15,
+    );
+    let limits = w.arm_limits();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut free = Vec::new();
+    for _ in 0..poses {
+        let q: Vec<f32> = limits.iter().map(|&[lo, hi]| rng.random_range(lo..=hi)).collect();
+        let out = w.reset_arm(&q);
+        if out.blocked || out.touch.any() || out.palm_table {
+            continue;
+        }
+        let d = oracle(&w).palm_centre().distance(goal);
+        free.push((d, q));
+    }
+    free.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let lim = w.head_limits();
+    let mut q0 = None;
+    for (_, q) in free.iter().take(400) {
+        w.reset_arm(q);
+        let palm = oracle(&w).palm_centre();
+        let Some(h) = oracle(&w).fixation_angles(palm) else {
+            continue;
+        };
+        if h[0] < p.tilt_range[0] || h[0] > p.tilt_range[1] || (1..3).any(|i| h[i] < lim[i][0] || h[i] > lim[i][1]) {
+            continue;
+        }
+        w.set_head(&h);
+        let o = oracle(&w);
+        let seen = Side::BOTH.map(|s| {
+            o.labels(s)
+                .iter()
+                .filter(|l| matches!(l, PixelLabel::Robot(k) if palm_links.contains(k)))
+                .count()
+        });
+        if seen.iter().all(|&n| n > 0) {
+            q0 = Some((q.clone(), palm.to_array()));
+            break;
+        }
+    }
+    // rest: screened on the top corners of the start ranges (where a folded arm shows first),
+    // the best kept ones over all nine views
+    let views = [p.start_pan[0], p.start_pan[1]].map(|pan| [p.start_tilt[1], pan, pan]);
+    let mut screened: Vec<(usize, usize)> = Vec::new();
+    for (k, (_, q)) in free.iter().enumerate().rev().take(3000) {
+        w.reset_arm(q);
+        let mut n = 0;
+        for h in &views {
+            w.set_head(h);
+            let o = oracle(&w);
+            for s in Side::BOTH {
+                n += o
+                    .labels(s)
+                    .iter()
+                    .filter(|l| matches!(l, PixelLabel::Robot(i) if arm_links.contains(i)))
+                    .count();
+            }
+        }
+        screened.push((n, k));
+    }
+    screened.sort();
+    let mut rest: Option<(Vec<f32>, f64)> = None;
+    for &(_, k) in screened.iter().take(60) {
+        let q = &free[k].1;
+        w.reset_arm(q);
+        let (share, _) = rest_coverage(&mut w, &arm_links);
+        if rest.as_ref().is_none_or(|r| share < r.1) {
+            rest = Some((q.clone(), share));
+        }
+    }
+    Suggestion { q0, rest }
+}
 
 /// Checks `world`'s postures and ranges (the arm and head are moved on a copy).
 pub fn check_robot(world: &World) -> Vec<Finding> {
@@ -143,22 +274,7 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
             message: format!("the arm at rest {:?} touches the body or the table", p.rest),
         });
     } else {
-        let mut worst = (0.0f64, [0.0f32; 3]);
-        for tilt in [
-            p.start_tilt[0],
-            0.5 * (p.start_tilt[0] + p.start_tilt[1]),
-            p.start_tilt[1],
-        ] {
-            for pan in [pan_range[0], 0.5 * (pan_range[0] + pan_range[1]), pan_range[1]] {
-                let h = [tilt, pan, pan];
-                w.set_head(&h);
-                let s = share(&w, &|l| matches!(l, PixelLabel::Robot(k) if arm_links.contains(k)));
-                let m = s[0].max(s[1]);
-                if m > worst.0 {
-                    worst = (m, h);
-                }
-            }
-        }
+        let worst = rest_coverage(&mut w, &arm_links);
         out.push(Finding {
             verdict: if worst.0 <= REST_PIXELS_WARN {
                 Verdict::Ok

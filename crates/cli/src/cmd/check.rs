@@ -2,7 +2,7 @@
 //! postures and ranges its roles file chose (with the simulator's geometry: the person's tool).
 
 use anyhow::{Result, bail};
-use within_reach_eval::robot_check::{Verdict, check_robot};
+use within_reach_eval::robot_check::{Verdict, check_robot, suggest_postures};
 
 use crate::common::{RobotArgs, load_world};
 
@@ -10,6 +10,13 @@ use crate::common::{RobotArgs, load_world};
 pub struct Args {
     #[command(flatten)]
     robot: RobotArgs,
+    /// Also look for values of `arm.q0` and `arm.rest` among this many random arm poses (e.g.
+    /// 100000) and print them as roles-file lines: a start for a new body's roles file
+    #[arg(long, value_name = "POSES")]
+    suggest: Option<usize>,
+    /// Seed of the poses `--suggest` draws
+    #[arg(long, default_value_t = 7, requires = "suggest")]
+    seed: u64,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -27,6 +34,35 @@ pub fn run(args: Args) -> Result<()> {
             Verdict::Problem => "problem",
         };
         println!("{tag}: {}: {}", f.key, f.message);
+    }
+    if let Some(poses) = args.suggest {
+        if poses == 0 {
+            bail!("--suggest 0 draws no pose: give the number of random arm poses to look among, e.g. 100000");
+        }
+        let s = suggest_postures(&world, poses, args.seed);
+        let list = |q: &[f32]| q.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(", ");
+        println!(
+            "# suggested for the roles file's [arm] table ({poses} random poses, seed {}):",
+            args.seed
+        );
+        match &s.q0 {
+            Some((q, p)) => println!(
+                "q0 = [{}]  # the palm at ({:.2}, {:.2}, {:.2}) m, seen by both cameras",
+                list(q),
+                p[0],
+                p[1],
+                p[2]
+            ),
+            None => println!("# q0: none of the poses touches nothing and shows the palm to both cameras; draw more"),
+        }
+        match &s.rest {
+            Some((q, share)) => println!(
+                "rest = [{}]  # covers at most {:.1}% of an image over the head's start ranges",
+                list(q),
+                100.0 * share
+            ),
+            None => println!("# rest: none of the poses touches nothing; draw more"),
+        }
     }
     let problems = findings.iter().filter(|f| f.verdict == Verdict::Problem).count();
     if problems > 0 {
