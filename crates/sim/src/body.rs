@@ -83,8 +83,9 @@ impl RobotFiles {
 
     /// The robot and its roles, parsed and checked; errors name the file as `origin` shows it.
     pub fn parse(&self) -> Result<(Robot, Roles), SimError> {
-        let robot = Robot::from_urdf_with_meshes(&self.urdf, &self.labels[0], &self.meshes)?;
+        let mut robot = Robot::from_urdf_with_meshes(&self.urdf, &self.labels[0], &self.meshes)?;
         let roles = Roles::from_toml_str(&self.roles, &self.labels[1], &robot)?;
+        robot.decompose_meshes(&roles.decompose_links);
         Ok((robot, roles))
     }
 

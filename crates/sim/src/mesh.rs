@@ -22,7 +22,8 @@ pub const MIN_MESH_EXTENT: f32 = 1e-4;
 pub struct MeshShape {
     /// The triangles, for the cameras.
     pub triangles: TriMesh,
-    /// The convex hull, for contacts (a bounding ball for a flat visual mesh, never queried).
+    /// The convex hull, for contacts (a bounding ball for a flat visual mesh, never queried; a
+    /// compound of convex parts after [`MeshShape::decomposed`]).
     pub hull: SharedShape,
     /// Largest distance of a vertex from the origin.
     pub radius: f32,
@@ -103,6 +104,18 @@ impl MeshShape {
             radius,
             half_extents,
         }))
+    }
+
+    /// The same mesh colliding as a convex decomposition of its triangles (parry's VHACD with its
+    /// default parameters) instead of one hull: concave parts (a gripper's jaws) stay open.
+    pub fn decomposed(&self) -> Arc<Self> {
+        let parts = SharedShape::convex_decomposition(self.triangles.vertices(), self.triangles.indices());
+        Arc::new(MeshShape {
+            triangles: self.triangles.clone(),
+            hull: parts,
+            radius: self.radius,
+            half_extents: self.half_extents,
+        })
     }
 
     /// First intersection of the ray `origin + t * dir` (`t > 0`) with the triangles, as `(t,

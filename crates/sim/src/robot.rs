@@ -73,6 +73,18 @@ pub struct Robot {
 }
 
 impl Robot {
+    /// Makes the collision meshes of the links `links` collide as convex decompositions
+    /// ([`crate::mesh::MeshShape::decomposed`]); other shapes are left as they are.
+    pub fn decompose_meshes(&mut self, links: &[usize]) {
+        for &l in links {
+            for s in &mut self.links[l].shapes {
+                if let Primitive::Mesh(m) = &s.primitive {
+                    *s = PlacedShape::new(Primitive::Mesh(m.decomposed()), s.pose_in_link, s.albedo);
+                }
+            }
+        }
+    }
+
     /// Reads a URDF file.
     pub fn from_urdf_file(path: &Path) -> Result<Self, SimError> {
         let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;

@@ -72,6 +72,8 @@ struct TouchRoles {
 struct CollisionRoles {
     #[serde(default)]
     ignore: Vec<[String; 2]>,
+    #[serde(default)]
+    decompose: Vec<String>,
 }
 
 /// Roles resolved against a robot: indices into its joints, configuration vector and links.
@@ -95,6 +97,9 @@ pub struct Roles {
     pub touch_links: Vec<usize>,
     /// Link pairs never checked for collision.
     pub ignore_pairs: Vec<(usize, usize)>,
+    /// Links whose collision meshes collide as a convex decomposition rather than one convex
+    /// hull (`collision.decompose`): where a hull is too coarse (a gripper's jaws, a hollow).
+    pub decompose_links: Vec<usize>,
     /// The postures and ranges a person chose for this body.
     pub posture: Posture,
 }
@@ -245,6 +250,30 @@ impl Roles {
                 link(&format!("collision.ignore[{i}][1]"), b)?,
             ));
         }
+        let mut decompose_links = Vec::new();
+        for (i, name) in raw.collision.decompose.iter().enumerate() {
+            let key = format!("collision.decompose[{i}]");
+            let l = link(&key, name)?;
+            if !robot.links[l]
+                .shapes
+                .iter()
+                .any(|s| matches!(s.primitive, crate::shape::Primitive::Mesh(_)))
+            {
+                return Err(SimError::RolesParse {
+                    file: file.to_string(),
+                    message: format!(
+                        "{key}: link `{name}` has no collision mesh to decompose (only meshes are decomposed)"
+                    ),
+                });
+            }
+            if decompose_links.contains(&l) {
+                return Err(SimError::RolesParse {
+                    file: file.to_string(),
+                    message: format!("{key}: link `{name}` is named twice"),
+                });
+            }
+            decompose_links.push(l);
+        }
         let resolved = Resolved {
             head_joints: [head_tilt_joint, pan_left_joint, pan_right_joint],
             arm_joints: &arm_joints,
@@ -289,6 +318,7 @@ impl Roles {
             palm_links,
             touch_links,
             ignore_pairs,
+            decompose_links,
         })
     }
 }

@@ -362,3 +362,74 @@ fn a_bad_mesh_is_an_error_naming_the_file_and_the_link() {
         .to_string();
     assert!(e.contains("hand.stl") && e.contains("--robot FOLDER"), "{e}");
 }
+
+/// A U of three boxes (a bar and two prongs along +y), as OBJ text: its hull closes the gap
+/// between the prongs, around the point (0, 0.06, 0).
+fn u_mesh() -> String {
+    let boxes = [
+        ([-0.04, 0.0, -0.013], [0.04, 0.02, 0.013]),
+        ([-0.04, 0.02, -0.013], [-0.025, 0.09, 0.013]),
+        ([0.025, 0.02, -0.013], [0.04, 0.09, 0.013]),
+    ];
+    let (mut v, mut t) = (Vec::new(), Vec::new());
+    for (lo, hi) in boxes {
+        let (bv, bt) = box_mesh([0.5; 3], 1.0);
+        let base = v.len();
+        v.extend(
+            bv.iter()
+                .map(|p| std::array::from_fn(|i| if p[i] < 0.0 { lo[i] } else { hi[i] })),
+        );
+        t.extend(bt.iter().map(|f| f.map(|i| i + base)));
+    }
+    obj(&v, &t)
+}
+
+#[test]
+fn collision_decompose_opens_what_the_convex_hull_closes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let collision = r#"<collision><geometry><mesh filename="u.obj"/></geometry></collision>"#;
+    let notch = within_reach_sim::math::Vec3::new(0.0, 0.06, 0.0);
+    let distance = |roles_extra: &str, name: &str| {
+        let dir = hand_robot(&tmp.path().join(name), "u.obj", &u_mesh(), HAND_VISUAL, collision);
+        let roles = ROLES.replace(
+            "ignore = [[\"upper_arm\", \"arm_mount\"]]",
+            &format!("ignore = [[\"upper_arm\", \"arm_mount\"]]\n{roles_extra}"),
+        );
+        std::fs::write(dir.join("roles.toml"), roles).unwrap();
+        let w = world_of(&dir);
+        let o = oracle(&w);
+        let hand = o.robot().links.iter().find(|l| l.name == "hand").unwrap();
+        let s = &hand.shapes[0];
+        let pose = s.pose_in_link * s.parry_offset;
+        // the contact query the arm's steps make answers for the compound too
+        let probe = parry3d::shape::Cuboid::new(within_reach_sim::math::Vec3::splat(0.004));
+        let at_notch = within_reach_sim::math::Pose::from_translation(notch);
+        let c = parry3d::query::contact(&pose, &*s.parry, &at_notch, &probe, 0.0).expect("a supported query");
+        assert_eq!(
+            c.is_some(),
+            name == "hull",
+            "{name}: a box in the notch touches only the hull"
+        );
+        s.parry.distance_to_point(&pose, notch, true)
+    };
+    let hull = distance("", "hull");
+    let parts = distance("decompose = [\"hand\"]", "parts");
+    assert!(hull < 1e-6, "the hull holds the notch: {hull}");
+    assert!(parts > 0.01, "the decomposition leaves the notch open: {parts}");
+    // only a link with a collision mesh can be decomposed
+    let dir = hand_robot(&tmp.path().join("bad"), "u.obj", &u_mesh(), HAND_VISUAL, collision);
+    let roles = ROLES.replace(
+        "ignore = [[\"upper_arm\", \"arm_mount\"]]",
+        "ignore = [[\"upper_arm\", \"arm_mount\"]]\ndecompose = [\"palm\"]",
+    );
+    std::fs::write(dir.join("roles.toml"), roles).unwrap();
+    let e = RobotFiles::load(&dir, None)
+        .and_then(|f| World::from_robot(f, SimConfig::default()))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("collision.decompose[0]") && e.contains("palm") && e.contains("no collision mesh"),
+        "{e}"
+    );
+}
