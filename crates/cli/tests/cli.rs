@@ -1061,23 +1061,7 @@ fn the_tiny_pipeline_runs_on_a_body_with_meshes() {
 fn six_joint_body(dir: &Path) -> PathBuf {
     let body = dir.join("six");
     std::fs::create_dir_all(&body).unwrap();
-    let urdf = within_reach_sim::assets::URDF.replace(
-        "<joint name=\"wrist_yaw\" type=\"revolute\">",
-        "<joint name=\"wrist_yaw\" type=\"fixed\">",
-    );
-    assert_ne!(urdf, within_reach_sim::assets::URDF);
-    let roles = within_reach_sim::assets::ROLES
-        .replace(", \"wrist_yaw\"]", "]")
-        .replace(
-            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]",
-            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67]",
-        )
-        .replace(
-            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",
-            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2]",
-        )
-        .replace("areas = [\"index_proximal\", ", "areas = [")
-        .replace("\"middle_proximal\", ", "");
+    let (urdf, roles) = within_reach_sim::assets::six_joint_variant();
     std::fs::write(body.join("robot.urdf"), urdf).unwrap();
     std::fs::write(body.join("roles.toml"), roles).unwrap();
     body

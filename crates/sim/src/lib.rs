@@ -70,4 +70,31 @@ pub mod assets {
     pub const URDF: &str = include_str!("../../../assets/robots/within-reach/robot.urdf");
     /// Text of `assets/robots/within-reach/roles.toml`.
     pub const ROLES: &str = include_str!("../../../assets/robots/within-reach/roles.toml");
+
+    /// The built-in robot with a 6-joint arm (its wrist yaw made fixed) and 6 touch areas (the
+    /// index's and middle finger's proximal areas no longer sensed), as (URDF, roles) texts: a
+    /// body of other widths for tests and examples.
+    pub fn six_joint_variant() -> (String, String) {
+        let urdf = URDF.replace(
+            r#"<joint name="wrist_yaw" type="revolute">"#,
+            r#"<joint name="wrist_yaw" type="fixed">"#,
+        );
+        let roles = ROLES
+            .replace(r#", "wrist_yaw"]"#, "]")
+            .replace(
+                "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]",
+                "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67]",
+            )
+            .replace(
+                "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",
+                "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2]",
+            )
+            .replace(r#"areas = ["index_proximal", "#, "areas = [")
+            .replace(r#""middle_proximal", "#, "");
+        assert!(
+            urdf != URDF && roles != ROLES,
+            "the built-in texts changed: update the variant"
+        );
+        (urdf, roles)
+    }
 }

@@ -425,8 +425,7 @@ fn collision_decompose_opens_what_the_convex_hull_closes() {
     std::fs::write(dir.join("roles.toml"), roles).unwrap();
     let e = RobotFiles::load(&dir, None)
         .and_then(|f| World::from_robot(f, SimConfig::default()))
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     assert!(
         e.contains("collision.decompose[0]") && e.contains("palm") && e.contains("no collision mesh"),

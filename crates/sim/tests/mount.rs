@@ -141,8 +141,7 @@ fn a_wrong_mount_is_an_error_naming_the_file_and_the_problem() {
     let dir = mounted(&tmp.path().join("twice"), &twice);
     let e = RobotFiles::load(&dir, None)
         .and_then(|f| World::from_robot(f, SimConfig::default()))
-        .err()
-        .expect("twice is refused")
+        .expect_err("twice is refused")
         .to_string();
     assert!(
         e.contains("twice") || e.contains("defined twice") || e.contains("names must differ"),

@@ -222,22 +222,7 @@ fn a_sliding_finger_is_a_prismatic_joint_that_moves_its_link_along_the_axis() {
 fn an_arm_of_any_joint_count_and_a_hand_of_any_touch_areas_load_and_move() {
     use rand::{Rng, SeedableRng};
     // 6 joints (the wrist yaw fixed) and 6 touch areas
-    let urdf = URDF.replace(
-        r#"<joint name="wrist_yaw" type="revolute">"#,
-        r#"<joint name="wrist_yaw" type="fixed">"#,
-    );
-    let roles = ROLES
-        .replace(r#", "wrist_yaw"]"#, "]")
-        .replace(
-            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67, 0.26]",
-            "rest = [1.4, -0.54, 1.39, -0.61, 0.25, -0.67]",
-        )
-        .replace(
-            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",
-            "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2]",
-        )
-        .replace(r#"areas = ["index_proximal", "#, "areas = [")
-        .replace(r#""middle_proximal", "#, "");
+    let (urdf, roles) = within_reach_sim::assets::six_joint_variant();
     let robot = Robot::from_urdf_str(&urdf, "robot.urdf").unwrap();
     let r = Roles::from_toml_str(&roles, "roles.toml", &robot).expect("a 6-joint arm");
     assert_eq!((r.arm_dof(), r.touch_areas()), (6, 6));

@@ -81,7 +81,11 @@ pub fn run(args: Args) -> Result<()> {
             preset: args.preset,
             config: args.config.is_some(),
             seeds: parse_seeds(&args.seeds)?,
-            grid: args.grid.iter().map(|g| Axis::parse(g)).collect::<Result<_, _>>()?,
+            grid: args
+                .grid
+                .iter()
+                .map(|g| Axis::parse(g).map_err(anyhow::Error::from))
+                .collect::<Result<_>>()?,
             sets: args.sets.clone(),
             binary: std::env::current_exe()
                 .context("cannot find this program's path for the manifest")?
