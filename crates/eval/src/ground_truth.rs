@@ -282,6 +282,32 @@ impl ReachabilityGrid {
         }
     }
 
+    /// For every cell of a `cell`-metre grid, the share of `k` random seen objects (kind, size and
+    /// yaw drawn from the cell's own generator, seeded from `seed` and the cell index) standing at
+    /// its centre that the ground truth finds reachable: what a predictor that sees only where an
+    /// object is, not its size, can learn there (in parallel; independent of the thread count).
+    pub fn seen_objects_share(gt: &GroundTruth, world: &World, cell: f32, k: usize, seed: u64) -> Vec<f32> {
+        let nx = ((TABLE_X[1] - TABLE_X[0]) / cell).round() as usize;
+        let ny = ((TABLE_Y[1] - TABLE_Y[0]) / cell).round() as usize;
+        let kinds = within_reach_sim::ObjectSet::Seen.kinds();
+        (0..nx * ny)
+            .into_par_iter()
+            .map(|c| {
+                let (x, y) = Self::centre_of(cell, c % nx, c / nx);
+                let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (c as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+                let mut hits = 0usize;
+                for _ in 0..k {
+                    let kind = kinds[rng.random_range(0..kinds.len())];
+                    let size = Object::random_size(kind.shape, &mut rng);
+                    let yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+                    let object = Object::on_table(kind, size, x, y, yaw);
+                    hits += gt.witness(world, &object, &mut rng).is_some() as usize;
+                }
+                hits as f32 / k.max(1) as f32
+            })
+            .collect()
+    }
+
     fn centre_of(cell: f32, ix: usize, iy: usize) -> (f32, f32) {
         (
             TABLE_X[0] + (ix as f32 + 0.5) * cell,

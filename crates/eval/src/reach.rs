@@ -239,6 +239,13 @@ pub struct ReachMap {
     pub iou: f64,
     /// Share of cells where prediction and truth disagree.
     pub error: f64,
+    /// Per cell, the share of random seen objects (6-10 cm across, 6-12 cm tall: what stage 3
+    /// trained on) standing at its centre that are reachable.
+    pub seen_share: Vec<f32>,
+    /// IoU of the predicted cells and those where at least half the seen objects are reachable:
+    /// the truth a predictor of the gaze alone can learn, since a larger object is touched from
+    /// farther away (EXPERIMENTS.md, "Fig. 5: the map's object against the trained objects").
+    pub iou_seen: f64,
 }
 
 /// The object Fig. 5 is drawn for: a 6 cm red cube (a seen colour and shape).
@@ -252,8 +259,16 @@ pub fn map_object() -> (ObjectKind, [f32; 3]) {
     )
 }
 
-/// Computes Fig. 5's map on a grid of `cell` metres over the table.
-pub fn reach_map(world: &World, art: &mut ReachArtifacts, labeller: &Labeller, cell: f32, seed: u64) -> ReachMap {
+/// Computes Fig. 5's map on a grid of `cell` metres over the table, with `objects` random seen
+/// objects per cell for the seen objects' truth.
+pub fn reach_map(
+    world: &World,
+    art: &mut ReachArtifacts,
+    labeller: &Labeller,
+    cell: f32,
+    objects: usize,
+    seed: u64,
+) -> ReachMap {
     let (kind, size) = map_object();
     let truth = ReachabilityGrid::compute(&labeller.gt, world, kind, size, cell, seed);
     let (nx, ny) = (truth.nx, truth.ny);
@@ -281,7 +296,20 @@ pub fn reach_map(world: &World, art: &mut ReachArtifacts, labeller: &Labeller, c
         union += (pr || r) as usize;
         wrong += (pr != r) as usize;
     }
+    let seen_share = ReachabilityGrid::seen_objects_share(&labeller.gt, world, cell, objects, seed ^ 0x5EE7);
+    let (mut inter_seen, mut union_seen) = (0usize, 0usize);
+    for (p, &s) in probability.iter().zip(&seen_share) {
+        let (pr, r) = (*p > 0.5, s >= 0.5);
+        inter_seen += (pr && r) as usize;
+        union_seen += (pr || r) as usize;
+    }
     ReachMap {
+        seen_share,
+        iou_seen: if union_seen == 0 {
+            1.0
+        } else {
+            inter_seen as f64 / union_seen as f64
+        },
         nx,
         ny,
         cell,
@@ -295,15 +323,15 @@ pub fn reach_map(world: &World, art: &mut ReachArtifacts, labeller: &Labeller, c
 /// Fig. 5: `fig5.png/.svg` and `fig5.csv` in `dir`, with the hull of `hand_xy` (the hand's
 /// positions seen in stage 2, on the table plane).
 pub fn write_reach_map(dir: &Path, map: &ReachMap, hand_xy: &[(f64, f64)]) -> Result<PathBuf, EvalError> {
-    let mut csv = String::from("x,y,probability,reachable\n");
+    let mut csv = String::from("x,y,probability,reachable,seen_reachable_share\n");
     for iy in 0..map.ny {
         for ix in 0..map.nx {
             let k = iy * map.nx + ix;
             let x = TABLE_X[0] + (ix as f32 + 0.5) * map.cell;
             let y = TABLE_Y[0] + (iy as f32 + 0.5) * map.cell;
             csv.push_str(&format!(
-                "{x:.3},{y:.3},{:.4},{}\n",
-                map.probability[k], map.reachable[k] as u8
+                "{x:.3},{y:.3},{:.4},{},{:.4}\n",
+                map.probability[k], map.reachable[k] as u8, map.seen_share[k]
             ));
         }
     }

@@ -4,10 +4,10 @@
 //!
 //! | key | what is checked |
 //! |---|---|
-//! | `arm.q0` | the arm touches nothing there; the head can fixate the palm within its ranges, and then sees palm pixels in both images |
+//! | `arm.q0` | the arm touches nothing there; the head can fixate the palm within its ranges, and then sees palm pixels and the finger motion in both images |
 //! | `arm.rest` | the arm touches nothing; over the head's start ranges it covers few of the cameras' pixels |
 //! | `head.start_tilt`, `head.start_pan` | in the middle of the ranges the table fills a fair share of both images |
-//! | stage 2's domain | the share of its random arm poses that touch nothing and show the palm to a head within its ranges |
+//! | stage 2's domain | the share of its random arm poses that touch nothing and show the palm and the finger motion to a head within its ranges |
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -16,6 +16,7 @@ use within_reach_sim::render::PixelLabel;
 use within_reach_sim::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
 use within_reach_sim::{Side, World};
 use within_reach_stages::hand_eye::HandEyeConfig;
+use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
 
 /// How a finding reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,12 +76,19 @@ fn rest_coverage(w: &mut World, arm_links: &[usize]) -> (f64, [f32; 3]) {
     worst
 }
 
+/// Whether stage 2's hand localiser (the finger motion, default settings) finds the hand in the
+/// left and right image, the arm and head where they are.
+fn finger_motion_seen(w: &mut World) -> [bool; 2] {
+    locate_hand_by_finger_motion(w, &FingerMotionConfig::default()).map(|s| s.is_some())
+}
+
 /// What [`suggest_postures`] found: values for the roles file's `arm.q0` and `arm.rest`.
 #[derive(Debug, Clone)]
 pub struct Suggestion {
     /// A pose with the palm nearest the point 0.15 m above the table's middle among those that
-    /// touch nothing and show the palm to both cameras with the head within its ranges, and where
-    /// its palm is; `None` when no drawn pose qualifies.
+    /// touch nothing and show the palm and the finger motion to both cameras with the head
+    /// fixating the palm within its ranges, and where its palm is; `None` when no drawn pose
+    /// qualifies.
     pub q0: Option<(Vec<f32>, [f32; 3])>,
     /// The pose, of those that touch nothing, whose arm covers the least of any image over the
     /// head's start ranges, and that share.
@@ -120,7 +128,7 @@ pub fn suggest_postures(world: &World, poses: usize, seed: u64) -> Suggestion {
     free.sort_by(|a, b| a.0.total_cmp(&b.0));
     let lim = w.head_limits();
     let mut q0 = None;
-    for (_, q) in free.iter().take(400) {
+    for (_, q) in free.iter().take(2000) {
         w.reset_arm(q);
         let palm = oracle(&w).palm_centre();
         let Some(h) = oracle(&w).fixation_angles(palm) else {
@@ -137,7 +145,7 @@ pub fn suggest_postures(world: &World, poses: usize, seed: u64) -> Suggestion {
                 .filter(|l| matches!(l, PixelLabel::Robot(k) if palm_links.contains(k)))
                 .count()
         });
-        if seen.iter().all(|&n| n > 0) {
+        if seen.iter().all(|&n| n > 0) && finger_motion_seen(&mut w).iter().all(|&m| m) {
             q0 = Some((q.clone(), palm.to_array()));
             break;
         }
@@ -219,7 +227,8 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
             Some(h) if in_ranges(&h, &w) => {
                 w.set_head(&h);
                 let seen = share(&w, &|l| matches!(l, PixelLabel::Robot(k) if palm_links.contains(k)));
-                let verdict = if seen.iter().all(|&s| s > 0.0) {
+                let motion = finger_motion_seen(&mut w);
+                let verdict = if seen.iter().all(|&s| s > 0.0) && motion.iter().all(|&m| m) {
                     Verdict::Ok
                 } else {
                     Verdict::Problem
@@ -239,9 +248,13 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
                         100.0 * seen[0],
                         100.0 * seen[1],
                         if verdict == Verdict::Ok {
-                            ""
-                        } else {
+                            "; the finger motion is seen in both"
+                        } else if seen.iter().any(|&s| s == 0.0) {
                             ": hidden in one image (stage 2 finds the hand by its finger's motion, which it must see)"
+                        } else {
+                            ": but the finger motion (arm.finger, arm.finger_motion) changes too few pixels of one image \
+                             for stage 2, which finds the hand by it; choose a q0 with the finger toward the cameras \
+                             (`--suggest`), or a larger motion"
                         }
                     ),
                 });
@@ -344,8 +357,11 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
         }
         free += 1;
         let palm = oracle(&w).palm_centre();
-        if oracle(&w).fixation_angles(palm).is_some_and(|h| in_ranges(&h, &w)) {
-            seen += 1;
+        if let Some(h) = oracle(&w).fixation_angles(palm).filter(|h| in_ranges(h, &w)) {
+            w.set_head(&h);
+            if finger_motion_seen(&mut w).iter().all(|&m| m) {
+                seen += 1;
+            }
         }
     }
     let n = DOMAIN_POSES as f64;
@@ -358,7 +374,7 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
         key: "arm.domain",
         message: format!(
             "of {DOMAIN_POSES} random poses of stage 2's arm domain, {:.0}% touch nothing and {:.0}% put the palm where \
-             the head can fixate it within its ranges{}",
+             the head can fixate it within its ranges and then see the finger motion in both images{}",
             100.0 * free as f64 / n,
             100.0 * seen as f64 / n,
             if seen as f64 >= 0.2 * n {

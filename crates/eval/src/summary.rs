@@ -38,6 +38,11 @@ pub struct Summary {
     /// Fig. 5: IoU of the predicted (P > 1/2) and true reachable cells, and their disagreement.
     pub reachability_map_iou: f64,
     pub reachability_map_error: f64,
+    /// Fig. 5: IoU of the predicted cells and those where at least half of random seen objects
+    /// are reachable (the truth for the objects stage 3 trained on; absent from summaries
+    /// written before it was measured).
+    #[serde(default)]
+    pub reachability_map_iou_seen_objects: Option<f64>,
     /// Stage-3 episodes (N_tot).
     pub episodes: usize,
     /// Training episodes of the three stages.
@@ -59,7 +64,15 @@ pub struct EvalOptions {
     pub hand_poses: usize,
     /// Fig. 5's grid cell, metres.
     pub map_cell: f32,
+    /// Random seen objects per cell of Fig. 5's grid for the seen objects' truth (default 8;
+    /// an `evaluation.json` written before it was measured reads the default).
+    #[serde(default = "default_map_objects")]
+    pub map_objects: usize,
     pub seed: u64,
+}
+
+fn default_map_objects() -> usize {
+    8
 }
 
 impl Default for EvalOptions {
@@ -69,6 +82,7 @@ impl Default for EvalOptions {
             hand_episodes: 200,
             hand_poses: 1000,
             map_cell: 0.05,
+            map_objects: default_map_objects(),
             seed: 1_000_003,
         }
     }
@@ -91,6 +105,7 @@ impl EvalOptions {
             hand_episodes: 2,
             hand_poses: 20,
             map_cell: 0.2,
+            map_objects: 2,
             seed: 1_000_003,
         }
     }
@@ -181,7 +196,7 @@ pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summ
     write_fig4(dir, std::slice::from_ref(&log))?;
     let mut art3 = load_reach(&d3, world)?;
     let labeller = Labeller::new(world, opt.seed ^ 0x6774);
-    let map = reach_map(world, &mut art3, &labeller, opt.map_cell, opt.seed);
+    let map = reach_map(world, &mut art3, &labeller, opt.map_cell, opt.map_objects, opt.seed);
     write_reach_map(dir, &map, &hand_xy)?;
     let train_wall_s = [stage_wall(&d1), stage_wall(&d2), stage_wall(&d3)];
     let eval_wall_s = start.elapsed().as_secs_f64();
@@ -199,6 +214,7 @@ pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summ
         reachability_prediction_error: last.prediction_error,
         reachability_map_iou: map.iou,
         reachability_map_error: map.error,
+        reachability_map_iou_seen_objects: Some(map.iou_seen),
         episodes: p.reach.episodes,
         episodes_per_stage: [p.fixation.episodes, p.hand_eye.episodes, p.reach.episodes],
         train_wall_s,

@@ -119,6 +119,9 @@ pub fn print_summary(dir: &Path, s: &Summary) {
         "  Fig. 5: IoU predicted / true reachable    {:>7.2}",
         s.reachability_map_iou
     );
+    if let Some(iou) = s.reachability_map_iou_seen_objects {
+        println!("  Fig. 5: IoU, truth of the seen objects    {iou:>7.2}");
+    }
     println!(
         "  episodes (stages 1/2/3): {}/{}/{}; wall time {:.0} s (training {:.0} + {:.0} + {:.0}, evaluation {:.0})",
         s.episodes_per_stage[0],
