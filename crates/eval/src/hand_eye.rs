@@ -20,16 +20,23 @@ use crate::fixation::{MISS_PX, quantile};
 /// (on the built-in robot the index's medial and distal links: 0.99 px median from the
 /// localiser's centroid, against 1.58 px for the medial link's origin alone and 5.97 px for the
 /// palm centre: `cargo run --release -p within-reach-experiments --example finger_loc -- --point
-/// sweep`), or the finger joint's own link when it carries no other (a one-link finger).
+/// sweep`), or the finger joint's own link when it carries no other (a one-link finger); and the
+/// same of each joint that follows it (a URDF mimic: the Panda's second finger).
 pub fn hand_point_links(world: &World) -> Vec<String> {
     let robot = oracle(world).robot();
     let finger_q = world.roles().finger_q;
-    let Some(joint) = robot.joints.iter().find(|j| j.q_index == Some(finger_q)) else {
-        return Vec::new();
-    };
-    let carried = robot.subtree(joint.child);
-    let links = if carried.len() > 1 { &carried[1..] } else { &carried[..] };
-    links.iter().map(|&l| robot.links[l].name.clone()).collect()
+    let mut out = Vec::new();
+    // the finger joint and the joints that follow it (URDF mimic: a gripper's other finger)
+    let moved = robot
+        .joints
+        .iter()
+        .filter(|j| j.q_index == Some(finger_q) || j.mimic.is_some_and(|m| m.source == finger_q));
+    for j in moved {
+        let carried = robot.subtree(j.child);
+        let links = if carried.len() > 1 { &carried[1..] } else { &carried[..] };
+        out.extend(links.iter().map(|&l| robot.links[l].name.clone()));
+    }
+    out
 }
 
 /// The hand's point the finger motion localises, in world coordinates: the mean of the origins

@@ -55,6 +55,20 @@ pub struct Joint {
     pub upper: f32,
     /// Index of this joint's angle in the configuration vector (revolute joints only).
     pub q_index: Option<usize>,
+    /// A URDF `<mimic>`: this joint's value is `multiplier * q[source] + offset`, where `source`
+    /// is the followed joint's configuration index (its own entry of the configuration vector
+    /// is then ignored).
+    pub mimic: Option<Mimic>,
+}
+
+/// A joint that follows another (URDF `<mimic joint multiplier offset>`): a gripper's second
+/// finger, say.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mimic {
+    /// Configuration index of the followed joint.
+    pub source: usize,
+    pub multiplier: f32,
+    pub offset: f32,
 }
 
 /// A kinematic tree read from URDF.
@@ -215,6 +229,8 @@ impl Robot {
 
         // joints, then a topological order from the root
         let mut raw = Vec::with_capacity(urdf.joints.len());
+        // (raw joint, followed joint's name, multiplier, offset)
+        let mut mimics: Vec<(usize, String, f32, f32)> = Vec::new();
         let mut joint_index_raw = HashMap::new();
         for j in &urdf.joints {
             let item = format!("joint `{}`", j.name);
@@ -272,6 +288,16 @@ impl Robot {
                 return Err(invalid(item, "is defined twice".into()));
             }
             links[child].parent_joint = Some(raw.len());
+            if let Some(m) = &j.mimic {
+                let (mult, off) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+                if !(mult.is_finite() && off.is_finite()) || kind == JointKind::Fixed {
+                    return Err(invalid(
+                        item,
+                        "mimic needs finite multiplier and offset, on a revolute or prismatic joint".into(),
+                    ));
+                }
+                mimics.push((raw.len(), m.joint.clone(), mult as f32, off as f32));
+            }
             raw.push(Joint {
                 name: j.name.clone(),
                 kind,
@@ -282,6 +308,7 @@ impl Robot {
                 lower,
                 upper,
                 q_index: None,
+                mimic: None,
             });
         }
         let roots: Vec<usize> = (0..links.len()).filter(|&i| links[i].parent_joint.is_none()).collect();
@@ -329,6 +356,34 @@ impl Robot {
             }
             joints.push(j);
         }
+        let followers: Vec<&str> = mimics.iter().map(|m| raw[m.0].name.as_str()).collect();
+        for &(raw_j, ref source, multiplier, offset) in &mimics {
+            let item = format!("joint `{}` mimic", raw[raw_j].name);
+            let new_j = order_joints
+                .iter()
+                .position(|&o| o == raw_j)
+                .expect("every joint is ordered");
+            let src = joints.iter().find(|j| &j.name == source).ok_or_else(|| {
+                invalid(
+                    item.clone(),
+                    format!("follows joint `{source}`, which the URDF does not have"),
+                )
+            })?;
+            let Some(src_q) = src.q_index.filter(|_| src.kind != JointKind::Fixed) else {
+                return Err(invalid(item, format!("follows joint `{source}`, which does not move")));
+            };
+            if followers.contains(&source.as_str()) {
+                return Err(invalid(
+                    item,
+                    format!("follows joint `{source}`, which follows another itself"),
+                ));
+            }
+            joints[new_j].mimic = Some(Mimic {
+                source: src_q,
+                multiplier,
+                offset,
+            });
+        }
         let mut new_links: Vec<Link> = order_links.iter().map(|&old| links[old].clone()).collect();
         for (ji, j) in joints.iter().enumerate() {
             new_links[j.child].parent_joint = Some(ji);
@@ -365,10 +420,14 @@ impl Robot {
         for j in &self.joints {
             let mut pose = out[j.parent] * j.origin;
             if let Some(qi) = j.q_index {
+                let v = match j.mimic {
+                    Some(m) => m.multiplier * q[m.source] + m.offset,
+                    None => q[qi],
+                };
                 if j.kind == JointKind::Revolute {
-                    pose.rotation *= Rot3::from_axis_angle(j.axis, q[qi]);
+                    pose.rotation *= Rot3::from_axis_angle(j.axis, v);
                 } else {
-                    pose.translation += pose.rotation * (j.axis * q[qi]);
+                    pose.translation += pose.rotation * (j.axis * v);
                 }
             }
             out[j.child] = pose;

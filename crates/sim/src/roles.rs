@@ -168,6 +168,11 @@ impl Roles {
             };
             let ji = robot.joint(name).ok_or_else(|| err("which the URDF does not have"))?;
             let j = &robot.joints[ji];
+            if j.mimic.is_some() {
+                return Err(err(
+                    "which follows another joint (a URDF mimic): name the joint it follows",
+                ));
+            }
             match j.kind {
                 JointKind::Revolute => {}
                 JointKind::Prismatic if sliding_ok => {}
