@@ -14,6 +14,20 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `within-reach run --preset tiny --quiet --robot BODY --out OUT`.
+fn run_tiny_on(body: &Path, out: &Path) -> Output {
+    run(&[
+        "run",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--robot",
+        body.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 fn assets() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
 }
@@ -989,16 +1003,7 @@ fn the_tiny_pipeline_runs_on_the_panda_mounted_beside_the_head() {
     assert!(o.status.success(), "{}", stderr(&o));
     let dir = tempfile::tempdir().expect("a temporary directory");
     let out = dir.path().join("run");
-    let o = run(&[
-        "run",
-        "--preset",
-        "tiny",
-        "--quiet",
-        "--robot",
-        body.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run_tiny_on(&body, &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let urdf = std::fs::read_to_string(out.join("robot/body.urdf")).unwrap();
     assert!(
@@ -1033,16 +1038,7 @@ fn the_tiny_pipeline_runs_on_a_body_with_meshes() {
     assert!(o.status.success(), "{}", stderr(&o));
 
     let out = dir.path().join("run");
-    let o = run(&[
-        "run",
-        "--preset",
-        "tiny",
-        "--quiet",
-        "--robot",
-        body.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run_tiny_on(&body, &out);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("summary.json").exists());
     // box0 is the torso's visual (what the cameras draw), box1 its collision
@@ -1081,16 +1077,7 @@ fn the_tiny_pipeline_runs_on_an_arm_of_six_joints() {
     .unwrap();
     assert_eq!((world.arm_dof(), world.touch_areas()), (6, 6));
     let out = dir.path().join("run");
-    let o = run(&[
-        "run",
-        "--preset",
-        "tiny",
-        "--quiet",
-        "--robot",
-        body.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run_tiny_on(&body, &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let pairs = std::fs::read_to_string(out.join("hand_eye/pairs.csv")).unwrap();
     assert_eq!(pairs.lines().next(), Some("q0,q1,q2,q3,q4,q5,tilt,pan_left,pan_right"));

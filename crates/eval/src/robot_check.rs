@@ -249,7 +249,7 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
                         100.0 * seen[1],
                         if verdict == Verdict::Ok {
                             "; the finger motion is seen in both"
-                        } else if seen.iter().any(|&s| s == 0.0) {
+                        } else if seen.contains(&0.0) {
                             ": hidden in one image (stage 2 finds the hand by its finger's motion, which it must see)"
                         } else {
                             ": but the finger motion (arm.finger, arm.finger_motion) changes too few pixels of one image \

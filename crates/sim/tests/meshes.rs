@@ -1,6 +1,8 @@
 //! Meshes: a box written as STL, OBJ and COLLADA gives the contacts and the images of the
 //! primitive box it replaces; mesh paths resolve (`package://`, relative) with their `scale`; a
 //! bad mesh is an error naming the file and the link; a robot folder's copy keeps its meshes.
+mod common;
+
 use rand::{Rng, SeedableRng};
 use within_reach_sim::body::RobotFiles;
 use within_reach_sim::oracle::oracle;
@@ -269,17 +271,7 @@ fn the_cameras_draw_the_visual_mesh_in_its_colour_and_contacts_use_the_collision
         assert_eq!(blue(&ref_rgb), 0, "{side:?}: the built-in robot has no blue");
     }
     // contacts are the collision box's: exactly the built-in robot's
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-    let limits = reference.arm_limits();
-    for _ in 0..200 {
-        let q: Vec<f32> = limits.iter().map(|l| rng.random_range(l[0]..=l[1])).collect();
-        let (a, b) = (reference.reset_arm(&q), w.reset_arm(&q));
-        assert_eq!(
-            (a.blocked, a.touch, a.palm_table),
-            (b.blocked, b.touch, b.palm_table),
-            "at {q:?}"
-        );
-    }
+    common::assert_same_contacts(&mut reference, &mut w, 200, 9, |_, _, _, _| {});
     // a flat visual mesh is drawn; a flat collision mesh is refused
     let flat: Vec<[f32; 3]> = v.iter().map(|p| [p[0], p[1], 0.0]).collect();
     let flat_visual = r#"<visual><geometry><mesh filename="flat.stl"/></geometry></visual>"#;

@@ -1,7 +1,8 @@
 //! Bodies put together: the built-in robot split into a body (torso, head, cameras) and an arm
 //! file mounted on it with `<mount>` is the built-in robot (same contacts, palm, images); its
 //! copy reads back the same; a wrong mount is an error naming the file and what is wrong.
-use rand::{Rng, SeedableRng};
+mod common;
+
 use within_reach_sim::body::RobotFiles;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::{GreyImage, SimConfig, World};
@@ -65,25 +66,16 @@ fn an_arm_mounted_on_a_body_is_the_robot_it_was_cut_from() {
         oracle(&reference).robot().links.len() + 1,
         "one more link: arm_base"
     );
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    let limits = reference.arm_limits();
-    for k in 0..200 {
-        let q: Vec<f32> = limits.iter().map(|l| rng.random_range(l[0]..=l[1])).collect();
-        let (a, b) = (reference.reset_arm(&q), w.reset_arm(&q));
-        assert_eq!(
-            (a.blocked, a.touch, a.palm_table),
-            (b.blocked, b.touch, b.palm_table),
-            "at {q:?}"
-        );
-        let (pa, pb) = (oracle(&reference).palm_centre(), oracle(&w).palm_centre());
+    common::assert_same_contacts(&mut reference, &mut w, 200, 11, |reference, w, k, q| {
+        let (pa, pb) = (oracle(reference).palm_centre(), oracle(w).palm_centre());
         assert!(pa.distance(pb) < 1e-6, "palm {pa} against {pb}");
         if k % 50 == 0 {
             let head = [-0.6, 0.1 * k as f32 / 50.0, -0.1];
             reference.set_head(&head);
             w.set_head(&head);
-            assert_eq!(images(&mut reference), images(&mut w), "the same images at {q:?}");
+            assert_eq!(images(reference), images(w), "the same images at {q:?}");
         }
-    }
+    });
     // a run directory's copy is one plain URDF that reads back as the same robot
     let copy = tmp.path().join("copy");
     files.save(&copy).unwrap();

@@ -103,3 +103,26 @@ pub fn touch_distances(world: &World) -> ([(f32, f32); 8], (f32, f32)) {
     });
     (areas, palm)
 }
+
+/// Resets both worlds' arms to `n` random poses within `a`'s limits (seed `seed`) and asserts the
+/// same contact report at each; calls `also(a, b, k, q)` after each pose for further checks.
+pub fn assert_same_contacts(
+    a: &mut World,
+    b: &mut World,
+    n: usize,
+    seed: u64,
+    mut also: impl FnMut(&mut World, &mut World, usize, &[f32]),
+) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let limits = a.arm_limits();
+    for k in 0..n {
+        let q: Vec<f32> = limits.iter().map(|l| rng.random_range(l[0]..=l[1])).collect();
+        let (x, y) = (a.reset_arm(&q), b.reset_arm(&q));
+        assert_eq!(
+            (x.blocked, x.touch, x.palm_table),
+            (y.blocked, y.touch, y.palm_table),
+            "at {q:?}"
+        );
+        also(a, b, k, &q);
+    }
+}
