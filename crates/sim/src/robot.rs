@@ -151,8 +151,9 @@ impl Robot {
             .collect();
 
         let mut link_index = HashMap::new();
-        // a mesh file named twice at one scale (as visual and collision, say) is read once
-        let mut mesh_cache: HashMap<(String, [u32; 3]), std::sync::Arc<crate::mesh::MeshShape>> = HashMap::new();
+        // a mesh file named twice at one scale and use (two links' visuals, say) is read once; a
+        // visual and a collision use are read apart, since only the latter must enclose a volume
+        let mut mesh_cache: HashMap<(String, [u32; 3], bool), std::sync::Arc<crate::mesh::MeshShape>> = HashMap::new();
         let mut links = Vec::with_capacity(urdf.links.len());
         for l in &urdf.links {
             if link_index.insert(l.name.clone(), links.len()).is_some() {
@@ -187,7 +188,7 @@ impl Robot {
                     ));
                 };
                 let scale = scale.map_or([1.0; 3], |s| [s[0] as f32, s[1] as f32, s[2] as f32]);
-                let key = (filename.clone(), scale.map(f32::to_bits));
+                let key = (filename.clone(), scale.map(f32::to_bits), contacts);
                 if let Some(shape) = mesh_cache.get(&key) {
                     return Ok(Primitive::Mesh(std::sync::Arc::clone(shape)));
                 }

@@ -283,6 +283,20 @@ fn the_cameras_draw_the_visual_mesh_in_its_colour_and_contacts_use_the_collision
         HAND_BOX,
     );
     world_of(&dir);
+    // the same flat file drawn and colliding: the visual use does not let the collision through
+    let flat_collision = r#"<collision><geometry><mesh filename="flat.stl"/></geometry></collision>"#;
+    let dir = hand_robot(
+        &tmp.path().join("flat-both"),
+        "flat.stl",
+        &stl(&flat, &t),
+        flat_visual,
+        flat_collision,
+    );
+    let e = RobotFiles::load(&dir, None)
+        .and_then(|f| World::from_robot(f, SimConfig::default()))
+        .expect_err("a flat collision mesh")
+        .to_string();
+    assert!(e.contains("flat or degenerate"), "{e}");
 }
 
 #[test]
