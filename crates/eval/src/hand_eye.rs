@@ -15,32 +15,53 @@ use within_reach_stages::run_dir::HandEyeArtifacts;
 
 use crate::fixation::{MISS_PX, quantile};
 
-/// The links whose origins, averaged over the finger motion's angles, are the hand's point as the
-/// finger motion sees it: what the driven finger joint (`arm.finger`) moves beyond its own link
-/// (on the built-in robot the index's medial and distal links: 0.99 px median from the
-/// localiser's centroid, against 1.58 px for the medial link's origin alone and 5.97 px for the
-/// palm centre: `cargo run --release -p within-reach-experiments --example finger_loc -- --point
-/// sweep`), or the finger joint's own link when it carries no other (a one-link finger); and the
-/// same of each joint that follows it (a URDF mimic: the Panda's second finger).
-pub fn hand_point_links(world: &World) -> Vec<String> {
+/// The points of the hand the finger motion moves, each a link and whether its point is the
+/// link's origin or its visual centre. The driven finger joint (`arm.finger`) and each joint that
+/// follows it (a URDF mimic: the Panda's second finger) contribute:
+///
+/// - the links it carries beyond its own, at their origins, which are joints moving with the
+///   finger (on the built-in robot the index's medial and distal links: 0.99 px median from the
+///   localiser's centroid, against 1.58 px for the medial link's origin alone and 5.97 px for
+///   the palm centre: `cargo run --release -p within-reach-experiments --example finger_loc --
+///   --point sweep`);
+/// - or, for a one-link finger, that link at its visual centre (its origin is its own joint: on
+///   an axis that does not move, for a revolute finger; at the finger's base, for the Panda's
+///   sliding ones, 3.15 px median from the localiser's centroid, against 1.11 px at the visual
+///   centre: `finger_loc -- --point eval --robot assets/robots/panda`, EXPERIMENTS.md, "World:
+///   the Franka Panda beside the head").
+pub fn hand_point_links(world: &World) -> Vec<HandPointLink> {
     let robot = oracle(world).robot();
     let finger_q = world.roles().finger_q;
     let mut out = Vec::new();
-    // the finger joint and the joints that follow it (URDF mimic: a gripper's other finger)
     let moved = robot
         .joints
         .iter()
         .filter(|j| j.q_index == Some(finger_q) || j.mimic.is_some_and(|m| m.source == finger_q));
     for j in moved {
         let carried = robot.subtree(j.child);
-        let links = if carried.len() > 1 { &carried[1..] } else { &carried[..] };
-        out.extend(links.iter().map(|&l| robot.links[l].name.clone()));
+        let (links, centre) = if carried.len() > 1 {
+            (&carried[1..], false)
+        } else {
+            (&carried[..], true)
+        };
+        out.extend(links.iter().map(|&l| HandPointLink {
+            name: robot.links[l].name.clone(),
+            centre,
+        }));
     }
     out
 }
 
-/// The hand's point the finger motion localises, in world coordinates: the mean of the origins
-/// of [`hand_point_links`] at the finger's current angle and at each angle of `motion`, i.e. the
+/// One of [`hand_point_links`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HandPointLink {
+    pub name: String,
+    /// The link's visual centre (`Oracle::link_visual_centre`) instead of its origin.
+    pub centre: bool,
+}
+
+/// The hand's point the finger motion localises, in world coordinates: the mean of the points of
+/// [`hand_point_links`] at the finger's current angle and at each angle of `motion`, i.e. the
 /// middle of what moves (the palm centre for a robot without such links).
 pub fn hand_point(world: &World, motion: &FingerMotionConfig) -> Vec3 {
     let links = hand_point_links(world);
@@ -50,8 +71,13 @@ pub fn hand_point(world: &World, motion: &FingerMotionConfig) -> Vec3 {
     for a in std::iter::once(start).chain(motion.positions(world)) {
         w.set_finger(a);
         for link in &links {
-            if let Some(p) = oracle(&w).link_pose(link) {
-                acc += p.translation;
+            let point = if link.centre {
+                oracle(&w).link_visual_centre(&link.name)
+            } else {
+                oracle(&w).link_pose(&link.name).map(|p| p.translation)
+            };
+            if let Some(p) = point {
+                acc += p;
                 n += 1.0;
             }
         }

@@ -298,6 +298,8 @@ pub struct RunFigures {
     /// Over its episodes from `--from-episode` on, if asked: many more placements than the last
     /// 10%, so a steadier figure for comparing settings once learning has levelled off.
     pub from: Option<crate::reach::ReachFigures>,
+    /// The run's evaluation (`summary.json`), for a run directory that has one.
+    pub summary: Option<Summary>,
 }
 
 /// Merges the stage-3 logs of several run directories into one Fig. 4 (`within-reach report`),
@@ -334,10 +336,17 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
             Some(k) => Some(log.figures(k..n)),
             None => None,
         };
+        let summary_path = r.join(files::SUMMARY);
+        let summary = if summary_path.exists() {
+            Some(load_json::<Summary>(&summary_path).map_err(RunDirError::from)?)
+        } else {
+            None
+        };
         figures.push(RunFigures {
             dir: r.clone(),
             last10: log.last10(),
             from,
+            summary,
         });
         logs.push(log);
     }

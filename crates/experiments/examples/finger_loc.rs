@@ -7,8 +7,11 @@
 //!
 //! `cargo run --release -p within-reach-experiments --example finger_loc -- [OPTIONS]`
 //!
-//! - `--point medial|distal|sweep` (default `medial`): the finger's point: the medial link's
-//!   origin, the distal link's, or the mean of both over the motion's angles.
+//! - `--point medial|distal|sweep|eval` (default `medial`): the finger's point: the medial link's
+//!   origin, the distal link's, the mean of both over the motion's angles, or the evaluation's
+//!   hand point (`within_reach_eval::hand_eye::hand_point`, the one for any robot).
+//! - `--robot DIR`: a robot folder instead of the built-in robot (only `--point eval` applies
+//!   to a robot without the index's links).
 //! - `--angles A,B,..`: the finger motion's angles (`FingerMotionConfig::angles`) instead of the
 //!   default.
 //! - `--rest RAD`: the finger's angle before the motion.
@@ -18,27 +21,32 @@
 use rand::{Rng, SeedableRng};
 use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::{ObjectSet, Side, SimConfig, World};
+use within_reach_sim::{ObjectSet, Side};
 use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
 
-const USAGE: &str = "usage: finger_loc [--point medial|distal|sweep] [--angles A,B,..] [--rest RAD]";
+const USAGE: &str = "usage: finger_loc [--point medial|distal|sweep|eval] [--robot DIR] [--angles A,B,..] [--rest RAD]";
 
 fn main() {
     let args = Args::parse(USAGE, &[]);
     let point: String = args.option_or("point", "medial".to_string());
-    if !matches!(point.as_str(), "medial" | "distal" | "sweep") {
-        args.fail(format!("--point {point}: expected medial, distal or sweep"));
+    if !matches!(point.as_str(), "medial" | "distal" | "sweep" | "eval") {
+        args.fail(format!("--point {point}: expected medial, distal, sweep or eval"));
     }
     let angles: Option<Vec<f32>> = args.list("angles");
     let rest: Option<f32> = args.option("rest");
+    let mut w = args.world();
     args.finish();
-    let mut w = World::default_robot(SimConfig::default()).expect("robot");
+    if point != "eval" && oracle(&w).link_pose("index_medial").is_none() {
+        args.fail(format!(
+            "--point {point}: this robot has no index_medial link (use --point eval)"
+        ));
+    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let lim = w.arm_limits();
-    let (mut e_palm, mut e_finger, mut missed, mut n) = (Vec::new(), Vec::new(), 0, 0);
+    let (mut e_palm, mut e_finger, mut missed, mut n) = (Vec::<f32>::new(), Vec::<f32>::new(), 0, 0);
     while n < 300 {
         w.place_random_object(ObjectSet::Seen, &mut rng);
-        let q: [f32; 7] = std::array::from_fn(|i| rng.random_range(lim[i][0]..lim[i][1]));
+        let q: Vec<f32> = lim.iter().map(|l| rng.random_range(l[0]..l[1])).collect();
         if w.reset_arm(&q).blocked {
             continue;
         }
@@ -63,6 +71,7 @@ fn main() {
         }
         let found = locate_hand_by_finger_motion(&mut w, &motion);
         let finger = match point.as_str() {
+            "eval" => within_reach_eval::hand_eye::hand_point(&w, &motion),
             "sweep" => {
                 // mean of the medial and distal links' origins over the motion's angles
                 let start = w.finger_angle();
@@ -104,9 +113,11 @@ fn main() {
         q(&mut e_palm, 0.5),
         q(&mut e_palm, 0.9)
     );
+    let within_2px = e_finger.iter().filter(|e| **e <= 2.0).count() as f32 / e_finger.len() as f32;
     println!(
-        "vs index medial: median {:.2} px, p90 {:.2} px",
+        "vs the finger's point ({point}): median {:.2} px, p90 {:.2} px, within 2 px {:.1}%",
         q(&mut e_finger, 0.5),
-        q(&mut e_finger, 0.9)
+        q(&mut e_finger, 0.9),
+        100.0 * within_2px
     );
 }

@@ -164,6 +164,20 @@ impl Args {
         self.options.iter().any(|(n, v)| n == name && v.is_none())
     }
 
+    /// The world of `--robot DIR` (a robot folder, as the CLI's `--robot` reads it), else of the
+    /// built-in robot, with the default simulator settings; a folder that does not read stops
+    /// the program with the loader's error.
+    pub fn world(&self) -> within_reach_sim::World {
+        use within_reach_sim::{RobotFiles, SimConfig, World};
+        let files = match self.option::<std::path::PathBuf>("robot") {
+            Some(dir) => {
+                RobotFiles::load(&dir, None).unwrap_or_else(|e| self.fail(format!("--robot {}: {e}", dir.display())))
+            }
+            None => RobotFiles::builtin(),
+        };
+        World::from_robot(files, SimConfig::default()).unwrap_or_else(|e| self.fail(format!("robot: {e}")))
+    }
+
     /// Checks, once every argument has been read, that nothing else was given: an option the
     /// experiment does not know, or more positional arguments than it reads, stops the program.
     pub fn finish(&self) {

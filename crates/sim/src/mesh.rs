@@ -29,6 +29,9 @@ pub struct MeshShape {
     pub radius: f32,
     /// Half extents of the smallest box centred on the origin that holds the mesh.
     pub half_extents: Vec3,
+    /// Centre of the mesh's axis-aligned bounding box: the shape's centre (a mesh's origin is
+    /// wherever its author put it, often a joint or a flange).
+    pub centre: Vec3,
 }
 
 impl MeshShape {
@@ -103,6 +106,7 @@ impl MeshShape {
             hull,
             radius,
             half_extents,
+            centre: (lo + hi) * 0.5,
         }))
     }
 
@@ -115,6 +119,7 @@ impl MeshShape {
             hull: parts,
             radius: self.radius,
             half_extents: self.half_extents,
+            centre: self.centre,
         })
     }
 

@@ -33,6 +33,21 @@ impl<'a> Oracle<'a> {
         self.world.robot().link(name).map(|l| self.world.poses()[l])
     }
 
+    /// World centre of what the cameras draw of a link by name: the mean of its visual shapes'
+    /// centres ([`crate::shape::PlacedShape::centre_in_link`]), its origin when it draws nothing.
+    pub fn link_visual_centre(&self, name: &str) -> Option<Vec3> {
+        let l = self.world.robot().link(name)?;
+        let pose = self.world.poses()[l];
+        let visuals = &self.world.robot().links[l].visuals;
+        if visuals.is_empty() {
+            return Some(pose.translation);
+        }
+        let sum = visuals
+            .iter()
+            .fold(Vec3::ZERO, |acc, v| acc + (pose * v.centre_in_link()).translation);
+        Some(sum / visuals.len() as f32)
+    }
+
     /// Every link's name and world pose.
     pub fn link_poses(&self) -> Vec<(String, Pose)> {
         let r = self.world.robot();
@@ -48,7 +63,8 @@ impl<'a> Oracle<'a> {
         self.world.poses()[self.world.roles().palm_links[0]]
     }
 
-    /// World centre of the palm's first shape (the touch pad): the hand's reference point.
+    /// World centre of the palm's first shape (the touch pad; a mesh's bounding-box centre): the
+    /// hand's reference point.
     pub fn palm_centre(&self) -> Vec3 {
         let l = self.world.roles().palm_links[0];
         if self.world.robot().links[l].shapes.is_empty() {
@@ -391,7 +407,7 @@ impl Oracle<'_> {
         let pad_in_link = self.world.robot().links[l]
             .shapes
             .first()
-            .map(|s| s.pose_in_link)
+            .map(|s| s.centre_in_link())
             .unwrap_or(Pose::IDENTITY);
         PalmProbe {
             robot: self.world.robot_arc(),

@@ -69,6 +69,15 @@ impl Primitive {
         }
     }
 
+    /// The shape's centre in its own frame: the origin for a primitive, the bounding box's centre
+    /// for a mesh.
+    pub fn local_centre(&self) -> Vec3 {
+        match *self {
+            Primitive::Mesh(ref m) => m.centre,
+            _ => Vec3::ZERO,
+        }
+    }
+
     /// The `parry3d` shape and the offset from this primitive's frame to parry's frame
     /// (parry's cylinders lie along y, this crate's along z).
     pub fn to_parry(&self) -> (SharedShape, Pose) {
@@ -220,6 +229,15 @@ pub struct PlacedShape {
 }
 
 impl PlacedShape {
+    /// The pose of the shape's centre ([`Primitive::local_centre`]) in its link's frame:
+    /// `pose_in_link` itself for a primitive.
+    pub fn centre_in_link(&self) -> Pose {
+        match self.primitive {
+            Primitive::Mesh(ref m) => self.pose_in_link * Pose::from_translation(m.centre),
+            _ => self.pose_in_link,
+        }
+    }
+
     /// Places `primitive` at `pose_in_link`.
     pub fn new(primitive: Primitive, pose_in_link: Pose, albedo: [f32; 3]) -> Self {
         let (parry, parry_offset) = primitive.to_parry();

@@ -646,6 +646,6 @@ impl World {
     #[cfg_attr(not(feature = "oracle"), allow(dead_code))]
     pub(crate) fn centre_of(&self, link: usize, shape: usize) -> Vec3 {
         let s = &self.robot.links[link].shapes[shape];
-        (self.poses[link] * s.pose_in_link).translation
+        (self.poses[link] * s.centre_in_link()).translation
     }
 }

@@ -438,3 +438,37 @@ fn collision_decompose_opens_what_the_convex_hull_closes() {
         "{e}"
     );
 }
+
+#[test]
+fn a_mesh_centre_is_its_bounding_box_centre_wherever_its_origin_is() {
+    // the hand's box written with its vertices around (0, 0.055, 0) and no origin element: its
+    // shape's centre is where the primitive box's origin puts it, on random poses
+    let tmp = tempfile::tempdir().unwrap();
+    let (v, t) = box_mesh(HALF, 1.0);
+    let shifted: Vec<[f32; 3]> = v.iter().map(|p| [p[0], p[1] + 0.055, p[2]]).collect();
+    let geometry = r#"<geometry><mesh filename="hand.stl"/></geometry>"#;
+    let dir = hand_robot(
+        &tmp.path().join("shifted"),
+        "hand.stl",
+        &stl(&shifted, &t),
+        &format!(r#"<visual>{geometry}<material name="skin"/></visual>"#),
+        &format!("<collision>{geometry}</collision>"),
+    );
+    let mut w = world_of(&dir);
+    let mut reference = World::default_robot(SimConfig::default()).unwrap();
+    let lim = reference.arm_limits();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    for _ in 0..50 {
+        let q: Vec<f32> = lim.iter().map(|l| rng.random_range(l[0]..l[1])).collect();
+        w.reset_arm(&q);
+        reference.reset_arm(&q);
+        let origin = oracle(&w).link_pose("hand").unwrap().translation;
+        let centre = oracle(&w).link_visual_centre("hand").unwrap();
+        let expected = oracle(&reference).link_visual_centre("hand").unwrap();
+        assert!((centre - expected).length() < 1e-5, "{centre:?} against {expected:?}");
+        assert!(
+            ((centre - origin).length() - 0.055).abs() < 1e-5,
+            "0.055 m from the link's origin"
+        );
+    }
+}

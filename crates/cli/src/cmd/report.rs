@@ -105,6 +105,41 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
         line += &format!("   {:>9}{qm:>7.1} +- {qh:.1}% {rm:>5.1} +- {rh:.1}%", "");
     }
     println!("{line}");
+    print_evaluations(&figures);
     println!("wrote fig4.png/.svg/.csv in {}", out.display());
     Ok(())
+}
+
+/// The runs' evaluations (`summary.json`), one line each, for the runs that have one: the
+/// README's table per body.
+fn print_evaluations(figures: &[within_reach_eval::summary::RunFigures]) {
+    let rows: Vec<_> = figures
+        .iter()
+        .filter_map(|f| f.summary.as_ref().map(|s| (&f.dir, s)))
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    println!(
+        "\n{:<40} {:>10} {:>9} {:>6} {:>10} {:>9} {:>6} {:>9} {:>8}",
+        "evaluation (summary.json)", "fixation", "f_eta", "pairs", "hand fix.", "reaching", "IoU", "IoU seen", "wall"
+    );
+    for (dir, s) in rows {
+        let seen = s
+            .reachability_map_iou_seen_objects
+            .map_or("-".to_string(), |v| format!("{v:.2}"));
+        println!(
+            "{:<40} {:>9.1}% {:>5.2} deg {:>6} {:>9.0}% {:>8.1}% {:>6.2} {:>9} {:>7.0}s",
+            dir.display(),
+            100.0 * s.fixation_success_unseen,
+            s.f_eta_median_deg,
+            s.hand_eye_pairs,
+            100.0 * s.hand_fixation_success,
+            100.0 * s.reaching_performance,
+            s.reachability_map_iou,
+            seen,
+            s.train_wall_s.iter().sum::<f64>()
+        );
+    }
+    println!("(fixation of unseen objects; f_eta's median error; the hand-fixation policy's success; wall: training)");
 }
