@@ -298,8 +298,8 @@ fn write_png(path: &Path, w: u32, h: u32, rgb: &[u8]) -> Result<(), PlotError> {
     })
 }
 
-/// A heat map over a rectangle of the plane, with an optional border (the edge of a boolean
-/// region, drawn between cells that differ) and an optional polygon (a convex hull).
+/// A heat map over a rectangle of the plane, with borders (each the edge of a boolean region,
+/// drawn between cells that differ) and an optional polygon (a convex hull).
 #[derive(Debug, Clone)]
 pub struct HeatMap<'a> {
     pub title: &'a str,
@@ -309,11 +309,44 @@ pub struct HeatMap<'a> {
     pub ny: usize,
     /// `values[iy * nx + ix]` in [0, 1].
     pub values: Vec<f64>,
-    /// A region on the same grid whose border is drawn (e.g. the ground-truth reachable cells).
-    pub region: Option<Vec<bool>>,
+    /// Regions on the same grid whose borders are drawn, in order (e.g. the ground-truth
+    /// reachable cells).
+    pub regions: Vec<Region<'a>>,
     /// A closed polygon drawn on top (e.g. the convex hull of the hand positions seen).
     pub polygon: Option<Vec<(f64, f64)>>,
     pub value_label: &'a str,
+}
+
+/// A region of a [`HeatMap`]'s grid whose border is drawn, labelled in the legend.
+#[derive(Debug, Clone)]
+pub struct Region<'a> {
+    /// `cells[iy * nx + ix]`: inside the region.
+    pub cells: Vec<bool>,
+    pub label: &'a str,
+    pub colour: RGBColor,
+    pub width: u32,
+}
+
+impl<'a> Region<'a> {
+    /// The ground truth's border: red, 3 px wide.
+    pub fn truth(cells: Vec<bool>, label: &'a str) -> Self {
+        Region {
+            cells,
+            label,
+            colour: RED,
+            width: 3,
+        }
+    }
+
+    /// A second truth's border, beside [`Region::truth`]'s: orange, 2 px wide.
+    pub fn other_truth(cells: Vec<bool>, label: &'a str) -> Self {
+        Region {
+            cells,
+            label,
+            colour: RGBColor(255, 150, 0),
+            width: 2,
+        }
+    }
 }
 
 fn draw_heat<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, m: &HeatMap<'_>) -> Result<(), String>
@@ -351,25 +384,27 @@ where
         Rectangle::new([(cx, cy), (cx + dx, cy + dy)], c.filled())
     });
     chart.draw_series(cells).map_err(|e| e.to_string())?;
-    if let Some(region) = &m.region {
+    // in order: a thinner later border stays visible on an earlier one where they coincide
+    for r in &m.regions {
         let mut segs = Vec::new();
         for iy in 0..m.ny {
             for ix in 0..m.nx {
-                let here = region[iy * m.nx + ix];
+                let here = r.cells[iy * m.nx + ix];
                 let (cx, cy) = (x0 + ix as f64 * dx, y0 + iy as f64 * dy);
-                if ix + 1 < m.nx && region[iy * m.nx + ix + 1] != here {
+                if ix + 1 < m.nx && r.cells[iy * m.nx + ix + 1] != here {
                     segs.push(vec![(cx + dx, cy), (cx + dx, cy + dy)]);
                 }
-                if iy + 1 < m.ny && region[(iy + 1) * m.nx + ix] != here {
+                if iy + 1 < m.ny && r.cells[(iy + 1) * m.nx + ix] != here {
                     segs.push(vec![(cx, cy + dy), (cx + dx, cy + dy)]);
                 }
             }
         }
+        let style = r.colour.stroke_width(r.width);
         chart
-            .draw_series(segs.into_iter().map(|s| PathElement::new(s, RED.stroke_width(3))))
+            .draw_series(segs.into_iter().map(|s| PathElement::new(s, style)))
             .map_err(|e| e.to_string())?
-            .label("ground-truth border")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
+            .label(r.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
     }
     if let Some(poly) = &m.polygon
         && !poly.is_empty()
@@ -391,7 +426,7 @@ where
                     + PathElement::new(vec![(0, 0), (20, 0)], WHITE.stroke_width(2))
             });
     }
-    if m.region.is_some() || m.polygon.is_some() {
+    if !m.regions.is_empty() || m.polygon.is_some() {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))

@@ -15,7 +15,7 @@ use within_reach_stages::run_dir::{ReachArtifacts, files, read_csv};
 
 use crate::fixation::{EvalError, csv_column};
 use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
-use crate::plot::{HeatMap, LinePlot, Reference, Series, convex_hull, write_heat_map, write_line_plot_with};
+use crate::plot::{HeatMap, LinePlot, Reference, Region, Series, convex_hull, write_heat_map, write_line_plot_with};
 
 /// The ground-truth labeller of stage-3 episodes: whether the palm can touch the object now on
 /// the table, by the simulator's own kinematics ([`GroundTruth`]). Stateless between queries
@@ -299,7 +299,7 @@ pub fn reach_map(
     let seen_share = ReachabilityGrid::seen_objects_share(&labeller.gt, world, cell, objects, seed ^ 0x5EE7);
     let (mut inter_seen, mut union_seen) = (0usize, 0usize);
     for (p, &s) in probability.iter().zip(&seen_share) {
-        let (pr, r) = (*p > 0.5, s >= 0.5);
+        let (pr, r) = (*p > 0.5, s >= SEEN_REACHABLE_SHARE);
         inter_seen += (pr && r) as usize;
         union_seen += (pr || r) as usize;
     }
@@ -319,6 +319,10 @@ pub fn reach_map(
         error: wrong as f64 / (nx * ny).max(1) as f64,
     }
 }
+
+/// A cell is reachable for the trained objects when at least this share of random seen objects
+/// placed there is ([`ReachMap::iou_seen`]).
+pub const SEEN_REACHABLE_SHARE: f32 = 0.5;
 
 /// Fig. 5: `fig5.png/.svg` and `fig5.csv` in `dir`, with the hull of `hand_xy` (the hand's
 /// positions seen in stage 2, on the table plane).
@@ -352,7 +356,13 @@ pub fn write_reach_map(dir: &Path, map: &ReachMap, hand_xy: &[(f64, f64)]) -> Re
             nx: map.nx,
             ny: map.ny,
             values: map.probability.iter().map(|&p| p as f64).collect(),
-            region: Some(map.reachable.clone()),
+            regions: vec![
+                Region::truth(map.reachable.clone(), "ground-truth border (the map's object)"),
+                Region::other_truth(
+                    map.seen_share.iter().map(|&v| v >= SEEN_REACHABLE_SHARE).collect(),
+                    "border for the trained objects (half of them reachable)",
+                ),
+            ],
             polygon: (!hand_xy.is_empty()).then(|| convex_hull(hand_xy)),
             value_label: "P(reachable)",
         },

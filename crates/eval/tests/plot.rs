@@ -1,6 +1,8 @@
 //! Figures: files that parse, the interval formula, the convex hull's invariants.
 use rand::{Rng, SeedableRng};
-use within_reach_eval::plot::{HeatMap, LinePlot, Series, convex_hull, mean_ci95, write_heat_map, write_line_plot};
+use within_reach_eval::plot::{
+    HeatMap, LinePlot, Region, Series, convex_hull, mean_ci95, write_heat_map, write_line_plot,
+};
 
 #[test]
 fn mean_ci95_is_the_papers_formula() {
@@ -69,7 +71,7 @@ fn figures_are_written_as_png_and_svg() {
         nx,
         ny,
         values,
-        region: Some(region),
+        regions: vec![Region::truth(region, "ground-truth border")],
         polygon: Some(vec![(-0.7, 0.5), (-0.2, 0.5), (-0.4, 0.9)]),
         value_label: "P(reachable)",
     };

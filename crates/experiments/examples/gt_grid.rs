@@ -61,7 +61,10 @@ fn main() {
         nx: g.nx,
         ny: g.ny,
         values: g.reachable.iter().map(|&r| if r { 0.8 } else { 0.1 }).collect(),
-        region: Some(g.reachable.clone()),
+        regions: vec![within_reach_eval::plot::Region::truth(
+            g.reachable.clone(),
+            "ground-truth border",
+        )],
         polygon: None,
         value_label: "reachable",
     };

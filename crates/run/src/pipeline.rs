@@ -11,7 +11,7 @@
 //! | `hand_eye/` | stage 2, `from = "fixation"` |
 //! | `reach/` | stage 3, `from = "hand_eye"`, with `fig4.*` |
 //! | `fig4.png/.svg/.csv` | reaching performance and prediction error against episodes |
-//! | `fig5.png/.svg/.csv` | the reachability map of the table, ground-truth border, hand hull |
+//! | `fig5.png/.svg/.csv` | the reachability map of the table, the ground-truth borders (the map's object, the trained objects), hand hull |
 //! | `evaluation.json` | the preset asked and the evaluation's options ([`Evaluation`]), written with `config.toml` |
 //! | `summary.json` | the headline figures ([`Summary`]), written last |
 //! | `lock` | while a process works in it: who ([`crate::lock`]) |
