@@ -939,11 +939,25 @@ fn check_reports_what_each_posture_does() {
         "ok: arm.rest:",
         "ok: head.start_tilt:",
         "ok: arm.domain:",
+        "ok: arm.domain: stage 2's domain puts the palm",
     ] {
         assert!(text.contains(key), "{key} in {text}");
     }
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("robot.urdf"), within_reach_sim::assets::URDF).unwrap();
+    // a domain of a few centimetres leaves most of the table to f_eta's extrapolation
+    let q0 = "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]";
+    let narrow =
+        "domain = [[-0.25, -0.15], [0.0, 0.1], [-1.2, -1.1], [-1.0, -0.9], [1.15, 1.25], [0.15, 0.25], [0.2, 0.3]]";
+    let roles = within_reach_sim::assets::ROLES.replace(q0, &format!("{narrow}\n{q0}"));
+    assert_ne!(roles, within_reach_sim::assets::ROLES);
+    std::fs::write(dir.path().join("roles.toml"), roles).unwrap();
+    let o = run(&["check", "--robot", dir.path().to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        text.contains("warning: arm.domain: stage 2's domain puts the palm") && text.contains("widen arm.domain"),
+        "{text}"
+    );
     let roles = within_reach_sim::assets::ROLES
         .replace(
             "q0 = [-0.2, 0.05, -1.15, -0.95, 1.2, 0.2, 0.25]",

@@ -45,6 +45,13 @@ const REST_PIXELS_WARN: f64 = 0.02;
 const TABLE_PIXELS_WARN: f64 = 0.25;
 /// Stage-2 poses drawn for the domain's figures.
 const DOMAIN_POSES: usize = 200;
+/// Arm poses drawn for the domain's coverage of the table (no rendering: cheap).
+const COVERAGE_POSES: usize = 20_000;
+/// The coverage's cells, metres, and how high over the table a palm counts as over a cell.
+const COVERAGE_CELL: f32 = 0.1;
+const COVERAGE_HEIGHT: f32 = 0.3;
+/// Least share of the cells the palm can reach that stage 2's domain should put the palm over.
+const COVERAGE_WARN: f64 = 0.5;
 
 /// The largest share of an image the arm links `arm_links` cover with the arm where it is, over
 /// nine views of the head's start ranges (corners, edges' middles, centre), and that view.
@@ -385,5 +392,77 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
             }
         ),
     });
+    out.push(domain_coverage(&w, &domain, &in_ranges));
     out
+}
+
+/// How much of the table the palm can reach stage 2's domain puts it over: f_eta is learnt
+/// there, and stage 3's shaping reward relies on its extrapolation elsewhere. Both sets are
+/// `COVERAGE_CELL` cells under a palm at most `COVERAGE_HEIGHT` above the table in a free pose;
+/// the domain's poses must also let the head fixate the palm within its ranges.
+fn domain_coverage(world: &World, domain: &[[f32; 2]], in_ranges: &dyn Fn(&[f32; 3], &World) -> bool) -> Finding {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let reach = oracle(world).palm_reach_map(COVERAGE_POSES, COVERAGE_HEIGHT, COVERAGE_CELL, &mut rng);
+    let mut w = world.clone();
+    w.place_object(None);
+    let mut covered = vec![false; reach.cells.len()];
+    for _ in 0..COVERAGE_POSES {
+        let q: Vec<f32> = domain.iter().map(|&[lo, hi]| rng.random_range(lo..=hi)).collect();
+        if w.reset_arm(&q).blocked {
+            continue;
+        }
+        let p = oracle(&w).palm_centre();
+        if p.z < TABLE_TOP_Z || p.z > TABLE_TOP_Z + COVERAGE_HEIGHT {
+            continue;
+        }
+        let fixated = oracle(&w).fixation_angles(p).is_some_and(|h| in_ranges(&h, &w));
+        let (ix, iy) = ((p.x - TABLE_X[0]) / COVERAGE_CELL, (p.y - TABLE_Y[0]) / COVERAGE_CELL);
+        if fixated && ix >= 0.0 && iy >= 0.0 && (ix as usize) < reach.nx && (iy as usize) < reach.ny {
+            covered[iy as usize * reach.nx + ix as usize] = true;
+        }
+    }
+    let reachable: Vec<usize> = (0..reach.cells.len()).filter(|&k| reach.cells[k]).collect();
+    let hit = reachable.iter().filter(|&&k| covered[k]).count();
+    let share = hit as f64 / reachable.len().max(1) as f64;
+    // where the uncovered reachable cells are, by their mean
+    let missed: Vec<(f32, f32)> = reachable
+        .iter()
+        .filter(|&&k| !covered[k])
+        .map(|&k| {
+            let (ix, iy) = (k % reach.nx, k / reach.nx);
+            (
+                TABLE_X[0] + (ix as f32 + 0.5) * COVERAGE_CELL,
+                TABLE_Y[0] + (iy as f32 + 0.5) * COVERAGE_CELL,
+            )
+        })
+        .collect();
+    let centre = missed.iter().fold((0.0, 0.0), |a, p| {
+        (a.0 + p.0 / missed.len() as f32, a.1 + p.1 / missed.len() as f32)
+    });
+    Finding {
+        verdict: if share >= COVERAGE_WARN {
+            Verdict::Ok
+        } else {
+            Verdict::Warning
+        },
+        key: "arm.domain",
+        message: format!(
+            "stage 2's domain puts the palm (fixatable, at most {COVERAGE_HEIGHT} m above the table) over {hit} of the \
+             {} {:.0} cm cells of the table the palm can reach ({:.0}%){}",
+            reachable.len(),
+            100.0 * COVERAGE_CELL,
+            100.0 * share,
+            if missed.is_empty() {
+                String::new()
+            } else if share >= COVERAGE_WARN {
+                format!("; the others are centred on ({:.2}, {:.2}) m", centre.0, centre.1)
+            } else {
+                format!(
+                    "; f_eta is learnt only over those, and stage 3 touches elsewhere on its extrapolation: widen \
+                     arm.domain towards the others (centred on ({:.2}, {:.2}) m)",
+                    centre.0, centre.1
+                )
+            }
+        ),
+    }
 }
