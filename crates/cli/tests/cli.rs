@@ -592,13 +592,29 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
 
     // report merges runs into one Fig. 4
     let rep = dir.path().join("report");
-    let o = run(&["report", out_s, out_s, "--out", rep.to_str().unwrap()]);
+    let reach_s = out.join("reach");
+    let o = run(&[
+        "report",
+        out_s,
+        reach_s.to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let fig4 = std::fs::read_to_string(rep.join("fig4.csv")).unwrap();
     assert!(
         fig4.lines().nth(1).is_some_and(|l| l.ends_with(",2")),
         "two runs: {fig4}"
     );
+    // the run's evaluation is listed; the stage directory has none of its own
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let rows: Vec<_> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("evaluation (summary.json)"))
+        .skip(1)
+        .take_while(|l| !l.starts_with('('))
+        .collect();
+    assert!(rows.len() == 1 && rows[0].starts_with(out_s), "{text}");
 
     // resume: an unfinished stage 3 (its completion file gone) is moved aside and trained again,
     // the finished stages are kept as they were

@@ -336,8 +336,9 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
             Some(k) => Some(log.figures(k..n)),
             None => None,
         };
+        // a pipeline run's evaluation (a stage directory's summary.json is the stage's own)
         let summary_path = r.join(files::SUMMARY);
-        let summary = if summary_path.exists() {
+        let summary = if d3 != *r && summary_path.exists() {
             Some(load_json::<Summary>(&summary_path).map_err(RunDirError::from)?)
         } else {
             None
