@@ -2,7 +2,8 @@
 //! episodes of the policy of a stage-3 directory (placement and fixation as in training, seen
 //! objects), labels each with the ground truth, and prints the greedy reaching performance and
 //! what the misses look like (object position and kind, steps, steps where the arm did not move,
-//! the palm's final distance to the object's centre, the robot's own final gaze error). Backs
+//! steps where a finger touched the object, the palm's final distance to the object's centre, the
+//! robot's own final gaze error). The run's own robot (its `robot/` copy) is used. Backs
 //! EXPERIMENTS.md, "Stage 3: the policy without noise" and the greedy column of "Stage 3: guarded
 //! steps" (`guarded_halvings = 2`):
 //!
@@ -15,6 +16,8 @@
 //! - `--slide MODE`: `slide = MODE` (`off`, `then_backward`, `stay`) at evaluation instead of the
 //!   run's own (EXPERIMENTS.md, "Stage 3: sliding along the contact").
 //!
+//! EXPERIMENTS.md, "World: the Panda's held-out seeds" reads the finger-touch column.
+//!
 //! EXPERIMENTS.md's `GUARD=6 reach_greedy -- D/reach 400` is `reach_greedy -- D/reach 400 --guard 6`.
 //! Run time on 2 cores (estimate): 1-2 min for 300 episodes (a ground-truth label each).
 use rand::SeedableRng;
@@ -23,10 +26,10 @@ use std::path::PathBuf;
 use within_reach_eval::reach::Labeller;
 use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::{SimConfig, World};
 use within_reach_stages::hand_eye::predict;
 use within_reach_stages::reach::{Fixator, Slide, run_greedy_episode};
 use within_reach_stages::run_dir::{ReachArtifacts, load_reach};
+use within_reach_stages::run_robot::world_of;
 
 fn main() {
     let args = Args::parse(
@@ -40,7 +43,7 @@ fn main() {
     let slide: Option<Slide> = args.option("slide");
     args.finish();
     let dir = dir.as_path();
-    let world = World::default_robot(SimConfig::default()).unwrap();
+    let world = world_of(dir, None).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     let ReachArtifacts {
         mut run,
         mut stage1,
@@ -58,8 +61,10 @@ fn main() {
     let mut task = stage1.run.fixation.head_task(&world);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut reach_n, mut reach_ok, mut unreach_ok) = (0, 0, 0);
+    // misses where a finger touched the object at some step, and where it touched it at the end
+    let (mut miss_finger, mut miss_finger_end) = (0, 0);
     let mut steps_ok = Vec::new();
-    println!("miss: x y kind steps stalled_steps palm_dist_cm gaze_err_rad");
+    println!("miss: x y kind steps stalled_steps finger_object_steps palm_dist_cm gaze_err_rad");
     for _ in 0..n {
         let mut fixator = Fixator {
             config: &stage1.run.fixation,
@@ -67,6 +72,7 @@ fn main() {
             localiser: &mut stage1.localiser,
         };
         let mut stalled = 0;
+        let mut finger_object = 0;
         let mut last_angles = None;
         let mut q_cam = [0.0f32; 3];
         let mut first = true;
@@ -74,6 +80,9 @@ fn main() {
             if first {
                 q_cam = w.head_angles();
                 first = false;
+            }
+            if w.touch().finger_object {
+                finger_object += 1;
             }
             let a = w.arm_angles();
             if last_angles.as_ref() == Some(&a) {
@@ -100,8 +109,10 @@ fn main() {
                     .map(|(a, b)| (a - b).powi(2))
                     .sum::<f32>()
                     .sqrt();
+                miss_finger += usize::from(finger_object > 0);
+                miss_finger_end += usize::from(w.touch().finger_object);
                 println!(
-                    "miss: {:.3} {:.3} {:?} {steps} {stalled} {:.1} {gaze:.3}",
+                    "miss: {:.3} {:.3} {:?} {steps} {stalled} {finger_object} {:.1} {gaze:.3}",
                     o.position[0],
                     o.position[1],
                     o.kind,
@@ -118,5 +129,9 @@ fn main() {
         100.0 * reach_ok as f64 / reach_n.max(1) as f64,
         steps_ok.get(steps_ok.len() / 2).copied().unwrap_or(0),
         n - reach_n
+    );
+    println!(
+        "misses with a finger on the object: {miss_finger} of {} at some step, {miss_finger_end} at the end",
+        reach_n - reach_ok
     );
 }
