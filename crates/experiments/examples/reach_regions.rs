@@ -5,7 +5,8 @@
 //! hull of the hand positions seen in stage 2 (Fig. 5's hull, where f_eta has data), and a coarse
 //! map of it. Given a run's `fig5.csv` too (its ground-truth grid), it also splits them by the
 //! distance from each placement to the centre of the nearest cell the ground truth says is out
-//! of reach (5 cm cells: "0-5 cm" is about one cell along the border). Backs EXPERIMENTS.md,
+//! of reach (5 cm cells: "0-5 cm" is about one cell along the border). The run's own robot (its
+//! `robot/` copy) is used. Backs EXPERIMENTS.md,
 //! "Stage 3: where the misses are (the reach border)", "Stage 2: the arm domain's width (0.5 or
 //! 0.8 rad)" (the hull's share) and "Stage 3: guarded steps" (the border band):
 //!
@@ -25,8 +26,8 @@ use within_reach_experiments::Args;
 use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
-use within_reach_sim::{SimConfig, World};
 use within_reach_stages::run_dir::{load_hand_eye, read_csv};
+use within_reach_stages::run_robot::world_of;
 
 /// Whether `p` is inside the counter-clockwise convex polygon `hull`.
 fn inside(hull: &[(f64, f64)], p: (f64, f64)) -> bool {
@@ -56,7 +57,7 @@ fn main() {
     let bands = [0.05, 0.10, 0.15, f64::INFINITY];
     const BANDS: [&str; 4] = ["0-5 cm", "5-10 cm", "10-15 cm", "15 cm or more"];
     let mut by_band = [(0usize, 0usize); 4];
-    let world = World::default_robot(SimConfig::default()).expect("the shipped robot");
+    let world = world_of(d3, None).unwrap_or_else(|e| panic!("{}: {e}", d3.display()));
     let art2 = load_hand_eye(d2, &world).unwrap_or_else(|e| panic!("{}: {e}", d2.display()));
     let hands = hand_positions(&world, &art2.pairs, &art2.run.hand_eye.finger);
     let hull = convex_hull(&hands.iter().map(|p| (p.x as f64, p.y as f64)).collect::<Vec<_>>());
