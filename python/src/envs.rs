@@ -39,7 +39,7 @@ use within_reach_stages::fixation::{
 };
 use within_reach_stages::hand_eye::{HandEyeConfig, HandTarget, predict};
 use within_reach_stages::perception::{AnomalyLocaliser, ObjectLocaliser};
-use within_reach_stages::reach::{Fixator, ReachConfig, contact_step, reward, state, state_dim_of};
+use within_reach_stages::reach::{Fixator, Q0_CHECKS, ReachConfig, contact_step, reward, state, state_dim_of};
 use within_reach_stages::run_dir::{load_fixation, load_hand_eye, run_dirs};
 use within_reach_stages::tasks::HeadTask;
 
@@ -469,9 +469,8 @@ impl Core {
                 c.q_cam = q_cam;
                 c.reachable = reachable;
                 // A1: "move the arm to q0_robot"
-                let q0 = c.cfg.q0(&c.task.world);
-                c.out = c.task.world.reset_arm(&q0);
-                c.last_free = q0;
+                c.out = c.task.world.drive_arm_to(&c.cfg.q0(&c.task.world), Q0_CHECKS);
+                c.last_free = c.task.world.arm_angles();
                 c.t = 0;
                 c.info = Info {
                     reachable: c.reachable,

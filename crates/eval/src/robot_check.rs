@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::render::PixelLabel;
 use within_reach_sim::scene::{TABLE_TOP_Z, TABLE_X, TABLE_Y};
-use within_reach_sim::{Side, World};
+use within_reach_sim::{ObjectSet, Side, World};
 use within_reach_stages::hand_eye::HandEyeConfig;
 use within_reach_stages::perception::{FingerMotionConfig, locate_hand_by_finger_motion};
 
@@ -52,6 +52,10 @@ const COVERAGE_CELL: f32 = 0.1;
 const COVERAGE_HEIGHT: f32 = 0.3;
 /// Least share of the cells the palm can reach that stage 2's domain should put the palm over.
 const COVERAGE_WARN: f64 = 0.5;
+/// Random placements of the training objects checked against the arm at q0.
+const Q0_PLACEMENTS: usize = 5_000;
+/// Most of those placements the arm at q0 may penetrate before the check warns.
+const Q0_OBJECTS_WARN: f64 = 0.01;
 
 /// The largest share of an image the arm links `arm_links` cover with the arm where it is, over
 /// nine views of the head's start ranges (corners, edges' middles, centre), and that view.
@@ -285,6 +289,11 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
         }
     }
 
+    // q0 against the objects stage 3 places
+    if !at_q0.blocked {
+        out.push(q0_objects(&w));
+    }
+
     // rest: no contact, out of view over the start ranges
     let at_rest = w.reset_arm(&p.rest);
     if at_rest.blocked {
@@ -394,6 +403,56 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
     });
     out.push(domain_coverage(&w, &domain, &in_ranges));
     out
+}
+
+/// How often the arm at q0 penetrates one of the training objects placed at random on the table:
+/// there stage 3's arm cannot start at q0 and stops short of it, on the line from the rest
+/// posture (`World::drive_arm_to`). The built-in robot's q0 meets none of them.
+pub fn q0_objects(world: &World) -> Finding {
+    let mut w = world.clone();
+    let q0 = w.roles().posture.q0.clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut hits: Vec<[f32; 2]> = Vec::new();
+    for _ in 0..Q0_PLACEMENTS {
+        w.place_random_object(ObjectSet::Seen, &mut rng);
+        if w.reset_arm(&q0).blocked {
+            let o = oracle(&w).object().map_or([0.0; 3], |o| o.position);
+            hits.push([o[0], o[1]]);
+        }
+    }
+    let share = hits.len() as f64 / Q0_PLACEMENTS as f64;
+    let range = |i: usize| {
+        hits.iter()
+            .fold([f32::MAX, f32::MIN], |[lo, hi], h| [lo.min(h[i]), hi.max(h[i])])
+    };
+    let (x, y) = (range(0), range(1));
+    Finding {
+        verdict: if share <= Q0_OBJECTS_WARN {
+            Verdict::Ok
+        } else {
+            Verdict::Warning
+        },
+        key: "arm.q0",
+        message: if hits.is_empty() {
+            format!("the arm at q0 penetrates none of {Q0_PLACEMENTS} random placements of the training objects")
+        } else {
+            format!(
+                "the arm at q0 penetrates {:.2}% of {Q0_PLACEMENTS} random placements of the training objects (standing \
+                 at x {:.2}..{:.2}, y {:.2}..{:.2} m); a reaching episode there starts short of q0, stopped before the \
+                 object on the way from the rest posture{}",
+                100.0 * share,
+                x[0],
+                x[1],
+                y[0],
+                y[1],
+                if share <= Q0_OBJECTS_WARN {
+                    ""
+                } else {
+                    ": raise the hand at q0 above the tallest object"
+                }
+            )
+        },
+    }
 }
 
 /// How much of the table the palm can reach stage 2's domain puts it over: f_eta is learnt

@@ -395,6 +395,37 @@ impl World {
         self.try_commit()
     }
 
+    /// Drives the arm to `q_arm` (clamped) as a position-controlled arm that a contact stops: it is
+    /// put at `q_arm` as [`World::reset_arm`] does, and if it would penetrate there, it stops
+    /// instead at the first that does not of `checks` configurations equally spaced on the
+    /// joint-space line from `q_arm` back to where the arm is now, the last of them being where
+    /// it is now (where it ends, penetrating, if none is free), as an arm driven from there stops
+    /// before the contact. The outcome is that of where it stopped. Without penetration at `q_arm`
+    /// the world is exactly as after `reset_arm(q_arm)`. Panics if `q_arm` is not
+    /// [`World::arm_dof`] long or `checks` is 0.
+    pub fn drive_arm_to(&mut self, q_arm: &[f32], checks: usize) -> ArmOutcome {
+        assert!(checks > 0, "drive_arm_to needs at least one check");
+        let from = self.arm_angles();
+        let out = self.reset_arm(q_arm);
+        if !out.blocked {
+            return out;
+        }
+        let target = self.arm_angles();
+        let mut q = from.clone();
+        let mut out = out;
+        for k in 1..=checks {
+            let lambda = 1.0 - k as f32 / checks as f32;
+            for ((qi, a), b) in q.iter_mut().zip(&from).zip(&target) {
+                *qi = a + lambda * (b - a);
+            }
+            out = self.reset_arm(&q);
+            if !out.blocked {
+                break;
+            }
+        }
+        out
+    }
+
     /// Places the arm at `q_arm` (clamped) unconditionally, as a reset does, even if it is in
     /// contact; the outcome's `blocked` says whether it penetrates beyond the tolerance.
     /// Panics if `q_arm` is not [`World::arm_dof`] long.

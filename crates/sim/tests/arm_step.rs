@@ -238,3 +238,44 @@ fn world_state_round_trips() {
     };
     assert!(other.restore(&bad).is_err());
 }
+
+#[test]
+fn driving_the_arm_into_an_object_stops_before_it() {
+    // over seeded random free poses q: driven to q from the rest posture, the arm ends exactly at
+    // q; with an object stood under the palm, tall enough to reach into the hand, q penetrates,
+    // and the arm stops on the line from the rest posture to q, short of q, touching nothing
+    let mut w = world();
+    let mut r = rng(12);
+    let rest = w.roles().posture.rest.clone();
+    let mut tried = 0;
+    for _ in 0..200 {
+        w.place_object(None);
+        let q = free_arm(&mut w, &mut r);
+        let p = oracle(&w).palm_centre();
+        if p.z < 0.1 || p.z > 0.4 {
+            continue;
+        }
+        w.reset_arm(&rest);
+        assert!(!w.drive_arm_to(&q, 20).blocked);
+        assert_eq!(w.arm_angles(), q.to_vec(), "a free pose is reached exactly");
+        let kind = ObjectSet::Seen.kinds()[0];
+        let half = (p.z - within_reach_sim::scene::TABLE_TOP_Z) / 2.0 + 0.03;
+        w.place_object(Some(Object::on_table(kind, [0.04, 0.04, half], p.x, p.y, 0.0)));
+        if w.reset_arm(&rest).blocked || !w.clone().reset_arm(&q).blocked {
+            continue;
+        }
+        tried += 1;
+        let out = w.drive_arm_to(&q, 20);
+        let got = w.arm_angles();
+        assert!(!out.blocked, "the rest posture is free, so a free stop exists");
+        assert!(!w.clone().reset_arm(&got).blocked);
+        let lambda: Vec<f32> = (0..7)
+            .filter(|&i| (q[i] - rest[i]).abs() > 1e-2)
+            .map(|i| (got[i] - rest[i]) / (q[i] - rest[i]))
+            .collect();
+        let l0 = lambda[0];
+        assert!(lambda.iter().all(|l| (l - l0).abs() < 1e-3), "off the line: {lambda:?}");
+        assert!((0.0..0.951).contains(&l0), "lambda {l0}: at most the 19th of 20 points");
+    }
+    assert!(tried >= 10, "only {tried} poses had the object in the hand");
+}

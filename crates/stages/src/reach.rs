@@ -49,6 +49,13 @@
 //!   setting the robot up; the built-in robot's is the centre of stage 2's arm domain, the hand
 //!   above the middle of the table). During fixation the arm is at the robot's `arm.rest`, out of
 //!   the cameras' view, as in stage 1.
+//! - **Moving the arm to q0** (`A1: "move the arm to q0_robot"`): where q0 itself would
+//!   penetrate the placed object (a body whose q0 holds the hand low over the table), the arm
+//!   stops at the first contact-free configuration on the line from its rest posture back from
+//!   q0 (`World::drive_arm_to`, [`Q0_CHECKS`] points), as Gazebo's arm stops at the contact.
+//!   Before, such an episode started inside the object and every step was refused (EXPERIMENTS.md,
+//!   "World: the Panda's held-out seeds 101-103, and where its misses are"). The built-in robot's
+//!   q0 met none of 25 000 random placements, so its episodes are as before but for a rare one.
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`; the
 //!   angles' unit (not given) is radians, the simulator's (a unit folds into `shaping_scale`;
 //!   degrees were not adopted: EXPERIMENTS.md, "Stage 3: eq. (10) in degrees, squared").
@@ -101,6 +108,10 @@ use crate::tasks::HeadTask;
 pub const PAPER_ARM_JOINTS: usize = 7;
 /// The paper's robot's touch areas (3 fingers x 3 areas, less one proximal area).
 pub const PAPER_TOUCH_AREAS: usize = 8;
+
+/// Configurations checked on the line back from q0 when q0 itself penetrates the placed object
+/// (`World::drive_arm_to`): 20, so the arm stops within 5% of the line before the contact.
+pub const Q0_CHECKS: usize = 20;
 
 /// Width of the state on a body of `arm_joints` arm joints and `touch_areas` touch areas: camera
 /// angles, arm angles, touch bits (the paper's: 3 + 7 + 8 = 18).
@@ -785,9 +796,8 @@ pub fn train<R: Rng>(
         let predicted = predict_reachable(&mut st.re_alpha, &q_cam);
         // A1: "move the arm to q0_robot"
         let world = &mut task.world;
-        let q0 = cfg.q0(world);
-        let mut out = world.reset_arm(&q0);
-        let mut last_free = q0;
+        let mut out = world.drive_arm_to(&cfg.q0(world), Q0_CHECKS);
+        let mut last_free = world.arm_angles();
         noise.reset();
         let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
         // A1: "while not cond:"
@@ -905,9 +915,8 @@ pub fn run_greedy_episode(
     let cfg = &cfg.for_body(&task.world)?;
     let q_cam = fixator.place_and_fixate(task, cfg.object_set, rng);
     let world = &mut task.world;
-    let q0 = cfg.q0(world);
-    let mut out = world.reset_arm(&q0);
-    let mut last_free = q0;
+    let mut out = world.drive_arm_to(&cfg.q0(world), Q0_CHECKS);
+    let mut last_free = world.arm_angles();
     let bounds = &cfg.ddpg.action_bounds;
     let mut s = Vec::with_capacity(state_dim_of(world));
     let mut a = vec![0.0f32; world.arm_dof()];
