@@ -55,7 +55,7 @@
 //!   q0 (`World::drive_arm_to`, [`Q0_CHECKS`] points), as Gazebo's arm stops at the contact.
 //!   Before, such an episode started inside the object and every step was refused (EXPERIMENTS.md,
 //!   "World: the Panda's held-out seeds 101-103, and where its misses are"). The built-in robot's
-//!   q0 met none of 25 000 random placements, so its episodes are as before but for a rare one.
+//!   q0 meets none of 1 000 000 random placements (touches none), so its episodes are unchanged.
 //! - **Eq. (10)'s norm** is read as the squared 2-norm; the exponent is `shaping_exponent`; the
 //!   angles' unit (not given) is radians, the simulator's (a unit folds into `shaping_scale`;
 //!   degrees were not adopted: EXPERIMENTS.md, "Stage 3: eq. (10) in degrees, squared").
