@@ -12,7 +12,8 @@
 //! - `N` (default 20000): placements.
 //! - `--robot DIR`: a robot folder (default: the built-in robot).
 //!
-//! Run time on 2 cores (estimate): seconds.
+//! Run time on 2 cores: under 1 s for 20 000 placements on the Panda, 4 s for 1 000 000 on the
+//! built-in robot (measured).
 use rand::SeedableRng;
 use within_reach_experiments::Args;
 use within_reach_sim::ObjectSet;

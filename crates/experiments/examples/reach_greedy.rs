@@ -16,7 +16,8 @@
 //! - `--slide MODE`: `slide = MODE` (`off`, `then_backward`, `stay`) at evaluation instead of the
 //!   run's own (EXPERIMENTS.md, "Stage 3: sliding along the contact").
 //!
-//! EXPERIMENTS.md, "World: the Panda's held-out seeds" reads the finger-touch column.
+//! EXPERIMENTS.md, "World: the Panda's held-out seeds 101-103, and where its misses are" reads the
+//! finger-touch and gaze-error columns.
 //!
 //! EXPERIMENTS.md's `GUARD=6 reach_greedy -- D/reach 400` is `reach_greedy -- D/reach 400 --guard 6`.
 //! Run time on 2 cores (estimate): 1-2 min for 300 episodes (a ground-truth label each).
