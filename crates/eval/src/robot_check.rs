@@ -56,6 +56,8 @@ const COVERAGE_WARN: f64 = 0.5;
 const Q0_PLACEMENTS: usize = 5_000;
 /// Most of those placements the arm at q0 may penetrate before the check warns.
 const Q0_OBJECTS_WARN: f64 = 0.01;
+/// Random placements of the training objects a suggested q0 must penetrate none of.
+pub const SUGGEST_Q0_PLACEMENTS: usize = 1_000;
 
 /// The largest share of an image the arm links `arm_links` cover with the arm where it is, over
 /// nine views of the head's start ranges (corners, edges' middles, centre), and that view.
@@ -97,9 +99,10 @@ fn finger_motion_seen(w: &mut World) -> [bool; 2] {
 #[derive(Debug, Clone)]
 pub struct Suggestion {
     /// A pose with the palm nearest the point 0.15 m above the table's middle among those that
-    /// touch nothing and show the palm and the finger motion to both cameras with the head
-    /// fixating the palm within its ranges, and where its palm is; `None` when no drawn pose
-    /// qualifies.
+    /// touch nothing, show the palm and the finger motion to both cameras with the head
+    /// fixating the palm within its ranges, and penetrate none of `SUGGEST_Q0_PLACEMENTS` random
+    /// placements of the training objects (stage 3 starts every episode there), and where its
+    /// palm is; `None` when no drawn pose qualifies.
     pub q0: Option<(Vec<f32>, [f32; 3])>,
     /// The pose, of those that touch nothing, whose arm covers the least of any image over the
     /// head's start ranges, and that share.
@@ -156,7 +159,10 @@ pub fn suggest_postures(world: &World, poses: usize, seed: u64) -> Suggestion {
                 .filter(|l| matches!(l, PixelLabel::Robot(k) if palm_links.contains(k)))
                 .count()
         });
-        if seen.iter().all(|&n| n > 0) && finger_motion_seen(&mut w).iter().all(|&m| m) {
+        if seen.iter().all(|&n| n > 0)
+            && finger_motion_seen(&mut w).iter().all(|&m| m)
+            && penetrated_placements(&w, q, SUGGEST_Q0_PLACEMENTS, 17).is_empty()
+        {
             q0 = Some((q.clone(), palm.to_array()));
             break;
         }
@@ -405,21 +411,28 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
     out
 }
 
-/// How often the arm at q0 penetrates one of the training objects placed at random on the table:
-/// there stage 3's arm cannot start at q0 and stops short of it, on the line from the rest
-/// posture (`World::drive_arm_to`). The built-in robot's q0 meets none of them.
-pub fn q0_objects(world: &World) -> Finding {
+/// Where the training objects stand (x, y) in those of `placements` random placements (drawn
+/// from `seed`) that the arm at pose `q` penetrates (`World::reset_arm` refuses the pose).
+pub fn penetrated_placements(world: &World, q: &[f32], placements: usize, seed: u64) -> Vec<[f32; 2]> {
     let mut w = world.clone();
-    let q0 = w.roles().posture.q0.clone();
-    let mut rng = ChaCha8Rng::seed_from_u64(13);
-    let mut hits: Vec<[f32; 2]> = Vec::new();
-    for _ in 0..Q0_PLACEMENTS {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut hits = Vec::new();
+    for _ in 0..placements {
         w.place_random_object(ObjectSet::Seen, &mut rng);
-        if w.reset_arm(&q0).blocked {
+        if w.reset_arm(q).blocked {
             let o = oracle(&w).object().map_or([0.0; 3], |o| o.position);
             hits.push([o[0], o[1]]);
         }
     }
+    hits
+}
+
+/// How often the arm at q0 penetrates one of the training objects placed at random on the table:
+/// there stage 3's arm cannot start at q0 and stops short of it, on the line from the rest
+/// posture (`World::drive_arm_to`). The built-in robot's q0 meets none of them.
+pub fn q0_objects(world: &World) -> Finding {
+    let q0 = world.roles().posture.q0.clone();
+    let hits = penetrated_placements(world, &q0, Q0_PLACEMENTS, 13);
     let share = hits.len() as f64 / Q0_PLACEMENTS as f64;
     let range = |i: usize| {
         hits.iter()

@@ -2,7 +2,7 @@
 //! postures and ranges its roles file chose (with the simulator's geometry: the person's tool).
 
 use anyhow::{Result, bail};
-use within_reach_eval::robot_check::{Verdict, check_robot, suggest_postures};
+use within_reach_eval::robot_check::{SUGGEST_Q0_PLACEMENTS, Verdict, check_robot, suggest_postures};
 
 use crate::common::{RobotArgs, load_world};
 
@@ -47,13 +47,15 @@ pub fn run(args: Args) -> Result<()> {
         );
         match &s.q0 {
             Some((q, p)) => println!(
-                "q0 = [{}]  # the palm at ({:.2}, {:.2}, {:.2}) m, seen by both cameras",
+                "q0 = [{}]  # the palm at ({:.2}, {:.2}, {:.2}) m, seen by both cameras, above {SUGGEST_Q0_PLACEMENTS} random objects",
                 list(q),
                 p[0],
                 p[1],
                 p[2]
             ),
-            None => println!("# q0: none of the poses touches nothing and shows the palm to both cameras; draw more"),
+            None => println!(
+                "# q0: none of the poses touches nothing, shows the palm to both cameras and clears {SUGGEST_Q0_PLACEMENTS} random objects; draw more"
+            ),
         }
         match &s.rest {
             Some((q, share)) => println!(
