@@ -4,10 +4,10 @@
 //!
 //! | key | what is checked |
 //! |---|---|
-//! | `arm.q0` | the arm touches nothing there; the head can fixate the palm within its ranges, and then sees palm pixels and the finger motion in both images |
+//! | `arm.q0` | the arm touches nothing there; the head can fixate the palm within its ranges, and then sees palm pixels and the finger motion in both images; the arm there penetrates at most 1% of 5000 random placements of the training objects |
 //! | `arm.rest` | the arm touches nothing; over the head's start ranges it covers few of the cameras' pixels |
 //! | `head.start_tilt`, `head.start_pan` | in the middle of the ranges the table fills a fair share of both images |
-//! | stage 2's domain | the share of its random arm poses that touch nothing and show the palm and the finger motion to a head within its ranges |
+//! | stage 2's domain | the share of its random arm poses that touch nothing and show the palm and the finger motion to a head within its ranges; the share of the table's reachable cells it puts the palm over |
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
