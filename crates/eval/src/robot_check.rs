@@ -7,6 +7,7 @@
 //! | `arm.q0` | the arm touches nothing there; the head can fixate the palm within its ranges, and then sees palm pixels and the finger motion in both images; the arm there penetrates at most 1% of 5000 random placements of the training objects |
 //! | `arm.rest` | the arm touches nothing; over the head's start ranges it covers few of the cameras' pixels |
 //! | `head.start_tilt`, `head.start_pan` | in the middle of the ranges the table fills a fair share of both images |
+//! | `collision` | which collision meshes are open surfaces (they collide on their hull; `collision.decompose` takes only closed ones) |
 //! | stage 2's domain | the share of its random arm poses that touch nothing and show the palm and the finger motion to a head within its ranges; the share of the table's reachable cells it puts the palm over |
 
 use rand::{Rng, SeedableRng};
@@ -408,7 +409,42 @@ pub fn check_robot(world: &World) -> Vec<Finding> {
         ),
     });
     out.push(domain_coverage(&w, &domain, &in_ranges));
+    out.extend(mesh_surfaces(&w));
     out
+}
+
+/// The collision meshes whose surface is open (`EdgeDefects`): fine for the convex hull they
+/// collide on, not for `collision.decompose`. None when the robot has no collision mesh.
+fn mesh_surfaces(world: &World) -> Option<Finding> {
+    use within_reach_sim::shape::Primitive;
+    let o = oracle(world);
+    let mut meshes = 0;
+    let mut open = Vec::new();
+    for link in &o.robot().links {
+        for s in &link.shapes {
+            if let Primitive::Mesh(m) = &s.primitive {
+                meshes += 1;
+                if !m.defects.closed() {
+                    open.push(format!("`{}` ({} open edges)", link.name, m.defects.open));
+                }
+            }
+        }
+    }
+    (meshes > 0).then(|| Finding {
+        verdict: Verdict::Ok,
+        key: "collision",
+        message: if open.is_empty() {
+            format!("the {meshes} collision meshes are closed surfaces: each collides on its convex hull and could be decomposed")
+        } else {
+            format!(
+                "{} of the {meshes} collision meshes {} open: {}; each collides on its convex hull, which needs no \
+                 closed surface, but cannot be named in `collision.decompose`",
+                open.len(),
+                if open.len() == 1 { "is" } else { "are" },
+                open.join(", ")
+            )
+        },
+    })
 }
 
 /// Where the training objects stand (x, y) in those of `placements` random placements (drawn

@@ -32,6 +32,61 @@ pub struct MeshShape {
     /// Centre of the mesh's axis-aligned bounding box: the shape's centre (a mesh's origin is
     /// wherever its author put it, often a joint or a flange).
     pub centre: Vec3,
+    /// The file it was read from, for messages.
+    pub file: PathBuf,
+    /// Where the surface is not a closed 2-manifold: see [`EdgeDefects`].
+    pub defects: EdgeDefects,
+}
+
+/// Edges of a triangle mesh where its surface is not a closed 2-manifold, counted after vertices
+/// at the same position are merged (STL and COLLADA repeat a vertex for each triangle). Real
+/// robots' meshes often have them (the Panda's visual hand: 176 open edges and 12 shared by more
+/// than two triangles): the convex hull (contacts) and the ray casts (cameras) need no closed
+/// surface; a convex decomposition, which fills the inside, does.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EdgeDefects {
+    /// Edges of an odd number of triangles: one is the rim of a hole or of an open shell, three a
+    /// fin or a duplicated face. With none, the surface bounds an inside (a point's side is the
+    /// parity of a ray's crossings), even where shells touch along an edge.
+    pub open: usize,
+    /// Edges of more than two triangles: shells glued along an edge (harmless when even), fins,
+    /// duplicated faces.
+    pub shared: usize,
+}
+
+impl EdgeDefects {
+    /// Counts the defects of the triangles `indices` over `vertices`; degenerate triangles (two
+    /// corners at the same position) are skipped.
+    pub fn of(vertices: &[Vec3], indices: &[[u32; 3]]) -> Self {
+        use std::collections::HashMap;
+        let mut weld: HashMap<[u32; 3], u32> = HashMap::with_capacity(vertices.len());
+        let id: Vec<u32> = vertices
+            .iter()
+            .map(|v| {
+                let n = weld.len() as u32;
+                *weld.entry([v.x, v.y, v.z].map(|c| (c + 0.0).to_bits())).or_insert(n)
+            })
+            .collect();
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::with_capacity(indices.len() * 2);
+        for t in indices {
+            let [a, b, c] = t.map(|i| id[i as usize]);
+            if a == b || b == c || a == c {
+                continue;
+            }
+            for (p, q) in [(a, b), (b, c), (c, a)] {
+                *edges.entry((p.min(q), p.max(q))).or_insert(0) += 1;
+            }
+        }
+        EdgeDefects {
+            open: edges.values().filter(|&&n| n % 2 == 1).count(),
+            shared: edges.values().filter(|&&n| n > 2).count(),
+        }
+    }
+
+    /// Whether the surface bounds an inside: no edge has an odd number of triangles.
+    pub fn closed(&self) -> bool {
+        self.open == 0
+    }
 }
 
 impl MeshShape {
@@ -100,6 +155,7 @@ impl MeshShape {
             None => SharedShape::ball(radius.max(MIN_MESH_EXTENT)),
         };
         let half_extents = lo.abs().max(hi.abs());
+        let defects = EdgeDefects::of(&vertices, &indices);
         let triangles = TriMesh::new(vertices, indices).map_err(|e| format!("is not a usable triangle mesh: {e}"))?;
         Ok(Arc::new(MeshShape {
             triangles,
@@ -107,11 +163,15 @@ impl MeshShape {
             radius,
             half_extents,
             centre: (lo + hi) * 0.5,
+            file: path.to_path_buf(),
+            defects,
         }))
     }
 
     /// The same mesh colliding as a convex decomposition of its triangles (parry's VHACD with its
-    /// default parameters) instead of one hull: concave parts (a gripper's jaws) stay open.
+    /// default parameters) instead of one hull: concave parts (a gripper's jaws) stay open. VHACD
+    /// fills the inside of the surface, so the mesh must be closed ([`EdgeDefects::closed`]; the
+    /// roles file's validation refuses a decomposition of an open mesh).
     pub fn decomposed(&self) -> Arc<Self> {
         let parts = SharedShape::convex_decomposition(self.triangles.vertices(), self.triangles.indices());
         Arc::new(MeshShape {
@@ -120,6 +180,8 @@ impl MeshShape {
             radius: self.radius,
             half_extents: self.half_extents,
             centre: self.centre,
+            file: self.file.clone(),
+            defects: self.defects,
         })
     }
 

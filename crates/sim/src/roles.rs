@@ -271,6 +271,26 @@ impl Roles {
                     ),
                 });
             }
+            // VHACD fills the inside of a closed surface: an open one gives parts that are not
+            // the link's volume
+            for s in &robot.links[l].shapes {
+                if let crate::shape::Primitive::Mesh(m) = &s.primitive
+                    && !m.defects.closed()
+                {
+                    return Err(SimError::RolesParse {
+                        file: file.to_string(),
+                        message: format!(
+                            "{key}: link `{name}`'s collision mesh {} is not a closed surface ({} edges of an odd \
+                             number of triangles, the rims of holes or fins; {} of more than two): a convex decomposition fills the inside of a \
+                             closed surface; without `decompose` the link collides on the mesh's convex hull, \
+                             which needs none",
+                            m.file.display(),
+                            m.defects.open,
+                            m.defects.shared
+                        ),
+                    });
+                }
+            }
             if decompose_links.contains(&l) {
                 return Err(SimError::RolesParse {
                     file: file.to_string(),

@@ -440,6 +440,84 @@ fn collision_decompose_opens_what_the_convex_hull_closes() {
 }
 
 #[test]
+fn an_open_mesh_collides_on_its_hull_and_only_a_closed_one_is_decomposed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (v, t) = box_mesh(HALF, 1.0);
+    // the box without its +z face (4 rim edges), and the box with one face twice (3 edges of
+    // three triangles): real meshes have such defects, the Panda's among them
+    let open: Vec<[usize; 3]> = t[..10].to_vec();
+    let mut doubled = t.clone();
+    doubled.push(t[0]);
+    let cases = [
+        ("closed.stl", stl(&v, &t), None),
+        (
+            "open.stl",
+            stl(&v, &open),
+            Some("(4 edges of an odd number of triangles"),
+        ),
+        (
+            "doubled.obj",
+            obj(&v, &doubled),
+            Some("(3 edges of an odd number of triangles"),
+        ),
+    ];
+    // the hull of each is the box's: the same distances from random points
+    let mut rng = rand::rngs::StdRng::seed_from_u64(23);
+    let points: Vec<within_reach_sim::math::Vec3> = (0..200)
+        .map(|_| {
+            within_reach_sim::math::Vec3::from_array(std::array::from_fn(|i| rng.random_range(-2.0..2.0) * HALF[i]))
+        })
+        .collect();
+    let hand_distances = |w: &World| {
+        let o = oracle(w);
+        let hand = o.robot().links.iter().find(|l| l.name == "hand").unwrap();
+        let s = &hand.shapes[0];
+        let pose = s.pose_in_link * s.parry_offset;
+        let centre = within_reach_sim::math::Vec3::new(0.0, 0.055, 0.0);
+        points
+            .iter()
+            .map(|&p| s.parry.distance_to_point(&pose, centre + p, true))
+            .collect::<Vec<f32>>()
+    };
+    let reference = hand_distances(&world_of(&mesh_robot(
+        &tmp.path().join("ref"),
+        "closed.stl",
+        "closed.stl",
+        &stl(&v, &t),
+        "",
+    )));
+    for (file, contents, refused) in cases {
+        let dir = mesh_robot(&tmp.path().join(file), file, file, &contents, "");
+        let d = hand_distances(&world_of(&dir));
+        for (a, b) in d.iter().zip(&reference) {
+            assert!(
+                (a - b).abs() < 1e-5,
+                "{file}: the hull differs from the box's: {a} against {b}"
+            );
+        }
+        // decomposed, the closed box collides; an open or doubled one is refused, naming the
+        // file, the link and the defect
+        let roles = ROLES.replace(
+            "ignore = [[\"upper_arm\", \"arm_mount\"]]",
+            "ignore = [[\"upper_arm\", \"arm_mount\"]]\ndecompose = [\"hand\"]",
+        );
+        std::fs::write(dir.join("roles.toml"), roles).unwrap();
+        let built = RobotFiles::load(&dir, None).and_then(|f| World::from_robot(f, SimConfig::default()));
+        match (refused, built) {
+            (None, Ok(_)) => {}
+            (Some(needle), Err(e)) => {
+                let e = e.to_string();
+                for n in ["collision.decompose[0]", "hand", file, "not a closed surface", needle] {
+                    assert!(e.contains(n), "{file}: `{n}` missing from: {e}");
+                }
+            }
+            (None, Err(e)) => panic!("{file}: a closed box decomposes: {e}"),
+            (Some(_), Ok(_)) => panic!("{file}: an open mesh must not be decomposed"),
+        }
+    }
+}
+
+#[test]
 fn a_mesh_centre_is_its_bounding_box_centre_wherever_its_origin_is() {
     // the hand's box written with its vertices around (0, 0.055, 0) and no origin element: its
     // shape's centre is where the primitive box's origin puts it, on random poses
