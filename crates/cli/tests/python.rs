@@ -2,7 +2,7 @@
 //! one test command runs every test. The package is built from `./python` into a virtual
 //! environment under `target/python-venv` (maturin, numpy, gymnasium and pytest from PyPI on the
 //! first run), in a build directory of its own (`target/python-build`: this `cargo test` holds
-//! the workspace's), and its tests train their tiny run with this crate's binary.
+//! the workspace's) at opt-level 1, and its tests train their tiny run with this crate's binary.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -47,6 +47,10 @@ fn the_python_package_passes_its_tests() {
                 "./python[test]",
             ])
             .env("CARGO_TARGET_DIR", root.join("target/python-build"))
+            // the tests step tiny environments, so the extension is compiled at opt-level 1 to
+            // shorten this build (the same numbers: Rust does no fast-math at any level)
+            .env("CARGO_PROFILE_RELEASE_OPT_LEVEL", "1")
+            .env("CARGO_PROFILE_RELEASE_DEBUG", "false")
             .current_dir(&root),
     );
     run(
