@@ -40,9 +40,9 @@ pub struct MeshShape {
 
 /// Edges of a triangle mesh where its surface is not a closed 2-manifold, counted after vertices
 /// at the same position are merged (STL and COLLADA repeat a vertex for each triangle). Real
-/// robots' meshes often have them (the Panda's visual hand: 176 open edges and 12 shared by more
-/// than two triangles): the convex hull (contacts) and the ray casts (cameras) need no closed
-/// surface; a convex decomposition, which fills the inside, does.
+/// robots' meshes often have them (the Panda's `panda_link6` collision mesh: 480 open edges,
+/// `within-reach check --robot assets/robots/panda`): the convex hull (contacts) and the ray casts
+/// (cameras) need no closed surface; a convex decomposition, which fills the inside, does.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct EdgeDefects {
     /// Edges of an odd number of triangles: one is the rim of a hole or of an open shell, three a
