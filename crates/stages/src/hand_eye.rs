@@ -20,8 +20,9 @@
 //!   beyond the palm centre (EXPERIMENTS.md, "Stage 2: the hand localiser and the hand's point").
 //!   f_eta therefore maps to the angles that fixate the finger, not the palm; the evaluation
 //!   reports both.
-//! - **Which pairs train f_eta** (the paper: "collected while it learns"): from the moment the
-//!   robot's running success rate over the last 100 episodes reaches `collect_from_success`, the
+//! - **Which pairs train f_eta** (the paper: "collected while it learns"): from the first
+//!   episode, as the paper does (or, with `collect_from_success` above 0, from the moment the
+//!   robot's running success rate over the last 100 episodes reaches it), the
 //!   final `(q_robot, q_cam)` of every episode that ends with both perceived offsets within
 //!   `refine_from_px` (default: its successes), after the fixation is refined
 //!   ([`refine_fixation`], not in the paper) and if the refined offsets are within `pair_px`.
@@ -59,8 +60,9 @@ use crate::perception::{FingerMotionConfig, Foreground, locate_hand_by_finger_mo
 use crate::tasks::{FixationTaskConfig, HeadTask};
 
 /// Fewer stage-2 pairs than this and f_eta, which stage 3's shaping reward reads, is fitted on
-/// little (the quick preset collects about 250-340: EXPERIMENTS.md, "Stage 2: the quick preset's
-/// figures, preset by preset"): the run warns.
+/// little (the quick preset collects about 250-430 on the three bodies of `assets/robots`:
+/// EXPERIMENTS.md, "World: pairs from the first episode on every body, the held-out seeds"):
+/// the run warns.
 pub const FEW_PAIRS: usize = 50;
 
 /// Where the hand-fixation policy's weights start.
@@ -131,7 +133,10 @@ pub struct HandEyeConfig {
     pub success_reward: f32,
     /// Downsampling of the camera images for the actor (default 2, as stage 1).
     pub downsample: usize,
-    /// Running perceived success rate (last 100 episodes) from which pairs are kept (default 0.5).
+    /// Running perceived success rate (last 100 episodes) from which pairs are kept (default 0:
+    /// from the first episode, as in the paper; 0.5 kept no pair on a held-out seed of a body
+    /// whose stage 2 succeeds less, and held the others no higher: EXPERIMENTS.md, "World: pairs
+    /// from the first episode on every body, the held-out seeds").
     pub collect_from_success: f64,
     /// A pair is kept only if both perceived errors are within this many pixels at the end,
     /// after the refinement if any (default 2.0: fewer, tighter pairs fit worse; EXPERIMENTS.md,
@@ -204,7 +209,7 @@ impl HandEyeConfig {
             miss_px: stage1.miss_px,
             success_reward: stage1.success_reward,
             downsample: stage1.downsample,
-            collect_from_success: 0.5,
+            collect_from_success: 0.0,
             pair_px: 2.0,
             refine_steps: 2,
             refine_probe_rad: 0.04,
@@ -232,7 +237,6 @@ impl HandEyeConfig {
                 let mut c = HandEyeConfig {
                     episodes: 4,
                     warmup_transitions: 8,
-                    collect_from_success: 0.0,
                     f_eta_epochs: 5,
                     checkpoint_every: 2,
                     ..d
