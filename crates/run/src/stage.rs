@@ -324,17 +324,9 @@ pub fn train(
                 "Stage 2: hand fixation while learning (the robot's own perception)",
             )?;
             if outcome.pairs < FEW_PAIRS {
-                let gate = if r.hand_eye.collect_from_success > 0.0 {
-                    format!(
-                        " or a lower `collect_from_success` (now {})",
-                        r.hand_eye.collect_from_success
-                    )
-                } else {
-                    String::new()
-                };
                 progress(Progress::Warning(format!(
                     "stage 2 kept {} hand-eye pairs (fewer than {FEW_PAIRS}): f_eta, which stage 3's shaping \
-                     reads, is fitted on little; more `episodes`{gate} give more, and `within-reach \
+                     reads, is fitted on little; more `episodes` give more, and `within-reach \
                      check` tells whether the hand and its finger motion are in view at q0, the centre \
                      of stage 2's arm domain",
                     outcome.pairs

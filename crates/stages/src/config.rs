@@ -85,6 +85,9 @@ pub fn resolve<T: Serialize + DeserializeOwned + ConfigFile>(
             t.insert(part.to_string(), patch);
             patch = Value::Table(t);
         }
+        if let Value::Table(t) = &mut patch {
+            drop_retired(t, "", &origin)?;
+        }
         merge(&mut value, patch, "", &origin, &mut unverified)?;
     }
     T::deserialize(value).map_err(|e| {
@@ -286,33 +289,48 @@ pub fn from_toml_file<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError
     }
 }
 
-/// Switches removed from the configs after commit 6e61a7d (no preset set them and no experiment
-/// found a gain: EXPERIMENTS.md), with the value that is now the only behaviour. A config file
-/// that gives one of them at that value is read as if it did not; at another value it is refused.
-pub const RETIRED_KEYS: [(&str, &str); 6] = [
-    ("blocked_next", "\"blocked\""),
-    ("refused_bit", "false"),
-    ("n_step", "1"),
-    ("shaping_unit", "\"radians\""),
-    ("twin_critics", "false"),
-    ("target_clip", "(unset)"),
+/// Switches removed from the configs (no preset used another value and no experiment found a gain:
+/// EXPERIMENTS.md), with the value that is now the only behaviour and the last commit that has
+/// the switch. A config file or `--set` that gives one of them at that value is read as if it did
+/// not; at another value it is refused, naming the commit that runs it.
+pub const RETIRED_KEYS: [(&str, &str, &str); 7] = [
+    ("blocked_next", "\"blocked\"", "6e61a7d"),
+    ("refused_bit", "false", "6e61a7d"),
+    ("n_step", "1", "6e61a7d"),
+    ("shaping_unit", "\"radians\"", "6e61a7d"),
+    ("twin_critics", "false", "6e61a7d"),
+    ("target_clip", "(unset)", "6e61a7d"),
+    ("collect_from_success", "0.0", "48f557f"),
 ];
+
+/// Whether `v` is the retired key's only value `only` (numbers compare by value: `0` is `0.0`).
+fn is_only_value(v: &Value, only: &str) -> bool {
+    let num = |v: &Value| match v {
+        Value::Float(f) => Some(*f),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    match (num(v), num(&parse_value(only))) {
+        (Some(a), Some(b)) => a == b,
+        _ => v.to_string() == only,
+    }
+}
 
 /// Removes the [`RETIRED_KEYS`] at their only value from `table` and the tables below it;
 /// returns whether any was there. `target_clip` can only be unset, so it is never there at its
 /// value: any `target_clip` is refused.
 fn drop_retired(table: &mut Table, prefix: &str, origin: &str) -> Result<bool, ConfigError> {
     let mut dropped = false;
-    for (key, only) in RETIRED_KEYS {
+    for (key, only, commit) in RETIRED_KEYS {
         let Some(v) = table.get(key) else { continue };
         let path = if prefix.is_empty() {
             key.to_string()
         } else {
             format!("{prefix}.{key}")
         };
-        if v.to_string() != only {
+        if !is_only_value(v, only) {
             return Err(ConfigError::Invalid(format!(
-                "{origin}: `{path}` = {v} was removed after commit 6e61a7d (its only behaviour now is \
+                "{origin}: `{path}` = {v} was removed after commit {commit} (its only behaviour now is \
                  {only}); that commit runs this config (EXPERIMENTS.md names the experiment)"
             )));
         }

@@ -21,11 +21,10 @@
 //!   f_eta therefore maps to the angles that fixate the finger, not the palm; the evaluation
 //!   reports both.
 //! - **Which pairs train f_eta** (the paper: "collected while it learns"): from the first
-//!   episode, as the paper does (or, with `collect_from_success` above 0, from the moment the
-//!   robot's running success rate over the last 100 episodes reaches it), the
-//!   final `(q_robot, q_cam)` of every episode that ends with both perceived offsets within
-//!   `refine_from_px` (default: its successes), after the fixation is refined
-//!   ([`refine_fixation`], not in the paper) and if the refined offsets are within `pair_px`.
+//!   episode, as the paper does, the final `(q_robot, q_cam)` of every episode that ends with
+//!   both perceived offsets within `refine_from_px` (default: its successes), after the fixation
+//!   is refined ([`refine_fixation`], not in the paper) and if the refined offsets are within
+//!   `pair_px`.
 //!   The refinement is a Gauss-Newton step or two on the robot's own sensing: it moves each
 //!   camera joint by a small probe, watches where the finger motion finds the hand, and moves
 //!   the head by the least-squares step that centres it in both images. The policy stops within
@@ -133,11 +132,6 @@ pub struct HandEyeConfig {
     pub success_reward: f32,
     /// Downsampling of the camera images for the actor (default 2, as stage 1).
     pub downsample: usize,
-    /// Running perceived success rate (last 100 episodes) from which pairs are kept (default 0:
-    /// from the first episode, as in the paper; 0.5 kept no pair on a held-out seed of a body
-    /// whose stage 2 succeeds less, and held the others no higher: EXPERIMENTS.md, "World: pairs
-    /// from the first episode on every body, the held-out seeds").
-    pub collect_from_success: f64,
     /// A pair is kept only if both perceived errors are within this many pixels at the end,
     /// after the refinement if any (default 2.0: fewer, tighter pairs fit worse; EXPERIMENTS.md,
     /// "Stage 2: the success and pair thresholds").
@@ -209,7 +203,6 @@ impl HandEyeConfig {
             miss_px: stage1.miss_px,
             success_reward: stage1.success_reward,
             downsample: stage1.downsample,
-            collect_from_success: 0.0,
             pair_px: 2.0,
             refine_steps: 2,
             refine_probe_rad: 0.04,
@@ -385,12 +378,6 @@ impl HandEyeConfig {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(bad(key, format!("must be positive, got {v}")));
             }
-        }
-        if !(0.0..=1.0).contains(&self.collect_from_success) {
-            return Err(bad(
-                "collect_from_success",
-                format!("must be in [0, 1], got {}", self.collect_from_success),
-            ));
         }
         if !(0.0..1.0).contains(&self.f_eta_holdout) {
             return Err(bad(
@@ -595,13 +582,12 @@ pub struct HandEyeEpisode {
     pub pairs: usize,
 }
 
-/// What stage 2 collects beside the policy loop's state: the pairs so far, the window of the
-/// last 100 verdicts that decides when collecting starts, and whether it has.
+/// What stage 2 collects beside the policy loop's state: the pairs so far. (Checkpoints of commit
+/// 48f557f and before also hold a success window and a `collecting` flag, read and ignored: pairs
+/// are kept from the first episode.)
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct PairCollection {
     pub pairs: Vec<HandEyePair>,
-    pub recent: std::collections::VecDeque<bool>,
-    pub collecting: bool,
 }
 
 /// A checkpoint hook of stage 2: called with the policy loop's state, the pairs collected and the
@@ -711,11 +697,7 @@ pub fn train<R: Rng>(
                 (PolicyInit::Scratch, _) => Ddpg::new(&cfg.policy_ddpg(), rng)?,
             };
             let replay = ReplayBuffer::for_config(&cfg.policy_ddpg())?;
-            let collection = PairCollection {
-                collecting: cfg.collect_from_success <= 0.0,
-                ..PairCollection::default()
-            };
-            (PolicyState::new(agent, replay), collection)
+            (PolicyState::new(agent, replay), PairCollection::default())
         }
     };
     let mut target = HandTarget::new(cfg, world);
@@ -736,27 +718,19 @@ pub fn train<R: Rng>(
         rng,
         |m, task, st, rng| {
             let c = &mut collection;
-            if c.recent.len() == 100 {
-                c.recent.pop_front();
-            }
-            c.recent.push_back(m.perceived_success);
-            let rate = c.recent.iter().filter(|&&s| s).count() as f64 / c.recent.len() as f64;
-            c.collecting |= c.recent.len() == 100 && rate >= cfg.collect_from_success;
             // the pair of a fixation the robot judges done: (q_robot, q_cam at fixation)
-            if c.collecting {
-                let q_robot = task.world.arm_angles();
-                let refined = if cfg.refine_steps == 0 {
-                    m.perceived_success
-                        .then(|| (task.world.head_angles(), m.perceived_errors_px))
-                } else if m.perceived_errors_px.iter().all(|&e| e <= cfg.refine_from_px) {
-                    let mut w = task.world.clone();
-                    refine_fixation(&mut w, &cfg.finger, cfg.refine_steps, cfg.refine_probe_rad)
-                } else {
-                    None
-                };
-                if let Some((q_cam, _)) = refined.filter(|(_, e)| e.iter().all(|&e| e <= cfg.pair_px)) {
-                    c.pairs.push(HandEyePair { q_robot, q_cam });
-                }
+            let q_robot = task.world.arm_angles();
+            let refined = if cfg.refine_steps == 0 {
+                m.perceived_success
+                    .then(|| (task.world.head_angles(), m.perceived_errors_px))
+            } else if m.perceived_errors_px.iter().all(|&e| e <= cfg.refine_from_px) {
+                let mut w = task.world.clone();
+                refine_fixation(&mut w, &cfg.finger, cfg.refine_steps, cfg.refine_probe_rad)
+            } else {
+                None
+            };
+            if let Some((q_cam, _)) = refined.filter(|(_, e)| e.iter().all(|&e| e <= cfg.pair_px)) {
+                c.pairs.push(HandEyePair { q_robot, q_cam });
             }
             on_episode(&HandEyeEpisode {
                 policy: m.clone(),

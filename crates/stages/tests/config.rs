@@ -279,6 +279,39 @@ fn retired_keys_are_read_at_their_only_value_and_refused_otherwise() {
     }
 }
 
+/// Stage 2's success gate, removed after commit 48f557f: a run directory's `config.toml` of that
+/// commit (pairs from the first episode, 0.0) and a `--set` at 0 are read as before; any other
+/// value is refused, naming the key and the commit.
+#[test]
+fn the_retired_pair_gate_is_read_at_zero_and_refused_otherwise() {
+    use within_reach_stages::config::{Preset, from_toml_file, to_toml};
+    use within_reach_stages::run_dir::PipelineConfig;
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = PipelineConfig::preset(Preset::Tiny);
+    let text = to_toml(&tiny).unwrap();
+    assert!(text.contains("[hand_eye]\n"), "{text}");
+    let with = |v: &str| text.replace("[hand_eye]\n", &format!("[hand_eye]\ncollect_from_success = {v}\n"));
+    let f = dir.path().join("old.toml");
+    for v in ["0.0", "0"] {
+        std::fs::write(&f, with(v)).unwrap();
+        assert_eq!(from_toml_file::<PipelineConfig>(&f).unwrap(), tiny, "{v}");
+        assert_eq!(resolve(&tiny, Some(&f), &[]).unwrap(), tiny, "{v} as --config");
+    }
+    let set = |v: &str| resolve(&tiny, None, &[format!("hand_eye.collect_from_success={v}")]);
+    assert_eq!(set("0").unwrap(), tiny);
+    std::fs::write(&f, with("0.5")).unwrap();
+    for e in [
+        from_toml_file::<PipelineConfig>(&f).unwrap_err().to_string(),
+        resolve(&tiny, Some(&f), &[]).unwrap_err().to_string(),
+        set("0.5").unwrap_err().to_string(),
+    ] {
+        assert!(
+            e.contains("hand_eye.collect_from_success") && e.contains("48f557f"),
+            "{e}"
+        );
+    }
+}
+
 #[test]
 fn a_config_file_is_read_by_its_shape() {
     use within_reach_stages::config::{Preset, to_toml};
