@@ -3,7 +3,8 @@
 //! objects), labels each with the ground truth, and prints the greedy reaching performance and
 //! what the misses look like (object position and kind, steps, steps where the arm did not move,
 //! steps where a finger touched the object, the palm's final distance to the object's centre, the
-//! robot's own final gaze error). The run's own robot (its `robot/` copy) is used. Backs
+//! robot's own final gaze error, pi_fix's fixation error: the object centre's distance from the
+//! image centre in the worse eye, in pixels, 40 outside an image). The run's own robot (its `robot/` copy) is used. Backs
 //! EXPERIMENTS.md, "Stage 3: the policy without noise" and the greedy column of "Stage 3: guarded
 //! steps" (`guarded_halvings = 2`):
 //!
@@ -17,13 +18,15 @@
 //!   run's own (EXPERIMENTS.md, "Stage 3: sliding along the contact").
 //!
 //! EXPERIMENTS.md, "World: the Panda's held-out seeds 101-103, and where its misses are" reads the
-//! finger-touch and gaze-error columns.
+//! finger-touch and gaze-error columns, "Fig. 5: the near-left corner of the table" the fixation
+//! column.
 //!
 //! EXPERIMENTS.md's `GUARD=6 reach_greedy -- D/reach 400` is `reach_greedy -- D/reach 400 --guard 6`.
 //! Run time on 2 cores (estimate): 1-2 min for 300 episodes (a ground-truth label each).
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
+use within_reach_eval::fixation::fixation_error;
 use within_reach_eval::reach::Labeller;
 use within_reach_experiments::Args;
 use within_reach_sim::oracle::oracle;
@@ -65,7 +68,7 @@ fn main() {
     // misses where a finger touched the object at some step, and where it touched it at the end
     let (mut miss_finger, mut miss_finger_end) = (0, 0);
     let mut steps_ok = Vec::new();
-    println!("miss: x y kind steps stalled_steps finger_object_steps palm_dist_cm gaze_err_rad");
+    println!("miss: x y kind steps stalled_steps finger_object_steps palm_dist_cm gaze_err_rad fixation_px");
     for _ in 0..n {
         let mut fixator = Fixator {
             config: &stage1.run.fixation,
@@ -76,10 +79,12 @@ fn main() {
         let mut finger_object = 0;
         let mut last_angles = None;
         let mut q_cam = [0.0f32; 3];
+        let mut fixation_px = 0.0f32;
         let mut first = true;
         let (ok, steps) = run_greedy_episode(&run.reach, &mut task, &mut fixator, &mut agent, &mut rng, |w| {
             if first {
                 q_cam = w.head_angles();
+                fixation_px = fixation_error(w).0;
                 first = false;
             }
             if w.touch().finger_object {
@@ -113,7 +118,7 @@ fn main() {
                 miss_finger += usize::from(finger_object > 0);
                 miss_finger_end += usize::from(w.touch().finger_object);
                 println!(
-                    "miss: {:.3} {:.3} {:?} {steps} {stalled} {finger_object} {:.1} {gaze:.3}",
+                    "miss: {:.3} {:.3} {:?} {steps} {stalled} {finger_object} {:.1} {gaze:.3} {fixation_px:.1}",
                     o.position[0],
                     o.position[1],
                     o.kind,
