@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 use within_reach_eval::fixation::fixation_error;
 use within_reach_eval::reach::map_object;
-use within_reach_experiments::Args;
+use within_reach_experiments::{Args, read_fig5};
 use within_reach_sim::Side;
 use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
@@ -35,16 +35,7 @@ fn main() {
     let dir: PathBuf = args.required(0, "RUN_DIR");
     args.finish();
     let world = within_reach_stages::run_robot::world_of(&dir, None).unwrap_or_else(|e| panic!("{e}"));
-    let text = std::fs::read_to_string(dir.join("fig5.csv")).expect("fig5.csv");
-    // x,y,probability,reachable,...
-    let cells: Vec<(f32, f32, bool)> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<&str> = l.split(',').collect();
-            (v[0].parse().unwrap(), v[1].parse().unwrap(), v[3] == "1")
-        })
-        .collect();
+    let cells: Vec<(f32, f32, bool)> = read_fig5(&dir).iter().map(|c| (c.x, c.y, c.reachable)).collect();
     let mut stage1 = load_fixation(&dir.join("fixation"), &world).unwrap_or_else(|e| panic!("{e}"));
     let fix_cfg = stage1.run.fixation.clone();
     let mut task = fix_cfg.head_task(&world);

@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::path::PathBuf;
 use within_reach_eval::ground_truth::{GroundTruth, GroundTruthConfig};
-use within_reach_experiments::Args;
+use within_reach_experiments::{Args, map_iou, read_fig5};
 use within_reach_sim::ObjectSet;
 use within_reach_sim::scene::Object;
 
@@ -28,27 +28,14 @@ fn main() {
     let k: usize = args.positional_or(1, "K", 8);
     args.finish();
     let world = within_reach_stages::run_robot::world_of(&dir, None).unwrap_or_else(|e| panic!("{e}"));
-    let text = std::fs::read_to_string(dir.join("fig5.csv")).expect("fig5.csv");
-    // x,y,probability,reachable
-    let cells: Vec<(f32, f32, f32, bool)> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<&str> = l.split(',').collect();
-            (
-                v[0].parse().unwrap(),
-                v[1].parse().unwrap(),
-                v[2].parse().unwrap(),
-                v[3] == "1",
-            )
-        })
-        .collect();
+    let cells = read_fig5(&dir);
     let gt = GroundTruth::build(&world, &GroundTruthConfig::default(), &mut ChaCha8Rng::seed_from_u64(1));
     let kinds = ObjectSet::Seen.kinds();
     let share: Vec<f64> = cells
         .par_iter()
         .enumerate()
-        .map(|(c, &(x, y, _, _))| {
+        .map(|(c, cell)| {
+            let (x, y) = (cell.x, cell.y);
             let mut rng = ChaCha8Rng::seed_from_u64(3 ^ (c as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let mut hits = 0;
             for _ in 0..k {
@@ -61,18 +48,8 @@ fn main() {
             hits as f64 / k as f64
         })
         .collect();
-    let iou = |truth: &dyn Fn(usize) -> bool| {
-        let (mut inter, mut union, mut fp, mut fn_) = (0, 0, 0, 0);
-        for (i, c) in cells.iter().enumerate() {
-            let (p, t) = (c.2 > 0.5, truth(i));
-            inter += (p && t) as usize;
-            union += (p || t) as usize;
-            fp += (p && !t) as usize;
-            fn_ += (!p && t) as usize;
-        }
-        (inter as f64 / union.max(1) as f64, fp, fn_)
-    };
-    let (a, afp, afn) = iou(&|i| cells[i].3);
+    let iou = |truth: &dyn Fn(usize) -> bool| map_iou(&cells, truth);
+    let (a, afp, afn) = iou(&|i| cells[i].reachable);
     let (b, bfp, bfn) = iou(&|i| share[i] >= 0.5);
     println!(
         "IoU against the 6 cm cube's truth (fig5.csv): {a:.3} (predicted but not true {afp}, true but not predicted {afn})"
@@ -80,7 +57,7 @@ fn main() {
     println!(
         "IoU against the seen objects' truth (>= half of {k} reachable): {b:.3} (predicted but not true {bfp}, true but not predicted {bfn})"
     );
-    let cube = cells.iter().filter(|c| c.3).count();
+    let cube = cells.iter().filter(|c| c.reachable).count();
     let mixture = share.iter().filter(|&&s| s >= 0.5).count();
     println!(
         "reachable cells: cube {cube}, seen objects {mixture} of {}",
@@ -89,17 +66,17 @@ fn main() {
     let err: f64 = cells
         .iter()
         .zip(&share)
-        .map(|(c, s)| (c.2 as f64 - s).abs())
+        .map(|(c, s)| (c.probability as f64 - s).abs())
         .sum::<f64>()
         / cells.len() as f64;
     println!("mean |P_predicted - share reachable| over the cells: {err:.3}");
     // maps: far row first; '#' both, '+' predicted only, 'o' true only, '.' neither
-    let mut ys: Vec<f32> = cells.iter().map(|c| c.1).collect();
+    let mut ys: Vec<f32> = cells.iter().map(|c| c.y).collect();
     ys.dedup();
     for (name, truth) in [
         (
             "6 cm cube",
-            Box::new(|i: usize| cells[i].3) as Box<dyn Fn(usize) -> bool>,
+            Box::new(|i: usize| cells[i].reachable) as Box<dyn Fn(usize) -> bool>,
         ),
         ("seen objects", Box::new(|i: usize| share[i] >= 0.5)),
     ] {
@@ -108,8 +85,8 @@ fn main() {
             let row: String = cells
                 .iter()
                 .enumerate()
-                .filter(|(_, c)| c.1 == y)
-                .map(|(i, c)| match (c.2 > 0.5, truth(i)) {
+                .filter(|(_, c)| c.y == y)
+                .map(|(i, c)| match (c.probability > 0.5, truth(i)) {
                     (true, true) => '#',
                     (true, false) => '+',
                     (false, true) => 'o',

@@ -1,6 +1,7 @@
 //! The experiments are the `examples/` of this crate; see its README. This library holds what
-//! they share: [`Args`], a small command-line reader (no dependency), so that every experiment
-//! takes its options as arguments in one way:
+//! they share: [`Fig5Cell`] and [`map_iou`], for the programs that read a run's `fig5.csv`, and
+//! [`Args`], a small command-line reader (no dependency), so that every experiment takes its
+//! options as arguments in one way:
 //!
 //! - positional arguments, in the order the experiment's header lists them;
 //! - `--name VALUE` or `--name=VALUE` options;
@@ -14,6 +15,54 @@ use std::cell::RefCell;
 use std::collections::BTreeSet;
 use std::fmt::Display;
 use std::str::FromStr;
+
+/// One cell of a run's `fig5.csv`: its centre (x, y, metres), Re_alpha's probability there and
+/// the evaluation's truth for Fig. 5's cube.
+#[derive(Debug, Clone, Copy)]
+pub struct Fig5Cell {
+    pub x: f32,
+    pub y: f32,
+    pub probability: f32,
+    pub reachable: bool,
+}
+
+/// The cells of `RUN_DIR/fig5.csv` (`x,y,probability,reachable,...`), row by row; panics with the
+/// file's name when it is missing or malformed (a design-time program's input).
+pub fn read_fig5(run_dir: &std::path::Path) -> Vec<Fig5Cell> {
+    let path = run_dir.join("fig5.csv");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            let num = |i: usize| -> f32 {
+                v.get(i)
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or_else(|| panic!("{}: bad line {l:?}", path.display()))
+            };
+            Fig5Cell {
+                x: num(0),
+                y: num(1),
+                probability: num(2),
+                reachable: v.get(3) == Some(&"1"),
+            }
+        })
+        .collect()
+}
+
+/// The IoU of the predicted cells (P > 1/2) and those `truth` calls reachable, with the counts
+/// of predicted-but-not-true and true-but-not-predicted cells.
+pub fn map_iou(cells: &[Fig5Cell], truth: &dyn Fn(usize) -> bool) -> (f64, usize, usize) {
+    let (mut inter, mut union, mut fp, mut fn_) = (0, 0, 0, 0);
+    for (i, c) in cells.iter().enumerate() {
+        let (p, t) = (c.probability > 0.5, truth(i));
+        inter += (p && t) as usize;
+        union += (p || t) as usize;
+        fp += (p && !t) as usize;
+        fn_ += (!p && t) as usize;
+    }
+    (inter as f64 / union.max(1) as f64, fp, fn_)
+}
 
 /// The command line of one experiment.
 #[derive(Debug)]
