@@ -13,8 +13,8 @@
 //! - `RUN_DIR`: a finished run directory (`within-reach run`): its `fig5.csv`, `robot/` and
 //!   `fixation/` are read.
 //!
-//! Run time on 2 cores: about 4 min beside two training runs (measured; 512 fixations of up to
-//! 16 steps).
+//! Run time on 2 cores: 9 s on an idle machine, about 4 min niced beside two training runs
+//! (measured; 512 fixations of up to 16 steps).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
