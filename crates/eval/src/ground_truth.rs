@@ -11,8 +11,13 @@
 //!    object's surface in contact-checked steps, with random perturbations to slip past blocked
 //!    moves. A configuration where the palm touches the object without penetration is a witness.
 //!
-//! The answer is a lower bound (a search can miss a witness); `tests/ground_truth.rs` checks that
-//! two independent searches agree on at least 99% of a 2 cm grid.
+//! A search is randomised (its library and its perturbations) and can miss a witness near the
+//! border, so the answer is the union of several independent searches (`searches`, default 5):
+//! reachable when any of them finds a witness, since a witness is a proof (the palm touches,
+//! nothing penetrates, every joint is within its limits). It is still a lower bound;
+//! `tests/ground_truth.rs` checks that two independent answers agree on at least 99% of a 2 cm
+//! grid and that the union holds every cell its first search reaches. EXPERIMENTS.md, "Fig. 5: how
+//! decisive the ground truth is", measured one search against several.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -28,7 +33,9 @@ use within_reach_sim::scene::{Object, ObjectKind, TABLE_TOP_Z, TABLE_X, TABLE_Y}
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GroundTruthConfig {
-    /// Arm configurations drawn for the library (default 400 000; about 1 s).
+    /// Independent searches (each with its own library) whose union is the answer (default 5).
+    pub searches: usize,
+    /// Arm configurations drawn for each search's library (default 400 000; about 1 s).
     pub library_samples: usize,
     /// Library entries keep configurations whose palm centre is at most this high above the
     /// table top, metres (default 0.30).
@@ -47,6 +54,7 @@ pub struct GroundTruthConfig {
 impl Default for GroundTruthConfig {
     fn default() -> Self {
         GroundTruthConfig {
+            searches: 5,
             library_samples: 400_000,
             max_palm_height: 0.30,
             candidates: 32,
@@ -66,9 +74,16 @@ struct Entry {
 const BIN: f32 = 0.05;
 const MARGIN: f32 = 0.25;
 
-/// The library of collision-free configurations, binned by palm position.
+/// The ground truth: `searches` independent libraries of collision-free configurations; an
+/// object is reachable when the search from any of them finds a witness.
 #[derive(Debug, Clone)]
 pub struct GroundTruth {
+    libraries: Vec<Library>,
+}
+
+/// One search's library of collision-free configurations, binned by palm position.
+#[derive(Debug, Clone)]
+struct Library {
     config: GroundTruthConfig,
     entries: Vec<Entry>,
     /// The entries' arm angles, `arm_dof` per entry, in the entries' order.
@@ -89,8 +104,39 @@ fn bin_of(x: f32, y: f32, nbx: usize, nby: usize) -> Option<(usize, usize)> {
 }
 
 impl GroundTruth {
-    /// Samples the library for `world`'s robot (no object on the table).
+    /// Samples the `searches` libraries for `world`'s robot (no object on the table), in
+    /// parallel; each library draws from its own generator, seeded by a draw of `rng`, so the
+    /// result does not depend on the thread count.
     pub fn build(world: &World, config: &GroundTruthConfig, rng: &mut impl Rng) -> Self {
+        let seeds: Vec<u64> = (0..config.searches.max(1)).map(|_| rng.random()).collect();
+        let libraries = seeds
+            .into_par_iter()
+            .map(|seed| Library::build(world, config, &mut ChaCha8Rng::seed_from_u64(seed)))
+            .collect();
+        GroundTruth { libraries }
+    }
+
+    /// Number of library configurations, over all searches.
+    pub fn library_size(&self) -> usize {
+        self.libraries.iter().map(|l| l.entries.len()).sum()
+    }
+
+    /// Independent searches whose union is the answer.
+    pub fn searches(&self) -> usize {
+        self.libraries.len()
+    }
+
+    /// Whether the palm can touch `object` (placed in a copy of `world`): the first witness
+    /// configuration the searches find, in order, or `None` if none of them found one.
+    pub fn witness(&self, world: &World, object: &Object, rng: &mut impl Rng) -> Option<Vec<f32>> {
+        let mut w = world.clone();
+        w.place_object(Some(object.clone()));
+        self.libraries.iter().find_map(|l| l.witness(&mut w, object, rng))
+    }
+}
+
+impl Library {
+    fn build(world: &World, config: &GroundTruthConfig, rng: &mut impl Rng) -> Self {
         let nbx = ((TABLE_X[1] - TABLE_X[0] + 2.0 * MARGIN) / BIN).ceil() as usize;
         let nby = ((TABLE_Y[1] - TABLE_Y[0] + 2.0 * MARGIN) / BIN).ceil() as usize;
         let mut bins = vec![Vec::new(); nbx * nby];
@@ -117,7 +163,7 @@ impl GroundTruth {
                 qs.extend_from_slice(&q);
             }
         }
-        GroundTruth {
+        Library {
             config: config.clone(),
             entries,
             qs,
@@ -128,17 +174,10 @@ impl GroundTruth {
         }
     }
 
-    /// Number of library configurations.
-    pub fn library_size(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// Whether the palm can touch `object` (placed in a copy of `world`): a witness
-    /// configuration, or `None` if the search found none.
-    pub fn witness(&self, world: &World, object: &Object, rng: &mut impl Rng) -> Option<Vec<f32>> {
+    /// This library's search for a witness touching `object`, already placed in `w` (whose arm
+    /// it moves).
+    fn witness(&self, w: &mut World, object: &Object, rng: &mut impl Rng) -> Option<Vec<f32>> {
         let cfg = &self.config;
-        let mut w = world.clone();
-        w.place_object(Some(object.clone()));
         let centre = Vec3::from_array(object.position);
         // candidates: library palms near the object, nearest first
         let r_bins = (cfg.candidate_radius / BIN).ceil() as isize;
@@ -165,7 +204,7 @@ impl GroundTruth {
         cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let shape = object.shape();
         let object_pose = shape.pose_in_link * shape.parry_offset;
-        let mut probe = oracle(&w).palm_probe();
+        let mut probe = oracle(w).palm_probe();
         let limits = w.arm_limits();
         // the nearest library palms often sit inside the object: those do not count as tries
         let mut tried = 0;

@@ -1,4 +1,5 @@
-//! Ground-truth reachability: hand-checked positions, and two independent searches agree.
+//! Ground-truth reachability: hand-checked positions, two independent answers agree, and the
+//! union of searches holds what its first search finds.
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use within_reach_eval::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
@@ -82,4 +83,43 @@ fn two_independent_searches_agree_on_a_2cm_grid() {
     // same seed, same grid
     let again = ReachabilityGrid::compute(&a, &w, KIND, SIZE, 0.02, 1);
     assert_eq!(again, ga);
+}
+
+#[test]
+fn the_union_of_searches_holds_every_cell_its_first_search_reaches() {
+    let w = world();
+    let one = GroundTruthConfig {
+        searches: 1,
+        ..GroundTruthConfig::default()
+    };
+    let three = GroundTruthConfig {
+        searches: 3,
+        ..GroundTruthConfig::default()
+    };
+    // the same seed: the union's first library is the single search's, and so is its first query
+    let first = GroundTruth::build(&w, &one, &mut ChaCha8Rng::seed_from_u64(7));
+    let union = GroundTruth::build(&w, &three, &mut ChaCha8Rng::seed_from_u64(7));
+    assert_eq!((first.searches(), union.searches()), (1, 3));
+    assert!(union.library_size() > 2 * first.library_size());
+    let g1 = ReachabilityGrid::compute(&first, &w, KIND, SIZE, 0.05, 5);
+    let g3 = ReachabilityGrid::compute(&union, &w, KIND, SIZE, 0.05, 5);
+    for (k, (&a, &b)) in g1.reachable.iter().zip(&g3.reachable).enumerate() {
+        assert!(!a || b, "cell {k}: reached by the first search, not by the union");
+    }
+    // and every witness the union finds is a real one
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for (k, _) in g3.reachable.iter().enumerate().filter(|(_, r)| **r).step_by(7) {
+        let (x, y) = g3.centre(k % g3.nx, k / g3.nx);
+        let object = Object::on_table(KIND, SIZE, x, y, 0.0);
+        let Some(q) = union.witness(&w, &object, &mut rng) else {
+            continue;
+        };
+        let mut check = w.clone();
+        check.place_object(Some(object));
+        let out = check.reset_arm(&q);
+        assert!(
+            out.palm_object && !out.blocked,
+            "({x}, {y}): witness {q:?} gives {out:?}"
+        );
+    }
 }

@@ -1,14 +1,15 @@
 //! The evaluation's ground-truth reachability over a grid of the table (an 8 cm red box at each
 //! cell centre), built twice with independent seeds (1 and 2): the reachable share, the two
 //! searches' agreement, an ASCII map. Backs EXPERIMENTS.md, "World: how much of the table the arm
-//! reaches" (32.1% of a 2 cm grid, 99.7% agreement):
+//! reaches" (one search: 32.1% of a 2 cm grid, 99.7% agreement; the union of 5: 32.4%, 99.7%):
 //!
-//! `cargo run --release -p within-reach-experiments --example gt_grid -- [CELL_M] [--figure STEM]`
+//! `cargo run --release -p within-reach-experiments --example gt_grid -- [CELL_M] [--searches N] [--figure STEM]`
 //!
 //! - `CELL_M` (default 0.02): the grid's cell size in metres.
+//! - `--searches N` (default: the evaluation's, 5): independent searches whose union each grid is.
 //! - `--figure STEM`: also draws the first grid as `STEM.png` and `STEM.svg` (off by default).
 //!
-//! Run time on 2 cores: about 15 s at 2 cm, 4 s at 10 cm (measured).
+//! Run time on 2 cores: about 39 s at 2 cm (13 s with `--searches 1`), 4 s at 10 cm (measured).
 use rand::SeedableRng;
 use std::time::Instant;
 use within_reach_eval::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
@@ -17,10 +18,17 @@ use within_reach_sim::scene::{Colour, ObjectKind, ObjectShape};
 use within_reach_sim::{SimConfig, World};
 
 fn main() {
-    let args = Args::parse("usage: gt_grid [CELL_M] [--figure STEM]", &[]);
+    let args = Args::parse("usage: gt_grid [CELL_M] [--searches N] [--figure STEM]", &[]);
     let cell: f32 = args.positional_or(0, "CELL_M", 0.02);
+    let config = GroundTruthConfig {
+        searches: args.option("searches").unwrap_or(GroundTruthConfig::default().searches),
+        ..GroundTruthConfig::default()
+    };
     let figure: Option<std::path::PathBuf> = args.option("figure");
     args.finish();
+    if config.searches == 0 {
+        args.fail("--searches 0: expected at least one search".to_string());
+    }
     if !(cell > 0.0 && cell <= 0.8) {
         args.fail(format!("CELL_M {cell}: expected a size in (0, 0.8] m"));
     }
@@ -33,15 +41,12 @@ fn main() {
     let mut grids = Vec::new();
     for seed in [1u64, 2] {
         let t = Instant::now();
-        let gt = GroundTruth::build(
-            &world,
-            &GroundTruthConfig::default(),
-            &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed),
-        );
+        let gt = GroundTruth::build(&world, &config, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
         let built = t.elapsed().as_secs_f64();
         let g = ReachabilityGrid::compute(&gt, &world, kind, size, cell, seed);
         println!(
-            "seed {seed}: library {} in {built:.1} s, grid {}x{} in {:.1} s, reachable {:.3}",
+            "seed {seed}: {} searches, libraries of {} in {built:.1} s, grid {}x{} in {:.1} s, reachable {:.3}",
+            gt.searches(),
             gt.library_size(),
             g.nx,
             g.ny,

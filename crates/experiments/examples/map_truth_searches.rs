@@ -1,7 +1,8 @@
-//! Design-time look at how decisive Fig. 5's ground truth is: the ground truth is a randomised
-//! search for a configuration that touches the object with the palm (its library of arm poses
-//! and its refinement draw from a generator), so a cell near the border may be found reachable by
-//! one search and not by another. For each cell of a run's `fig5.csv`, Fig. 5's cube at the
+//! Design-time look at how decisive Fig. 5's ground truth is: one search for a configuration that
+//! touches the object with the palm is randomised (its library of arm poses and its refinement
+//! draw from a generator), so a cell near the border may be found reachable by one search and not
+//! by another (the evaluation's truth is the union of `GroundTruthConfig::searches` of them; this
+//! looks at single searches). For each cell of a run's `fig5.csv`, Fig. 5's cube at the
 //! cell's centre is searched `N` times with independent seeds (libraries seeded 1 ... N); prints
 //! the cells on which the searches disagree, and the run's IoU against its own `fig5.csv` truth,
 //! against the cells any search reaches (a witness is a proof: the palm touches, nothing else
@@ -34,7 +35,11 @@ fn main() {
     let (kind, size) = map_object();
     let mut found = vec![0u64; cells.len()];
     for s in 1..=n {
-        let gt = GroundTruth::build(&world, &GroundTruthConfig::default(), &mut ChaCha8Rng::seed_from_u64(s));
+        let one = GroundTruthConfig {
+            searches: 1,
+            ..GroundTruthConfig::default()
+        };
+        let gt = GroundTruth::build(&world, &one, &mut ChaCha8Rng::seed_from_u64(s));
         let hits: Vec<bool> = cells
             .par_iter()
             .enumerate()
@@ -60,7 +65,7 @@ fn main() {
     }
     for (name, truth) in [
         (
-            "fig5.csv's truth (one search)",
+            "fig5.csv's truth",
             Box::new(|i: usize| cells[i].reachable) as Box<dyn Fn(usize) -> bool>,
         ),
         ("any of the searches", Box::new(|i: usize| found[i] > 0)),
