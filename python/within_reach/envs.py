@@ -170,8 +170,8 @@ class ReachEnv(_TaskEnv):
     "oracle"), ``objects`` ("seen" or "unseen"), ``preset`` ("quick", "paper" or "tiny": stage
     3's settings; by default those the run was trained with, or the quick preset's for a
     stage-2 directory alone), ``config`` (a dict of stage 3's keys over the preset, e.g.
-    ``{"max_steps": 50}``), ``ground_truth`` (``info["reachable"]``; building it takes about a
-    second), ``urdf``/``roles``, ``sim_config``, ``render_mode``.
+    ``{"max_steps": 50}``), ``ground_truth`` (``info["reachable"]``; building it takes a few
+    seconds), ``urdf``/``roles``, ``sim_config``, ``render_mode``.
     """
 
     _task = "reach"

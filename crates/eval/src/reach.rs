@@ -28,7 +28,7 @@ pub struct Labeller {
 }
 
 impl Labeller {
-    /// Builds the configuration library for `world`'s robot (about a second).
+    /// Builds the ground truth's libraries for `world`'s robot (about 6 s on 2 cores).
     pub fn new(world: &World, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let gt = GroundTruth::build(world, &GroundTruthConfig::default(), &mut rng);

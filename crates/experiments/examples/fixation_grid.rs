@@ -4,14 +4,18 @@
 //! worse eye) and asks whether head angles that fixate it exist within the joint limits and, if
 //! so, whether their tilt is inside the roles file's `head.tilt_range`. Prints the share of failed
 //! fixations (over 2 px) among the cells the ground truth calls reachable and a map of the table:
-//! `.` fixated, `x` failed though fixatable inside the tilt range, `t` fixatable only with a tilt
-//! outside it, `o` not fixatable within the limits; capitals for the reachable cells. Backs
+//! `.` fixated (`#` on a cell the ground truth calls reachable), `x` failed though fixatable inside
+//! the tilt range, `t` fixatable only with a tilt outside it, `o` not fixatable within the limits,
+//! these three in capitals on the reachable cells. Backs
 //! EXPERIMENTS.md, "Fig. 5: the near-left corner of the table":
 //!
-//! `cargo run --release -p within-reach-experiments --example fixation_grid -- RUN_DIR`
+//! `cargo run --release -p within-reach-experiments --example fixation_grid -- RUN_DIR [--trace]`
 //!
 //! - `RUN_DIR`: a finished run directory (`within-reach run`): its `fig5.csv`, `robot/` and
 //!   `fixation/` are read.
+//! - `--trace`: for each failed reachable cell, the episode again step by step (the same random
+//!   stream): head angles, what the localiser reports in each eye, the object's true pixel
+//!   position (the oracle's projection), pi_fix's action.
 //!
 //! Run time on 2 cores: 9 s on an idle machine, about 4 min niced beside two training runs
 //! (measured; 512 fixations of up to 16 steps).
@@ -27,15 +31,18 @@ use within_reach_sim::math::Vec3;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::render::PixelLabel;
 use within_reach_sim::scene::Object;
+use within_reach_stages::fixation::saccade_until_seen;
+use within_reach_stages::perception::ObjectLocaliser;
 use within_reach_stages::reach::Fixator;
 use within_reach_stages::run_dir::load_fixation;
 
 fn main() {
-    let args = Args::parse("usage: fixation_grid RUN_DIR", &[]);
+    let args = Args::parse("usage: fixation_grid RUN_DIR [--trace]", &["trace"]);
     let dir: PathBuf = args.required(0, "RUN_DIR");
+    let trace = args.switch("trace");
     args.finish();
     let world = within_reach_stages::run_robot::world_of(&dir, None).unwrap_or_else(|e| panic!("{e}"));
-    let cells: Vec<(f32, f32, bool)> = read_fig5(&dir).iter().map(|c| (c.x, c.y, c.reachable)).collect();
+    let cells = read_fig5(&dir);
     let mut stage1 = load_fixation(&dir.join("fixation"), &world).unwrap_or_else(|e| panic!("{e}"));
     let fix_cfg = stage1.run.fixation.clone();
     let mut task = fix_cfg.head_task(&world);
@@ -44,8 +51,10 @@ fn main() {
     let (kind, size) = map_object();
     let mut marks = Vec::with_capacity(cells.len());
     let (mut reachable, mut failed) = (0usize, 0usize);
-    for &(x, y, r) in &cells {
+    for cell in &cells {
+        let (x, y, r) = (cell.x, cell.y, cell.reachable);
         let object = Object::on_table(kind, size, x, y, 0.0);
+        let stream = rng.clone();
         let mut fixator = Fixator {
             config: &fix_cfg,
             policy: &mut stage1.policy,
@@ -77,7 +86,45 @@ fn main() {
                 if r { ", reachable" } else { "" }
             );
         }
+        if trace && r && !ok {
+            // the same episode again, step by step, as Fixator::fixate_object runs it
+            let mut rng = stream;
+            task.rest_arm();
+            task.world.place_object(Some(object.clone()));
+            task.t = 0;
+            let head = task.random_head(&mut rng);
+            task.world.set_head(&head);
+            task.render();
+            let mut perceived = saccade_until_seen(&mut task, &mut stage1.localiser, &mut rng);
+            let rule = fix_cfg.reward_rule();
+            let (w, h) = (task.left.width, task.left.height);
+            for t in 0..task.config.max_steps {
+                let o = oracle(&task.world);
+                let truth: Vec<Option<[f32; 2]>> = Side::BOTH.iter().map(|&s| o.project(s, centre)).collect();
+                let a = stage1
+                    .policy
+                    .act(&task.left, &task.right, &perceived, task.world.head_angles());
+                println!(
+                    "    step {t}: head {:.2?}, localiser {:.1?}, true {:.1?}, action {:.3?}",
+                    task.world.head_angles(),
+                    perceived,
+                    truth,
+                    a
+                );
+                let timeout = task.step(&a);
+                perceived = stage1.localiser.locate(&task.world, &task.left, &task.right);
+                if rule.reward(&perceived, w, h).1 || timeout {
+                    break;
+                }
+            }
+            println!(
+                "    end: head {:.2?}, localiser {:.1?}",
+                task.world.head_angles(),
+                perceived
+            );
+        }
         let mark = match angles {
+            _ if ok && r => '#',
             _ if ok => '.',
             None => 'o',
             Some(a) if !(tilt_range[0]..=tilt_range[1]).contains(&a[0]) => 't',
@@ -93,10 +140,10 @@ fn main() {
         "failed fixations (over 2 px) among the {reachable} reachable cells: {failed} ({:.1}%)",
         100.0 * failed as f64 / reachable.max(1) as f64
     );
-    let nx = cells.iter().filter(|c| c.1 == cells[0].1).count();
+    let nx = cells.iter().filter(|c| c.y == cells[0].y).count();
     println!(
         "the table, far edge on top, x from {:.3} to the right (cells of {nx} columns):",
-        cells[0].0
+        cells[0].x
     );
     for row in marks.chunks(nx).rev() {
         println!("  {}", row.iter().collect::<String>());
