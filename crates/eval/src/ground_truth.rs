@@ -106,9 +106,11 @@ fn bin_of(x: f32, y: f32, nbx: usize, nby: usize) -> Option<(usize, usize)> {
 impl GroundTruth {
     /// Samples the `searches` libraries for `world`'s robot (no object on the table), in
     /// parallel; each library draws from its own generator, seeded by a draw of `rng`, so the
-    /// result does not depend on the thread count.
+    /// result does not depend on the thread count. Panics if `config.searches` is 0 (a caller's
+    /// mistake: `gt_grid --searches 0` is refused before it gets here).
     pub fn build(world: &World, config: &GroundTruthConfig, rng: &mut impl Rng) -> Self {
-        let seeds: Vec<u64> = (0..config.searches.max(1)).map(|_| rng.random()).collect();
+        assert!(config.searches >= 1, "a ground truth needs at least one search");
+        let seeds: Vec<u64> = (0..config.searches).map(|_| rng.random()).collect();
         let libraries = seeds
             .into_par_iter()
             .map(|seed| Library::build(world, config, &mut ChaCha8Rng::seed_from_u64(seed)))

@@ -2,7 +2,10 @@
 //! paper's reaching performance and reachability prediction error (Fig. 4), and the reachability
 //! map of the table (Fig. 5).
 
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::thread;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -10,7 +13,7 @@ use serde::Serialize;
 use within_reach_sim::World;
 use within_reach_sim::oracle::oracle;
 use within_reach_sim::scene::{Colour, ObjectKind, ObjectShape, TABLE_X, TABLE_Y};
-use within_reach_stages::reach::{Fixator, predict_reachable};
+use within_reach_stages::reach::{EpisodeLabeller, Fixator, predict_reachable};
 use within_reach_stages::run_dir::{ReachArtifacts, files, read_csv};
 
 use crate::fixation::{EvalError, csv_column};
@@ -25,6 +28,8 @@ use crate::plot::{HeatMap, LinePlot, Reference, Region, Series, convex_hull, wri
 pub struct Labeller {
     pub gt: GroundTruth,
     seed: u64,
+    /// Labels asked for as an [`EpisodeLabeller`], not yet taken.
+    answers: VecDeque<bool>,
 }
 
 impl Labeller {
@@ -32,7 +37,11 @@ impl Labeller {
     pub fn new(world: &World, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let gt = GroundTruth::build(world, &GroundTruthConfig::default(), &mut rng);
-        Labeller { gt, seed }
+        Labeller {
+            gt,
+            seed,
+            answers: VecDeque::new(),
+        }
     }
 
     /// The labeller of a stage-3 run trained from the stream `run_seed` (its seed, drawn apart
@@ -56,6 +65,73 @@ impl Labeller {
                 self.gt.witness(&w, o, &mut rng).is_some()
             }
             None => false,
+        }
+    }
+}
+
+/// Labels at once, in the caller's thread.
+impl EpisodeLabeller for Labeller {
+    fn ask(&mut self, world: &World) {
+        let a = self.label(world);
+        self.answers.push_back(a);
+    }
+
+    fn answer(&mut self) -> bool {
+        self.answers.pop_front().expect("an answer follows its question")
+    }
+}
+
+/// A [`Labeller`] on a thread of its own: [`EpisodeLabeller::ask`] hands it a copy of the world
+/// and returns, [`EpisodeLabeller::answer`] waits for its label, so the ground truth's search
+/// runs beside the episode's steps. The labels are [`Labeller::label`]'s, in order: a label
+/// depends on the labeller's seed and the object only.
+pub struct BackgroundLabeller {
+    questions: Option<mpsc::Sender<World>>,
+    answers: mpsc::Receiver<bool>,
+    worker: Option<thread::JoinHandle<()>>,
+}
+
+impl BackgroundLabeller {
+    pub fn new(mut labeller: Labeller) -> Self {
+        let (questions, asked) = mpsc::channel::<World>();
+        let (answered, answers) = mpsc::channel();
+        let worker = thread::Builder::new()
+            .name("ground-truth labeller".into())
+            .spawn(move || {
+                for world in asked {
+                    if answered.send(labeller.label(&world)).is_err() {
+                        break;
+                    }
+                }
+            })
+            .expect("a thread for the labeller");
+        BackgroundLabeller {
+            questions: Some(questions),
+            answers,
+            worker: Some(worker),
+        }
+    }
+}
+
+impl EpisodeLabeller for BackgroundLabeller {
+    fn ask(&mut self, world: &World) {
+        let sent = self.questions.as_ref().map(|q| q.send(world.clone()));
+        assert!(matches!(sent, Some(Ok(()))), "the labeller's thread ended early");
+    }
+
+    fn answer(&mut self) -> bool {
+        self.answers
+            .recv()
+            .expect("the labeller's thread answers every question")
+    }
+}
+
+impl Drop for BackgroundLabeller {
+    fn drop(&mut self) {
+        // closing the questions ends the worker's loop once it has answered what it was asked
+        self.questions = None;
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
         }
     }
 }

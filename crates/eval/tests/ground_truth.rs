@@ -27,14 +27,7 @@ fn hand_checked_positions_come_out_right() {
         let q = gt
             .witness(&w, &object, &mut rng)
             .unwrap_or_else(|| panic!("({x}, {y}) should be reachable"));
-        // the witness really touches with the palm and penetrates nothing
-        let mut check = w.clone();
-        check.place_object(Some(object));
-        let out = check.reset_arm(&q);
-        assert!(
-            out.palm_object && !out.blocked,
-            "({x}, {y}): witness {q:?} gives {out:?}"
-        );
+        assert_real_witness(&w, object, &q);
     }
     // clearly outside: the far right, the far corners, beyond the arm's length
     for (x, y) in [(0.6, 1.1), (0.5, 0.5), (-0.75, 1.15), (0.0, 1.15), (0.3, 0.8)] {
@@ -114,12 +107,18 @@ fn the_union_of_searches_holds_every_cell_its_first_search_reaches() {
         let Some(q) = union.witness(&w, &object, &mut rng) else {
             continue;
         };
-        let mut check = w.clone();
-        check.place_object(Some(object));
-        let out = check.reset_arm(&q);
-        assert!(
-            out.palm_object && !out.blocked,
-            "({x}, {y}): witness {q:?} gives {out:?}"
-        );
+        assert_real_witness(&w, object, &q);
     }
+}
+
+/// The witness `q` really touches `object` with the palm and penetrates nothing.
+fn assert_real_witness(w: &World, object: Object, q: &[f32]) {
+    let [x, y, _] = object.position;
+    let mut check = w.clone();
+    check.place_object(Some(object));
+    let out = check.reset_arm(q);
+    assert!(
+        out.palm_object && !out.blocked,
+        "({x}, {y}): witness {q:?} gives {out:?}"
+    );
 }

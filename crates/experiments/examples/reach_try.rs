@@ -22,7 +22,7 @@
 //! (BENCHMARKS.md: 129 s alone); the paper preset's longer episodes take several times that.
 use rand::SeedableRng;
 use std::path::PathBuf;
-use within_reach_eval::reach::Labeller;
+use within_reach_eval::reach::{BackgroundLabeller, Labeller};
 use within_reach_experiments::Args;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::config::Preset;
@@ -54,8 +54,7 @@ fn main() {
         policy: &mut s1.policy,
         localiser: &mut s1.localiser,
     };
-    let mut labeller = Labeller::new(&world, 5);
-    let mut label = |w: &World| labeller.label(w);
+    let mut label = BackgroundLabeller::new(Labeller::new(&world, 5));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut win: Vec<(bool, Option<bool>, f32, f32, usize)> = Vec::new();
     let mut gaze: Vec<(bool, f32)> = Vec::new();

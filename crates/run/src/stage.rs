@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
 use within_reach_eval::fixation::{OracleLocaliser, write_policy_curves};
-use within_reach_eval::reach::{Labeller, ReachLog, read_reach_log, write_reach_curves};
+use within_reach_eval::reach::{BackgroundLabeller, Labeller, ReachLog, read_reach_log, write_reach_curves};
 use within_reach_learn::checkpoint::latest_checkpoint;
 use within_reach_sim::World;
 use within_reach_stages::config::{Preset, resolve};
@@ -354,8 +354,8 @@ pub fn train(
             // the ground truth goes into metrics.csv beside the robot's own figures; it never
             // reaches the learner (its seed is the run's, so a resumed run labels as the
             // uninterrupted one)
-            let mut labeller = Labeller::for_run(world, r.seed);
-            let mut label = |w: &World| labeller.label(w);
+            // on a thread of its own: the union of searches runs beside the episode's steps
+            let mut label = BackgroundLabeller::new(Labeller::for_run(world, r.seed));
             let mut log = ReachLog::default();
             let on_episode = |m: &ReachEpisode| {
                 log.push(m);

@@ -742,13 +742,50 @@ pub fn predict_reachable(re_alpha: &mut BinaryClassifier, q_cam: &[f32; 3]) -> f
     p[0]
 }
 
+/// The caller's ground truth of each episode's object (the evaluation crate's), written to the
+/// metrics and never read by the learner. [`train`] asks once the object is placed and fixated
+/// and takes the answer when the episode ends, so a labeller may work beside the episode.
+pub trait EpisodeLabeller {
+    /// The episode's object is on the table of `world` (the head fixating it, the arm at rest).
+    fn ask(&mut self, world: &World);
+    /// Whether the object of the oldest unanswered [`Self::ask`] is within reach.
+    fn answer(&mut self) -> bool;
+}
+
+/// An [`EpisodeLabeller`] that labels at once, with a function of the world.
+pub struct LabelNow<F: FnMut(&World) -> bool> {
+    f: F,
+    answers: VecDeque<bool>,
+}
+
+impl<F: FnMut(&World) -> bool> LabelNow<F> {
+    pub fn new(f: F) -> Self {
+        LabelNow {
+            f,
+            answers: VecDeque::new(),
+        }
+    }
+}
+
+impl<F: FnMut(&World) -> bool> EpisodeLabeller for LabelNow<F> {
+    fn ask(&mut self, world: &World) {
+        let a = (self.f)(world);
+        self.answers.push_back(a);
+    }
+
+    fn answer(&mut self) -> bool {
+        self.answers.pop_front().expect("an answer follows its question")
+    }
+}
+
 /// A checkpoint hook: called with the state and the random stream after every
 /// `checkpoint_every` episodes.
 pub type CheckpointHook<'a, R> = &'a mut dyn FnMut(&ReachState, &R) -> within_reach_learn::Result<()>;
 
 /// Algorithm 1, from the start or (`resume`) from a checkpoint's state with `rng` restored to the
 /// checkpoint's stream. `label` (the evaluation crate's ground truth, or `None`) is asked once
-/// per episode after the fixation and only written to the metrics; `checkpoint` is called every
+/// per episode after the fixation, answers when the episode ends and is only written to the
+/// metrics; `checkpoint` is called every
 /// `checkpoint_every` episodes; `on_episode` sees each episode.
 #[allow(clippy::too_many_arguments)]
 pub fn train<R: Rng>(
@@ -757,7 +794,7 @@ pub fn train<R: Rng>(
     fixator: &mut Fixator<'_>,
     f_eta: &mut Regressor,
     rng: &mut R,
-    mut label: Option<&mut dyn FnMut(&World) -> bool>,
+    mut label: Option<&mut dyn EpisodeLabeller>,
     resume: Option<ReachState>,
     mut checkpoint: Option<CheckpointHook<'_, R>>,
     mut on_episode: impl FnMut(&ReachEpisode),
@@ -792,7 +829,9 @@ pub fn train<R: Rng>(
         // A1: "reset arm joints and place the object at random on the table"
         // A1: "fixate the object with pi_fix"
         let q_cam = fixator.place_and_fixate(&mut task, cfg.object_set, rng);
-        let reachable = label.as_mut().map(|l| l(&task.world));
+        if let Some(l) = label.as_mut() {
+            l.ask(&task.world);
+        }
         let predicted = predict_reachable(&mut st.re_alpha, &q_cam);
         // A1: "move the arm to q0_robot"
         let world = &mut task.world;
@@ -867,6 +906,7 @@ pub fn train<R: Rng>(
                 st.re_alpha_loss = st.re_alpha.train_step(&xb, &yb, n)?;
             }
         }
+        let reachable = label.as_mut().map(|l| l.answer());
         // A1: "n_eps <- n_eps + 1"
         on_episode(&ReachEpisode {
             episode: n_eps,

@@ -962,7 +962,7 @@ pub fn load_hand_eye(dir: &Path, world: &World) -> Result<HandEyeArtifacts, RunD
 // | `database.csv` | D at the end: (tilt, pan_left, pan_right, success) |
 // | `summary.json` | episodes, steps, wall time, the robot's own success rate |
 
-use crate::reach::{Fixator, Reach, ReachConfig, ReachEpisode, ReachState};
+use crate::reach::{EpisodeLabeller, Fixator, Reach, ReachConfig, ReachEpisode, ReachState};
 use within_reach_learn::BinaryClassifier;
 
 /// Files of a stage-3 directory (besides [`files::CONFIG`], [`files::METRICS`], [`files::POLICY`]).
@@ -1046,7 +1046,7 @@ pub fn train_reach(
     dir: &Path,
     run: &ReachRun,
     world: &World,
-    label: Option<&mut dyn FnMut(&World) -> bool>,
+    label: Option<&mut dyn EpisodeLabeller>,
     on_episode: impl FnMut(&ReachEpisode),
 ) -> Result<ReachOutcome, RunDirError> {
     run.reach.validate()?;
@@ -1066,7 +1066,7 @@ pub fn train_reach(
 pub fn resume_reach(
     dir: &Path,
     world: &World,
-    label: Option<&mut dyn FnMut(&World) -> bool>,
+    label: Option<&mut dyn EpisodeLabeller>,
     on_episode: impl FnMut(&ReachEpisode),
 ) -> Result<ReachOutcome, RunDirError> {
     let stage = "stage-3 (reach)";
@@ -1135,7 +1135,7 @@ fn reach_loop(
     dir: &Path,
     run: &ReachRun,
     world: &World,
-    label: Option<&mut dyn FnMut(&World) -> bool>,
+    label: Option<&mut dyn EpisodeLabeller>,
     resume: Option<(ReachState, ChaCha8Rng)>,
     mut on_episode: impl FnMut(&ReachEpisode),
 ) -> Result<ReachOutcome, RunDirError> {

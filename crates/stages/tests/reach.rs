@@ -7,7 +7,7 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    Fixator, ReachConfig, ReachEpisode, ReachState, Slide, contact_step, guarded_step, reward, state, train,
+    Fixator, LabelNow, ReachConfig, ReachEpisode, ReachState, Slide, contact_step, guarded_step, reward, state, train,
 };
 
 #[test]
@@ -273,10 +273,10 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         localiser: &mut localiser,
     };
     let mut asked = 0;
-    let mut label = |_: &World| {
+    let mut label = LabelNow::new(|_: &World| {
         asked += 1;
         asked % 2 == 0
-    };
+    });
     let mut rows = Vec::new();
     let out = train(
         &world,
@@ -290,6 +290,7 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         |m| rows.push(m.clone()),
     )
     .unwrap();
+    drop(label);
     assert_eq!(asked, 12, "one label per episode");
     assert_eq!(rows.len(), 12);
     for (i, m) in rows.iter().enumerate() {

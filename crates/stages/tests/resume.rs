@@ -6,7 +6,7 @@ use std::path::Path;
 use within_reach_sim::{SimConfig, World};
 use within_reach_stages::fixation::FixationConfig;
 use within_reach_stages::hand_eye::HandEyeConfig;
-use within_reach_stages::reach::ReachConfig;
+use within_reach_stages::reach::{LabelNow, ReachConfig};
 use within_reach_stages::run_dir::{
     FixationRun, HandEyeRun, ReachRun, reach_files, resume_reach, train_fixation, train_hand_eye, train_reach,
 };
@@ -53,7 +53,7 @@ fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
     let label = |w: &World| w.arm_angles()[0] > 0.0;
 
     let straight = tmp.path().join("straight");
-    let mut l = label;
+    let mut l = LabelNow::new(label);
     train_reach(&straight, &run, &world, Some(&mut l), |_| {}).unwrap();
     assert!(
         !straight.join(reach_files::CHECKPOINTS).exists(),
@@ -69,14 +69,14 @@ fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
             }
         }
     };
-    let mut l = label;
+    let mut l = LabelNow::new(label);
     let r = catch_unwind(AssertUnwindSafe(|| {
         train_reach(&killed, &run, &world, Some(&mut l), kill_at(4))
     }));
     assert!(r.is_err(), "the first run was killed");
     assert!(killed.join(reach_files::CHECKPOINTS).join("LATEST").exists());
     for k in [8, 9] {
-        let mut l = label;
+        let mut l = LabelNow::new(label);
         let r = catch_unwind(AssertUnwindSafe(|| {
             resume_reach(&killed, &world, Some(&mut l), kill_at(k))
         }));
@@ -91,7 +91,7 @@ fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
     let stale = killed.join(reach_files::CHECKPOINTS).join("episode-00000012.tmp");
     std::fs::create_dir_all(&stale).unwrap();
     std::fs::write(stale.join("agent.safetensors"), b"half a file").unwrap();
-    let mut l = label;
+    let mut l = LabelNow::new(label);
     resume_reach(&killed, &world, Some(&mut l), |_| {}).unwrap();
 
     assert_eq!(
