@@ -615,6 +615,24 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
         .take_while(|l| !l.starts_with('('))
         .collect();
     assert!(rows.len() == 1 && rows[0].starts_with(out_s), "{text}");
+    // the episodes that touched what the truth calls out of reach, as metrics.csv counts them
+    let metrics = std::fs::read_to_string(out.join("reach/metrics.csv")).unwrap();
+    let (mut touched, mut out_of_reach) = (0, 0);
+    for l in metrics.lines().skip(1) {
+        let c: Vec<&str> = l.split(',').collect();
+        if c[3] == "0" {
+            out_of_reach += 1;
+            touched += usize::from(c[2] == "1");
+        }
+    }
+    let counts = format!("{touched} of {out_of_reach}, {touched} of {out_of_reach}");
+    assert!(
+        out_of_reach > 0
+            && text
+                .lines()
+                .any(|l| l.starts_with("touched though") && l.ends_with(&counts)),
+        "{counts}: {text}"
+    );
 
     // resume: an unfinished stage 3 (its completion file gone) is moved aside and trained again,
     // the finished stages are kept as they were

@@ -192,6 +192,9 @@ pub struct ReachFigures {
     /// Episodes in the span with a label.
     pub labelled: usize,
     pub reachable: usize,
+    /// Episodes that touched an object the ground truth calls out of reach: witnesses its
+    /// searches missed (the truth's own false negatives, a handful per run).
+    pub touched_unreachable: usize,
 }
 
 impl ReachLog {
@@ -204,13 +207,15 @@ impl ReachLog {
 
     /// The figures over episodes `range`.
     pub fn figures(&self, range: std::ops::Range<usize>) -> ReachFigures {
-        let (mut reach, mut touched, mut wrong, mut labelled) = (0, 0, 0, 0);
+        let (mut reach, mut touched, mut wrong, mut labelled, mut missed) = (0, 0, 0, 0, 0);
         for i in range {
             let Some(r) = self.reachable[i] else { continue };
             labelled += 1;
             if r {
                 reach += 1;
                 touched += self.success[i] as usize;
+            } else {
+                missed += self.success[i] as usize;
             }
             wrong += ((self.predicted[i] > 0.5) != r) as usize;
         }
@@ -219,6 +224,7 @@ impl ReachLog {
             prediction_error: wrong as f64 / labelled.max(1) as f64,
             labelled,
             reachable: reach,
+            touched_unreachable: missed,
         }
     }
 

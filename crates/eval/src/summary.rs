@@ -298,6 +298,8 @@ pub struct RunFigures {
     /// Over its episodes from `--from-episode` on, if asked: many more placements than the last
     /// 10%, so a steadier figure for comparing settings once learning has levelled off.
     pub from: Option<crate::reach::ReachFigures>,
+    /// Over all its episodes.
+    pub all: crate::reach::ReachFigures,
     /// The run's evaluation (`summary.json`), for a run directory that has one.
     pub summary: Option<Summary>,
 }
@@ -347,6 +349,7 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
             dir: r.clone(),
             last10: log.last10(),
             from,
+            all: log.figures(0..n),
             summary,
         });
         logs.push(log);

@@ -105,6 +105,14 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
         line += &format!("   {:>9}{qm:>7.1} +- {qh:.1}% {rm:>5.1} +- {rh:.1}%", "");
     }
     println!("{line}");
+    let missed: Vec<String> = figures
+        .iter()
+        .map(|f| format!("{} of {}", f.all.touched_unreachable, f.all.labelled - f.all.reachable))
+        .collect();
+    println!(
+        "touched though the ground truth calls them out of reach (witnesses its searches missed), all episodes: {}",
+        missed.join(", ")
+    );
     print_evaluations(&figures);
     println!("wrote fig4.png/.svg/.csv in {}", out.display());
     Ok(())
