@@ -17,10 +17,13 @@
 //!   seen), `w` the image width; when both are within `success_px` the episode ends with
 //!   `r = success_reward` (terminal). Otherwise it is cut after `max_steps` (a time-out, which
 //!   bootstraps).
-//! - **Episode start.** Random object, random head; the head is redrawn (up to 50 times) until the
-//!   robot's own localiser sees the object in both images, so that episodes are about fixating,
-//!   not searching (an eye that has lost the object has nothing to go by; with starts that needed
-//!   one eye only, most failures were an eye that never found the object).
+//! - **Episode start.** Random object, random head; random saccades (up to 50) until the robot's
+//!   own localiser sees the object in both images, so that episodes are about fixating, not
+//!   searching (an eye that has lost the object has nothing to go by; with starts that needed one
+//!   eye only, most failures were an eye that never found the object). While neither eye sees it
+//!   the whole head is drawn again, once one eye does only the other eye's pan ([`saccade_until_seen`]:
+//!   drawing the whole head until both saw it at once left one eye blind on objects that only a
+//!   narrow band of pans sees, EXPERIMENTS.md, "Stage 1: the start search, one eye at a time").
 //! - **The actor's encoder** ends in a spatial soft-argmax (Levine et al. 2016): each conv
 //!   channel becomes an image position, the natural currency of a fixation policy. It also
 //!   learns, through an auxiliary squared-error head, to predict the critic's perceived offsets
@@ -686,15 +689,25 @@ pub fn start_episode(task: &mut HeadTask, localiser: &mut dyn ObjectLocaliser, r
     saccade_until_seen(task, localiser, rng)
 }
 
-/// The localiser's view of the current images, then random head draws (up to [`START_DRAWS`])
-/// until it sees the object in both; the last perception.
+/// The localiser's view of the current images, then random saccades (up to [`START_DRAWS`])
+/// until it sees the object in both; the last perception. While neither eye sees the object the
+/// whole head is drawn again; once one eye sees it, only the other eye's pan is, the tilt and the
+/// seeing eye staying where they are. Before, the whole head was drawn until both eyes saw the
+/// object at once, and objects that only a narrow band of pans sees (the table's corner near the
+/// body) often started with one eye blind (EXPERIMENTS.md, "Stage 1: the start search, one eye at a
+/// time").
 pub fn saccade_until_seen(task: &mut HeadTask, localiser: &mut dyn ObjectLocaliser, rng: &mut impl Rng) -> Perceived {
     let mut perceived = localiser.locate(&task.world, &task.left, &task.right);
     for _ in 0..START_DRAWS {
-        if perceived.iter().all(Option::is_some) {
-            break;
-        }
-        let head = task.random_head(rng);
+        let head = match perceived {
+            [Some(_), Some(_)] => break,
+            [None, None] => task.random_head(rng),
+            [seen_left, _] => {
+                let mut head = task.world.head_angles();
+                head[if seen_left.is_some() { 2 } else { 1 }] = task.random_pan(rng);
+                head
+            }
+        };
         task.world.set_head(&head);
         task.render();
         perceived = localiser.locate(&task.world, &task.left, &task.right);

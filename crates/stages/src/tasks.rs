@@ -66,14 +66,21 @@ impl HeadTask {
 
     /// Random initial head angles (tilt, pan_left, pan_right) within the configured ranges.
     pub fn random_head(&self, rng: &mut impl Rng) -> [f32; 3] {
-        let posture = &self.world.roles().posture;
-        let tilt = self.config.initial_tilt.unwrap_or(posture.start_tilt);
-        let pan = self.config.initial_pan.unwrap_or(posture.start_pan);
+        let tilt = self
+            .config
+            .initial_tilt
+            .unwrap_or(self.world.roles().posture.start_tilt);
         [
             rng.random_range(tilt[0]..=tilt[1]),
-            rng.random_range(pan[0]..=pan[1]),
-            rng.random_range(pan[0]..=pan[1]),
+            self.random_pan(rng),
+            self.random_pan(rng),
         ]
+    }
+
+    /// One pan angle drawn from the range of [`Self::random_head`]'s pans.
+    pub fn random_pan(&self, rng: &mut impl Rng) -> f32 {
+        let pan = self.config.initial_pan.unwrap_or(self.world.roles().posture.start_pan);
+        rng.random_range(pan[0]..=pan[1])
     }
 
     /// The range the tilt is kept in: the config's `tilt_range`, else the robot's.

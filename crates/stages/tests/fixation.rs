@@ -123,3 +123,59 @@ fn the_head_task_keeps_the_tilt_in_its_range_and_bounds_actions() {
     assert_eq!(steps, cfg.max_steps);
     assert_eq!(task.world.head_angles()[0], lo);
 }
+
+#[test]
+fn the_start_search_finds_objects_in_the_corner_near_the_body_with_both_eyes() {
+    // The table's corner nearest the arm (x -0.78 to -0.68 m, y 0.43 to 0.68 m) is seen only by
+    // pans near the start range's edge: drawing the whole head until both eyes see the object
+    // at once left one eye blind on many of these starts (EXPERIMENTS.md, "Stage 1: the start
+    // search, one eye at a time"); searching one eye at a time finds them.
+    use rand::{Rng, SeedableRng};
+    use within_reach_sim::scene::Object;
+    use within_reach_sim::{ObjectSet, SimConfig, World};
+    use within_reach_stages::fixation::saccade_until_seen;
+    use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
+    use within_reach_stages::tasks::{FixationTaskConfig, HeadTask};
+    let mut world = World::default_robot(SimConfig::default()).expect("robot");
+    world.reset_arm(&world.roles().posture.rest.clone());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let cfg = AnomalyConfig {
+        memory_step: 0.03,
+        tilt: Some([-1.1, -0.3]),
+        pan: Some([-0.8, 0.8]),
+        ..Default::default()
+    };
+    let (mut localiser, _) = AnomalyLocaliser::train(&world, &cfg, &mut rng).expect("records");
+    let mut task = HeadTask::new(world, FixationTaskConfig::default());
+    let (mut both, n) = (0, 40);
+    for _ in 0..n {
+        let mut object = Object::random(ObjectSet::Seen, &mut rng);
+        object.position[0] = rng.random_range(-0.78..-0.68);
+        object.position[1] = rng.random_range(0.43..0.68);
+        task.world.place_object(Some(object));
+        let head = task.random_head(&mut rng);
+        task.world.set_head(&head);
+        task.render();
+        let before = task.world.head_angles();
+        let seen = saccade_until_seen(&mut task, &mut localiser, &mut rng);
+        let after = task.world.head_angles();
+        if seen.iter().all(Option::is_some) {
+            both += 1;
+        }
+        for (i, (a, b)) in after.iter().zip(before).enumerate() {
+            let range = if i == 0 {
+                task.world.roles().posture.start_tilt
+            } else {
+                task.world.roles().posture.start_pan
+            };
+            assert!(
+                *a == b || (range[0]..=range[1]).contains(a),
+                "angle {i} drawn out of its range: {a}"
+            );
+        }
+    }
+    assert!(
+        both >= n * 9 / 10,
+        "both eyes see the object after {both} of {n} searches"
+    );
+}
