@@ -3,6 +3,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use within_reach_sim::ObjectSet;
+use within_reach_sim::scene::Object;
+
 fn run(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_within-reach"))
         .args(args)
@@ -632,6 +637,84 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
                 .lines()
                 .any(|l| l.starts_with("touched though") && l.ends_with(&counts)),
         "{counts}: {text}"
+    );
+
+    // the policy without noise: every placement labelled and counted once, the same numbers
+    // again for the same seed, the objects those of the placements' own stream
+    let greedy = |seed: &str| {
+        let o = run(&[
+            "eval",
+            "reach",
+            reach_s.to_str().unwrap(),
+            "--episodes",
+            "6",
+            "--seed",
+            seed,
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).expect("JSON")
+    };
+    let g = greedy("5");
+    let eps = g["per_episode"].as_array().expect("per_episode");
+    assert_eq!(eps.len(), 6, "{g}");
+    let count = |f: &dyn Fn(&serde_json::Value) -> bool| eps.iter().filter(|e| f(e)).count() as u64;
+    assert_eq!(g["reachable"].as_u64(), Some(count(&|e| e["reachable"] == true)), "{g}");
+    assert_eq!(
+        g["touched_reachable"].as_u64(),
+        Some(count(&|e| e["reachable"] == true && e["touched"] == true)),
+        "{g}"
+    );
+    assert_eq!(
+        g["touched_unreachable"].as_u64(),
+        Some(count(&|e| e["reachable"] == false && e["touched"] == true)),
+        "{g}"
+    );
+    for e in eps {
+        let steps = e["steps"].as_u64().unwrap();
+        assert!(steps >= 1 && e["stalled_steps"].as_u64().unwrap() <= steps, "{e}");
+        let (end, least) = (
+            e["palm_distance_m"].as_f64().unwrap(),
+            e["min_palm_distance_m"].as_f64().unwrap(),
+        );
+        assert!(least <= end && least >= 0.0, "{e}");
+    }
+    let mut objects = ChaCha8Rng::seed_from_u64(5);
+    for e in eps {
+        let o = Object::random(ObjectSet::Seen, &mut objects);
+        let p: Vec<f32> = (0..3).map(|k| e["position"][k].as_f64().unwrap() as f32).collect();
+        assert_eq!(p, o.position, "{e}");
+    }
+    assert_eq!(g, greedy("5"), "same seed, same numbers");
+    assert_ne!(
+        g["per_episode"][0]["position"],
+        greedy("6")["per_episode"][0]["position"]
+    );
+    let o = run(&[
+        "eval",
+        "reach",
+        reach_s.to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--misses",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        text.contains("reachable placements touched:") && text.contains("misses:"),
+        "{text}"
+    );
+    let o = run(&["eval", "reach", reach_s.to_str().unwrap(), "--episodes", "0"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--episodes 0"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(&["eval", "reach", out.join("fixation").to_str().unwrap()]);
+    assert!(
+        !o.status.success() && !stderr(&o).contains("panicked"),
+        "{}",
+        stderr(&o)
     );
 
     // resume: an unfinished stage 3 (its completion file gone) is moved aside and trained again,

@@ -12,11 +12,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use within_reach_sim::World;
 use within_reach_sim::oracle::oracle;
-use within_reach_sim::scene::{Colour, ObjectKind, ObjectShape, TABLE_X, TABLE_Y};
-use within_reach_stages::reach::{EpisodeLabeller, Fixator, predict_reachable};
+use within_reach_sim::scene::{Colour, Object, ObjectKind, ObjectShape, TABLE_X, TABLE_Y};
+use within_reach_stages::hand_eye::predict;
+use within_reach_stages::reach::{EpisodeLabeller, Fixator, predict_reachable, run_greedy_episode};
 use within_reach_stages::run_dir::{ReachArtifacts, files, read_csv};
 
-use crate::fixation::{EvalError, csv_column};
+use crate::fixation::{EvalError, csv_column, fixation_error};
 use crate::ground_truth::{GroundTruth, GroundTruthConfig, ReachabilityGrid};
 use crate::plot::{HeatMap, LinePlot, Reference, Region, Series, convex_hull, write_heat_map, write_line_plot_with};
 
@@ -115,8 +116,8 @@ impl BackgroundLabeller {
 
 impl EpisodeLabeller for BackgroundLabeller {
     fn ask(&mut self, world: &World) {
-        let sent = self.questions.as_ref().map(|q| q.send(world.clone()));
-        assert!(matches!(sent, Some(Ok(()))), "the labeller's thread ended early");
+        let sent = self.questions.as_ref().is_some_and(|q| q.send(world.clone()).is_ok());
+        assert!(sent, "the labeller's thread ended early");
     }
 
     fn answer(&mut self) -> bool {
@@ -134,6 +135,160 @@ impl Drop for BackgroundLabeller {
             let _ = w.join();
         }
     }
+}
+
+/// A joint this close to a limit (radians) counts as at it ([`GreedyEpisode::joints_at_limit`]).
+pub const AT_LIMIT_RAD: f32 = 0.01;
+
+/// One episode of the trained reaching policy without exploration noise ([`evaluate_greedy`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct GreedyEpisode {
+    /// The object's centre on the table, metres.
+    pub position: [f32; 3],
+    pub kind: ObjectKind,
+    /// The ground truth's verdict.
+    pub reachable: bool,
+    pub touched: bool,
+    pub steps: usize,
+    /// Steps after which the arm stood exactly where it stood before (a refused command or a
+    /// command clamped away at the joint limits).
+    pub stalled_steps: usize,
+    /// Steps that ended with a finger on the object.
+    pub finger_object_steps: usize,
+    /// The palm centre's distance to the object's centre at the end, and the least over the
+    /// episode, metres.
+    pub palm_distance_m: f32,
+    pub min_palm_distance_m: f32,
+    /// Arm joints within [`AT_LIMIT_RAD`] of a limit at the end.
+    pub joints_at_limit: usize,
+    /// The robot's own view of the end: `|f_eta(q_robot) - q_cam_fix|`, radians (eq. (10)'s
+    /// distance).
+    pub gaze_error_rad: f32,
+    /// pi_fix's fixation error before the arm moves: the object centre's distance from the
+    /// image centre in the worse eye, pixels (40 outside an image).
+    pub fixation_px: f32,
+}
+
+/// The trained reaching policy without exploration noise or learning on fresh placements
+/// (`within-reach eval reach`), each labelled by the ground truth.
+#[derive(Debug, Clone, Serialize)]
+pub struct GreedyEval {
+    pub episodes: usize,
+    /// The placements' seed (the fixations and the labels draw from streams derived from it).
+    pub seed: u64,
+    /// Placements the ground truth calls within reach, and those of them touched.
+    pub reachable: usize,
+    pub touched_reachable: usize,
+    /// `touched_reachable / reachable`: the reaching performance without noise.
+    pub success: f64,
+    /// Placements called out of reach that were touched all the same (the truth's missed
+    /// witnesses).
+    pub touched_unreachable: usize,
+    /// Median steps of the touched episodes (0 without any).
+    pub median_steps_touched: usize,
+    pub per_episode: Vec<GreedyEpisode>,
+}
+
+impl GreedyEval {
+    /// The reachable placements that were not touched.
+    pub fn misses(&self) -> impl Iterator<Item = &GreedyEpisode> {
+        self.per_episode.iter().filter(|e| e.reachable && !e.touched)
+    }
+}
+
+/// Runs the policy of the stage-3 artefacts `art` without noise ([`run_greedy_episode`]) on
+/// `episodes` random objects of the run's object set. The objects come from the stream `seed`
+/// alone, so two runs' policies evaluated with the same seed meet the same objects; pi_fix's start
+/// searches draw from a second stream and the ground truth's searches from a third.
+pub fn evaluate_greedy(
+    world: &World,
+    art: &mut ReachArtifacts,
+    episodes: usize,
+    seed: u64,
+) -> Result<GreedyEval, EvalError> {
+    let mut labeller = Labeller::new(world, seed ^ 0x6774);
+    let mut placements = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xF1C5);
+    let mut task = art.stage1.run.fixation.head_task(world);
+    let limits = world.arm_limits();
+    let mut per_episode = Vec::with_capacity(episodes);
+    for _ in 0..episodes {
+        let object = Object::random(art.run.reach.object_set, &mut placements);
+        let mut fixator = Fixator {
+            config: &art.stage1.run.fixation,
+            policy: &mut art.stage1.policy,
+            localiser: &mut art.stage1.localiser,
+        };
+        let (mut stalled, mut finger_object, mut min_palm) = (0, 0, f32::INFINITY);
+        let mut last_angles: Option<Vec<f32>> = None;
+        let mut start: Option<([f32; 3], f32)> = None;
+        let (touched, steps) = run_greedy_episode(
+            &art.run.reach,
+            &mut task,
+            &mut fixator,
+            &mut art.agent,
+            object,
+            &mut rng,
+            |w| {
+                start.get_or_insert_with(|| (w.head_angles(), fixation_error(w).0));
+                finger_object += usize::from(w.touch().finger_object);
+                min_palm = min_palm.min(palm_distance(w));
+                let a = w.arm_angles();
+                stalled += usize::from(last_angles.as_ref() == Some(&a));
+                last_angles = Some(a);
+            },
+        )
+        .map_err(|e| EvalError::RunDir(e.into()))?;
+        let w = &task.world;
+        let (q_cam, fixation_px) = start.expect("the episode shows its start");
+        let q = w.arm_angles();
+        let virt = predict(&mut art.stage2.f_eta, &q);
+        let o = oracle(w).object().expect("an object on the table").clone();
+        per_episode.push(GreedyEpisode {
+            position: o.position,
+            kind: o.kind,
+            reachable: labeller.label(w),
+            touched,
+            steps,
+            stalled_steps: stalled,
+            finger_object_steps: finger_object,
+            palm_distance_m: palm_distance(w),
+            min_palm_distance_m: min_palm,
+            joints_at_limit: q
+                .iter()
+                .zip(&limits)
+                .filter(|(v, [lo, hi])| **v - lo < AT_LIMIT_RAD || hi - **v < AT_LIMIT_RAD)
+                .count(),
+            gaze_error_rad: virt
+                .iter()
+                .zip(&q_cam)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f32>()
+                .sqrt(),
+            fixation_px,
+        });
+    }
+    let reachable = per_episode.iter().filter(|e| e.reachable).count();
+    let touched_reachable = per_episode.iter().filter(|e| e.reachable && e.touched).count();
+    let mut steps: Vec<usize> = per_episode.iter().filter(|e| e.touched).map(|e| e.steps).collect();
+    steps.sort_unstable();
+    Ok(GreedyEval {
+        episodes,
+        seed,
+        reachable,
+        touched_reachable,
+        success: touched_reachable as f64 / reachable.max(1) as f64,
+        touched_unreachable: per_episode.iter().filter(|e| !e.reachable && e.touched).count(),
+        median_steps_touched: steps.get(steps.len() / 2).copied().unwrap_or(0),
+        per_episode,
+    })
+}
+
+/// The palm centre's distance to the object's centre, metres.
+fn palm_distance(world: &World) -> f32 {
+    let o = oracle(world);
+    o.object_centre()
+        .map_or(f32::INFINITY, |c| (o.palm_centre() - c).length())
 }
 
 /// Per-episode columns of a stage-3 `metrics.csv` needed for Fig. 4.

@@ -104,7 +104,8 @@ pub fn render_episode(dir: &Path, world: &World, seed: u64, out: &Path) -> Resul
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut frames: Vec<(usize, usize, Vec<u8>)> = Vec::new();
     let (mut overview, mut left, mut right) = (RgbImage::default(), GreyImage::default(), GreyImage::default());
-    let (success, steps) = run_greedy_episode(&run.reach, &mut task, &mut fixator, &mut agent, &mut rng, |w| {
+    let object = Object::random(run.reach.object_set, &mut rng);
+    let (success, steps) = run_greedy_episode(&run.reach, &mut task, &mut fixator, &mut agent, object, &mut rng, |w| {
         oracle(w).render_overview(&mut overview);
         w.render_stereo(&mut left, &mut right);
         frames.push(compose(&overview, &left, &right));

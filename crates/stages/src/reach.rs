@@ -941,19 +941,22 @@ pub fn train<R: Rng>(
 }
 
 /// One episode of a trained reaching policy, as Algorithm 1 runs it but without noise or
-/// learning (for evaluation and pictures): place and fixate, q0, at most N_max steps with the
-/// backward action when blocked. `on_step` sees the world after the fixation and after every
+/// learning (for evaluation and pictures): `object` placed, pi_fix fixates it (its start search
+/// drawing from `rng`), q0, at most N_max steps with the backward action when blocked. The
+/// caller draws the object from a stream of its own, so that two policies meet the same objects
+/// whatever their fixations draw. `on_step` sees the world after the fixation and after every
 /// step. Returns whether the palm touched the object, and the steps taken.
 pub fn run_greedy_episode(
     cfg: &ReachConfig,
     task: &mut HeadTask,
     fixator: &mut Fixator<'_>,
     agent: &mut Ddpg,
+    object: Object,
     rng: &mut impl Rng,
     mut on_step: impl FnMut(&World),
 ) -> within_reach_learn::Result<(bool, usize)> {
     let cfg = &cfg.for_body(&task.world)?;
-    let q_cam = fixator.place_and_fixate(task, cfg.object_set, rng);
+    let q_cam = fixator.fixate_object(task, object, rng);
     let world = &mut task.world;
     let mut out = world.drive_arm_to(&cfg.q0(world), Q0_CHECKS);
     let mut last_free = world.arm_angles();

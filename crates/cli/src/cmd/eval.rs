@@ -60,6 +60,25 @@ enum Stage {
         #[arg(long)]
         json: bool,
     },
+    /// Stage 3: the trained policy without exploration noise or learning on fresh placements,
+    /// each labelled by the ground truth: the reaching performance without noise, and what the
+    /// misses look like.
+    Reach {
+        /// A directory written by `within-reach train reach` (a run's `reach/`).
+        dir: PathBuf,
+        /// Placements (the ground truth calls about three in ten of them reachable).
+        #[arg(long, default_value_t = 1000)]
+        episodes: usize,
+        /// Seed of the placements: runs evaluated with the same seed meet the same objects.
+        #[arg(long, default_value_t = 77)]
+        seed: u64,
+        /// Also list every reachable placement that was not touched.
+        #[arg(long)]
+        misses: bool,
+        /// Print one JSON object (every episode) instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -92,6 +111,13 @@ pub fn run(args: Args) -> Result<()> {
             half_width,
             json,
         }) => hand_eye(&args.body, &dir, episodes, poses, seed, half_width, json),
+        Some(Stage::Reach {
+            dir,
+            episodes,
+            seed,
+            misses,
+            json,
+        }) => reach(&args.body, &dir, episodes, seed, misses, json),
     }
 }
 
@@ -229,5 +255,70 @@ fn hand_eye(
         r.fixation_median_px,
         r.fixation_p90_px
     );
+    Ok(())
+}
+
+fn reach(body: &BodyArgs, dir: &Path, episodes: usize, seed: u64, list_misses: bool, json: bool) -> Result<()> {
+    if episodes == 0 {
+        bail!("--episodes 0: expected at least one placement");
+    }
+    let world = body.world_of(dir)?;
+    let mut art = within_reach_stages::run_dir::load_reach(dir, &world)?;
+    let r = within_reach_eval::reach::evaluate_greedy(&world, &mut art, episodes, seed)?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!(
+        "stage 3 (reach) in {}: the policy without noise on {} placements (seed {})",
+        dir.display(),
+        r.episodes,
+        r.seed
+    );
+    println!(
+        "reachable placements touched: {} of {} ({:.1}%; paper, with noise: ~95%), median {} steps",
+        r.touched_reachable,
+        r.reachable,
+        100.0 * r.success,
+        r.median_steps_touched
+    );
+    println!(
+        "out-of-reach placements touched: {} of {}",
+        r.touched_unreachable,
+        r.episodes - r.reachable
+    );
+    let misses: Vec<_> = r.misses().collect();
+    let count = |f: &dyn Fn(&&within_reach_eval::reach::GreedyEpisode) -> bool| misses.iter().filter(|e| f(e)).count();
+    println!(
+        "misses: {}; a finger on the object at some step: {}; a joint at its limit at the end: {}; \
+         stalled for half the steps or more: {}; pi_fix more than 2 px off: {}",
+        misses.len(),
+        count(&|e| e.finger_object_steps > 0),
+        count(&|e| e.joints_at_limit > 0),
+        count(&|e| 2 * e.stalled_steps >= e.steps),
+        count(&|e| e.fixation_px > 2.0)
+    );
+    if list_misses && !misses.is_empty() {
+        println!(
+            "    x      y      z  kind             steps stalled finger  palm_cm  min_cm  at_limit  gaze_rad  fixation_px"
+        );
+        for e in misses {
+            println!(
+                "{:.3}  {:.3}  {:.3}  {:<15}  {:>5} {:>7} {:>6}  {:>7.1}  {:>6.1}  {:>8}  {:>8.3}  {:>11.1}",
+                e.position[0],
+                e.position[1],
+                e.position[2],
+                format!("{:?} {:?}", e.kind.colour, e.kind.shape),
+                e.steps,
+                e.stalled_steps,
+                e.finger_object_steps,
+                100.0 * e.palm_distance_m,
+                100.0 * e.min_palm_distance_m,
+                e.joints_at_limit,
+                e.gaze_error_rad,
+                e.fixation_px
+            );
+        }
+    }
     Ok(())
 }
