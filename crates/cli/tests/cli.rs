@@ -978,7 +978,8 @@ fn train_resume_continues_a_killed_stage_exactly_and_refuses_what_it_cannot() {
     let reach_run: ReachRun = stage_config(&straight, "stage-3", "reach").unwrap();
     let kill = |dir: &Path, at: usize| {
         // labelled in this thread, where the CLI's run labels on a thread of its own
-        let mut label = within_reach_eval::reach::Labeller::for_run(&world, reach_run.seed);
+        let mut labeller = within_reach_eval::reach::Labeller::for_run(&world, reach_run.seed);
+        let mut label = within_reach_stages::reach::LabelNow::new(|w: &World| labeller.label(w));
         let r = catch_unwind(AssertUnwindSafe(|| {
             within_reach_stages::run_dir::train_reach(dir, &reach_run, &world, Some(&mut label), |m| {
                 assert!(m.episode < at, "killed at episode {at}");

@@ -2,7 +2,6 @@
 //! paper's reaching performance and reachability prediction error (Fig. 4), and the reachability
 //! map of the table (Fig. 5).
 
-use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::thread;
@@ -29,8 +28,6 @@ use crate::plot::{HeatMap, LinePlot, Reference, Region, Series, convex_hull, wri
 pub struct Labeller {
     pub gt: GroundTruth,
     seed: u64,
-    /// Labels asked for as an [`EpisodeLabeller`], not yet taken.
-    answers: VecDeque<bool>,
 }
 
 impl Labeller {
@@ -38,11 +35,7 @@ impl Labeller {
     pub fn new(world: &World, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let gt = GroundTruth::build(world, &GroundTruthConfig::default(), &mut rng);
-        Labeller {
-            gt,
-            seed,
-            answers: VecDeque::new(),
-        }
+        Labeller { gt, seed }
     }
 
     /// The labeller of a stage-3 run trained from the stream `run_seed` (its seed, drawn apart
@@ -67,18 +60,6 @@ impl Labeller {
             }
             None => false,
         }
-    }
-}
-
-/// Labels at once, in the caller's thread.
-impl EpisodeLabeller for Labeller {
-    fn ask(&mut self, world: &World) {
-        let a = self.label(world);
-        self.answers.push_back(a);
-    }
-
-    fn answer(&mut self) -> bool {
-        self.answers.pop_front().expect("an answer follows its question")
     }
 }
 
