@@ -8,7 +8,7 @@
 //! EXPERIMENTS.md, "Stage 3: the policy without noise" and the greedy column of "Stage 3: guarded
 //! steps" (`guarded_halvings = 2`):
 //!
-//! `cargo run --release -p within-reach-experiments --example reach_greedy -- STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE]`
+//! `cargo run --release -p within-reach-experiments --example reach_greedy -- STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE] [--target-actor]`
 //!
 //! - `STAGE3_DIR`: a stage-3 directory (`RUN/reach`).
 //! - `N` (default 300): episodes.
@@ -16,6 +16,8 @@
 //! - `--guard K`: `guarded_halvings = K` at evaluation instead of the run's own.
 //! - `--slide MODE`: `slide = MODE` (`off`, `then_backward`, `stay`) at evaluation instead of the
 //!   run's own (EXPERIMENTS.md, "Stage 3: sliding along the contact").
+//! - `--target-actor`: the target actor (the Polyak average of the actor, tau per update) acts
+//!   instead of the actor (EXPERIMENTS.md, "Stage 3: the policy without noise").
 //!
 //! EXPERIMENTS.md, "World: the Panda's held-out seeds 101-103, and where its misses are" reads the
 //! finger-touch and gaze-error columns, "Fig. 5: the near-left corner of the table" the fixation
@@ -32,20 +34,22 @@
 use std::path::PathBuf;
 use within_reach_eval::reach::evaluate_greedy;
 use within_reach_experiments::Args;
+use within_reach_learn::ddpg::Ddpg;
 use within_reach_stages::reach::Slide;
 use within_reach_stages::run_dir::load_reach;
 use within_reach_stages::run_robot::world_of;
 
 fn main() {
     let args = Args::parse(
-        "usage: reach_greedy STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE]",
-        &[],
+        "usage: reach_greedy STAGE3_DIR [N] [SEED] [--guard K] [--slide MODE] [--target-actor]",
+        &["target-actor"],
     );
     let dir: PathBuf = args.required(0, "STAGE3_DIR");
     let n: usize = args.positional_or(1, "N", 300);
     let seed: u64 = args.positional_or(2, "SEED", 77);
     let guard: Option<usize> = args.option("guard");
     let slide: Option<Slide> = args.option("slide");
+    let target_actor = args.switch("target-actor");
     args.finish();
     let dir = dir.as_path();
     let world = world_of(dir, None).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
@@ -55,6 +59,12 @@ fn main() {
     }
     if let Some(m) = slide {
         art.run.reach.slide = m;
+    }
+    if target_actor {
+        match &mut art.agent {
+            Ddpg::Mlp(a) => a.actor = a.actor_target.clone(),
+            _ => panic!("--target-actor: a stage-3 agent on the MLP path was expected"),
+        }
     }
     let r = evaluate_greedy(&world, &mut art, n, seed).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     println!("miss: x y kind steps stalled_steps finger_object_steps palm_dist_cm gaze_err_rad fixation_px");
