@@ -673,6 +673,7 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
     for e in eps {
         let steps = e["steps"].as_u64().unwrap();
         assert!(steps >= 1 && e["stalled_steps"].as_u64().unwrap() <= steps, "{e}");
+        assert!(e["finger_object_steps"].as_u64().unwrap() <= steps, "{e}");
         let (end, least) = (
             e["palm_distance_m"].as_f64().unwrap(),
             e["min_palm_distance_m"].as_f64().unwrap(),

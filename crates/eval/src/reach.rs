@@ -137,7 +137,7 @@ pub struct GreedyEpisode {
     /// Steps that ended with a finger on the object.
     pub finger_object_steps: usize,
     /// The palm centre's distance to the object's centre at the end, and the least over the
-    /// episode, metres.
+    /// episode (q0 included), metres.
     pub palm_distance_m: f32,
     pub min_palm_distance_m: f32,
     /// Arm joints within [`AT_LIMIT_RAD`] of a limit at the end.
@@ -211,9 +211,14 @@ pub fn evaluate_greedy(
             object,
             &mut rng,
             |w| {
-                start.get_or_insert_with(|| (w.head_angles(), fixation_error(w).0));
-                finger_object += usize::from(w.touch().finger_object);
                 min_palm = min_palm.min(palm_distance(w));
+                if start.is_none() {
+                    // the world after the fixation, the arm at q0: no step yet
+                    start = Some((w.head_angles(), fixation_error(w).0));
+                    last_angles = Some(w.arm_angles());
+                    return;
+                }
+                finger_object += usize::from(w.touch().finger_object);
                 let a = w.arm_angles();
                 stalled += usize::from(last_angles.as_ref() == Some(&a));
                 last_angles = Some(a);
