@@ -691,6 +691,23 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
         g["per_episode"][0]["position"],
         greedy("6")["per_episode"][0]["position"]
     );
+    // the run's own evaluation of it (greedy.json, summary.json): `eval reach` with the run's
+    // evaluation's placements (the tiny evaluation's 10, the default seed)
+    let recorded: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("greedy.json")).expect("greedy.json")).unwrap();
+    let o = run(&["eval", "reach", reach_s.to_str().unwrap(), "--episodes", "10", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        recorded,
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap(),
+        "greedy.json is `eval reach`'s"
+    );
+    assert_eq!(summary["reachable_without_noise"], recorded["reachable"], "{summary}");
+    if recorded["reachable"].as_u64() > Some(0) {
+        assert_eq!(summary["reaching_without_noise"], recorded["success"], "{summary}");
+    } else {
+        assert!(summary["reaching_without_noise"].is_null(), "{summary}");
+    }
     let o = run(&[
         "eval",
         "reach",

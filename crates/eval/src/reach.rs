@@ -118,6 +118,11 @@ impl Drop for BackgroundLabeller {
     }
 }
 
+/// [`evaluate_greedy`]'s placements in a run's evaluation and in `within-reach eval reach`, and
+/// their seed.
+pub const GREEDY_EPISODES: usize = 1000;
+pub const GREEDY_SEED: u64 = 77;
+
 /// A joint this close to a limit (radians) counts as at it ([`GreedyEpisode::joints_at_limit`]).
 pub const AT_LIMIT_RAD: f32 = 0.01;
 

@@ -17,7 +17,9 @@ use within_reach_stages::run_dir::{
 use crate::fixation::{EvalError, evaluate_fixation};
 use crate::hand_eye::{evaluate_hand_eye, hand_positions};
 use crate::plot::{LinePlot, Series, mean_ci95, write_line_plot_with};
-use crate::reach::{Labeller, ReachLog, reach_map, read_reach_log, write_reach_map};
+use crate::reach::{
+    GREEDY_EPISODES, GREEDY_SEED, Labeller, ReachLog, evaluate_greedy, reach_map, read_reach_log, write_reach_map,
+};
 
 /// The headline figures of a run (`summary.json`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -43,6 +45,14 @@ pub struct Summary {
     /// written before it was measured).
     #[serde(default)]
     pub reachability_map_iou_seen_objects: Option<f64>,
+    /// Stage 3's policy without exploration noise or learning ([`evaluate_greedy`], the
+    /// placements of [`EvalOptions::greedy_seed`]): the share of the reachable placements it
+    /// touched (absent when none was reachable), and how many placements were reachable (both absent
+    /// from summaries written before it was measured, and when `greedy_episodes` is 0).
+    #[serde(default)]
+    pub reaching_without_noise: Option<f64>,
+    #[serde(default)]
+    pub reachable_without_noise: Option<usize>,
     /// Stage-3 episodes (N_tot).
     pub episodes: usize,
     /// Training episodes of the three stages.
@@ -69,10 +79,25 @@ pub struct EvalOptions {
     #[serde(default = "default_map_objects")]
     pub map_objects: usize,
     pub seed: u64,
+    /// Placements for stage 3's policy without noise ([`evaluate_greedy`]; 0: not measured) and
+    /// their seed (runs evaluated with one seed meet the same objects). An `evaluation.json`
+    /// written before it was measured reads the defaults, [`GREEDY_EPISODES`] and [`GREEDY_SEED`].
+    #[serde(default = "default_greedy_episodes")]
+    pub greedy_episodes: usize,
+    #[serde(default = "default_greedy_seed")]
+    pub greedy_seed: u64,
 }
 
 fn default_map_objects() -> usize {
     8
+}
+
+fn default_greedy_episodes() -> usize {
+    GREEDY_EPISODES
+}
+
+fn default_greedy_seed() -> u64 {
+    GREEDY_SEED
 }
 
 impl Default for EvalOptions {
@@ -84,6 +109,8 @@ impl Default for EvalOptions {
             map_cell: 0.05,
             map_objects: default_map_objects(),
             seed: 1_000_003,
+            greedy_episodes: GREEDY_EPISODES,
+            greedy_seed: GREEDY_SEED,
         }
     }
 }
@@ -107,9 +134,15 @@ impl EvalOptions {
             map_cell: 0.2,
             map_objects: 2,
             seed: 1_000_003,
+            greedy_episodes: 10,
+            greedy_seed: GREEDY_SEED,
         }
     }
 }
+
+/// The file of a run directory holding the evaluation of stage 3's policy without noise, every
+/// episode (`within-reach eval reach --json`'s object).
+pub const GREEDY: &str = "greedy.json";
 
 /// The file of a run directory that records how the run is evaluated.
 pub const EVALUATION: &str = "evaluation.json";
@@ -198,6 +231,13 @@ pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summ
     let labeller = Labeller::new(world, opt.seed ^ 0x6774);
     let map = reach_map(world, &mut art3, &labeller, opt.map_cell, opt.map_objects, opt.seed);
     write_reach_map(dir, &map, &hand_xy)?;
+    let greedy = if opt.greedy_episodes > 0 {
+        let g = evaluate_greedy(world, &mut art3, opt.greedy_episodes, opt.greedy_seed)?;
+        save_json(&dir.join(GREEDY), &g).map_err(RunDirError::from)?;
+        Some(g)
+    } else {
+        None
+    };
     let train_wall_s = [stage_wall(&d1), stage_wall(&d2), stage_wall(&d3)];
     let eval_wall_s = start.elapsed().as_secs_f64();
     let p = &run.pipeline;
@@ -215,6 +255,8 @@ pub fn evaluate_run(dir: &Path, world: &World, opt: &EvalOptions) -> Result<Summ
         reachability_map_iou: map.iou,
         reachability_map_error: map.error,
         reachability_map_iou_seen_objects: Some(map.iou_seen),
+        reaching_without_noise: greedy.as_ref().filter(|g| g.reachable > 0).map(|g| g.success),
+        reachable_without_noise: greedy.as_ref().map(|g| g.reachable),
         episodes: p.reach.episodes,
         episodes_per_stage: [p.fixation.episodes, p.hand_eye.episodes, p.reach.episodes],
         train_wall_s,
@@ -371,6 +413,8 @@ pub struct GroupFigures {
     pub runs: usize,
     pub planned: usize,
     pub reaching_performance: (f64, f64),
+    /// Over the runs whose summary has it (none: `None`).
+    pub reaching_without_noise: Option<(f64, f64)>,
     pub reachability_prediction_error: (f64, f64),
     pub reachability_map_iou: (f64, f64),
     pub fixation_success_unseen: (f64, f64),
@@ -385,7 +429,8 @@ pub fn sweep_report(out: &Path, groups: &[(String, Vec<PathBuf>)]) -> Result<Vec
     let mut table = Vec::new();
     let mut series = Vec::new();
     let mut csv = String::from(
-        "group,runs,planned,reaching_performance,ci95,prediction_error,ci95,map_iou,ci95,fixation_unseen,ci95,f_eta_median_deg,ci95\n",
+        "group,runs,planned,reaching_performance,ci95,reaching_without_noise,ci95,prediction_error,ci95,map_iou,ci95,\
+         fixation_unseen,ci95,f_eta_median_deg,ci95\n",
     );
     for (group, dirs) in groups {
         let done: Vec<PathBuf> = dirs
@@ -398,26 +443,33 @@ pub fn sweep_report(out: &Path, groups: &[(String, Vec<PathBuf>)]) -> Result<Vec
             .map(|d| load_json::<Summary>(&d.join(files::SUMMARY)).map_err(RunDirError::from))
             .collect::<Result<_, _>>()?;
         let ci = |f: &dyn Fn(&Summary) -> f64| mean_ci95(&summaries.iter().map(f).collect::<Vec<_>>());
+        let greedy: Vec<f64> = summaries.iter().filter_map(|s| s.reaching_without_noise).collect();
         let g = GroupFigures {
             group: group.clone(),
             runs: done.len(),
             planned: dirs.len(),
             reaching_performance: ci(&|s| s.reaching_performance),
+            reaching_without_noise: (!greedy.is_empty()).then(|| mean_ci95(&greedy)),
             reachability_prediction_error: ci(&|s| s.reachability_prediction_error),
             reachability_map_iou: ci(&|s| s.reachability_map_iou),
             fixation_success_unseen: ci(&|s| s.fixation_success_unseen),
             f_eta_median_deg: ci(&|s| s.f_eta_median_deg),
         };
         let cells = [
-            g.reaching_performance,
-            g.reachability_prediction_error,
-            g.reachability_map_iou,
-            g.fixation_success_unseen,
-            g.f_eta_median_deg,
+            Some(g.reaching_performance),
+            g.reaching_without_noise,
+            Some(g.reachability_prediction_error),
+            Some(g.reachability_map_iou),
+            Some(g.fixation_success_unseen),
+            Some(g.f_eta_median_deg),
         ];
         csv.push_str(&format!("{group},{},{}", g.runs, g.planned));
-        for (m, h) in cells {
-            csv.push_str(&format!(",{m:.5},{h:.5}"));
+        for cell in cells {
+            match cell {
+                Some((m, h)) => csv.push_str(&format!(",{m:.5},{h:.5}")),
+                // not measured in any of the group's runs
+                None => csv.push_str(",,"),
+            }
         }
         csv.push('\n');
         if !done.is_empty() {

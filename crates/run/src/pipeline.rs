@@ -13,6 +13,7 @@
 //! | `fig4.png/.svg/.csv` | reaching performance and prediction error against episodes |
 //! | `fig5.png/.svg/.csv` | the reachability map of the table, the ground-truth borders (the map's object, the trained objects), hand hull |
 //! | `evaluation.json` | the preset asked and the evaluation's options ([`Evaluation`]), written with `config.toml` |
+//! | `greedy.json` | stage 3's policy without noise on the evaluation's placements, every episode (`within-reach eval reach --json`'s object) |
 //! | `summary.json` | the headline figures ([`Summary`]), written last |
 //! | `lock` | while a process works in it: who ([`crate::lock`]) |
 //!

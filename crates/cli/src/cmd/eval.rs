@@ -67,10 +67,11 @@ enum Stage {
         /// A directory written by `within-reach train reach` (a run's `reach/`).
         dir: PathBuf,
         /// Placements (the ground truth calls about three in ten of them reachable).
-        #[arg(long, default_value_t = 1000)]
+        #[arg(long, default_value_t = within_reach_eval::reach::GREEDY_EPISODES)]
         episodes: usize,
-        /// Seed of the placements: runs evaluated with the same seed meet the same objects.
-        #[arg(long, default_value_t = 77)]
+        /// Seed of the placements: runs evaluated with the same seed meet the same objects (a
+        /// run's `summary.json` and `greedy.json` are of the defaults).
+        #[arg(long, default_value_t = within_reach_eval::reach::GREEDY_SEED)]
         seed: u64,
         /// Also list every reachable placement that was not touched.
         #[arg(long)]
@@ -141,6 +142,12 @@ pub fn print_summary(dir: &Path, s: &Summary) {
         "  stage 3: reachability prediction error    {:>7.1}%    <10%",
         100.0 * s.reachability_prediction_error
     );
+    if let (Some(g), Some(n)) = (s.reaching_without_noise, s.reachable_without_noise) {
+        println!(
+            "  stage 3: reaching without noise           {:>7.1}%    (of {n} reachable placements, greedy.json)",
+            100.0 * g
+        );
+    }
     println!(
         "  Fig. 5: IoU predicted / true reachable    {:>7.2}",
         s.reachability_map_iou
@@ -160,7 +167,7 @@ pub fn print_summary(dir: &Path, s: &Summary) {
         s.eval_wall_s
     );
     println!(
-        "  wrote summary.json, fig4.png/.svg/.csv, fig5.png/.svg/.csv in {}",
+        "  wrote summary.json, greedy.json, fig4.png/.svg/.csv, fig5.png/.svg/.csv in {}",
         dir.display()
     );
     if s.hand_eye_pairs < FEW_PAIRS {

@@ -39,15 +39,16 @@ fn sweep_report(dir: &Path, out: &Path) -> Result<()> {
     let table = within_reach_eval::summary::sweep_report(out, &groups)?;
     let f = |(m, h): (f64, f64), scale: f64| format!("{:.1} +- {:.1}", scale * m, scale * h);
     println!(
-        "{:<40} {:>6} {:>15} {:>15} {:>13} {:>15} {:>13}",
-        "group", "runs", "reaching %", "pred. error %", "IoU", "fixation %", "f_eta deg"
+        "{:<40} {:>6} {:>15} {:>15} {:>15} {:>13} {:>15} {:>13}",
+        "group", "runs", "reaching %", "no noise %", "pred. error %", "IoU", "fixation %", "f_eta deg"
     );
     for g in &table {
         println!(
-            "{:<40} {:>6} {:>15} {:>15} {:>13} {:>15} {:>13}",
+            "{:<40} {:>6} {:>15} {:>15} {:>15} {:>13} {:>15} {:>13}",
             g.group,
             format!("{}/{}", g.runs, g.planned),
             f(g.reaching_performance, 100.0),
+            g.reaching_without_noise.map_or("-".to_string(), |x| f(x, 100.0)),
             f(g.reachability_prediction_error, 100.0),
             f(g.reachability_map_iou, 1.0),
             f(g.fixation_success_unseen, 100.0),
@@ -129,25 +130,41 @@ fn print_evaluations(figures: &[within_reach_eval::summary::RunFigures]) {
         return;
     }
     println!(
-        "\n{:<40} {:>10} {:>9} {:>6} {:>10} {:>9} {:>6} {:>9} {:>8}",
-        "evaluation (summary.json)", "fixation", "f_eta", "pairs", "hand fix.", "reaching", "IoU", "IoU seen", "wall"
+        "\n{:<40} {:>10} {:>9} {:>6} {:>10} {:>9} {:>9} {:>6} {:>9} {:>8}",
+        "evaluation (summary.json)",
+        "fixation",
+        "f_eta",
+        "pairs",
+        "hand fix.",
+        "reaching",
+        "no noise",
+        "IoU",
+        "IoU seen",
+        "wall"
     );
     for (dir, s) in rows {
         let seen = s
             .reachability_map_iou_seen_objects
             .map_or("-".to_string(), |v| format!("{v:.2}"));
+        let greedy = s
+            .reaching_without_noise
+            .map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
         println!(
-            "{:<40} {:>9.1}% {:>5.2} deg {:>6} {:>9.0}% {:>8.1}% {:>6.2} {:>9} {:>7.0}s",
+            "{:<40} {:>9.1}% {:>5.2} deg {:>6} {:>9.0}% {:>8.1}% {:>9} {:>6.2} {:>9} {:>7.0}s",
             dir.display(),
             100.0 * s.fixation_success_unseen,
             s.f_eta_median_deg,
             s.hand_eye_pairs,
             100.0 * s.hand_fixation_success,
             100.0 * s.reaching_performance,
+            greedy,
             s.reachability_map_iou,
             seen,
             s.train_wall_s.iter().sum::<f64>()
         );
     }
-    println!("(fixation of unseen objects; f_eta's median error; the hand-fixation policy's success; wall: training)");
+    println!(
+        "(fixation of unseen objects; f_eta's median error; the hand-fixation policy's success; reaching: the last \
+         10% with noise, no noise: the policy without it; wall: training)"
+    );
 }
