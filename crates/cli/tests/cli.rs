@@ -620,6 +620,22 @@ fn the_whole_pipeline_runs_end_to_end_and_is_evaluated_reported_and_resumed() {
         .take_while(|l| !l.starts_with('('))
         .collect();
     assert!(rows.len() == 1 && rows[0].starts_with(out_s), "{text}");
+    // two evaluations get a mean line; the same run twice: its own figures, no interval
+    let o = run(&["report", out_s, out_s, "--out", rep.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let twice = String::from_utf8_lossy(&o.stdout).to_string();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let pct = |k: &str| format!("{:.1} +- 0.0%", 100.0 * summary[k].as_f64().unwrap());
+    let mean = twice
+        .lines()
+        .find(|l| l.starts_with("mean and 95% interval (2 runs): fixation"))
+        .unwrap_or_else(|| panic!("no mean line: {twice}"));
+    assert!(
+        mean.contains(&format!("reaching {}", pct("reaching_performance")))
+            && mean.contains(&format!("fixation {}", pct("fixation_success_unseen"))),
+        "{mean}"
+    );
     // the episodes that touched what the truth calls out of reach, as metrics.csv counts them
     let metrics = std::fs::read_to_string(out.join("reach/metrics.csv")).unwrap();
     let (mut touched, mut out_of_reach) = (0, 0);

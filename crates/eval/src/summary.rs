@@ -404,8 +404,42 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
     Ok(figures)
 }
 
+/// Several runs' headline figures (`summary.json`), each as mean and 95% half-width over the
+/// runs (`mu +- 1.96 sigma / sqrt(K)`, half-width 0 for one run): a sweep group's line and the
+/// mean line of `within-reach report` over run directories.
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryMeans {
+    /// The summaries averaged.
+    pub runs: usize,
+    pub reaching_performance: (f64, f64),
+    /// Over the runs whose summary has it (none: `None`).
+    pub reaching_without_noise: Option<(f64, f64)>,
+    /// How many of the runs have a figure without noise.
+    pub runs_without_noise: usize,
+    pub reachability_prediction_error: (f64, f64),
+    pub reachability_map_iou: (f64, f64),
+    pub fixation_success_unseen: (f64, f64),
+    pub f_eta_median_deg: (f64, f64),
+}
+
+/// The mean and 95% interval of each headline figure over `summaries` (NaN for none).
+pub fn summary_means(summaries: &[Summary]) -> SummaryMeans {
+    let ci = |f: &dyn Fn(&Summary) -> f64| mean_ci95(&summaries.iter().map(f).collect::<Vec<_>>());
+    let greedy: Vec<f64> = summaries.iter().filter_map(|s| s.reaching_without_noise).collect();
+    SummaryMeans {
+        runs: summaries.len(),
+        reaching_performance: ci(&|s| s.reaching_performance),
+        reaching_without_noise: (!greedy.is_empty()).then(|| mean_ci95(&greedy)),
+        runs_without_noise: greedy.len(),
+        reachability_prediction_error: ci(&|s| s.reachability_prediction_error),
+        reachability_map_iou: ci(&|s| s.reachability_map_iou),
+        fixation_success_unseen: ci(&|s| s.fixation_success_unseen),
+        f_eta_median_deg: ci(&|s| s.f_eta_median_deg),
+    }
+}
+
 /// One group of a sweep in `within-reach report SWEEP_DIR`: its finished runs' headline figures,
-/// each as mean and 95% half-width over the runs (`mu +- 1.96 sigma / sqrt(K)`).
+/// each as mean and 95% half-width over the runs ([`summary_means`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct GroupFigures {
     pub group: String,
@@ -442,18 +476,17 @@ pub fn sweep_report(out: &Path, groups: &[(String, Vec<PathBuf>)]) -> Result<Vec
             .iter()
             .map(|d| load_json::<Summary>(&d.join(files::SUMMARY)).map_err(RunDirError::from))
             .collect::<Result<_, _>>()?;
-        let ci = |f: &dyn Fn(&Summary) -> f64| mean_ci95(&summaries.iter().map(f).collect::<Vec<_>>());
-        let greedy: Vec<f64> = summaries.iter().filter_map(|s| s.reaching_without_noise).collect();
+        let m = summary_means(&summaries);
         let g = GroupFigures {
             group: group.clone(),
             runs: done.len(),
             planned: dirs.len(),
-            reaching_performance: ci(&|s| s.reaching_performance),
-            reaching_without_noise: (!greedy.is_empty()).then(|| mean_ci95(&greedy)),
-            reachability_prediction_error: ci(&|s| s.reachability_prediction_error),
-            reachability_map_iou: ci(&|s| s.reachability_map_iou),
-            fixation_success_unseen: ci(&|s| s.fixation_success_unseen),
-            f_eta_median_deg: ci(&|s| s.f_eta_median_deg),
+            reaching_performance: m.reaching_performance,
+            reaching_without_noise: m.reaching_without_noise,
+            reachability_prediction_error: m.reachability_prediction_error,
+            reachability_map_iou: m.reachability_map_iou,
+            fixation_success_unseen: m.fixation_success_unseen,
+            f_eta_median_deg: m.f_eta_median_deg,
         };
         let cells = [
             Some(g.reaching_performance),

@@ -62,3 +62,45 @@ fn the_out_of_reach_cells_of_a_fig5_csv_and_the_distance_to_them() {
     let e = read_out_of_reach_cells(&path).unwrap_err().to_string();
     assert!(e.contains("reachable") && e.contains("fig5.csv"), "{e}");
 }
+
+/// A `summary.json` as `within-reach eval` writes it, with the figures the means are taken of.
+fn summary(reaching: f64, without_noise: Option<f64>, iou: f64) -> within_reach_eval::summary::Summary {
+    let mut v = serde_json::json!({
+        "fixation_success_seen": 1.0, "fixation_success_unseen": 0.99, "fixation_median_px_unseen": 0.5,
+        "f_eta_median_deg": 1.7, "f_eta_p90_deg": 3.0, "f_eta_outside_median_deg": 4.0,
+        "hand_fixation_success": 0.98, "hand_eye_pairs": 400,
+        "reaching_performance": reaching, "reachability_prediction_error": 0.02,
+        "reachability_map_iou": iou, "reachability_map_error": 0.03,
+        "episodes": 8000, "episodes_per_stage": [3000, 2000, 8000],
+        "train_wall_s": [1.0, 2.0, 3.0], "eval_wall_s": 1.0, "wall_s": 7.0
+    });
+    if let Some(g) = without_noise {
+        v["reaching_without_noise"] = g.into();
+        v["reachable_without_noise"] = 305.into();
+    }
+    serde_json::from_value(v).unwrap()
+}
+
+#[test]
+fn the_means_of_several_evaluations_and_their_95_percent_intervals() {
+    use within_reach_eval::summary::summary_means;
+    let runs = [
+        summary(0.96, Some(0.90), 0.94),
+        summary(0.98, None, 0.96),
+        summary(0.97, Some(0.94), 0.95),
+    ];
+    let m = summary_means(&runs);
+    assert_eq!(m.runs, 3);
+    let (mean, half) = m.reaching_performance;
+    // sample sd of 0.96, 0.98, 0.97 is 0.01: 1.96 * 0.01 / sqrt(3)
+    assert!((mean - 0.97).abs() < 1e-12 && (half - 1.96 * 0.01 / 3f64.sqrt()).abs() < 1e-12);
+    // the figure without noise over the two runs that have it (0.90, 0.94: sd 0.02 sqrt 2)
+    assert_eq!(m.runs_without_noise, 2);
+    let (g, gh) = m.reaching_without_noise.unwrap();
+    assert!((g - 0.92).abs() < 1e-12 && (gh - 1.96 * 0.02).abs() < 1e-9);
+    assert!((m.reachability_map_iou.0 - 0.95).abs() < 1e-12);
+    // one run: its figures, no interval; no run with the figure: none
+    let one = summary_means(&runs[1..2]);
+    assert_eq!(one.reaching_performance, (0.98, 0.0));
+    assert!(one.reaching_without_noise.is_none() && one.runs_without_noise == 0);
+}

@@ -142,7 +142,7 @@ fn print_evaluations(figures: &[within_reach_eval::summary::RunFigures]) {
         "IoU seen",
         "wall"
     );
-    for (dir, s) in rows {
+    for &(dir, s) in &rows {
         let seen = s
             .reachability_map_iou_seen_objects
             .map_or("-".to_string(), |v| format!("{v:.2}"));
@@ -161,6 +161,29 @@ fn print_evaluations(figures: &[within_reach_eval::summary::RunFigures]) {
             s.reachability_map_iou,
             seen,
             s.train_wall_s.iter().sum::<f64>()
+        );
+    }
+    if rows.len() > 1 {
+        let summaries: Vec<_> = rows.iter().map(|(_, s)| (*s).clone()).collect();
+        let m = within_reach_eval::summary::summary_means(&summaries);
+        let pm = |(v, h): (f64, f64)| format!("{:.1} +- {:.1}", 100.0 * v, 100.0 * h);
+        let greedy = m.reaching_without_noise.map_or("-".to_string(), |g| {
+            if m.runs_without_noise < m.runs {
+                format!("{} ({} runs)", pm(g), m.runs_without_noise)
+            } else {
+                pm(g)
+            }
+        });
+        println!(
+            "{}: fixation {}%, f_eta {:.2} +- {:.2} deg, reaching {}%, no noise {}%, IoU {:.2} +- {:.2}",
+            format_args!("mean and 95% interval ({} runs)", m.runs),
+            pm(m.fixation_success_unseen),
+            m.f_eta_median_deg.0,
+            m.f_eta_median_deg.1,
+            pm(m.reaching_performance),
+            greedy,
+            m.reachability_map_iou.0,
+            m.reachability_map_iou.1
         );
     }
     println!(
