@@ -134,3 +134,59 @@ fn the_config_chooses_the_path() {
     assert!(a.iter().all(|x| x.is_finite() && x.abs() < 1.0));
     assert!(agent.act(&[0.0; 3], &mut a).is_err());
 }
+
+/// TD3's target smoothing (`target_noise`): deterministic for a seed, a change of the TD
+/// targets only (the first update's critic loss differs, the actor's step reads the new
+/// critic), and a clip of nearly nothing is nearly no smoothing.
+#[test]
+fn target_smoothing_is_seeded_and_changes_only_the_td_targets() {
+    let base = DdpgConfig {
+        action_bounds: ActionBounds::uniform(7, -0.1, 0.1),
+        ..DdpgConfig::default()
+    };
+    let run = |config: &DdpgConfig| {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let replay = filled_replay(config, 1_000, &mut rng).unwrap();
+        let mut agent = MlpDdpg::new(config, &mut rng).unwrap();
+        let stats: Vec<_> = (0..3).map(|_| agent.update(&replay, &mut rng).unwrap()).collect();
+        (stats, agent.critic.params.clone())
+    };
+    let smooth = DdpgConfig {
+        target_noise: 0.2,
+        ..base.clone()
+    };
+    let (off, on, again) = (run(&base), run(&smooth), run(&smooth));
+    assert_eq!(on, again, "same seed, same numbers");
+    assert_ne!(off.0[0].critic_loss, on.0[0].critic_loss, "the TD targets moved");
+    let tiny = run(&DdpgConfig {
+        target_noise: 0.2,
+        target_noise_clip: 1e-7,
+        ..base.clone()
+    });
+    // the noise's draws follow the batch's, so the second batch differs; the first does not
+    assert!(
+        (tiny.0[0].critic_loss - off.0[0].critic_loss).abs() <= 1e-6 * off.0[0].critic_loss.abs().max(1.0),
+        "{} vs {}",
+        tiny.0[0].critic_loss,
+        off.0[0].critic_loss
+    );
+    // bad values and the conv path are refused, naming the key
+    for (noise, clip) in [(-0.1, 0.5), (f32::NAN, 0.5), (0.2, 0.0)] {
+        let c = DdpgConfig {
+            target_noise: noise,
+            target_noise_clip: clip,
+            ..base.clone()
+        };
+        let e = MlpDdpg::new(&c, &mut ChaCha8Rng::seed_from_u64(0))
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("ddpg.target_noise"), "{e}");
+    }
+    let conv = DdpgConfig {
+        target_noise: 0.2,
+        ..within_reach_learn::bench::fixation_ddpg_config(within_reach_learn::ConvBackend::Fast)
+    };
+    let e = conv.validate().unwrap_err().to_string();
+    assert!(e.contains("ddpg.target_noise") && e.contains("MLP path"), "{e}");
+}
