@@ -97,7 +97,7 @@ pub fn report(runs: &[PathBuf], out: &Path, from_episode: Option<usize>) -> Resu
     let (em, eh) = ci(figures.iter().map(|f| pct(f.last10.prediction_error)).collect());
     let mut line = format!(
         "{:<40} {pm:>12.1} +- {ph:.1}% {em:>9.1} +- {eh:.1}%",
-        format!("mean and 95% interval ({} runs)", figures.len())
+        format!("mean and 95% interval ({})", runs_of(figures.len()))
     );
     if from_episode.is_some() {
         let from: Vec<_> = figures.iter().filter_map(|f| f.from).collect();
@@ -169,14 +169,14 @@ fn print_evaluations(figures: &[within_reach_eval::summary::RunFigures]) {
         let pm = |(v, h): (f64, f64)| format!("{:.1} +- {:.1}", 100.0 * v, 100.0 * h);
         let greedy = m.reaching_without_noise.map_or("-".to_string(), |g| {
             if m.runs_without_noise < m.runs {
-                format!("{} ({} runs)", pm(g), m.runs_without_noise)
+                format!("{} ({})", pm(g), runs_of(m.runs_without_noise))
             } else {
                 pm(g)
             }
         });
         println!(
             "{}: fixation {}%, f_eta {:.2} +- {:.2} deg, reaching {}%, no noise {}%, IoU {:.2} +- {:.2}",
-            format_args!("mean and 95% interval ({} runs)", m.runs),
+            format_args!("mean and 95% interval ({})", runs_of(m.runs)),
             pm(m.fixation_success_unseen),
             m.f_eta_median_deg.0,
             m.f_eta_median_deg.1,
@@ -190,4 +190,13 @@ fn print_evaluations(figures: &[within_reach_eval::summary::RunFigures]) {
         "(fixation of unseen objects; f_eta's median error; the hand-fixation policy's success; reaching: the last \
          10% with noise, no noise: the policy without it; wall: training)"
     );
+}
+
+/// "1 run", "5 runs".
+fn runs_of(n: usize) -> String {
+    if n == 1 {
+        "1 run".to_string()
+    } else {
+        format!("{n} runs")
+    }
 }
