@@ -83,14 +83,6 @@ pub struct DdpgConfig {
     /// with its own encoder (a symmetric conv config always runs on burn). Not an algorithm
     /// parameter: both compute the same update, to float rounding.
     pub conv_backend: ConvBackend,
-    /// TD3's target policy smoothing (Fujimoto et al. 2018; not in the paper; default 0, off):
-    /// the target action `pi'(s')` of every TD target gets Gaussian noise of this standard
-    /// deviation, a fraction of each component's bound half-width, clipped to
-    /// `target_noise_clip` of the half-width, the sum clamped to the bounds. The MLP path only.
-    /// Its draws follow each batch's in the update's stream.
-    pub target_noise: f32,
-    /// The clip of the smoothing noise, a fraction of the bound half-width (default 0.5, TD3's).
-    pub target_noise_clip: f32,
 }
 
 /// The implementation of a conv DDPG (see [`DdpgConfig::conv_backend`]).
@@ -127,8 +119,6 @@ impl Default for DdpgConfig {
             actor_aux_bottleneck: false,
             threads: 1,
             conv_backend: ConvBackend::Fast,
-            target_noise: 0.0,
-            target_noise_clip: 0.5,
         }
     }
 }
@@ -264,24 +254,6 @@ impl DdpgConfig {
             return Err(invalid(
                 "ddpg.threads",
                 format!("must be in 1..=64, got {}", self.threads),
-            ));
-        }
-        if !(self.target_noise >= 0.0 && self.target_noise.is_finite()) {
-            return Err(invalid(
-                "ddpg.target_noise",
-                format!("must be non-negative and finite, got {}", self.target_noise),
-            ));
-        }
-        if !(self.target_noise_clip > 0.0 && self.target_noise_clip.is_finite()) {
-            return Err(invalid(
-                "ddpg.target_noise_clip",
-                format!("must be positive and finite, got {}", self.target_noise_clip),
-            ));
-        }
-        if self.target_noise > 0.0 && self.encoder.is_some() {
-            return Err(invalid(
-                "ddpg.target_noise",
-                "target smoothing runs on the MLP path only (a config without an encoder)",
             ));
         }
         self.actor_adam.validate("ddpg.actor_adam")?;

@@ -16,7 +16,6 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{SafeFile, TensorOut, save_safetensors};
@@ -56,13 +55,10 @@ struct Rows<'a> {
     r: &'a [f32],
     s2: &'a [f32],
     bootstrap: &'a [f32],
-    /// Standard-normal draws for the target action's smoothing, `[rows, act]` (read only with
-    /// `target_noise > 0`).
-    eps: &'a [f32],
 }
 
 impl<'a> Rows<'a> {
-    fn of(b: &'a Batch, eps: &'a [f32], r0: usize, r1: usize, o: usize, n: usize) -> Self {
+    fn of(b: &'a Batch, r0: usize, r1: usize, o: usize, n: usize) -> Self {
         Self {
             n: r1 - r0,
             s: &b.s[r0 * o..r1 * o],
@@ -70,7 +66,6 @@ impl<'a> Rows<'a> {
             r: &b.r[r0..r1],
             s2: &b.s2[r0 * o..r1 * o],
             bootstrap: &b.bootstrap[r0..r1],
-            eps: &eps[r0 * n..r1 * n],
         }
     }
 }
@@ -116,8 +111,6 @@ impl Shard {
 
 struct Workspace {
     batch: Batch,
-    /// The batch's standard-normal draws for target smoothing, `[N_b, act]` (zeros when off).
-    eps: Vec<f32>,
     /// One shard per thread; shard 0 also receives the summed gradients.
     shards: Vec<Shard>,
     act1: MlpWorkspace,
@@ -132,17 +125,6 @@ fn critic_pass(me: &MlpDdpg, rows: Rows<'_>, total: usize, sh: &mut Shard) -> f6
     // --- TD(0) targets from the target nets, eq. (2)-(3) ---
     let a2 = me.actor_target.forward(rows.s2, b, &mut sh.actor); // [rows, act]
     concat_rows(rows.s2, o, o, a2, n, ci); // [rows, obs + act]
-    if cfg.target_noise > 0.0 {
-        // TD3's target policy smoothing: pi'(s') + clip(sigma eps, -c, c), within the bounds
-        let bounds = &cfg.action_bounds;
-        for (row, eps) in ci.chunks_exact_mut(o + n).zip(rows.eps.chunks_exact(n)) {
-            for (i, (a, &e)) in row[o..].iter_mut().zip(eps).enumerate() {
-                let half = 0.5 * (bounds.max[i] - bounds.min[i]);
-                let c = cfg.target_noise_clip * half;
-                *a = (*a + (cfg.target_noise * half * e).clamp(-c, c)).clamp(bounds.min[i], bounds.max[i]);
-            }
-        }
-    }
     let y = &mut sh.y[..b];
     y.copy_from_slice(me.critic_target.forward(ci, b, &mut sh.critic)); // Q'(s', pi'(s')), [rows]
     for ((y, &r), &boot) in y.iter_mut().zip(rows.r).zip(rows.bootstrap) {
@@ -296,7 +278,6 @@ impl MlpDdpg {
             .collect();
         let ws = Workspace {
             batch: Batch::new(b, o, n),
-            eps: vec![0.0; b * n],
             shards,
             act1: actor.workspace(1),
         };
@@ -351,7 +332,7 @@ impl MlpDdpg {
         let me = &*self;
         let total = if let [only] = shards.as_mut_slice() {
             // One thread: no allocation, no synchronisation.
-            f(me, Rows::of(&me.ws.batch, &me.ws.eps, 0, only.rows, o, n), only)
+            f(me, Rows::of(&me.ws.batch, 0, only.rows, o, n), only)
         } else {
             // shard 0 on this thread, the others on rayon's persistent pool (no thread spawn
             // per pass); the partial sums are added in shard order, whichever thread ran them
@@ -359,7 +340,7 @@ impl MlpDdpg {
             rayon::in_place_scope(|scope| {
                 let mut r0 = 0;
                 let mut jobs = shards.iter_mut().zip(partial.iter_mut()).map(|(sh, out)| {
-                    let rows = Rows::of(&me.ws.batch, &me.ws.eps, r0, r0 + sh.rows, o, n);
+                    let rows = Rows::of(&me.ws.batch, r0, r0 + sh.rows, o, n);
                     r0 += sh.rows;
                     (rows, sh, out)
                 });
@@ -406,12 +387,6 @@ impl MlpDdpg {
         )?;
         check_len("update: replay action width", self.config.action_dim, replay.act_dim())?;
         replay.sample_into(rng, &mut self.ws.batch)?;
-        if self.config.target_noise > 0.0 {
-            // after the batch's indices, from the same stream: off, the stream is as before
-            for e in &mut self.ws.eps {
-                *e = StandardNormal.sample(rng);
-            }
-        }
         Ok(self.update_on_batch())
     }
 

@@ -81,15 +81,6 @@ fn learns_to_reach_a_goal_within_the_budget() {
     learns_with(config());
 }
 
-/// TD3's target policy smoothing (`target_noise`, the MLP path) learns the same task.
-#[test]
-fn learns_with_target_smoothing() {
-    learns_with(DdpgConfig {
-        target_noise: 0.2,
-        ..config()
-    });
-}
-
 fn learns_with(config: DdpgConfig) {
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let mut eval_rng = ChaCha8Rng::seed_from_u64(1000);

@@ -76,11 +76,6 @@
 //!   gamma 0.95, the larger shaping and the 4x noise (EXPERIMENTS.md, "Stage 3: an ablation from
 //!   the quick preset towards Tables I-III"; other readings of eq. (10): "Stage 3: eq. (10) as
 //!   the plain 2-norm in degrees, and the critic's decay").
-//! - **Target policy smoothing** (`ddpg.target_noise`, TD3's, not in the paper; default 0 = off in
-//!   every preset): the TD target's action `pi'(s')` gets clipped Gaussian noise (TD3's 0.2 and
-//!   0.5 of the bound's half-width: `--set ddpg.target_noise=0.2`), a regulariser of the critic
-//!   along the action that the policy without noise is measured on (EXPERIMENTS.md, "Stage 3:
-//!   TD3's target policy smoothing").
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
 //! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
