@@ -439,20 +439,14 @@ pub fn summary_means(summaries: &[Summary]) -> SummaryMeans {
 }
 
 /// One group of a sweep in `within-reach report SWEEP_DIR`: its finished runs' headline figures,
-/// each as mean and 95% half-width over the runs ([`summary_means`]).
+/// each as mean and 95% half-width over the runs ([`summary_means`]; `means.runs` of them
+/// finished, with a `summary.json`, of `planned`).
 #[derive(Debug, Clone, Serialize)]
 pub struct GroupFigures {
     pub group: String,
-    /// Finished runs (with a `summary.json`) of the group, of `planned`.
-    pub runs: usize,
     pub planned: usize,
-    pub reaching_performance: (f64, f64),
-    /// Over the runs whose summary has it (none: `None`).
-    pub reaching_without_noise: Option<(f64, f64)>,
-    pub reachability_prediction_error: (f64, f64),
-    pub reachability_map_iou: (f64, f64),
-    pub fixation_success_unseen: (f64, f64),
-    pub f_eta_median_deg: (f64, f64),
+    #[serde(flatten)]
+    pub means: SummaryMeans,
 }
 
 /// The report of a sweep into `out`: per group (name and planned run directories), the mean and
@@ -476,27 +470,21 @@ pub fn sweep_report(out: &Path, groups: &[(String, Vec<PathBuf>)]) -> Result<Vec
             .iter()
             .map(|d| load_json::<Summary>(&d.join(files::SUMMARY)).map_err(RunDirError::from))
             .collect::<Result<_, _>>()?;
-        let m = summary_means(&summaries);
         let g = GroupFigures {
             group: group.clone(),
-            runs: done.len(),
             planned: dirs.len(),
-            reaching_performance: m.reaching_performance,
-            reaching_without_noise: m.reaching_without_noise,
-            reachability_prediction_error: m.reachability_prediction_error,
-            reachability_map_iou: m.reachability_map_iou,
-            fixation_success_unseen: m.fixation_success_unseen,
-            f_eta_median_deg: m.f_eta_median_deg,
+            means: summary_means(&summaries),
         };
+        let m = &g.means;
         let cells = [
-            Some(g.reaching_performance),
-            g.reaching_without_noise,
-            Some(g.reachability_prediction_error),
-            Some(g.reachability_map_iou),
-            Some(g.fixation_success_unseen),
-            Some(g.f_eta_median_deg),
+            Some(m.reaching_performance),
+            m.reaching_without_noise,
+            Some(m.reachability_prediction_error),
+            Some(m.reachability_map_iou),
+            Some(m.fixation_success_unseen),
+            Some(m.f_eta_median_deg),
         ];
-        csv.push_str(&format!("{group},{},{}", g.runs, g.planned));
+        csv.push_str(&format!("{group},{},{}", m.runs, g.planned));
         for cell in cells {
             match cell {
                 Some((m, h)) => csv.push_str(&format!(",{m:.5},{h:.5}")),

@@ -46,13 +46,13 @@ fn sweep_report(dir: &Path, out: &Path) -> Result<()> {
         println!(
             "{:<40} {:>6} {:>15} {:>15} {:>15} {:>13} {:>15} {:>13}",
             g.group,
-            format!("{}/{}", g.runs, g.planned),
-            f(g.reaching_performance, 100.0),
-            g.reaching_without_noise.map_or("-".to_string(), |x| f(x, 100.0)),
-            f(g.reachability_prediction_error, 100.0),
-            f(g.reachability_map_iou, 1.0),
-            f(g.fixation_success_unseen, 100.0),
-            f(g.f_eta_median_deg, 1.0)
+            format!("{}/{}", g.means.runs, g.planned),
+            f(g.means.reaching_performance, 100.0),
+            g.means.reaching_without_noise.map_or("-".to_string(), |x| f(x, 100.0)),
+            f(g.means.reachability_prediction_error, 100.0),
+            f(g.means.reachability_map_iou, 1.0),
+            f(g.means.fixation_success_unseen, 100.0),
+            f(g.means.f_eta_median_deg, 1.0)
         );
     }
     println!(
@@ -167,21 +167,14 @@ fn print_evaluations(figures: &[within_reach_eval::summary::RunFigures]) {
         let summaries: Vec<_> = rows.iter().map(|(_, s)| (*s).clone()).collect();
         let m = within_reach_eval::summary::summary_means(&summaries);
         let pm = |(v, h): (f64, f64)| format!("{:.1} +- {:.1}", 100.0 * v, 100.0 * h);
-        let greedy = m.reaching_without_noise.map_or("-".to_string(), |g| {
-            if m.runs_without_noise < m.runs {
-                format!("{} ({})", pm(g), runs_of(m.runs_without_noise))
-            } else {
-                pm(g)
-            }
-        });
         println!(
-            "{}: fixation {}%, f_eta {:.2} +- {:.2} deg, reaching {}%, no noise {}%, IoU {:.2} +- {:.2}",
+            "{}: fixation {}%, f_eta {:.2} +- {:.2} deg, reaching {}%, no noise {}, IoU {:.2} +- {:.2}",
             format_args!("mean and 95% interval ({})", runs_of(m.runs)),
             pm(m.fixation_success_unseen),
             m.f_eta_median_deg.0,
             m.f_eta_median_deg.1,
             pm(m.reaching_performance),
-            greedy,
+            without_noise_cell(&m),
             m.reachability_map_iou.0,
             m.reachability_map_iou.1
         );
@@ -198,5 +191,50 @@ fn runs_of(n: usize) -> String {
         "1 run".to_string()
     } else {
         format!("{n} runs")
+    }
+}
+
+/// The mean line's figure without noise: "94.4 +- 2.6%", "... (4 runs)" when only some runs
+/// have it, "-" when none has.
+fn without_noise_cell(m: &within_reach_eval::summary::SummaryMeans) -> String {
+    match m.reaching_without_noise {
+        None => "-".to_string(),
+        Some((v, h)) if m.runs_without_noise < m.runs => {
+            format!(
+                "{:.1} +- {:.1}% ({})",
+                100.0 * v,
+                100.0 * h,
+                runs_of(m.runs_without_noise)
+            )
+        }
+        Some((v, h)) => format!("{:.1} +- {:.1}%", 100.0 * v, 100.0 * h),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::without_noise_cell;
+    use within_reach_eval::summary::SummaryMeans;
+
+    #[test]
+    fn the_cell_without_noise_says_over_how_many_runs() {
+        let mut m = SummaryMeans {
+            runs: 5,
+            reaching_performance: (0.97, 0.01),
+            reaching_without_noise: Some((0.944, 0.026)),
+            runs_without_noise: 5,
+            reachability_prediction_error: (0.01, 0.0),
+            reachability_map_iou: (0.95, 0.01),
+            fixation_success_unseen: (0.99, 0.0),
+            f_eta_median_deg: (1.7, 0.1),
+        };
+        assert_eq!(without_noise_cell(&m), "94.4 +- 2.6%");
+        m.runs_without_noise = 4;
+        assert_eq!(without_noise_cell(&m), "94.4 +- 2.6% (4 runs)");
+        m.runs_without_noise = 1;
+        assert_eq!(without_noise_cell(&m), "94.4 +- 2.6% (1 run)");
+        m.reaching_without_noise = None;
+        m.runs_without_noise = 0;
+        assert_eq!(without_noise_cell(&m), "-");
     }
 }
