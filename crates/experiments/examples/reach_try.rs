@@ -58,7 +58,7 @@ fn main() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut win: Vec<(bool, Option<bool>, f32, f32, usize)> = Vec::new();
     let mut gaze: Vec<(bool, f32)> = Vec::new();
-    train(&world, &cfg, &mut fixator, &mut s2.f_eta, &mut rng, Some(&mut label), None, None, |m| {
+    train(&world, &cfg, &mut fixator, &mut s2.f_eta, &mut rng, 1, Some(&mut label), None, None, |m| {
         win.push((m.success, m.reachable, m.predicted, m.mean_q, m.steps));
         if m.reachable == Some(true) {
             gaze.push((m.success, m.final_gaze_error));

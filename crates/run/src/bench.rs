@@ -88,10 +88,21 @@ pub fn bench_reach(
     };
     let start = Instant::now();
     let (mut steps, mut backward) = (0usize, 0usize);
-    train(world, &cfg, &mut fixator, &mut f_eta, &mut rng, None, None, None, |m| {
-        steps += m.steps;
-        backward += m.backward;
-    })
+    train(
+        world,
+        &cfg,
+        &mut fixator,
+        &mut f_eta,
+        &mut rng,
+        seed,
+        None,
+        None,
+        None,
+        |m| {
+            steps += m.steps;
+            backward += m.backward;
+        },
+    )
     .map_err(err)?;
     let wall_s = start.elapsed().as_secs_f64();
     // the parts alone

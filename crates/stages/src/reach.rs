@@ -78,6 +78,13 @@
 //!   the plain 2-norm in degrees, and the critic's decay").
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
+//! - **pi_fix beside the training** (`fixation_beside`, not in the paper, false in every preset):
+//!   each episode's object placement and fixation run on a thread of their own, ahead of the
+//!   training, each from a random stream of its own (the stage's seed, stream `1 + episode`), so
+//!   that the fixation, about a fifth of the stage's time, runs beside the updates on a second
+//!   core. The same method with other random draws: a run's numbers differ from the in-thread
+//!   run's, and a preset adopts it only on the held-out seeds' figures (BENCHMARKS.md, "Stage 3:
+//!   pi_fix beside the training").
 //! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
 //!   crate's) whose answer is written to the metrics beside the robot's own figures, never read.
 
@@ -91,7 +98,7 @@ use within_reach_learn::{
     ReplayBuffer,
 };
 use within_reach_sim::scene::Object;
-use within_reach_sim::{ArmOutcome, ObjectSet, Touch, World};
+use within_reach_sim::{ArmOutcome, ObjectSet, Touch, World, WorldState};
 
 use crate::config::Preset;
 use crate::fixation::{
@@ -208,6 +215,14 @@ pub struct ReachConfig {
     /// when the arm could not move at all, the quick preset's (EXPERIMENTS.md, "Stage 3: sliding
     /// along the contact" and the held-out entry after it).
     pub slide: Slide,
+    /// pi_fix's fixation of each episode's object on a thread of its own, ahead of the training
+    /// (not in the paper; default false): each episode's object and pi_fix's start search then
+    /// draw from a stream of their own (the stage's seed, stream `1 + episode`) instead of the
+    /// training's stream, so the run's numbers differ from `false`'s while the method is the
+    /// same; the fixation (about a quarter of the stage's time alone) runs on the second core
+    /// beside the updates. A resumed run is still the same run (the streams depend on the
+    /// episode only).
+    pub fixation_beside: bool,
 }
 
 /// How a refused step slides along the contact ([`ReachConfig::slide`], [`contact_step`]).
@@ -287,6 +302,7 @@ impl ReachConfig {
             checkpoint_every: 500,
             guarded_halvings: 0,
             slide: Slide::Off,
+            fixation_beside: false,
         }
     }
 }
@@ -624,7 +640,7 @@ fn contact_free(out: &ArmOutcome) -> bool {
 pub struct Fixator<'a> {
     pub config: &'a FixationConfig,
     pub policy: &'a mut FixationPolicy,
-    pub localiser: &'a mut dyn ObjectLocaliser,
+    pub localiser: &'a mut (dyn ObjectLocaliser + Send),
 }
 
 impl Fixator<'_> {
@@ -778,6 +794,22 @@ impl<F: FnMut(&World) -> bool> EpisodeLabeller for LabelNow<F> {
     }
 }
 
+/// Where each episode's fixation comes from: pi_fix in the training's thread and stream, or a
+/// thread of its own ([`ReachConfig::fixation_beside`]) sending the world as pi_fix left it.
+enum Fixations<'f, 'a> {
+    Here(&'f mut Fixator<'a>),
+    Beside(std::sync::mpsc::Receiver<(WorldState, [f32; 3])>),
+}
+
+/// The random stream of episode `n_eps`'s object and fixation under
+/// [`ReachConfig::fixation_beside`]: stream `1 + n_eps` of the generator seeded with `seed`.
+pub fn fixation_stream(seed: u64, n_eps: usize) -> rand_chacha::ChaCha8Rng {
+    use rand::SeedableRng;
+    let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(1 + n_eps as u64);
+    r
+}
+
 /// A checkpoint hook: called with the state and the random stream after every
 /// `checkpoint_every` episodes.
 pub type CheckpointHook<'a, R> = &'a mut dyn FnMut(&ReachState, &R) -> within_reach_learn::Result<()>;
@@ -794,6 +826,7 @@ pub fn train<R: Rng>(
     fixator: &mut Fixator<'_>,
     f_eta: &mut Regressor,
     rng: &mut R,
+    fixation_seed: u64,
     mut label: Option<&mut dyn EpisodeLabeller>,
     resume: Option<ReachState>,
     mut checkpoint: Option<CheckpointHook<'_, R>>,
@@ -823,119 +856,150 @@ pub fn train<R: Rng>(
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let bounds = &cfg.ddpg.action_bounds;
     let start = Instant::now();
-    // A1: "while n_eps < N_tot:"
-    for n_eps in st.next_episode..cfg.episodes {
-        // A1: "t <- 0; cond <- false" (the step loop below)
-        // A1: "reset arm joints and place the object at random on the table"
-        // A1: "fixate the object with pi_fix"
-        let q_cam = fixator.place_and_fixate(&mut task, cfg.object_set, rng);
-        if let Some(l) = label.as_mut() {
-            l.ask(&task.world);
-        }
-        let predicted = predict_reachable(&mut st.re_alpha, &q_cam);
-        // A1: "move the arm to q0_robot"
-        let world = &mut task.world;
-        let mut out = world.drive_arm_to(&cfg.q0(world), Q0_CHECKS);
-        let mut last_free = world.arm_angles();
-        noise.reset();
-        let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
-        // A1: "while not cond:"
-        for t in 0..cfg.max_steps {
-            steps = t + 1;
-            if out.blocked {
-                // A1: "if blocked: apply a backward action" (to the last contact-free configuration)
-                out = world.move_arm_to(&last_free);
+    std::thread::scope(|scope| -> within_reach_learn::Result<()> {
+        // pi_fix here, from the training's stream, or on a thread of its own ahead of the
+        // training, each episode from its own stream (`fixation_beside`)
+        let mut source = if cfg.fixation_beside {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<(WorldState, [f32; 3])>(2);
+            let (fx, first, set) = (&mut *fixator, st.next_episode, cfg.object_set);
+            scope.spawn(move || {
+                let mut task = fx.config.head_task(world);
+                for n_eps in first..cfg.episodes {
+                    let mut r = fixation_stream(fixation_seed, n_eps);
+                    let q_cam = fx.place_and_fixate(&mut task, set, &mut r);
+                    if tx.send((task.world.state(), q_cam)).is_err() {
+                        return; // the training stopped
+                    }
+                }
+            });
+            Fixations::Beside(rx)
+        } else {
+            Fixations::Here(&mut *fixator)
+        };
+        // A1: "while n_eps < N_tot:"
+        for n_eps in st.next_episode..cfg.episodes {
+            // A1: "t <- 0; cond <- false" (the step loop below)
+            // A1: "reset arm joints and place the object at random on the table"
+            // A1: "fixate the object with pi_fix"
+            let q_cam = match &mut source {
+                Fixations::Here(fx) => fx.place_and_fixate(&mut task, cfg.object_set, rng),
+                Fixations::Beside(rx) => {
+                    let (state, q_cam) = rx.recv().expect("the fixation thread runs until the last episode");
+                    task.world
+                        .restore(&state)
+                        .expect("a state of this world, from its own copy");
+                    q_cam
+                }
+            };
+            if let Some(l) = label.as_mut() {
+                l.ask(&task.world);
+            }
+            let predicted = predict_reachable(&mut st.re_alpha, &q_cam);
+            // A1: "move the arm to q0_robot"
+            let world = &mut task.world;
+            let mut out = world.drive_arm_to(&cfg.q0(world), Q0_CHECKS);
+            let mut last_free = world.arm_angles();
+            noise.reset();
+            let (mut ret, mut steps, mut backward, mut success) = (0.0f32, 0usize, 0usize, false);
+            // A1: "while not cond:"
+            for t in 0..cfg.max_steps {
+                steps = t + 1;
                 if out.blocked {
-                    // it cannot be refused from a free configuration, but a reset may start in one
-                    out = world.reset_arm(&last_free);
+                    // A1: "if blocked: apply a backward action" (to the last contact-free configuration)
+                    out = world.move_arm_to(&last_free);
+                    if out.blocked {
+                        // it cannot be refused from a free configuration, but a reset may start in one
+                        out = world.reset_arm(&last_free);
+                    }
+                    backward += 1;
+                } else {
+                    // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
+                    let q = world.arm_angles();
+                    state(&q_cam, &q, &out.touch, &mut s);
+                    st.agent.act(&s, &mut a)?;
+                    for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
+                        *ai = (*ai + j).clamp(bounds.min[i], bounds.max[i]);
+                    }
+                    out = contact_step(world, &a, cfg.guarded_halvings, cfg.slide);
+                    // A1: "compute r_t, sense s_{t+1}; add (s_t, a_t, r_t, s_{t+1}) to T_buf"
+                    let q2 = world.arm_angles();
+                    let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
+                    state(&q_cam, &q2, &out.touch, &mut s2);
+                    // a refused step is a transition too: s_{t+1} is the state sensed after it, where
+                    // the arm was stopped (the listing's order: the backward action comes next)
+                    let timeout = t + 1 == cfg.max_steps;
+                    st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;
+                    ret += r;
+                    if contact_free(&out) {
+                        last_free = q2;
+                    }
+                    // A1: "sample N_b transitions; update Q_phi and pi_theta with DDPG"
+                    if st.replay.len() >= cfg.warmup_transitions.max(cfg.ddpg.batch_size) {
+                        let stats = st.agent.update(&st.replay, rng)?;
+                        st.critic_loss = stats.critic_loss;
+                        st.mean_q = stats.mean_q;
+                    }
+                    success = done;
                 }
-                backward += 1;
-            } else {
-                // A1: "else: update the OU noise; apply a_t <- pi_theta(s_t) + noise"
-                let q = world.arm_angles();
-                state(&q_cam, &q, &out.touch, &mut s);
-                st.agent.act(&s, &mut a)?;
-                for (i, (ai, j)) in a.iter_mut().zip(noise.sample(rng)).enumerate() {
-                    *ai = (*ai + j).clamp(bounds.min[i], bounds.max[i]);
+                // A1: "cond <- success or t == N_max - 1; t <- t + 1" (the loop's bound is N_max)
+                if success {
+                    break;
                 }
-                out = contact_step(world, &a, cfg.guarded_halvings, cfg.slide);
-                // A1: "compute r_t, sense s_{t+1}; add (s_t, a_t, r_t, s_{t+1}) to T_buf"
-                let q2 = world.arm_angles();
-                let (r, done) = reward(cfg, &out, &q_cam, &predict(f_eta, &q2));
-                state(&q_cam, &q2, &out.touch, &mut s2);
-                // a refused step is a transition too: s_{t+1} is the state sensed after it, where
-                // the arm was stopped (the listing's order: the backward action comes next)
-                let timeout = t + 1 == cfg.max_steps;
-                st.replay.push(&s, &a, r, &s2, done, timeout && !done)?;
-                ret += r;
-                if contact_free(&out) {
-                    last_free = q2;
-                }
-                // A1: "sample N_b transitions; update Q_phi and pi_theta with DDPG"
-                if st.replay.len() >= cfg.warmup_transitions.max(cfg.ddpg.batch_size) {
-                    let stats = st.agent.update(&st.replay, rng)?;
-                    st.critic_loss = stats.critic_loss;
-                    st.mean_q = stats.mean_q;
-                }
-                success = done;
             }
-            // A1: "cond <- success or t == N_max - 1; t <- t + 1" (the loop's bound is N_max)
-            if success {
-                break;
-            }
-        }
-        // A1: "if n_eps >= N_start: append (q_cam, success) to D" (circular: the oldest goes)
-        let d = &mut st.database;
-        if n_eps >= cfg.n_start {
-            if d.len() == cfg.n_d {
-                d.pop_front();
-            }
-            d.push_back((q_cam, success));
-        }
-        // A1: "if |D| >= N_upd: update Re_alpha"
-        if d.len() >= cfg.n_upd {
-            let n = cfg.re_alpha.batch_size.min(d.len());
-            for _ in 0..cfg.re_alpha_batches {
-                xb.clear();
-                yb.clear();
-                for _ in 0..n {
-                    let (x, y) = d[rng.random_range(0..d.len())];
-                    xb.extend(x);
-                    yb.push(y as u8 as f32);
+            // A1: "if n_eps >= N_start: append (q_cam, success) to D" (circular: the oldest goes)
+            let d = &mut st.database;
+            if n_eps >= cfg.n_start {
+                if d.len() == cfg.n_d {
+                    d.pop_front();
                 }
-                st.re_alpha_loss = st.re_alpha.train_step(&xb, &yb, n)?;
+                d.push_back((q_cam, success));
+            }
+            // A1: "if |D| >= N_upd: update Re_alpha"
+            if d.len() >= cfg.n_upd {
+                let n = cfg.re_alpha.batch_size.min(d.len());
+                for _ in 0..cfg.re_alpha_batches {
+                    xb.clear();
+                    yb.clear();
+                    for _ in 0..n {
+                        let (x, y) = d[rng.random_range(0..d.len())];
+                        xb.extend(x);
+                        yb.push(y as u8 as f32);
+                    }
+                    st.re_alpha_loss = st.re_alpha.train_step(&xb, &yb, n)?;
+                }
+            }
+            let reachable = label.as_mut().map(|l| l.answer());
+            // A1: "n_eps <- n_eps + 1"
+            on_episode(&ReachEpisode {
+                episode: n_eps,
+                steps,
+                success,
+                reachable,
+                predicted,
+                episode_return: ret,
+                critic_loss: st.critic_loss,
+                mean_q: st.mean_q,
+                re_alpha_loss: st.re_alpha_loss,
+                d_size: st.database.len(),
+                backward,
+                final_gaze_error: {
+                    let v = predict(f_eta, &task.world.arm_angles());
+                    q_cam.iter().zip(&v).map(|(a, b)| (a - b).powi(2)).sum::<f32>().sqrt()
+                },
+                q_cam_fix: q_cam,
+                wall_s: start.elapsed().as_secs_f64(),
+            });
+            let (save, stop) = after_episode(n_eps + 1, cfg.checkpoint_every, cfg.episodes);
+            if let Some(hook) = checkpoint.as_mut().filter(|_| save) {
+                st.next_episode = n_eps + 1;
+                hook(&st, rng)?;
+            }
+            if let Some(s) = stop {
+                return Err(within_reach_learn::stop::stopped(s, n_eps + 1));
             }
         }
-        let reachable = label.as_mut().map(|l| l.answer());
-        // A1: "n_eps <- n_eps + 1"
-        on_episode(&ReachEpisode {
-            episode: n_eps,
-            steps,
-            success,
-            reachable,
-            predicted,
-            episode_return: ret,
-            critic_loss: st.critic_loss,
-            mean_q: st.mean_q,
-            re_alpha_loss: st.re_alpha_loss,
-            d_size: st.database.len(),
-            backward,
-            final_gaze_error: {
-                let v = predict(f_eta, &task.world.arm_angles());
-                q_cam.iter().zip(&v).map(|(a, b)| (a - b).powi(2)).sum::<f32>().sqrt()
-            },
-            q_cam_fix: q_cam,
-            wall_s: start.elapsed().as_secs_f64(),
-        });
-        let (save, stop) = after_episode(n_eps + 1, cfg.checkpoint_every, cfg.episodes);
-        if let Some(hook) = checkpoint.as_mut().filter(|_| save) {
-            st.next_episode = n_eps + 1;
-            hook(&st, rng)?;
-        }
-        if let Some(s) = stop {
-            return Err(within_reach_learn::stop::stopped(s, n_eps + 1));
-        }
-    }
+        Ok(())
+    })?;
     st.next_episode = cfg.episodes;
     Ok(st)
 }

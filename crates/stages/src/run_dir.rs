@@ -1167,6 +1167,7 @@ fn reach_loop(
         &mut fixator,
         &mut stage2.f_eta,
         &mut rng,
+        run.seed,
         label,
         resume,
         Some(&mut hook),

@@ -7,7 +7,8 @@ use within_reach_sim::{ArmOutcome, SimConfig, World};
 use within_reach_stages::fixation::{FixationConfig, FixationPolicy};
 use within_reach_stages::perception::{AnomalyConfig, AnomalyLocaliser};
 use within_reach_stages::reach::{
-    Fixator, LabelNow, ReachConfig, ReachEpisode, ReachState, Slide, contact_step, guarded_step, reward, state, train,
+    Fixator, LabelNow, ReachConfig, ReachEpisode, ReachState, Slide, contact_step, fixation_stream, guarded_step,
+    reward, state, train,
 };
 
 #[test]
@@ -186,6 +187,7 @@ fn train_near_table(world: &World, cfg: &ReachConfig, on_episode: impl FnMut(&Re
         &mut fixator,
         &mut f_eta,
         &mut rng,
+        7,
         None,
         None,
         None,
@@ -284,6 +286,7 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         &mut fixator,
         &mut f_eta,
         &mut rng,
+        7,
         Some(&mut label),
         None,
         None,
@@ -329,6 +332,7 @@ fn algorithm_1_fills_d_from_n_start_trains_re_alpha_and_only_writes_labels_down(
         &mut fixator2,
         &mut f_eta2,
         &mut rng2,
+        7,
         None,
         None,
         None,
@@ -518,5 +522,47 @@ fn sliding_moves_along_the_contact_never_into_it() {
     assert!(
         refused >= 20 && further >= 10,
         "refused {refused}, slid further than the guarded step {further}, stuck {stuck}, completed {completed}"
+    );
+}
+
+/// `fixation_beside`: pi_fix on a thread of its own gives each episode the object and the
+/// q_cam_fix that pi_fix gives from that episode's own stream alone, whatever the training drew;
+/// two runs are the same run, and the in-thread run (the training's stream) fixates others.
+#[test]
+fn fixations_beside_the_training_come_from_each_episodes_own_stream() {
+    let world = World::default_robot(SimConfig::default()).unwrap();
+    let mut cfg = near_table(8);
+    cfg.fixation_beside = true;
+    let rows = |cfg: &ReachConfig| {
+        let mut rows = Vec::new();
+        train_near_table(&world, cfg, |m| rows.push(m.clone()));
+        rows
+    };
+    let (a, b) = (rows(&cfg), rows(&cfg));
+    assert_eq!(a.len(), 8);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x.steps, x.success, x.q_cam_fix), (y.steps, y.success, y.q_cam_fix));
+        assert_eq!(x.episode_return.to_bits(), y.episode_return.to_bits());
+    }
+    // what pi_fix does alone, episode by episode, from the streams of train_near_table's seed 7
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let (fcfg, mut localiser, mut policy) = cheap_pi_fix(&world, &mut rng);
+    let mut fixator = Fixator {
+        config: &fcfg,
+        policy: &mut policy,
+        localiser: &mut localiser,
+    };
+    let mut task = fcfg.head_task(&world);
+    for (e, row) in a.iter().enumerate() {
+        let q = fixator.place_and_fixate(&mut task, cfg.object_set, &mut fixation_stream(7, e));
+        assert_eq!(row.q_cam_fix, q, "episode {e}");
+    }
+    let distinct: std::collections::HashSet<_> = a.iter().map(|m| m.q_cam_fix.map(f32::to_bits)).collect();
+    assert!(distinct.len() > 4, "the episodes fixate different objects");
+    cfg.fixation_beside = false;
+    let here = rows(&cfg);
+    assert_ne!(
+        here.iter().map(|m| m.q_cam_fix).collect::<Vec<_>>(),
+        a.iter().map(|m| m.q_cam_fix).collect::<Vec<_>>()
     );
 }

@@ -48,7 +48,19 @@ fn stages_1_2_and_a_tiny_stage_3(episodes: usize, every: usize) -> (World, tempf
 
 #[test]
 fn a_killed_and_resumed_stage_3_equals_an_uninterrupted_one() {
-    let (world, tmp, run) = stages_1_2_and_a_tiny_stage_3(14, 3);
+    killed_and_resumed_equals_uninterrupted(false);
+}
+
+/// The same with pi_fix on a thread of its own: a kill leaves that thread ahead of the training,
+/// and the resumed run still fixates each episode's object as the uninterrupted one did.
+#[test]
+fn a_killed_and_resumed_stage_3_with_the_fixation_beside_equals_an_uninterrupted_one() {
+    killed_and_resumed_equals_uninterrupted(true);
+}
+
+fn killed_and_resumed_equals_uninterrupted(fixation_beside: bool) {
+    let (world, tmp, mut run) = stages_1_2_and_a_tiny_stage_3(14, 3);
+    run.reach.fixation_beside = fixation_beside;
     // a labeller that depends on the world only, as the evaluation's does
     let label = |w: &World| w.arm_angles()[0] > 0.0;
 
