@@ -1,4 +1,12 @@
-//! Row-major single-precision GEMM on `matrixmultiply`, with transposes expressed as strides.
+//! Row-major single-precision GEMM, with transposes expressed as strides.
+//!
+//! `C = op(A) op(B)` (alpha 1, beta 0, every call of the fast path) runs on its own AVX-512
+//! kernel where the CPU has AVX-512 ([`avx512`]), and on `matrixmultiply` otherwise. The kernel
+//! gives `matrixmultiply`'s AVX-512 results to the bit: each element is one sequential FMA chain
+//! over `k` within blocks of 256 (`matrixmultiply`'s `kc`), the blocks' sums added in order. It
+//! reads the operands in place instead of packing them (the packing was a quarter of stage 1's
+//! time: the conv layers' products have a short side of 17-32 and long operands read across their
+//! rows), and it transposes only the smaller operand when both are read along `k`.
 
 /// `c[m, n] = alpha * op(a) * op(b) + beta * c`, all row-major.
 ///
@@ -33,6 +41,13 @@ pub(crate) fn gemm(
     }
     if k == 1 {
         outer(m, n, alpha, a, b, beta, c);
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if alpha == 1.0 && beta == 0.0 && m > 0 && n > 0 && k > 0 && avx512::available() {
+        // SAFETY: AVX-512F is present; the asserts above bound every index the kernel reads or
+        // writes inside the slices, and `c` does not alias `a` or `b`.
+        unsafe { avx512::product(m, k, n, a, a_t, b, b_t, c) };
         return;
     }
     let (rsa, csa) = if a_t { (1, m as isize) } else { (k as isize, 1) };
@@ -112,6 +127,224 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// `C = op(A) op(B)` on AVX-512 without packing, bit for bit `matrixmultiply`'s AVX-512 kernel
+/// at alpha 1 and beta 0 (see the module's header).
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use std::arch::x86_64::*;
+    use std::cell::RefCell;
+
+    /// `matrixmultiply`'s `kc` for `f32` (its `S_KC`): the length of each FMA chain.
+    pub(super) const KC: usize = 256;
+
+    thread_local! {
+        /// Scratch for a transposed operand and a transposed result (grown, never shrunk).
+        static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+    }
+
+    pub(super) fn available() -> bool {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+
+    /// `c[m, n] = op(a) op(b)`, the operands as in [`super::gemm`].
+    ///
+    /// # Safety
+    /// AVX-512F must be available; `a`, `b` and `c` must hold `m k`, `k n` and `m n` values.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn product(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: &[f32],
+        a_t: bool,
+        b: &[f32],
+        b_t: bool,
+        c: &mut [f32],
+    ) {
+        let (rsa, csa) = if a_t { (1, m) } else { (k, 1) };
+        if !b_t {
+            // SAFETY: as the caller's
+            unsafe { nn(m, k, n, a.as_ptr(), rsa, csa, b.as_ptr(), n, c.as_mut_ptr(), n) };
+            return;
+        }
+        // b is read along k. Either transpose b ([n, k] -> [k, n]), or compute c^T = b a^T, whose
+        // right operand is a read along its rows ([k, m]: a itself when a_t, else a transposed),
+        // and transpose the [n, m] result: whichever copies fewer values.
+        let via_ct = (if a_t { 0 } else { m * k }) + m * n < k * n;
+        SCRATCH.with_borrow_mut(|(t, ct)| {
+            if via_ct {
+                let right: &[f32] = if a_t {
+                    a
+                } else {
+                    transpose(a, m, k, t);
+                    t
+                };
+                ct.resize(n * m, 0.0);
+                // SAFETY: b is [n, k] row-major, right [k, m], ct [n, m]
+                unsafe { nn(n, k, m, b.as_ptr(), k, 1, right.as_ptr(), m, ct.as_mut_ptr(), m) };
+                for (i, row) in c.chunks_exact_mut(n).take(m).enumerate() {
+                    for (j, v) in row.iter_mut().enumerate() {
+                        *v = ct[j * m + i];
+                    }
+                }
+            } else {
+                transpose(b, n, k, t);
+                // SAFETY: t is b as [k, n] row-major
+                unsafe { nn(m, k, n, a.as_ptr(), rsa, csa, t.as_ptr(), n, c.as_mut_ptr(), n) };
+            }
+        });
+    }
+
+    /// `dst[c, r] = src[r, c]` for a row-major `[rows, cols]` source.
+    fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut Vec<f32>) {
+        dst.resize(rows * cols, 0.0);
+        const B: usize = 16;
+        for r0 in (0..rows).step_by(B) {
+            for c0 in (0..cols).step_by(B) {
+                for r in r0..(r0 + B).min(rows) {
+                    for c in c0..(c0 + B).min(cols) {
+                        dst[c * rows + r] = src[r * cols + c];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Lanes `j0 + 16 v ..` below `n` of each of `V` vectors.
+    #[inline(always)]
+    fn masks<const V: usize>(j0: usize, n: usize) -> [__mmask16; V] {
+        std::array::from_fn(|v| {
+            let left = n.saturating_sub(j0 + 16 * v).min(16);
+            ((1u32 << left) - 1) as __mmask16
+        })
+    }
+
+    /// `c = A B`, `A[i, p]` at `a[i rsa + p csa]`, `B` row-major with row stride `ldb`, `c` with
+    /// row stride `ldc`.
+    ///
+    /// # Safety
+    /// AVX-512F; every index named above inside its allocation.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn nn(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        c: *mut f32,
+        ldc: usize,
+    ) {
+        // SAFETY: as the caller's, for each
+        unsafe {
+            match n.div_ceil(16) {
+                1 => panels::<1, 14>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
+                2 => panels::<2, 12>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
+                3 => panels::<3, 8>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
+                _ => panels::<4, 6>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
+            }
+        }
+    }
+
+    /// [`nn`] in column panels of `16 V` and row groups of `R`, per block of [`KC`] along `k`.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn panels<const V: usize, const R: usize>(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        c: *mut f32,
+        ldc: usize,
+    ) {
+        for p0 in (0..k).step_by(KC) {
+            let kc = (k - p0).min(KC);
+            let first = p0 == 0;
+            for j0 in (0..n).step_by(16 * V) {
+                let mk = masks::<V>(j0, n);
+                let mut i0 = 0;
+                while i0 < m {
+                    let rows = m - i0;
+                    // SAFETY: rows i0.., columns j0.. (masked to n), depth p0..p0 + kc are inside
+                    let (ai, bj, cij) =
+                        unsafe { (a.add(i0 * rsa + p0 * csa), b.add(p0 * ldb + j0), c.add(i0 * ldc + j0)) };
+                    // SAFETY: as above
+                    let step = unsafe {
+                        if rows >= R {
+                            tile::<R, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
+                            R
+                        } else if rows >= 4 {
+                            tile::<4, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
+                            4
+                        } else if rows >= 2 {
+                            tile::<2, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
+                            2
+                        } else {
+                            tile::<1, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
+                            1
+                        }
+                    };
+                    i0 += step;
+                }
+            }
+        }
+    }
+
+    /// One `R x 16 V` tile over `kc` steps of `k`: one FMA chain per element from zero, then
+    /// stored (`first` block) or added to `c`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn tile<const R: usize, const V: usize>(
+        kc: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        mk: &[__mmask16; V],
+        c: *mut f32,
+        ldc: usize,
+        first: bool,
+    ) {
+        let mut acc = [[_mm512_setzero_ps(); V]; R];
+        for p in 0..kc {
+            // SAFETY: masked-off lanes are not read; the others are inside `b` and `a`
+            unsafe {
+                let row = b.add(p * ldb);
+                let bv: [__m512; V] = std::array::from_fn(|v| _mm512_maskz_loadu_ps(mk[v], row.add(16 * v)));
+                for (r, acc_r) in acc.iter_mut().enumerate() {
+                    let av = _mm512_set1_ps(*a.add(r * rsa + p * csa));
+                    for v in 0..V {
+                        acc_r[v] = _mm512_fmadd_ps(av, bv[v], acc_r[v]);
+                    }
+                }
+            }
+        }
+        for (r, acc_r) in acc.iter().enumerate() {
+            for v in 0..V {
+                // SAFETY: masked-off lanes are neither read nor written
+                unsafe {
+                    let cp = c.add(r * ldc + 16 * v);
+                    let out = if first {
+                        acc_r[v]
+                    } else {
+                        _mm512_add_ps(_mm512_maskz_loadu_ps(mk[v], cp), acc_r[v])
+                    };
+                    _mm512_mask_storeu_ps(cp, mk[v], out);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::gemm;
@@ -131,6 +364,78 @@ mod tests {
             }
         }
         c
+    }
+
+    /// `matrixmultiply` itself on the same operands (the path [`gemm`] takes without AVX-512).
+    fn matrixmultiply(m: usize, k: usize, n: usize, a: &[f32], a_t: bool, b: &[f32], b_t: bool) -> Vec<f32> {
+        let (rsa, csa) = if a_t { (1, m as isize) } else { (k as isize, 1) };
+        let (rsb, csb) = if b_t { (1, k as isize) } else { (n as isize, 1) };
+        let mut c = vec![f32::NAN; m * n];
+        // SAFETY: the operands hold m k, k n and m n values, as the strides reach
+        unsafe {
+            matrixmultiply::sgemm(
+                m,
+                k,
+                n,
+                1.0,
+                a.as_ptr(),
+                rsa,
+                csa,
+                b.as_ptr(),
+                rsb,
+                csb,
+                0.0,
+                c.as_mut_ptr(),
+                n as isize,
+                1,
+            )
+        };
+        c
+    }
+
+    /// The product gives `matrixmultiply`'s bits (on a CPU with AVX-512 this checks the
+    /// unpacked kernel against `matrixmultiply`'s AVX-512 one; elsewhere both are
+    /// `matrixmultiply`): the shapes of the conv and MLP layers, chains longer than one block of
+    /// 256, and seeded random shapes with every transpose.
+    #[test]
+    fn the_product_has_matrixmultiplys_bits() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut shapes = vec![
+            (17, 50, 3136),
+            (32, 153, 2304),
+            (32, 288, 1600),
+            (17, 3136, 50),
+            (32, 2304, 153),
+            (32, 1600, 288),
+            (153, 32, 2304),
+            (288, 32, 1600),
+            (64, 400, 300),
+            (400, 64, 300),
+            (64, 300, 400),
+            (1, 300, 3),
+            (3, 513, 17),
+            (16, 256, 16),
+            (15, 257, 33),
+        ];
+        for _ in 0..60 {
+            shapes.push((
+                rng.random_range(1..40),
+                rng.random_range(2..700),
+                rng.random_range(2..90),
+            ));
+        }
+        for &(m, k, n) in &shapes {
+            for &(a_t, b_t) in &[(false, false), (true, false), (false, true), (true, true)] {
+                let a: Vec<f32> = (0..m * k).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+                let b: Vec<f32> = (0..k * n).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+                let want = matrixmultiply(m, k, n, &a, a_t, &b, b_t);
+                let mut c = vec![f32::NAN; m * n];
+                gemm(m, k, n, 1.0, &a, a_t, &b, b_t, 0.0, &mut c);
+                let same = c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "{m}x{k}x{n} a_t={a_t} b_t={b_t}: not matrixmultiply's bits");
+            }
+        }
     }
 
     #[test]
