@@ -6,7 +6,10 @@
 //! over `k` within blocks of 256 (`matrixmultiply`'s `kc`), the blocks' sums added in order. It
 //! reads the operands in place instead of packing them (the packing was a quarter of stage 1's
 //! time: the conv layers' products have a short side of 17-32 and long operands read across their
-//! rows), and it transposes only the smaller operand when both are read along `k`.
+//! rows). Its vector lanes run along one side of the result: along `n` (`C = A B`), or along
+//! `m` (`C^T = B^T A^T`, transposed back), whichever a count of FMA vectors and copied values
+//! finds cheaper; the narrow products (the actor's 7 outputs, a conv layer's 17-32 channels) get
+//! their lanes along the long side.
 
 /// `c[m, n] = alpha * op(a) * op(b) + beta * c`, all row-major.
 ///
@@ -14,7 +17,7 @@
 /// transposed when `b_t`. Panics if a slice is too short (a programming error, never user input).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub(crate) fn gemm(
+pub fn gemm(
     m: usize,
     k: usize,
     n: usize,
@@ -137,6 +140,9 @@ mod avx512 {
     /// `matrixmultiply`'s `kc` for `f32` (its `S_KC`): the length of each FMA chain.
     pub(super) const KC: usize = 256;
 
+    /// What one copied value costs against one FMA vector, in [`product`]'s choice.
+    const COPY: usize = 2;
+
     thread_local! {
         /// Scratch for a transposed operand and a transposed result (grown, never shrunk).
         static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
@@ -161,18 +167,27 @@ mod avx512 {
         b_t: bool,
         c: &mut [f32],
     ) {
+        // The kernel's vector lanes run along the columns of its result, whose right operand it
+        // reads along its rows. Lanes along j (c = A B) need B read along j: b itself, or b
+        // transposed when b_t. Lanes along i (c^T = B^T A^T, then transposed into c) need A read
+        // along i: a itself when a_t, else a transposed. Each costs its FMA vectors (idle lanes
+        // of a last partial vector included) and its copies: the cheaper one runs.
+        let vectors = |x: usize| x.div_ceil(16);
+        let cost_j = m * k * vectors(n) + if b_t { COPY * k * n } else { 0 };
+        let cost_i = n * k * vectors(m) + COPY * (if a_t { 0 } else { m * k } + m * n);
         let (rsa, csa) = if a_t { (1, m) } else { (k, 1) };
-        if !b_t {
-            // SAFETY: as the caller's
-            unsafe { nn(m, k, n, a.as_ptr(), rsa, csa, b.as_ptr(), n, c.as_mut_ptr(), n) };
-            return;
-        }
-        // b is read along k. Either transpose b ([n, k] -> [k, n]), or compute c^T = b a^T, whose
-        // right operand is a read along its rows ([k, m]: a itself when a_t, else a transposed),
-        // and transpose the [n, m] result: whichever copies fewer values.
-        let via_ct = (if a_t { 0 } else { m * k }) + m * n < k * n;
+        let (rsb, csb) = if b_t { (1, k) } else { (n, 1) };
         SCRATCH.with_borrow_mut(|(t, ct)| {
-            if via_ct {
+            if cost_j <= cost_i {
+                let right: &[f32] = if b_t {
+                    transpose(b, n, k, t);
+                    t
+                } else {
+                    b
+                };
+                // SAFETY: right is [k, n] row-major, c [m, n]
+                unsafe { nn(m, k, n, a.as_ptr(), rsa, csa, right.as_ptr(), n, c.as_mut_ptr(), n) };
+            } else {
                 let right: &[f32] = if a_t {
                     a
                 } else {
@@ -180,17 +195,13 @@ mod avx512 {
                     t
                 };
                 ct.resize(n * m, 0.0);
-                // SAFETY: b is [n, k] row-major, right [k, m], ct [n, m]
-                unsafe { nn(n, k, m, b.as_ptr(), k, 1, right.as_ptr(), m, ct.as_mut_ptr(), m) };
+                // SAFETY: B^T[j, p] is b at j rsb + p csb, right is [k, m] row-major, ct [n, m]
+                unsafe { nn(n, k, m, b.as_ptr(), csb, rsb, right.as_ptr(), m, ct.as_mut_ptr(), m) };
                 for (i, row) in c.chunks_exact_mut(n).take(m).enumerate() {
                     for (j, v) in row.iter_mut().enumerate() {
                         *v = ct[j * m + i];
                     }
                 }
-            } else {
-                transpose(b, n, k, t);
-                // SAFETY: t is b as [k, n] row-major
-                unsafe { nn(m, k, n, a.as_ptr(), rsa, csa, t.as_ptr(), n, c.as_mut_ptr(), n) };
             }
         });
     }
@@ -249,7 +260,8 @@ mod avx512 {
         }
     }
 
-    /// [`nn`] in column panels of `16 V` and row groups of `R`, per block of [`KC`] along `k`.
+    /// [`nn`] in column panels of `16 V` (the last one as narrow as its columns allow) and row
+    /// groups of `R`, per block of [`KC`] along `k`.
     #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx512f")]
     unsafe fn panels<const V: usize, const R: usize>(
@@ -268,31 +280,90 @@ mod avx512 {
             let kc = (k - p0).min(KC);
             let first = p0 == 0;
             for j0 in (0..n).step_by(16 * V) {
-                let mk = masks::<V>(j0, n);
-                let mut i0 = 0;
-                while i0 < m {
-                    let rows = m - i0;
-                    // SAFETY: rows i0.., columns j0.. (masked to n), depth p0..p0 + kc are inside
-                    let (ai, bj, cij) =
-                        unsafe { (a.add(i0 * rsa + p0 * csa), b.add(p0 * ldb + j0), c.add(i0 * ldc + j0)) };
-                    // SAFETY: as above
-                    let step = unsafe {
-                        if rows >= R {
-                            tile::<R, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
-                            R
-                        } else if rows >= 4 {
-                            tile::<4, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
-                            4
-                        } else if rows >= 2 {
-                            tile::<2, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
-                            2
-                        } else {
-                            tile::<1, V>(kc, ai, rsa, csa, bj, ldb, &mk, cij, ldc, first);
-                            1
-                        }
-                    };
-                    i0 += step;
+                // SAFETY: depth p0..p0 + kc and columns j0.. (masked to n) are inside
+                let (ap, bp, cp) = unsafe { (a.add(p0 * csa), b.add(p0 * ldb + j0), c.add(j0)) };
+                let panel = Panel {
+                    m,
+                    kc,
+                    a: ap,
+                    rsa,
+                    csa,
+                    b: bp,
+                    ldb,
+                    c: cp,
+                    ldc,
+                    first,
+                };
+                // SAFETY: as the caller's
+                unsafe {
+                    match (n - j0).div_ceil(16).min(V) {
+                        1 => panel.rows::<R, 1>(j0, n),
+                        2 => panel.rows::<R, 2>(j0, n),
+                        3 => panel.rows::<R, 3>(j0, n),
+                        _ => panel.rows::<R, 4>(j0, n),
+                    }
                 }
+            }
+        }
+    }
+
+    /// One column panel of one block of `k`: rows `0..m` of `a`, the block's rows of `b` from
+    /// the panel's first column, `c` from the panel's first column.
+    struct Panel {
+        m: usize,
+        kc: usize,
+        a: *const f32,
+        rsa: usize,
+        csa: usize,
+        b: *const f32,
+        ldb: usize,
+        c: *mut f32,
+        ldc: usize,
+        first: bool,
+    }
+
+    impl Panel {
+        /// The panel's rows in groups of `R` (then 4, 2, 1), `V` vectors wide, masked to `n`.
+        ///
+        /// # Safety
+        /// AVX-512F; the panel's rows, its block and its unmasked columns inside their operands.
+        #[target_feature(enable = "avx512f")]
+        unsafe fn rows<const R: usize, const V: usize>(&self, j0: usize, n: usize) {
+            let mk = masks::<V>(j0, n);
+            let Panel {
+                m,
+                kc,
+                a,
+                rsa,
+                csa,
+                b,
+                ldb,
+                c,
+                ldc,
+                first,
+            } = *self;
+            let mut i0 = 0;
+            while i0 < m {
+                let rows = m - i0;
+                // SAFETY: rows i0.. are inside a and c
+                let (ai, ci) = unsafe { (a.add(i0 * rsa), c.add(i0 * ldc)) };
+                // SAFETY: as the caller's
+                let step = unsafe {
+                    if rows >= R {
+                        tile::<R, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
+                        R
+                    } else if rows >= 4 {
+                        tile::<4, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
+                        4
+                    } else if rows >= 2 {
+                        tile::<2, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
+                        2
+                    } else {
+                        tile::<1, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
+                        1
+                    }
+                };
+                i0 += step;
             }
         }
     }

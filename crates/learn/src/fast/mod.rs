@@ -3,7 +3,7 @@
 pub mod adam;
 pub mod conv;
 pub mod denormal;
-pub(crate) mod gemm;
+pub mod gemm;
 pub mod mlp;
 
 pub use adam::{Adam, AdamConfig};
