@@ -78,13 +78,13 @@
 //!   the plain 2-norm in degrees, and the critic's decay").
 //! - **Checkpoints** (not in the paper): every `checkpoint_every` episodes the caller may save the
 //!   loop's whole state ([`ReachState`] and the random stream) and resume exactly.
-//! - **pi_fix beside the training** (`fixation_beside`, not in the paper, false in every preset):
+//! - **pi_fix beside the training** (`fixation_beside`, not in the paper; the quick preset's):
 //!   each episode's object placement and fixation run on a thread of their own, ahead of the
 //!   training, each from a random stream of its own (the stage's seed, stream `1 + episode`), so
-//!   that the fixation, about a fifth of the stage's time, runs beside the updates on a second
-//!   core. The same method with other random draws: a run's numbers differ from the in-thread
-//!   run's, and a preset adopts it only on the held-out seeds' figures (BENCHMARKS.md, "Stage 3:
-//!   pi_fix beside the training").
+//!   that the fixation, about a quarter of the stage's time in the training's thread
+//!   (BENCHMARKS.md, 2026-12-24), runs beside the updates on a second core. The same method with
+//!   other random draws; the quick preset adopted it on the held-out seeds' figures
+//!   (EXPERIMENTS.md, "Stage 3: pi_fix beside the training, the held-out seeds 101-105").
 //! - **Ground truth** never enters this file: the caller may pass a labeller (the evaluation
 //!   crate's) whose answer is written to the metrics beside the robot's own figures, never read.
 
@@ -216,11 +216,11 @@ pub struct ReachConfig {
     /// along the contact" and the held-out entry after it).
     pub slide: Slide,
     /// pi_fix's fixation of each episode's object on a thread of its own, ahead of the training
-    /// (not in the paper; default false): each episode's object and pi_fix's start search then
+    /// (not in the paper; the paper and tiny presets' false, the quick preset's true): each episode's object and pi_fix's start search then
     /// draw from a stream of their own (the stage's seed, stream `1 + episode`) instead of the
     /// training's stream, so the run's numbers differ from `false`'s while the method is the
-    /// same; the fixation (about a quarter of the stage's time alone) runs on the second core
-    /// beside the updates. A resumed run is still the same run (the streams depend on the
+    /// same; the fixation (about a quarter of the stage's time in the training's thread) runs on
+    /// the second core beside the updates. A resumed run is still the same run (the streams depend on the
     /// episode only).
     pub fixation_beside: bool,
 }
@@ -400,6 +400,11 @@ impl ReachConfig {
                 // against 94.1 +- 2.5%, the policy without noise at 89.8-95.4% against 74-81%:
                 // EXPERIMENTS.md, "Stage 3: sliding along the contact, the held-out seeds 101-105")
                 c.slide = Slide::Stay;
+                // pi_fix on a thread of its own beside the training: the same method with other
+                // random draws, stage 3 in about 0.85x the time; it held the targets on the
+                // held-out seeds 101-105 (EXPERIMENTS.md, "Stage 3: pi_fix beside the training,
+                // the held-out seeds 101-105")
+                c.fixation_beside = true;
                 c
             }
             Preset::Tiny => {

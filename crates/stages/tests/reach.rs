@@ -77,6 +77,12 @@ fn defaults_are_the_papers_tables() {
     ] {
         assert_eq!(ReachConfig::preset(p).slide, slide, "{p}");
     }
+    // pi_fix beside the training is the quick preset's only (EXPERIMENTS.md, "Stage 3: pi_fix
+    // beside the training, the held-out seeds 101-105"); the paper and tiny presets keep the
+    // training's stream
+    for (p, beside) in [(Preset::Paper, false), (Preset::Quick, true), (Preset::Tiny, false)] {
+        assert_eq!(ReachConfig::preset(p).fixation_beside, beside, "{p}");
+    }
     let e = ReachConfig {
         guarded_halvings: 21,
         ..ReachConfig::default()
