@@ -14,7 +14,7 @@
 use std::time::Instant;
 
 use within_reach_experiments::Args;
-use within_reach_learn::fast::gemm::gemm;
+use within_reach_learn::fast::gemm::{gemm, matrixmultiply_gemm};
 
 /// Microseconds per product of matrixmultiply (`fast` false) or the fast path's `gemm`.
 #[allow(clippy::too_many_arguments)]
@@ -22,32 +22,12 @@ fn time(m: usize, k: usize, n: usize, at: bool, bt: bool, iters: usize, fast: bo
     let a: Vec<f32> = (0..m * k).map(|i| ((i * 7919) % 13) as f32 / 13.0 - 0.5).collect();
     let b: Vec<f32> = (0..k * n).map(|i| ((i * 104_729) % 11) as f32 / 11.0 - 0.5).collect();
     let mut c = vec![0.0f32; m * n];
-    let (rsa, csa) = if at { (1, m as isize) } else { (k as isize, 1) };
-    let (rsb, csb) = if bt { (1, k as isize) } else { (n as isize, 1) };
     let t = Instant::now();
     for _ in 0..iters {
         if fast {
             gemm(m, k, n, 1.0, &a, at, &b, bt, 0.0, &mut c);
         } else {
-            // SAFETY: a, b and c hold m*k, k*n and m*n values, matching the strides.
-            unsafe {
-                matrixmultiply::sgemm(
-                    m,
-                    k,
-                    n,
-                    1.0,
-                    a.as_ptr(),
-                    rsa,
-                    csa,
-                    b.as_ptr(),
-                    rsb,
-                    csb,
-                    0.0,
-                    c.as_mut_ptr(),
-                    n as isize,
-                    1,
-                );
-            }
+            matrixmultiply_gemm(m, k, n, 1.0, &a, at, &b, bt, 0.0, &mut c);
         }
     }
     std::hint::black_box(&c);

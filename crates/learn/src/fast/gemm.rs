@@ -29,9 +29,7 @@ pub fn gemm(
     beta: f32,
     c: &mut [f32],
 ) {
-    assert!(a.len() >= m * k, "gemm: a has {} values, needs {}", a.len(), m * k);
-    assert!(b.len() >= k * n, "gemm: b has {} values, needs {}", b.len(), k * n);
-    assert!(c.len() >= m * n, "gemm: c has {} values, needs {}", c.len(), m * n);
+    check(m, k, n, a, b, c);
     // The critic's 1-wide output layer: matrixmultiply runs these at a few GFLOP/s (packing a
     // whole operand for one column), so they get plain vectorisable loops.
     if n == 1 && !b_t {
@@ -48,15 +46,34 @@ pub fn gemm(
     }
     #[cfg(target_arch = "x86_64")]
     if alpha == 1.0 && beta == 0.0 && m > 0 && n > 0 && k > 0 && avx512::available() {
-        // SAFETY: AVX-512F is present; the asserts above bound every index the kernel reads or
+        // SAFETY: AVX-512F is present; `check` bounds every index the kernel reads or
         // writes inside the slices, and `c` does not alias `a` or `b`.
         unsafe { avx512::product(m, k, n, a, a_t, b, b_t, c) };
         return;
     }
+    matrixmultiply_gemm(m, k, n, alpha, a, a_t, b, b_t, beta, c);
+}
+
+/// [`gemm`] on `matrixmultiply` alone, whatever the CPU: the path without AVX-512, and the
+/// reference the kernel's bits are tested and timed against (`gemm_shapes`). Panics as [`gemm`].
+#[allow(clippy::too_many_arguments)]
+pub fn matrixmultiply_gemm(
+    m: usize,
+    k: usize,
+    n: usize,
+    alpha: f32,
+    a: &[f32],
+    a_t: bool,
+    b: &[f32],
+    b_t: bool,
+    beta: f32,
+    c: &mut [f32],
+) {
+    check(m, k, n, a, b, c);
     let (rsa, csa) = if a_t { (1, m as isize) } else { (k as isize, 1) };
     let (rsb, csb) = if b_t { (1, k as isize) } else { (n as isize, 1) };
-    // SAFETY: the asserts above guarantee every index the strides reach is inside the slices;
-    // `c` is a unique borrow, so it does not alias `a` or `b`.
+    // SAFETY: `check` guarantees every index the strides reach is inside the slices; `c` is a
+    // unique borrow, so it does not alias `a` or `b`.
     unsafe {
         matrixmultiply::sgemm(
             m,
@@ -75,6 +92,13 @@ pub fn gemm(
             1,
         );
     }
+}
+
+/// The operands' lengths against the shape (a programming error when short, never user input).
+fn check(m: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &[f32]) {
+    assert!(a.len() >= m * k, "gemm: a has {} values, needs {}", a.len(), m * k);
+    assert!(b.len() >= k * n, "gemm: b has {} values, needs {}", b.len(), k * n);
+    assert!(c.len() >= m * n, "gemm: c has {} values, needs {}", c.len(), m * n);
 }
 
 /// `c[i] = alpha * dot(a[i, :], x) + beta * c[i]`, `a: [m, k]`.
@@ -186,7 +210,18 @@ mod avx512 {
                     b
                 };
                 // SAFETY: right is [k, n] row-major, c [m, n]
-                unsafe { nn(m, k, n, a.as_ptr(), rsa, csa, right.as_ptr(), n, c.as_mut_ptr(), n) };
+                unsafe {
+                    let o = Operands {
+                        a: a.as_ptr(),
+                        rsa,
+                        csa,
+                        b: right.as_ptr(),
+                        ldb: n,
+                        c: c.as_mut_ptr(),
+                        ldc: n,
+                    };
+                    nn(m, k, n, o)
+                };
             } else {
                 let right: &[f32] = if a_t {
                     a
@@ -196,7 +231,18 @@ mod avx512 {
                 };
                 ct.resize(n * m, 0.0);
                 // SAFETY: B^T[j, p] is b at j rsb + p csb, right is [k, m] row-major, ct [n, m]
-                unsafe { nn(n, k, m, b.as_ptr(), csb, rsb, right.as_ptr(), m, ct.as_mut_ptr(), m) };
+                unsafe {
+                    let o = Operands {
+                        a: b.as_ptr(),
+                        rsa: csb,
+                        csa: rsb,
+                        b: right.as_ptr(),
+                        ldb: m,
+                        c: ct.as_mut_ptr(),
+                        ldc: m,
+                    };
+                    nn(n, k, m, o)
+                };
                 for (i, row) in c.chunks_exact_mut(n).take(m).enumerate() {
                     for (j, v) in row.iter_mut().enumerate() {
                         *v = ct[j * m + i];
@@ -230,17 +276,10 @@ mod avx512 {
         })
     }
 
-    /// `c = A B`, `A[i, p]` at `a[i rsa + p csa]`, `B` row-major with row stride `ldb`, `c` with
-    /// row stride `ldc`.
-    ///
-    /// # Safety
-    /// AVX-512F; every index named above inside its allocation.
-    #[allow(clippy::too_many_arguments)]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn nn(
-        m: usize,
-        k: usize,
-        n: usize,
+    /// The operands of one product `c = A B`: `A[i, p]` at `a[i rsa + p csa]`, `B` row-major
+    /// with row stride `ldb`, `c` with row stride `ldc`.
+    #[derive(Clone, Copy)]
+    struct Operands {
         a: *const f32,
         rsa: usize,
         csa: usize,
@@ -248,143 +287,111 @@ mod avx512 {
         ldb: usize,
         c: *mut f32,
         ldc: usize,
-    ) {
+    }
+
+    impl Operands {
+        /// The same product from row `i`, depth `p` and column `j` on.
+        ///
+        /// # Safety
+        /// Those offsets inside the operands' allocations.
+        unsafe fn at(self, i: usize, p: usize, j: usize) -> Self {
+            // SAFETY: as the caller's
+            unsafe {
+                Operands {
+                    a: self.a.add(i * self.rsa + p * self.csa),
+                    b: self.b.add(p * self.ldb + j),
+                    c: self.c.add(i * self.ldc + j),
+                    ..self
+                }
+            }
+        }
+    }
+
+    /// `c = A B` for `[m, k]` times `[k, n]`.
+    ///
+    /// # Safety
+    /// AVX-512F; every index of `o` the shape reaches inside its allocation.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn nn(m: usize, k: usize, n: usize, o: Operands) {
         // SAFETY: as the caller's, for each
         unsafe {
             match n.div_ceil(16) {
-                1 => panels::<1, 14>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
-                2 => panels::<2, 12>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
-                3 => panels::<3, 8>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
-                _ => panels::<4, 6>(m, k, n, a, rsa, csa, b, ldb, c, ldc),
+                1 => panels::<1, 14>(m, k, n, o),
+                2 => panels::<2, 12>(m, k, n, o),
+                3 => panels::<3, 8>(m, k, n, o),
+                _ => panels::<4, 6>(m, k, n, o),
             }
         }
     }
 
     /// [`nn`] in column panels of `16 V` (the last one as narrow as its columns allow) and row
     /// groups of `R`, per block of [`KC`] along `k`.
-    #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx512f")]
-    unsafe fn panels<const V: usize, const R: usize>(
-        m: usize,
-        k: usize,
-        n: usize,
-        a: *const f32,
-        rsa: usize,
-        csa: usize,
-        b: *const f32,
-        ldb: usize,
-        c: *mut f32,
-        ldc: usize,
-    ) {
+    unsafe fn panels<const V: usize, const R: usize>(m: usize, k: usize, n: usize, o: Operands) {
         for p0 in (0..k).step_by(KC) {
             let kc = (k - p0).min(KC);
             let first = p0 == 0;
             for j0 in (0..n).step_by(16 * V) {
-                // SAFETY: depth p0..p0 + kc and columns j0.. (masked to n) are inside
-                let (ap, bp, cp) = unsafe { (a.add(p0 * csa), b.add(p0 * ldb + j0), c.add(j0)) };
-                let panel = Panel {
-                    m,
-                    kc,
-                    a: ap,
-                    rsa,
-                    csa,
-                    b: bp,
-                    ldb,
-                    c: cp,
-                    ldc,
-                    first,
-                };
-                // SAFETY: as the caller's
+                // SAFETY: depth p0..p0 + kc and columns j0.. (masked to n) are inside; as the
+                // caller's for the rest
                 unsafe {
+                    let o = o.at(0, p0, j0);
                     match (n - j0).div_ceil(16).min(V) {
-                        1 => panel.rows::<R, 1>(j0, n),
-                        2 => panel.rows::<R, 2>(j0, n),
-                        3 => panel.rows::<R, 3>(j0, n),
-                        _ => panel.rows::<R, 4>(j0, n),
+                        1 => rows::<R, 1>(m, kc, o, &masks(j0, n), first),
+                        2 => rows::<R, 2>(m, kc, o, &masks(j0, n), first),
+                        3 => rows::<R, 3>(m, kc, o, &masks(j0, n), first),
+                        _ => rows::<R, 4>(m, kc, o, &masks(j0, n), first),
                     }
                 }
             }
         }
     }
 
-    /// One column panel of one block of `k`: rows `0..m` of `a`, the block's rows of `b` from
-    /// the panel's first column, `c` from the panel's first column.
-    struct Panel {
-        m: usize,
-        kc: usize,
-        a: *const f32,
-        rsa: usize,
-        csa: usize,
-        b: *const f32,
-        ldb: usize,
-        c: *mut f32,
-        ldc: usize,
-        first: bool,
-    }
-
-    impl Panel {
-        /// The panel's rows in groups of `R` (then 4, 2, 1), `V` vectors wide, masked to `n`.
-        ///
-        /// # Safety
-        /// AVX-512F; the panel's rows, its block and its unmasked columns inside their operands.
-        #[target_feature(enable = "avx512f")]
-        unsafe fn rows<const R: usize, const V: usize>(&self, j0: usize, n: usize) {
-            let mk = masks::<V>(j0, n);
-            let Panel {
-                m,
-                kc,
-                a,
-                rsa,
-                csa,
-                b,
-                ldb,
-                c,
-                ldc,
-                first,
-            } = *self;
-            let mut i0 = 0;
-            while i0 < m {
-                let rows = m - i0;
-                // SAFETY: rows i0.. are inside a and c
-                let (ai, ci) = unsafe { (a.add(i0 * rsa), c.add(i0 * ldc)) };
-                // SAFETY: as the caller's
-                let step = unsafe {
-                    if rows >= R {
-                        tile::<R, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
-                        R
-                    } else if rows >= 4 {
-                        tile::<4, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
-                        4
-                    } else if rows >= 2 {
-                        tile::<2, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
-                        2
-                    } else {
-                        tile::<1, V>(kc, ai, rsa, csa, b, ldb, &mk, ci, ldc, first);
-                        1
-                    }
-                };
-                i0 += step;
-            }
+    /// One column panel of one block of `k` (`o` from its first row, depth and column): its
+    /// `m` rows in groups of `R` (then 4, 2, 1), `V` vectors wide, masked by `mk`.
+    ///
+    /// # Safety
+    /// AVX-512F; the panel's rows, its block and its unmasked columns inside their operands.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn rows<const R: usize, const V: usize>(m: usize, kc: usize, o: Operands, mk: &[__mmask16; V], first: bool) {
+        let mut i0 = 0;
+        while i0 < m {
+            let rows = m - i0;
+            // SAFETY: rows i0.. are inside a and c; as the caller's for the rest
+            let step = unsafe {
+                let o = o.at(i0, 0, 0);
+                if rows >= R {
+                    tile::<R, V>(kc, o, mk, first);
+                    R
+                } else if rows >= 4 {
+                    tile::<4, V>(kc, o, mk, first);
+                    4
+                } else if rows >= 2 {
+                    tile::<2, V>(kc, o, mk, first);
+                    2
+                } else {
+                    tile::<1, V>(kc, o, mk, first);
+                    1
+                }
+            };
+            i0 += step;
         }
     }
 
     /// One `R x 16 V` tile over `kc` steps of `k`: one FMA chain per element from zero, then
     /// stored (`first` block) or added to `c`.
-    #[allow(clippy::too_many_arguments)]
     #[inline]
     #[target_feature(enable = "avx512f")]
-    unsafe fn tile<const R: usize, const V: usize>(
-        kc: usize,
-        a: *const f32,
-        rsa: usize,
-        csa: usize,
-        b: *const f32,
-        ldb: usize,
-        mk: &[__mmask16; V],
-        c: *mut f32,
-        ldc: usize,
-        first: bool,
-    ) {
+    unsafe fn tile<const R: usize, const V: usize>(kc: usize, o: Operands, mk: &[__mmask16; V], first: bool) {
+        let Operands {
+            a,
+            rsa,
+            csa,
+            b,
+            ldb,
+            c,
+            ldc,
+        } = o;
         let mut acc = [[_mm512_setzero_ps(); V]; R];
         for p in 0..kc {
             // SAFETY: masked-off lanes are not read; the others are inside `b` and `a`
@@ -439,28 +446,8 @@ mod tests {
 
     /// `matrixmultiply` itself on the same operands (the path [`gemm`] takes without AVX-512).
     fn matrixmultiply(m: usize, k: usize, n: usize, a: &[f32], a_t: bool, b: &[f32], b_t: bool) -> Vec<f32> {
-        let (rsa, csa) = if a_t { (1, m as isize) } else { (k as isize, 1) };
-        let (rsb, csb) = if b_t { (1, k as isize) } else { (n as isize, 1) };
         let mut c = vec![f32::NAN; m * n];
-        // SAFETY: the operands hold m k, k n and m n values, as the strides reach
-        unsafe {
-            matrixmultiply::sgemm(
-                m,
-                k,
-                n,
-                1.0,
-                a.as_ptr(),
-                rsa,
-                csa,
-                b.as_ptr(),
-                rsb,
-                csb,
-                0.0,
-                c.as_mut_ptr(),
-                n as isize,
-                1,
-            )
-        };
+        super::matrixmultiply_gemm(m, k, n, 1.0, a, a_t, b, b_t, 0.0, &mut c);
         c
     }
 
