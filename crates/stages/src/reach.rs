@@ -216,12 +216,12 @@ pub struct ReachConfig {
     /// along the contact" and the held-out entry after it).
     pub slide: Slide,
     /// pi_fix's fixation of each episode's object on a thread of its own, ahead of the training
-    /// (not in the paper; the paper and tiny presets' false, the quick preset's true): each episode's object and pi_fix's start search then
-    /// draw from a stream of their own (the stage's seed, stream `1 + episode`) instead of the
-    /// training's stream, so the run's numbers differ from `false`'s while the method is the
-    /// same; the fixation (about a quarter of the stage's time in the training's thread) runs on
-    /// the second core beside the updates. A resumed run is still the same run (the streams depend on the
-    /// episode only).
+    /// (not in the paper; the paper and tiny presets' false, the quick preset's true): each
+    /// episode's object and pi_fix's start search then draw from a stream of their own (the
+    /// stage's seed, stream `1 + episode`) instead of the training's stream, so the run's numbers
+    /// differ from `false`'s while the method is the same; the fixation (about a quarter of the
+    /// stage's time in the training's thread) runs on the second core beside the updates. A
+    /// resumed run is still the same run (the streams depend on the episode only).
     pub fixation_beside: bool,
 }
 
@@ -401,8 +401,8 @@ impl ReachConfig {
                 // EXPERIMENTS.md, "Stage 3: sliding along the contact, the held-out seeds 101-105")
                 c.slide = Slide::Stay;
                 // pi_fix on a thread of its own beside the training: the same method with other
-                // random draws, stage 3 in about 0.85x the time; it held the targets on the
-                // held-out seeds 101-105 (EXPERIMENTS.md, "Stage 3: pi_fix beside the training,
+                // random draws, stage 3 in 0.92x the time alone (BENCHMARKS.md, 2026-12-25); it
+                // held the targets on the held-out seeds 101-105 (EXPERIMENTS.md, "Stage 3: pi_fix beside the training,
                 // the held-out seeds 101-105")
                 c.fixation_beside = true;
                 c
