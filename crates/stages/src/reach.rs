@@ -402,8 +402,8 @@ impl ReachConfig {
                 c.slide = Slide::Stay;
                 // pi_fix on a thread of its own beside the training: the same method with other
                 // random draws, stage 3 in 0.92x the time alone (BENCHMARKS.md, 2026-12-25); it
-                // held the targets on the held-out seeds 101-105 (EXPERIMENTS.md, "Stage 3: pi_fix beside the training,
-                // the held-out seeds 101-105")
+                // held the targets on the held-out seeds 101-105 (EXPERIMENTS.md, "Stage 3:
+                // pi_fix beside the training, the held-out seeds 101-105")
                 c.fixation_beside = true;
                 c
             }
